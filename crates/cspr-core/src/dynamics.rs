@@ -1,0 +1,343 @@
+//! Rigid-cable dynamics of the end-effector and the drums (MODEL.md).
+//!
+//! End-effector: `M Q'' = A T + w_g`, `M = diag(m, m, m, I_z)`,
+//! `w_g = (0, 0, -m g, 0)`, `T_i` the tension of pair `i` (upper + lower).
+//! Drum: `J alpha'' + nu alpha' = r T - tau`, `tau > 0` reels in.
+//! With `alpha' = -A^T Q' / r`, `alpha'' = -(A^T Q'' + A'^T Q') / r`:
+//!
+//! `(M + A J A^T / r^2) Q'' = A tau / r - A (J A'^T + nu A^T) Q' / r^2 + w_g`.
+//!
+//! The model holds only while every `T_i > 0`; tensions are returned with
+//! every evaluation so that slack is always visible ([`slack_mask`]).
+
+use nalgebra::{Matrix4, Vector4};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check_all_finite, check_non_negative, Error, Result};
+use crate::kinematics::{structure_dot_from, structure_from};
+use crate::robot::Robot;
+
+/// An object carried by the end-effector: a point mass at the EE centre
+/// unless `inertia_z` is given.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Payload {
+    /// Mass, kg. Default 0.
+    pub mass: f64,
+    /// Inertia about the vertical axis through the EE centre, kg m^2. Default 0 (point mass).
+    #[serde(default)]
+    pub inertia_z: f64,
+}
+
+impl Payload {
+    /// No payload.
+    pub const NONE: Payload = Payload {
+        mass: 0.0,
+        inertia_z: 0.0,
+    };
+
+    /// A point mass of `mass` kg at the end-effector centre.
+    pub const fn point(mass: f64) -> Self {
+        Payload { mass, inertia_z: 0.0 }
+    }
+
+    /// Checks that mass and inertia are finite and >= 0.
+    pub fn validate(&self) -> Result<()> {
+        check_non_negative("payload.mass", self.mass)?;
+        check_non_negative("payload.inertia_z", self.inertia_z)?;
+        Ok(())
+    }
+}
+
+impl From<f64> for Payload {
+    fn from(mass: f64) -> Self {
+        Payload::point(mass)
+    }
+}
+
+/// Everything one forward-dynamics evaluation computes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accel {
+    /// Q'', m/s^2 and rad/s^2.
+    pub qdd: Vector4<f64>,
+    /// Pair tensions T_i, N.
+    pub tension: Vector4<f64>,
+    /// Drum rates alpha', rad/s.
+    pub alpha_d: Vector4<f64>,
+    /// Drum accelerations alpha'', rad/s^2.
+    pub alpha_dd: Vector4<f64>,
+}
+
+/// `true` for each pair whose tension is at or below `min` (N).
+#[inline]
+pub fn slack_mask(tension: &Vector4<f64>, min: f64) -> [bool; 4] {
+    std::array::from_fn(|i| tension[i] <= min)
+}
+
+/// Index and value of the lowest pair tension, N.
+#[inline]
+pub fn min_tension(tension: &Vector4<f64>) -> (usize, f64) {
+    let i = tension.imin();
+    (i, tension[i])
+}
+
+impl Robot {
+    /// Diagonal of M = diag(m, m, m, I_z) with the payload, kg and kg m^2.
+    #[inline]
+    pub fn mass_diagonal(&self, payload: Payload) -> Vector4<f64> {
+        let m = self.mass() + payload.mass;
+        Vector4::new(m, m, m, self.inertia_z() + payload.inertia_z)
+    }
+
+    /// Gravity wrench w_g = (0, 0, -m g, 0) with the payload, N.
+    #[inline]
+    pub fn gravity_wrench(&self, payload: Payload) -> Vector4<f64> {
+        Vector4::new(0.0, 0.0, -(self.mass() + payload.mass) * self.gravity(), 0.0)
+    }
+
+    /// Drum rates alpha' = -A^T Q' / r at pose `q`, rad/s.
+    pub fn motor_rates(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64> {
+        -(self.structure_matrix(q).tr_mul(qd)).component_div(&self.radius)
+    }
+
+    /// Forward dynamics with all intermediate terms: Q'', pair tensions,
+    /// drum rates and accelerations, for drum torques `tau` (N m, > 0 reels in).
+    ///
+    /// Does not allocate. Errors only when the effective mass is not
+    /// positive definite (a degenerate pose).
+    #[inline]
+    pub fn accel(&self, q: &Vector4<f64>, qd: &Vector4<f64>, tau: &Vector4<f64>, payload: Payload) -> Result<Accel> {
+        let c = self.cables(q);
+        let inv_r = self.radius.map(|r| 1.0 / r);
+        // B = A / r (columns scaled), B' = A' / r.
+        let b = structure_from(&c) * Matrix4::from_diagonal(&inv_r);
+        let bd = structure_dot_from(&c, qd) * Matrix4::from_diagonal(&inv_r);
+        let alpha_d = -b.tr_mul(qd);
+        let bias = bd.tr_mul(qd); // alpha'' = -(B^T Q'' + bias)
+        let mut meff = b * Matrix4::from_diagonal(&self.inertia) * b.transpose();
+        let md = self.mass_diagonal(payload);
+        for i in 0..4 {
+            meff[(i, i)] += md[i];
+        }
+        let drive = tau - self.inertia.component_mul(&bias) + self.friction.component_mul(&alpha_d);
+        let rhs = b * drive + self.gravity_wrench(payload);
+        let qdd = meff
+            .cholesky()
+            .ok_or(Error::Singular {
+                what: "effective mass",
+                q: (*q).into(),
+            })?
+            .solve(&rhs);
+        let alpha_dd = -(b.tr_mul(&qdd) + bias);
+        let tension = (tau + self.inertia.component_mul(&alpha_dd) + self.friction.component_mul(&alpha_d))
+            .component_mul(&inv_r);
+        Ok(Accel {
+            qdd,
+            tension,
+            alpha_d,
+            alpha_dd,
+        })
+    }
+
+    /// Forward dynamics: Q''(q, q', tau, payload).
+    pub fn forward_dynamics(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        tau: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<Vector4<f64>> {
+        Ok(self.accel(q, qd, tau, payload)?.qdd)
+    }
+
+    /// Pair tensions T_i (N) under torques `tau` in state (q, q').
+    /// A value <= 0 means the pair is slack and the rigid model does not hold.
+    pub fn cable_tensions(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        tau: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<Vector4<f64>> {
+        Ok(self.accel(q, qd, tau, payload)?.tension)
+    }
+
+    /// Inverse dynamics: the drum torques (N m) that produce Q'' in state
+    /// (q, q'), and the pair tensions they imply (N).
+    pub fn inverse_dynamics_with_tension(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        qdd: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<(Vector4<f64>, Vector4<f64>)> {
+        let c = self.cables(q);
+        let a = structure_from(&c);
+        let ad = structure_dot_from(&c, qd);
+        let wrench = self.mass_diagonal(payload).component_mul(qdd) - self.gravity_wrench(payload);
+        let tension = a.lu().solve(&wrench).ok_or(Error::Singular {
+            what: "structure matrix",
+            q: (*q).into(),
+        })?;
+        let alpha_d = -a.tr_mul(qd).component_div(&self.radius);
+        let alpha_dd = -(a.tr_mul(qdd) + ad.tr_mul(qd)).component_div(&self.radius);
+        let tau = self.radius.component_mul(&tension)
+            - self.inertia.component_mul(&alpha_dd)
+            - self.friction.component_mul(&alpha_d);
+        Ok((tau, tension))
+    }
+
+    /// Inverse dynamics: tau(q, q', q'', payload), N m.
+    pub fn inverse_dynamics(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        qdd: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<Vector4<f64>> {
+        Ok(self.inverse_dynamics_with_tension(q, qd, qdd, payload)?.0)
+    }
+
+    /// Holding torques (statics): tau = r A^-1 (-w_g), N m.
+    ///
+    /// ```
+    /// use nalgebra::Vector4;
+    /// let robot = cspr_core::Robot::paper();
+    /// let tau = robot.holding_torques(&Vector4::new(0.6, 0.6, 0.2, 0.0), 0.0.into()).unwrap();
+    /// assert!((tau[0] - 0.238559).abs() < 1e-6);
+    /// ```
+    pub fn holding_torques(&self, q: &Vector4<f64>, payload: Payload) -> Result<Vector4<f64>> {
+        let z = Vector4::zeros();
+        self.inverse_dynamics(q, &z, &z, payload)
+    }
+
+    /// Mechanical energy: 1/2 Q'^T M Q' + 1/2 sum J alpha'^2 + m g z, J.
+    pub fn energy(&self, q: &Vector4<f64>, qd: &Vector4<f64>, payload: Payload) -> f64 {
+        let md = self.mass_diagonal(payload);
+        let ad = self.motor_rates(q, qd);
+        0.5 * qd.component_mul(qd).dot(&md)
+            + 0.5 * ad.component_mul(&ad).dot(&self.inertia)
+            + (self.mass() + payload.mass) * self.gravity() * q.z
+    }
+
+    /// Power into the mechanical energy: -tau . alpha' - sum nu alpha'^2, W.
+    pub fn power(&self, q: &Vector4<f64>, qd: &Vector4<f64>, tau: &Vector4<f64>) -> f64 {
+        let ad = self.motor_rates(q, qd);
+        -tau.dot(&ad) - ad.component_mul(&ad).dot(&self.friction)
+    }
+
+    /// Checks a state and torque for non-finite entries; errors name the argument.
+    pub fn check_inputs(&self, q: &Vector4<f64>, qd: &Vector4<f64>, tau: &Vector4<f64>, payload: Payload) -> Result<()> {
+        check_all_finite("q", q.as_slice())?;
+        check_all_finite("qd", qd.as_slice())?;
+        check_all_finite("tau", tau.as_slice())?;
+        payload.validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn r() -> Robot {
+        Robot::paper()
+    }
+
+    #[test]
+    fn equal_tensions_at_centre() {
+        let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
+        let robot = r();
+        let tau = robot.holding_torques(&q, Payload::NONE).unwrap();
+        let t = robot.cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE).unwrap();
+        for i in 0..4 {
+            assert!((t[i] - 4.394).abs() < 5e-4, "{t:?}");
+            assert!((t[i] - t[0]).abs() < 1e-12);
+        }
+        // Holding at rest: no acceleration.
+        let qdd = robot.forward_dynamics(&q, &Vector4::zeros(), &tau, Payload::NONE).unwrap();
+        assert!(qdd.amax() < 1e-12);
+    }
+
+    #[test]
+    fn holding_torque_paper_pose() {
+        let tau = r().holding_torques(&Vector4::new(0.6, 0.6, 0.2, 0.0), Payload::NONE).unwrap();
+        for t in tau.iter() {
+            assert!((t - 0.238559).abs() < 5e-7, "{tau:?}");
+        }
+    }
+
+    #[test]
+    fn drum_sign_erratum() {
+        // Erratum pin: with tau = 0 the EE falls, the drums pay out
+        // (alpha' > 0) and the cables still pull (T > 0), because the drum
+        // inertia resists: J alpha'' + nu alpha' = r T - tau.
+        let robot = r();
+        let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
+        let qd = Vector4::new(0.0, 0.0, -0.3, 0.0);
+        let a = robot.accel(&q, &qd, &Vector4::zeros(), Payload::NONE).unwrap();
+        assert!(a.alpha_d.iter().all(|&v| v > 0.0));
+        assert!(a.tension.iter().all(|&t| t > 0.0), "{:?}", a.tension);
+        assert!(a.qdd.z < 0.0);
+        // More torque than holding lifts the EE (tau > 0 reels in).
+        let hold = robot.holding_torques(&q, Payload::NONE).unwrap();
+        let up = robot
+            .forward_dynamics(&q, &Vector4::zeros(), &(hold * 1.5), Payload::NONE)
+            .unwrap();
+        assert!(up.z > 0.0);
+    }
+
+    #[test]
+    fn inverse_dynamics_inverts_forward() {
+        let robot = r();
+        let q = Vector4::new(0.4, 0.7, 0.45, 0.2);
+        let qd = Vector4::new(0.3, -0.2, 0.5, 0.7);
+        let tau = Vector4::new(0.35, 0.3, 0.4, 0.33);
+        let p = Payload::point(0.2);
+        let a = robot.accel(&q, &qd, &tau, p).unwrap();
+        let (tau2, t2) = robot.inverse_dynamics_with_tension(&q, &qd, &a.qdd, p).unwrap();
+        assert!((tau2 - tau).amax() < 1e-12, "{tau2:?}");
+        assert!((t2 - a.tension).amax() < 1e-10);
+        // The tensions balance the EE equation M Q'' = A T + w_g.
+        let lhs = robot.mass_diagonal(p).component_mul(&a.qdd);
+        let rhs = robot.structure_matrix(&q) * a.tension + robot.gravity_wrench(p);
+        assert!((lhs - rhs).amax() < 1e-12);
+        // and the drum equation J alpha'' + nu alpha' = r T - tau.
+        let drum = robot.drum_inertia().component_mul(&a.alpha_dd) + robot.drum_friction().component_mul(&a.alpha_d);
+        let rt = robot.drum_radius().component_mul(&a.tension) - tau;
+        assert!((drum - rt).amax() < 1e-12);
+    }
+
+    #[test]
+    fn drum_kinematics_are_consistent() {
+        // alpha' equals the time derivative of eq (6) along q + qd t.
+        let robot = r();
+        let q = Vector4::new(0.4, 0.7, 0.45, 0.2);
+        let qd = Vector4::new(0.3, -0.2, 0.5, 0.7);
+        let h = 1e-6;
+        let fd = (robot.motor_angles(&(q + qd * h)) - robot.motor_angles(&(q - qd * h))) / (2.0 * h);
+        assert!((fd - robot.motor_rates(&q, &qd)).amax() < 1e-8);
+    }
+
+    #[test]
+    fn slack_is_reported() {
+        let robot = r();
+        let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
+        let tau = Vector4::new(0.3, 0.3, -0.5, 0.3);
+        let t = robot.cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE).unwrap();
+        let mask = slack_mask(&t, 0.0);
+        assert!(mask[2], "{t:?}");
+        assert_eq!(min_tension(&t).0, 2);
+        assert!(slack_mask(&Vector4::repeat(1.0), 1.5).iter().all(|&s| s));
+    }
+
+    #[test]
+    fn payload_validation() {
+        assert!(matches!(
+            Payload::point(-1.0).validate(),
+            Err(Error::Negative { ref field, .. }) if field == "payload.mass"
+        ));
+        assert!(matches!(
+            Payload::point(f64::NAN).validate(),
+            Err(Error::NonFinite { .. })
+        ));
+    }
+}

@@ -1,0 +1,201 @@
+//! The one error type of cspr.
+//!
+//! Every variant carries the offending values, so that a message names the
+//! field and the value that caused it.
+
+/// Result alias used across the crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong in cspr.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A number that must be finite is NaN or infinite.
+    #[error("`{field}` must be finite, got {value}")]
+    NonFinite {
+        /// Path of the offending field or argument, e.g. `end_effector.mass`.
+        field: String,
+        /// The value given.
+        value: f64,
+    },
+    /// A number that must be strictly positive is zero or negative.
+    #[error("`{field}` must be > 0, got {value}")]
+    NonPositive {
+        /// Path of the offending field or argument.
+        field: String,
+        /// The value given.
+        value: f64,
+    },
+    /// A number that must be zero or positive is negative.
+    #[error("`{field}` must be >= 0, got {value}")]
+    Negative {
+        /// Path of the offending field or argument.
+        field: String,
+        /// The value given.
+        value: f64,
+    },
+    /// An argument or option is out of its allowed range or not one of its allowed values.
+    #[error("invalid `{field}` = {value}: {reason}")]
+    InvalidArgument {
+        /// Name of the argument or option.
+        field: String,
+        /// The value given, as text.
+        value: String,
+        /// What is allowed.
+        reason: String,
+    },
+    /// Two anchor points that must be distinct coincide (or nearly so).
+    #[error("anchors `{first}` and `{second}` coincide (distance {distance:.3e} m)")]
+    CoincidentAnchors {
+        /// Path of the first anchor.
+        first: String,
+        /// Path of the second anchor.
+        second: String,
+        /// Their distance, m.
+        distance: f64,
+    },
+    /// The upper and lower cable of a pair do not form a vertical parallelogram
+    /// with the frame and the end-effector, so roll and pitch would not be held.
+    #[error(
+        "pair {pair}: cables do not form a vertical parallelogram: exit offset {exit_offset:?} m, \
+         attachment offset {attach_offset:?} m (both must be the same vertical vector)"
+    )]
+    NotParallelogram {
+        /// Pair index, 0-based.
+        pair: usize,
+        /// exit_upper - exit_lower, m.
+        exit_offset: [f64; 3],
+        /// attach_upper - attach_lower, m.
+        attach_offset: [f64; 3],
+    },
+    /// The cables exert no moment about Z at home: yaw cannot be controlled
+    /// (for the rectangular layout this is w/l = W/L).
+    #[error(
+        "yaw is uncontrollable: end-effector w/l = {ee_ratio} equals frame W/L = {frame_ratio} \
+         (largest yaw lever at home {max_moment:.3e} m)"
+    )]
+    YawUncontrollable {
+        /// End-effector width / length.
+        ee_ratio: f64,
+        /// Frame width / length.
+        frame_ratio: f64,
+        /// Largest |moment row| entry of the structure matrix at home, m.
+        max_moment: f64,
+    },
+    /// The structure matrix (or the effective mass) is singular at this pose.
+    #[error("singular {what} at pose q = {q:?}")]
+    Singular {
+        /// Which matrix.
+        what: &'static str,
+        /// The pose [x, y, z, delta], m and rad.
+        q: [f64; 4],
+    },
+    /// A pose is outside the frame box.
+    #[error("pose {field} = {q:?} is outside the frame [0, {width}] x [0, {length}] x [0, {height}] m")]
+    OutsideFrame {
+        /// Which pose, e.g. `forward_kinematics` or `moves[2].to`.
+        field: String,
+        /// The pose [x, y, z, delta].
+        q: [f64; 4],
+        /// Frame width W, m.
+        width: f64,
+        /// Frame length L, m.
+        length: f64,
+        /// Frame height H, m.
+        height: f64,
+    },
+    /// Forward kinematics did not converge.
+    #[error(
+        "forward kinematics did not converge in {iterations} iterations: length residual {residual:.3e} m \
+         (tolerance {tolerance:.1e} m), last pose {q:?}"
+    )]
+    NoConvergence {
+        /// Iterations done.
+        iterations: usize,
+        /// Max |length residual| at the last iterate, m.
+        residual: f64,
+        /// Requested tolerance, m.
+        tolerance: f64,
+        /// Last iterate [x, y, z, delta].
+        q: [f64; 4],
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// A TOML or JSON document could not be parsed or has a bad or missing key.
+    #[error("{format} parse error{}: {message}", line.map(|l| format!(" at line {l}")).unwrap_or_default())]
+    Parse {
+        /// `"TOML"` or `"JSON"`.
+        format: &'static str,
+        /// 1-based line, when known.
+        line: Option<usize>,
+        /// The parser's message (names the key).
+        message: String,
+    },
+}
+
+impl Error {
+    pub(crate) fn invalid(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+        Error::InvalidArgument {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// Checks that `value` is finite; the error names `field`.
+pub fn check_finite(field: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::NonFinite {
+            field: field.to_string(),
+            value,
+        })
+    }
+}
+
+/// Checks that `value` is finite and > 0; the error names `field`.
+pub fn check_positive(field: &str, value: f64) -> Result<f64> {
+    check_finite(field, value)?;
+    if value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::NonPositive {
+            field: field.to_string(),
+            value,
+        })
+    }
+}
+
+/// Checks that `value` is finite and >= 0; the error names `field`.
+pub fn check_non_negative(field: &str, value: f64) -> Result<f64> {
+    check_finite(field, value)?;
+    if value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::Negative {
+            field: field.to_string(),
+            value,
+        })
+    }
+}
+
+/// Checks that every entry of `values` is finite; the error names `field[i]`.
+pub fn check_all_finite(field: &str, values: &[f64]) -> Result<()> {
+    for (i, &v) in values.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(Error::NonFinite {
+                field: format!("{field}[{i}]"),
+                value: v,
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,172 @@
+//! Fixed-step integration: a generic, allocation-free classical RK4, and the
+//! robot's 8-dimensional state `x = (Q, Q')`.
+
+use nalgebra::{SVector, Vector4};
+
+use crate::dynamics::{Accel, Payload};
+use crate::error::Result;
+use crate::robot::Robot;
+
+/// The robot's mechanical state. `Copy`, 64 bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct State {
+    /// Pose Q = [x, y, z, delta], m and rad.
+    pub q: Vector4<f64>,
+    /// Pose rate Q', m/s and rad/s.
+    pub qd: Vector4<f64>,
+}
+
+impl State {
+    /// At rest at pose `q`.
+    pub fn at_rest(q: Vector4<f64>) -> Self {
+        State { q, qd: Vector4::zeros() }
+    }
+
+    /// As a vector `(Q, Q')`.
+    #[inline]
+    pub fn to_vector(&self) -> SVector<f64, 8> {
+        SVector::<f64, 8>::from_fn(|i, _| if i < 4 { self.q[i] } else { self.qd[i - 4] })
+    }
+
+    /// From a vector `(Q, Q')`.
+    #[inline]
+    pub fn from_vector(x: &SVector<f64, 8>) -> Self {
+        State {
+            q: x.fixed_rows::<4>(0).into_owned(),
+            qd: x.fixed_rows::<4>(4).into_owned(),
+        }
+    }
+}
+
+/// One classical Runge-Kutta step of size `h` for `x' = f(t, x)`.
+///
+/// Generic over the state size and the error type of `f`, so the same code
+/// integrates the robot, a robot plus extra states (an energy integral, a
+/// controller state), or any other plant. Does not allocate.
+///
+/// ```
+/// use nalgebra::SVector;
+/// // x' = -x from x = 1: one step of 0.1 against exp(-0.1).
+/// let x = SVector::<f64, 1>::new(1.0);
+/// let next = cspr_core::rk4_step(|_t, x: &SVector<f64, 1>| Ok::<_, ()>(-x), 0.0, &x, 0.1).unwrap();
+/// assert!((next[0] - (-0.1f64).exp()).abs() < 1e-6);
+/// ```
+#[inline]
+pub fn rk4_step<const N: usize, E, F>(mut f: F, t: f64, x: &SVector<f64, N>, h: f64) -> Result<SVector<f64, N>, E>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
+{
+    let half = 0.5 * h;
+    let k1 = f(t, x)?;
+    let k2 = f(t + half, &(x + k1 * half))?;
+    let k3 = f(t + half, &(x + k2 * half))?;
+    let k4 = f(t + h, &(x + k3 * h))?;
+    Ok(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0))
+}
+
+impl Robot {
+    /// x' = (Q', Q'') for constant torques `tau`, with the full [`Accel`].
+    #[inline]
+    pub fn state_derivative(&self, x: &State, tau: &Vector4<f64>, payload: Payload) -> Result<(State, Accel)> {
+        let a = self.accel(&x.q, &x.qd, tau, payload)?;
+        Ok((State { q: x.qd, qd: a.qdd }, a))
+    }
+
+    /// One RK4 step of size `h` (s) with `tau` held constant (zero-order hold).
+    ///
+    /// ```
+    /// use nalgebra::Vector4;
+    /// use cspr_core::{Payload, Robot, State};
+    /// let robot = Robot::paper();
+    /// let q = Vector4::new(0.6, 0.6, 0.2, 0.0);
+    /// let hold = robot.holding_torques(&q, Payload::NONE).unwrap();
+    /// let next = robot.rk4_step(&State::at_rest(q), &hold, 1e-3, Payload::NONE).unwrap();
+    /// assert!((next.q - q).amax() < 1e-12);
+    /// ```
+    #[inline]
+    pub fn rk4_step(&self, x: &State, tau: &Vector4<f64>, h: f64, payload: Payload) -> Result<State> {
+        let f = |_t: f64, v: &SVector<f64, 8>| {
+            let s = State::from_vector(v);
+            self.state_derivative(&s, tau, payload).map(|(d, _)| d.to_vector())
+        };
+        Ok(State::from_vector(&rk4_step(f, 0.0, &x.to_vector(), h)?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fig6_torques() -> Vector4<f64> {
+        Vector4::from_fn(|i, _| 0.4956 + 0.1 * i as f64)
+    }
+
+    fn run(robot: &Robot, x0: State, tau: &Vector4<f64>, t_end: f64, h: f64, p: Payload) -> State {
+        let n = (t_end / h).round() as usize;
+        (0..n).fold(x0, |x, _| robot.rk4_step(&x, tau, h, p).unwrap())
+    }
+
+    #[test]
+    fn rk4_is_fourth_order() {
+        let robot = Robot::paper();
+        let x0 = State::at_rest(Vector4::new(0.6, 0.6, 0.6, 0.0));
+        let tau = robot.holding_torques(&x0.q, Payload::NONE).unwrap() + Vector4::new(0.02, -0.01, 0.015, 0.0);
+        let t_end = 0.2;
+        let reference = run(&robot, x0, &tau, t_end, 1e-4, Payload::NONE);
+        let errs: Vec<f64> = [4e-3, 2e-3, 1e-3]
+            .iter()
+            .map(|&h| (run(&robot, x0, &tau, t_end, h, Payload::NONE).to_vector() - reference.to_vector()).amax())
+            .collect();
+        for w in errs.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!((13.0..19.0).contains(&ratio), "errors {errs:?}, ratio {ratio}");
+        }
+    }
+
+    #[test]
+    fn power_balance_along_rk4() {
+        // Integrate the power as a ninth state: E(t) - E(0) = int P dt to O(h^4).
+        let robot = Robot::paper();
+        let p = Payload::point(0.1);
+        let x0 = State::at_rest(Vector4::new(0.6, 0.6, 0.2, 0.0));
+        let tau = fig6_torques() * 0.5;
+        let f = |_t: f64, v: &SVector<f64, 9>| {
+            let s = State {
+                q: v.fixed_rows::<4>(0).into_owned(),
+                qd: v.fixed_rows::<4>(4).into_owned(),
+            };
+            let (d, _) = robot.state_derivative(&s, &tau, p)?;
+            let pw = robot.power(&s.q, &s.qd, &tau);
+            Ok::<_, crate::Error>(SVector::<f64, 9>::from_fn(|i, _| match i {
+                0..=3 => d.q[i],
+                4..=7 => d.qd[i - 4],
+                _ => pw,
+            }))
+        };
+        let mut x = SVector::<f64, 9>::zeros();
+        x.fixed_rows_mut::<8>(0).copy_from(&x0.to_vector());
+        let e0 = robot.energy(&x0.q, &x0.qd, p);
+        let h = 1e-4;
+        let mut max_gap: f64 = 0.0;
+        let mut scale: f64 = 0.0;
+        for k in 0..3000 {
+            x = rk4_step(f, k as f64 * h, &x, h).unwrap();
+            let s = State::from_vector(&x.fixed_rows::<8>(0).into_owned());
+            let de = robot.energy(&s.q, &s.qd, p) - e0;
+            max_gap = max_gap.max((de - x[8]).abs());
+            scale = scale.max(de.abs());
+        }
+        assert!(scale > 0.1, "the run must move: energy change {scale}");
+        assert!(max_gap < 1e-9 * scale.max(1.0), "energy gap {max_gap}, scale {scale}");
+    }
+
+    #[test]
+    fn fig6_step_rises() {
+        // From (0.6, 0.6, 0.2, 0) at rest, Fig. 6 torques exceed the holding
+        // torque 0.2386 N m: the EE must move up fast.
+        let robot = Robot::paper();
+        let x0 = State::at_rest(Vector4::new(0.6, 0.6, 0.2, 0.0));
+        let x = run(&robot, x0, &fig6_torques(), 0.05, 1e-4, Payload::NONE);
+        assert!(x.q.z > 0.2 + 0.01, "{:?}", x.q);
+    }
+}

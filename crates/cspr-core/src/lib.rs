@@ -1,0 +1,22 @@
+//! cspr-core: the physics of cable-suspended parallel robots.
+//!
+//! The first robot is the 4-DOF, 8-cable, 4-motor pick-and-place robot of
+//! Castillo-Garcia et al. (2018). Modules, one concept each:
+//! [`robot`] (the immutable model), [`kinematics`], [`dynamics`],
+//! [`integrate`] (RK4 and the [`State`]).
+//!
+//! Units are SI throughout; poses are `q = [x, y, z, delta]` in m and rad.
+#![warn(missing_docs)]
+
+pub mod dynamics;
+pub mod error;
+pub mod integrate;
+pub mod kinematics;
+pub mod robot;
+
+pub use dynamics::{min_tension, slack_mask, Accel, Payload};
+pub use error::{Error, Result};
+pub use integrate::{rk4_step, State};
+pub use kinematics::{Cables, FkOptions};
+pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
+pub use nalgebra;

@@ -1,0 +1,597 @@
+//! The robot description (the immutable model): frame, end-effector box, the
+//! four cable pairs, the four drums and gravity.
+//!
+//! Conventions (MODEL.md): world frame at frame corner 1, Z up, gravity
+//! `(0, 0, -g)`. Pair `i` leaves the frame at `exit_upper` / `exit_lower`
+//! (world coordinates) and is attached to the end-effector at `attach_upper`
+//! / `attach_lower` (end-effector coordinates, origin at the box centre).
+//! The geometry is data: any anchor layout that forms four vertical
+//! parallelograms can be loaded.
+
+use nalgebra::{Vector3, Vector4};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check_finite, check_positive, Error, Result};
+
+/// Frame box `W x L x H`, from corner 1 at the origin.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Frame {
+    /// W, extent along X, m. Paper: 1.2.
+    pub width: f64,
+    /// L, extent along Y, m. Paper: 1.2.
+    pub length: f64,
+    /// H, extent along Z, m. Paper: 1.2.
+    pub height: f64,
+}
+
+/// End-effector box `w x l x h` and its rigid-body data.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EndEffector {
+    /// w, extent along the EE x axis, m. Paper: 0.1.
+    pub width: f64,
+    /// l, extent along the EE y axis, m. Paper: 0.2.
+    pub length: f64,
+    /// h, extent along Z, m. Paper: 0.2.
+    pub height: f64,
+    /// m_e, mass without payload, kg. Paper: 1.0.
+    pub mass: f64,
+    /// I_z, moment of inertia about the vertical axis through the centre,
+    /// kg m^2. Default: the box value m_e (w^2 + l^2) / 12 = 4.1667e-3.
+    pub inertia_z: f64,
+}
+
+/// One pair of parallel cables (upper and lower), wound on one drum.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CablePair {
+    /// Frame exit point of the upper cable, world frame, m.
+    pub exit_upper: [f64; 3],
+    /// Frame exit point of the lower cable, world frame, m.
+    pub exit_lower: [f64; 3],
+    /// Attachment of the upper cable, end-effector frame, m.
+    pub attach_upper: [f64; 3],
+    /// Attachment of the lower cable, end-effector frame, m.
+    pub attach_lower: [f64; 3],
+}
+
+/// A motor/gearbox/drum set, seen at the drum.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drum {
+    /// J, rotational inertia, kg m^2. Paper: 2.6e-4.
+    pub inertia: f64,
+    /// nu, viscous friction, N m s/rad. Paper: 2.1e-2.
+    pub friction: f64,
+    /// r, drum radius, m. Paper: 0.075.
+    pub radius: f64,
+}
+
+/// Serialisable description of a robot. Turn it into a validated
+/// [`Robot`] with [`Robot::new`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotParams {
+    /// The frame.
+    pub frame: Frame,
+    /// The end-effector.
+    pub end_effector: EndEffector,
+    /// The four cable pairs, in drum order.
+    pub pairs: [CablePair; 4],
+    /// The four drums.
+    pub drums: [Drum; 4],
+    /// g, gravity, m/s^2 (acts along -Z). Paper: 9.81.
+    pub gravity: f64,
+}
+
+impl RobotParams {
+    /// Table 2 of the paper with the same-side attachments of MODEL.md.
+    pub fn paper() -> Self {
+        let (big_w, big_l, big_h) = (1.2, 1.2, 1.2);
+        let (w, l, h) = (0.1, 0.2, 0.2);
+        let m = 1.0;
+        let corners = [(0.0, 0.0), (big_w, 0.0), (big_w, big_l), (0.0, big_l)];
+        let dx = [-w / 2.0, w / 2.0, w / 2.0, -w / 2.0];
+        let dy = [-l / 2.0, -l / 2.0, l / 2.0, l / 2.0];
+        let pairs = std::array::from_fn(|i| CablePair {
+            exit_upper: [corners[i].0, corners[i].1, big_h],
+            exit_lower: [corners[i].0, corners[i].1, big_h - h],
+            attach_upper: [dx[i], dy[i], h / 2.0],
+            attach_lower: [dx[i], dy[i], -h / 2.0],
+        });
+        let drum = Drum {
+            inertia: 2.6e-4,
+            friction: 2.1e-2,
+            radius: 0.075,
+        };
+        RobotParams {
+            frame: Frame {
+                width: big_w,
+                length: big_l,
+                height: big_h,
+            },
+            end_effector: EndEffector {
+                width: w,
+                length: l,
+                height: h,
+                mass: m,
+                inertia_z: m * (w * w + l * l) / 12.0,
+            },
+            pairs,
+            drums: [drum; 4],
+            gravity: 9.81,
+        }
+    }
+}
+
+/// Distance below which two anchors count as coincident, m.
+const ANCHOR_EPS: f64 = 1e-9;
+
+/// A validated robot model. Immutable; cheap to share between threads.
+///
+/// ```
+/// let robot = cspr_core::Robot::paper();
+/// let l0 = robot.home_lengths();
+/// assert!((l0[0] - 0.8958236).abs() < 1e-7);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RobotParams", into = "RobotParams")]
+pub struct Robot {
+    params: RobotParams,
+    /// Upper exit of each pair, world frame.
+    pub(crate) exits: [Vector3<f64>; 4],
+    /// Upper attachment of each pair, EE frame.
+    pub(crate) attach: [Vector3<f64>; 4],
+    /// Drum radius r_i.
+    pub(crate) radius: Vector4<f64>,
+    /// Drum inertia J_i.
+    pub(crate) inertia: Vector4<f64>,
+    /// Drum friction nu_i.
+    pub(crate) friction: Vector4<f64>,
+    pub(crate) home: Vector4<f64>,
+    pub(crate) home_lengths: Vector4<f64>,
+}
+
+impl TryFrom<RobotParams> for Robot {
+    type Error = Error;
+    fn try_from(p: RobotParams) -> Result<Self> {
+        Robot::new(p)
+    }
+}
+
+impl From<Robot> for RobotParams {
+    fn from(r: Robot) -> Self {
+        r.params
+    }
+}
+
+fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+impl Robot {
+    /// Validates `params` and builds the model.
+    ///
+    /// Errors: a non-finite number ([`Error::NonFinite`]), a non-positive
+    /// dimension, mass, inertia or radius ([`Error::NonPositive`]), negative
+    /// friction, coincident or degenerate anchors
+    /// ([`Error::CoincidentAnchors`]), pairs that are not vertical
+    /// parallelograms ([`Error::NotParallelogram`]), no yaw authority at home
+    /// ([`Error::YawUncontrollable`]) and a singular structure matrix at home.
+    pub fn new(params: RobotParams) -> Result<Self> {
+        validate_numbers(&params)?;
+        let p = &params;
+        for (i, pair) in p.pairs.iter().enumerate() {
+            let d_exit = v3(pair.exit_upper) - v3(pair.exit_lower);
+            let d_att = v3(pair.attach_upper) - v3(pair.attach_lower);
+            if d_exit.norm() < ANCHOR_EPS {
+                return Err(Error::CoincidentAnchors {
+                    first: format!("pairs[{i}].exit_upper"),
+                    second: format!("pairs[{i}].exit_lower"),
+                    distance: d_exit.norm(),
+                });
+            }
+            if d_att.norm() < ANCHOR_EPS {
+                return Err(Error::CoincidentAnchors {
+                    first: format!("pairs[{i}].attach_upper"),
+                    second: format!("pairs[{i}].attach_lower"),
+                    distance: d_att.norm(),
+                });
+            }
+            let tol = 1e-9 * (1.0 + d_exit.norm());
+            let horizontal = d_exit.xy().norm().max(d_att.xy().norm());
+            if (d_exit - d_att).norm() > tol || horizontal > tol {
+                return Err(Error::NotParallelogram {
+                    pair: i,
+                    exit_offset: d_exit.into(),
+                    attach_offset: d_att.into(),
+                });
+            }
+        }
+        for i in 0..4 {
+            for j in (i + 1)..4 {
+                for (what, a, b) in [
+                    ("exit_upper", p.pairs[i].exit_upper, p.pairs[j].exit_upper),
+                    ("attach_upper", p.pairs[i].attach_upper, p.pairs[j].attach_upper),
+                ] {
+                    let d = (v3(a) - v3(b)).norm();
+                    if d < ANCHOR_EPS {
+                        return Err(Error::CoincidentAnchors {
+                            first: format!("pairs[{i}].{what}"),
+                            second: format!("pairs[{j}].{what}"),
+                            distance: d,
+                        });
+                    }
+                }
+            }
+        }
+        let f = p.frame;
+        let home = Vector4::new(f.width / 2.0, f.length / 2.0, f.height / 2.0, 0.0);
+        let mut robot = Robot {
+            exits: std::array::from_fn(|i| v3(p.pairs[i].exit_upper)),
+            attach: std::array::from_fn(|i| v3(p.pairs[i].attach_upper)),
+            radius: Vector4::from_fn(|i, _| p.drums[i].radius),
+            inertia: Vector4::from_fn(|i, _| p.drums[i].inertia),
+            friction: Vector4::from_fn(|i, _| p.drums[i].friction),
+            home_lengths: Vector4::zeros(),
+            home,
+            params: params.clone(),
+        };
+        for i in 0..4 {
+            let l = robot.exits[i] - home.xyz() - robot.attach[i];
+            if l.norm() < ANCHOR_EPS {
+                return Err(Error::CoincidentAnchors {
+                    first: format!("pairs[{i}].exit_upper"),
+                    second: format!("pairs[{i}].attach_upper (at home)"),
+                    distance: l.norm(),
+                });
+            }
+        }
+        robot.home_lengths = robot.cable_lengths(&home);
+        let a = robot.structure_matrix(&home);
+        let max_moment = a.row(3).amax();
+        let scale = robot.exits.iter().map(|e| e.norm()).fold(0.0, f64::max);
+        if max_moment < 1e-9 * scale {
+            let ee = &robot.params.end_effector;
+            return Err(Error::YawUncontrollable {
+                ee_ratio: ee.width / ee.length,
+                frame_ratio: f.width / f.length,
+                max_moment,
+            });
+        }
+        if a.determinant().abs() < 1e-12 {
+            return Err(Error::Singular {
+                what: "structure matrix at home",
+                q: home.into(),
+            });
+        }
+        Ok(robot)
+    }
+
+    /// Table 2 of the paper with the same-side attachments of MODEL.md.
+    pub fn paper() -> Self {
+        Robot::new(RobotParams::paper()).expect("the paper robot is valid")
+    }
+
+    /// The description this model was built from.
+    pub fn params(&self) -> &RobotParams {
+        &self.params
+    }
+
+    /// Home pose Q0 = (W/2, L/2, H/2, 0): where every motor angle is zero.
+    pub fn home(&self) -> Vector4<f64> {
+        self.home
+    }
+
+    /// Cable lengths at home, L0_i = L_i(Q0), m (eq 3 for the default geometry).
+    pub fn home_lengths(&self) -> Vector4<f64> {
+        self.home_lengths
+    }
+
+    /// Drum radii r_i, m.
+    pub fn drum_radius(&self) -> Vector4<f64> {
+        self.radius
+    }
+
+    /// Drum inertias J_i, kg m^2.
+    pub fn drum_inertia(&self) -> Vector4<f64> {
+        self.inertia
+    }
+
+    /// Drum viscous friction nu_i, N m s/rad.
+    pub fn drum_friction(&self) -> Vector4<f64> {
+        self.friction
+    }
+
+    /// Gravity g, m/s^2.
+    pub fn gravity(&self) -> f64 {
+        self.params.gravity
+    }
+
+    /// End-effector mass m_e without payload, kg.
+    pub fn mass(&self) -> f64 {
+        self.params.end_effector.mass
+    }
+
+    /// End-effector I_z without payload, kg m^2.
+    pub fn inertia_z(&self) -> f64 {
+        self.params.end_effector.inertia_z
+    }
+
+    /// Checks that the position of `q` lies inside the frame box and that
+    /// every entry is finite. `field` names the pose in the error.
+    pub fn check_pose(&self, field: &str, q: &Vector4<f64>) -> Result<()> {
+        for (i, name) in ["x", "y", "z", "delta"].iter().enumerate() {
+            check_finite(&format!("{field}.{name}"), q[i])?;
+        }
+        let f = &self.params.frame;
+        let inside = (0.0..=f.width).contains(&q.x)
+            && (0.0..=f.length).contains(&q.y)
+            && (0.0..=f.height).contains(&q.z);
+        if inside {
+            Ok(())
+        } else {
+            Err(Error::OutsideFrame {
+                field: field.to_string(),
+                q: (*q).into(),
+                width: f.width,
+                length: f.length,
+                height: f.height,
+            })
+        }
+    }
+
+    /// Parses a robot from TOML text and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let params: RobotParams = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
+        Robot::new(params)
+    }
+
+    /// Parses a robot from JSON text and validates it.
+    pub fn from_json_str(text: &str) -> Result<Self> {
+        let params: RobotParams = serde_json::from_str(text).map_err(|e| Error::Parse {
+            format: "JSON",
+            line: Some(e.line()),
+            message: e.to_string(),
+        })?;
+        Robot::new(params)
+    }
+
+    /// The description as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.params).expect("robot parameters serialise to TOML")
+    }
+
+    /// The description as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(&self.params).expect("robot parameters serialise to JSON")
+    }
+
+    /// Reads a robot from a `.toml` or `.json` file (by extension).
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = read_text(path)?;
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("json") => Robot::from_json_str(&text),
+            _ => Robot::from_toml_str(&text),
+        }
+    }
+}
+
+/// Reads a whole text file; the error names the path.
+pub fn read_text(path: &std::path::Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Converts a TOML parse error into [`Error::Parse`] with its 1-based line.
+pub fn toml_error(text: &str, e: &toml::de::Error) -> Error {
+    let line = e
+        .span()
+        .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+    Error::Parse {
+        format: "TOML",
+        line,
+        message: e.message().to_string(),
+    }
+}
+
+fn validate_numbers(p: &RobotParams) -> Result<()> {
+    let positive = [
+        ("frame.width", p.frame.width),
+        ("frame.length", p.frame.length),
+        ("frame.height", p.frame.height),
+        ("end_effector.width", p.end_effector.width),
+        ("end_effector.length", p.end_effector.length),
+        ("end_effector.height", p.end_effector.height),
+        ("end_effector.mass", p.end_effector.mass),
+        ("end_effector.inertia_z", p.end_effector.inertia_z),
+        ("gravity", p.gravity),
+    ];
+    for (field, v) in positive {
+        check_positive(field, v)?;
+    }
+    for (i, d) in p.drums.iter().enumerate() {
+        check_positive(&format!("drums[{i}].inertia"), d.inertia)?;
+        check_positive(&format!("drums[{i}].radius"), d.radius)?;
+        crate::error::check_non_negative(&format!("drums[{i}].friction"), d.friction)?;
+    }
+    for (i, pair) in p.pairs.iter().enumerate() {
+        for (name, pt) in [
+            ("exit_upper", pair.exit_upper),
+            ("exit_lower", pair.exit_lower),
+            ("attach_upper", pair.attach_upper),
+            ("attach_lower", pair.attach_lower),
+        ] {
+            crate::error::check_all_finite(&format!("pairs[{i}].{name}"), &pt)?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn expect_err(p: RobotParams) -> Error {
+        Robot::new(p).expect_err("must be rejected")
+    }
+
+    #[test]
+    fn paper_home_lengths_equal_eq3() {
+        let r = Robot::paper();
+        let p = RobotParams::paper();
+        let (f, e) = (p.frame, p.end_effector);
+        let eq3 = 0.5
+            * ((f.width - e.width).powi(2) + (f.length - e.length).powi(2) + (f.height - e.height).powi(2)).sqrt();
+        for i in 0..4 {
+            assert!((r.home_lengths()[i] - eq3).abs() < 1e-12);
+            assert!((r.home_lengths()[i] - 0.8958236).abs() < 5e-8);
+        }
+    }
+
+    #[test]
+    fn crossed_table1_attachments_give_unequal_home_lengths() {
+        // Erratum pin: Table 1 as printed crosses the cables; the home lengths
+        // then differ per cable and contradict eq (3).
+        let mut p = RobotParams::paper();
+        let (w, l) = (0.1, 0.2);
+        let dx = [w / 2.0, w / 2.0, -w / 2.0, -w / 2.0];
+        let dy = [-l / 2.0, l / 2.0, l / 2.0, -l / 2.0];
+        for i in 0..4 {
+            p.pairs[i].attach_upper[0] = dx[i];
+            p.pairs[i].attach_upper[1] = dy[i];
+            p.pairs[i].attach_lower[0] = dx[i];
+            p.pairs[i].attach_lower[1] = dy[i];
+        }
+        let home = Vector3::new(0.6, 0.6, 0.6);
+        let l0: Vec<f64> = p
+            .pairs
+            .iter()
+            .map(|c| (v3(c.exit_upper) - home - v3(c.attach_upper)).norm())
+            .collect();
+        assert!((l0[0] - l0[1]).abs() > 1e-2, "{l0:?}");
+        assert!((l0[0] - 0.8958236).abs() > 1e-2);
+        // Its structure matrix is also singular at home: rejected at load.
+        assert!(matches!(Robot::new(p), Err(Error::Singular { .. })));
+    }
+
+    #[test]
+    fn toml_and_json_round_trip() {
+        let r = Robot::paper();
+        assert_eq!(Robot::from_toml_str(&r.to_toml()).unwrap(), r);
+        assert_eq!(Robot::from_json_str(&r.to_json()).unwrap(), r);
+    }
+
+    #[test]
+    fn bad_toml_names_line() {
+        let good = Robot::paper().to_toml();
+        let expected_line = good.lines().position(|l| l.starts_with("mass = ")).unwrap() + 1;
+        let text = good.replacen("mass = 1.0", "mass = \"heavy\"", 1);
+        match Robot::from_toml_str(&text).unwrap_err() {
+            Error::Parse { line, .. } => assert_eq!(line, Some(expected_line)),
+            e => panic!("{e:?}"),
+        }
+        let missing = good.replace("gravity = 9.81\n", "");
+        let e = Robot::from_toml_str(&missing).unwrap_err();
+        assert!(e.to_string().contains("gravity"), "{e}");
+    }
+
+    #[test]
+    fn non_finite_and_non_positive_are_named() {
+        let mut p = RobotParams::paper();
+        p.end_effector.mass = f64::NAN;
+        assert!(matches!(expect_err(p), Error::NonFinite { ref field, .. } if field == "end_effector.mass"));
+        let mut p = RobotParams::paper();
+        p.end_effector.mass = 0.0;
+        assert!(matches!(expect_err(p), Error::NonPositive { ref field, value } if field == "end_effector.mass" && value == 0.0));
+        let mut p = RobotParams::paper();
+        p.drums[2].radius = -0.1;
+        assert!(matches!(expect_err(p), Error::NonPositive { ref field, .. } if field == "drums[2].radius"));
+        let mut p = RobotParams::paper();
+        p.drums[1].inertia = 0.0;
+        assert!(matches!(expect_err(p), Error::NonPositive { ref field, .. } if field == "drums[1].inertia"));
+        let mut p = RobotParams::paper();
+        p.end_effector.inertia_z = -1.0;
+        assert!(matches!(expect_err(p), Error::NonPositive { ref field, .. } if field == "end_effector.inertia_z"));
+        let mut p = RobotParams::paper();
+        p.pairs[3].exit_lower[1] = f64::INFINITY;
+        assert!(matches!(expect_err(p), Error::NonFinite { ref field, .. } if field == "pairs[3].exit_lower[1]"));
+        let mut p = RobotParams::paper();
+        p.drums[0].friction = -1e-3;
+        assert!(matches!(expect_err(p), Error::Negative { ref field, .. } if field == "drums[0].friction"));
+    }
+
+    #[test]
+    fn degenerate_anchors_are_rejected() {
+        let mut p = RobotParams::paper();
+        p.pairs[1].exit_lower = p.pairs[1].exit_upper;
+        p.pairs[1].attach_lower = p.pairs[1].attach_upper;
+        assert!(matches!(expect_err(p), Error::CoincidentAnchors { .. }));
+        let mut p = RobotParams::paper();
+        p.pairs[2].exit_upper = p.pairs[1].exit_upper;
+        p.pairs[2].exit_lower = p.pairs[1].exit_lower;
+        match expect_err(p) {
+            Error::CoincidentAnchors { first, second, .. } => {
+                assert_eq!(first, "pairs[1].exit_upper");
+                assert_eq!(second, "pairs[2].exit_upper");
+            }
+            e => panic!("{e:?}"),
+        }
+    }
+
+    #[test]
+    fn non_parallelogram_is_rejected() {
+        let mut p = RobotParams::paper();
+        p.pairs[0].attach_lower[2] = -0.05;
+        assert!(matches!(expect_err(p), Error::NotParallelogram { pair: 0, .. }));
+        let mut p = RobotParams::paper();
+        p.pairs[2].exit_lower[0] -= 0.01;
+        p.pairs[2].attach_lower[0] -= 0.01;
+        assert!(matches!(expect_err(p), Error::NotParallelogram { pair: 2, .. }));
+    }
+
+    #[test]
+    fn square_ratio_has_no_yaw() {
+        let mut p = RobotParams::paper();
+        // w/l = W/L = 1: make the EE square.
+        p.end_effector.length = 0.1;
+        for pair in &mut p.pairs {
+            pair.attach_upper[1] = pair.attach_upper[1].signum() * 0.05;
+            pair.attach_lower[1] = pair.attach_lower[1].signum() * 0.05;
+        }
+        match expect_err(p) {
+            Error::YawUncontrollable { ee_ratio, frame_ratio, .. } => {
+                assert_eq!(ee_ratio, 1.0);
+                assert_eq!(frame_ratio, 1.0);
+            }
+            e => panic!("{e:?}"),
+        }
+    }
+
+    #[test]
+    fn serde_load_validates() {
+        let text = Robot::paper().to_json().replace("\"mass\": 1.0", "\"mass\": -2.0");
+        assert!(matches!(
+            Robot::from_json_str(&text).unwrap_err(),
+            Error::NonPositive { ref field, value } if field == "end_effector.mass" && value == -2.0
+        ));
+    }
+
+    #[test]
+    fn check_pose_rejects_outside_and_nan() {
+        let r = Robot::paper();
+        assert!(r.check_pose("q", &Vector4::new(0.6, 0.6, 0.6, 0.0)).is_ok());
+        assert!(matches!(
+            r.check_pose("q", &Vector4::new(1.3, 0.6, 0.6, 0.0)),
+            Err(Error::OutsideFrame { .. })
+        ));
+        assert!(matches!(
+            r.check_pose("q", &Vector4::new(0.6, f64::NAN, 0.6, 0.0)),
+            Err(Error::NonFinite { ref field, .. }) if field == "q.y"
+        ));
+    }
+}
