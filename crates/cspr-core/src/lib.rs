@@ -8,15 +8,22 @@
 //! Units are SI throughout; poses are `q = [x, y, z, delta]` in m and rad.
 #![warn(missing_docs)]
 
+pub mod control;
 pub mod dynamics;
 pub mod error;
 pub mod integrate;
 pub mod kinematics;
+pub mod reference;
 pub mod robot;
+pub mod scenario;
+pub mod sim;
+pub mod trajectory;
 
 pub use dynamics::{min_tension, slack_mask, Accel, Payload};
 pub use error::{Error, Result};
 pub use integrate::{rk4_step, State};
+pub use control::{ControllerConfig, Damping, Feedforward, MassModel};
 pub use kinematics::{Cables, FkOptions};
 pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
+pub use reference::{RefSample, Reference, SampledReference};
 pub use nalgebra;
