@@ -14,7 +14,7 @@ use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_all_finite, check_non_negative, Error, Result};
-use crate::kinematics::{structure_dot_from, structure_from};
+use crate::kinematics::{structure_dot_tr_mul_from, structure_from};
 use crate::robot::Robot;
 
 /// An object carried by the end-effector: a point mass at the EE centre
@@ -37,7 +37,10 @@ impl Payload {
 
     /// A point mass of `mass` kg at the end-effector centre.
     pub const fn point(mass: f64) -> Self {
-        Payload { mass, inertia_z: 0.0 }
+        Payload {
+            mass,
+            inertia_z: 0.0,
+        }
     }
 
     /// Checks that mass and inertia are finite and >= 0.
@@ -80,6 +83,65 @@ pub fn min_tension(tension: &Vector4<f64>) -> (usize, f64) {
     (i, tension[i])
 }
 
+/// `m diag(s)`: column `i` of `m` scaled by `s[i]`, without a matrix product.
+#[inline]
+fn scale_columns(mut m: Matrix4<f64>, s: &Vector4<f64>) -> Matrix4<f64> {
+    for (mut col, &k) in m.column_iter_mut().zip(s.iter()) {
+        col *= k;
+    }
+    m
+}
+
+/// Solves `s x = rhs` for a symmetric positive definite 4x4 `s` by an
+/// `L D L^T` factorisation, reading only the lower triangle of `s`; `None`
+/// when `s` is not positive definite.
+///
+/// Hand-written for the fixed size: no square roots, and each pivot is
+/// inverted once so that the substitutions only multiply. This keeps the
+/// dependency chain short, which sets the cost of the serial RK4 stages.
+#[inline]
+fn ldlt_solve(s: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
+    // Unit lower triangle L (below the diagonal) and 1 / D.
+    let mut l = Matrix4::<f64>::zeros();
+    let mut d = [0.0; 4];
+    let mut inv_d = [0.0; 4];
+    for j in 0..4 {
+        let mut dj = s[(j, j)];
+        for k in 0..j {
+            dj -= l[(j, k)] * l[(j, k)] * d[k];
+        }
+        // Also rejects NaN.
+        if !(dj > 0.0) {
+            return None;
+        }
+        d[j] = dj;
+        inv_d[j] = 1.0 / dj;
+        for i in j + 1..4 {
+            let mut v = s[(i, j)];
+            for k in 0..j {
+                v -= l[(i, k)] * l[(j, k)] * d[k];
+            }
+            l[(i, j)] = v * inv_d[j];
+        }
+    }
+    // L z = rhs, D y = z, L^T x = y.
+    let mut x = *rhs;
+    for i in 0..4 {
+        for k in 0..i {
+            x[i] -= l[(i, k)] * x[k];
+        }
+    }
+    for i in 0..4 {
+        x[i] *= inv_d[i];
+    }
+    for i in (0..4).rev() {
+        for k in i + 1..4 {
+            x[i] -= l[(k, i)] * x[k];
+        }
+    }
+    Some(x)
+}
+
 impl Robot {
     /// Diagonal of M = diag(m, m, m, I_z) with the payload, kg and kg m^2.
     #[inline]
@@ -91,7 +153,12 @@ impl Robot {
     /// Gravity wrench w_g = (0, 0, -m g, 0) with the payload, N.
     #[inline]
     pub fn gravity_wrench(&self, payload: Payload) -> Vector4<f64> {
-        Vector4::new(0.0, 0.0, -(self.mass() + payload.mass) * self.gravity(), 0.0)
+        Vector4::new(
+            0.0,
+            0.0,
+            -(self.mass() + payload.mass) * self.gravity(),
+            0.0,
+        )
     }
 
     /// Drum rates alpha' = -A^T Q' / r at pose `q`, rad/s.
@@ -105,31 +172,33 @@ impl Robot {
     /// Does not allocate. Errors only when the effective mass is not
     /// positive definite (a degenerate pose).
     #[inline]
-    pub fn accel(&self, q: &Vector4<f64>, qd: &Vector4<f64>, tau: &Vector4<f64>, payload: Payload) -> Result<Accel> {
+    pub fn accel(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        tau: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<Accel> {
         let c = self.cables(q);
         let inv_r = self.radius.map(|r| 1.0 / r);
         // B = A / r (columns scaled), B' = A' / r.
-        let b = structure_from(&c) * Matrix4::from_diagonal(&inv_r);
-        let bd = structure_dot_from(&c, qd) * Matrix4::from_diagonal(&inv_r);
+        let b = scale_columns(structure_from(&c), &inv_r);
         let alpha_d = -b.tr_mul(qd);
-        let bias = bd.tr_mul(qd); // alpha'' = -(B^T Q'' + bias)
-        let mut meff = b * Matrix4::from_diagonal(&self.inertia) * b.transpose();
-        let md = self.mass_diagonal(payload);
-        for i in 0..4 {
-            meff[(i, i)] += md[i];
-        }
+        // alpha'' = -(B^T Q'' + bias), bias = B'^T Q' = (A'^T Q') / r.
+        let bias = structure_dot_tr_mul_from(&c, qd).component_mul(&inv_r);
+        // M_eff = M + B J B^T = M + sum_i J_i b_i b_i^T.
+        let mut meff = scale_columns(b, &self.inertia) * b.transpose();
+        meff.set_diagonal(&(meff.diagonal() + self.mass_diagonal(payload)));
         let drive = tau - self.inertia.component_mul(&bias) + self.friction.component_mul(&alpha_d);
         let rhs = b * drive + self.gravity_wrench(payload);
-        let qdd = meff
-            .cholesky()
-            .ok_or(Error::Singular {
-                what: "effective mass",
-                q: (*q).into(),
-            })?
-            .solve(&rhs);
+        let qdd = ldlt_solve(&meff, &rhs).ok_or_else(|| Error::Singular {
+            what: "effective mass",
+            q: (*q).into(),
+        })?;
         let alpha_dd = -(b.tr_mul(&qdd) + bias);
-        let tension = (tau + self.inertia.component_mul(&alpha_dd) + self.friction.component_mul(&alpha_d))
-            .component_mul(&inv_r);
+        let tension =
+            (tau + self.inertia.component_mul(&alpha_dd) + self.friction.component_mul(&alpha_d))
+                .component_mul(&inv_r);
         Ok(Accel {
             qdd,
             tension,
@@ -172,14 +241,14 @@ impl Robot {
     ) -> Result<(Vector4<f64>, Vector4<f64>)> {
         let c = self.cables(q);
         let a = structure_from(&c);
-        let ad = structure_dot_from(&c, qd);
         let wrench = self.mass_diagonal(payload).component_mul(qdd) - self.gravity_wrench(payload);
         let tension = a.lu().solve(&wrench).ok_or(Error::Singular {
             what: "structure matrix",
             q: (*q).into(),
         })?;
         let alpha_d = -a.tr_mul(qd).component_div(&self.radius);
-        let alpha_dd = -(a.tr_mul(qdd) + ad.tr_mul(qd)).component_div(&self.radius);
+        let alpha_dd =
+            -(a.tr_mul(qdd) + structure_dot_tr_mul_from(&c, qd)).component_div(&self.radius);
         let tau = self.radius.component_mul(&tension)
             - self.inertia.component_mul(&alpha_dd)
             - self.friction.component_mul(&alpha_d);
@@ -226,7 +295,13 @@ impl Robot {
     }
 
     /// Checks a state and torque for non-finite entries; errors name the argument.
-    pub fn check_inputs(&self, q: &Vector4<f64>, qd: &Vector4<f64>, tau: &Vector4<f64>, payload: Payload) -> Result<()> {
+    pub fn check_inputs(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        tau: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<()> {
         check_all_finite("q", q.as_slice())?;
         check_all_finite("qd", qd.as_slice())?;
         check_all_finite("tau", tau.as_slice())?;
@@ -247,19 +322,25 @@ mod tests {
         let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
         let robot = r();
         let tau = robot.holding_torques(&q, Payload::NONE).unwrap();
-        let t = robot.cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE).unwrap();
+        let t = robot
+            .cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE)
+            .unwrap();
         for i in 0..4 {
             assert!((t[i] - 4.394).abs() < 5e-4, "{t:?}");
             assert!((t[i] - t[0]).abs() < 1e-12);
         }
         // Holding at rest: no acceleration.
-        let qdd = robot.forward_dynamics(&q, &Vector4::zeros(), &tau, Payload::NONE).unwrap();
+        let qdd = robot
+            .forward_dynamics(&q, &Vector4::zeros(), &tau, Payload::NONE)
+            .unwrap();
         assert!(qdd.amax() < 1e-12);
     }
 
     #[test]
     fn holding_torque_paper_pose() {
-        let tau = r().holding_torques(&Vector4::new(0.6, 0.6, 0.2, 0.0), Payload::NONE).unwrap();
+        let tau = r()
+            .holding_torques(&Vector4::new(0.6, 0.6, 0.2, 0.0), Payload::NONE)
+            .unwrap();
         for t in tau.iter() {
             assert!((t - 0.238559).abs() < 5e-7, "{tau:?}");
         }
@@ -273,7 +354,9 @@ mod tests {
         let robot = r();
         let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
         let qd = Vector4::new(0.0, 0.0, -0.3, 0.0);
-        let a = robot.accel(&q, &qd, &Vector4::zeros(), Payload::NONE).unwrap();
+        let a = robot
+            .accel(&q, &qd, &Vector4::zeros(), Payload::NONE)
+            .unwrap();
         assert!(a.alpha_d.iter().all(|&v| v > 0.0));
         assert!(a.tension.iter().all(|&t| t > 0.0), "{:?}", a.tension);
         assert!(a.qdd.z < 0.0);
@@ -293,7 +376,9 @@ mod tests {
         let tau = Vector4::new(0.35, 0.3, 0.4, 0.33);
         let p = Payload::point(0.2);
         let a = robot.accel(&q, &qd, &tau, p).unwrap();
-        let (tau2, t2) = robot.inverse_dynamics_with_tension(&q, &qd, &a.qdd, p).unwrap();
+        let (tau2, t2) = robot
+            .inverse_dynamics_with_tension(&q, &qd, &a.qdd, p)
+            .unwrap();
         assert!((tau2 - tau).amax() < 1e-12, "{tau2:?}");
         assert!((t2 - a.tension).amax() < 1e-10);
         // The tensions balance the EE equation M Q'' = A T + w_g.
@@ -301,7 +386,8 @@ mod tests {
         let rhs = robot.structure_matrix(&q) * a.tension + robot.gravity_wrench(p);
         assert!((lhs - rhs).amax() < 1e-12);
         // and the drum equation J alpha'' + nu alpha' = r T - tau.
-        let drum = robot.drum_inertia().component_mul(&a.alpha_dd) + robot.drum_friction().component_mul(&a.alpha_d);
+        let drum = robot.drum_inertia().component_mul(&a.alpha_dd)
+            + robot.drum_friction().component_mul(&a.alpha_d);
         let rt = robot.drum_radius().component_mul(&a.tension) - tau;
         assert!((drum - rt).amax() < 1e-12);
     }
@@ -313,7 +399,8 @@ mod tests {
         let q = Vector4::new(0.4, 0.7, 0.45, 0.2);
         let qd = Vector4::new(0.3, -0.2, 0.5, 0.7);
         let h = 1e-6;
-        let fd = (robot.motor_angles(&(q + qd * h)) - robot.motor_angles(&(q - qd * h))) / (2.0 * h);
+        let fd =
+            (robot.motor_angles(&(q + qd * h)) - robot.motor_angles(&(q - qd * h))) / (2.0 * h);
         assert!((fd - robot.motor_rates(&q, &qd)).amax() < 1e-8);
     }
 
@@ -322,11 +409,44 @@ mod tests {
         let robot = r();
         let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
         let tau = Vector4::new(0.3, 0.3, -0.5, 0.3);
-        let t = robot.cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE).unwrap();
+        let t = robot
+            .cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE)
+            .unwrap();
         let mask = slack_mask(&t, 0.0);
         assert!(mask[2], "{t:?}");
         assert_eq!(min_tension(&t).0, 2);
         assert!(slack_mask(&Vector4::repeat(1.0), 1.5).iter().all(|&s| s));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn ldlt_solves_spd_systems(g in proptest::array::uniform16(-1.0..1.0f64),
+                                   x in proptest::array::uniform4(-10.0..10.0f64),
+                                   shift in 1e-3..10.0f64) {
+            // S = G G^T + shift I is symmetric positive definite.
+            let g = Matrix4::from_column_slice(&g);
+            let s = g * g.transpose() + Matrix4::identity() * shift;
+            let x = Vector4::from(x);
+            let solved = ldlt_solve(&s, &(s * x)).unwrap();
+            let cond = s.norm() * s.try_inverse().unwrap().norm();
+            proptest::prop_assert!((solved - x).amax() < 1e-13 * cond * (1.0 + x.amax()), "{solved:?} {x:?}");
+        }
+    }
+
+    #[test]
+    fn ldlt_rejects_indefinite_and_nan() {
+        let mut s = Matrix4::<f64>::identity();
+        s[(2, 2)] = -1.0;
+        assert!(ldlt_solve(&s, &Vector4::repeat(1.0)).is_none());
+        // Upper triangle is not read: a NaN there changes nothing.
+        let mut u = Matrix4::<f64>::identity() * 2.0;
+        u[(0, 3)] = f64::NAN;
+        assert_eq!(
+            ldlt_solve(&u, &Vector4::repeat(1.0)),
+            Some(Vector4::repeat(0.5))
+        );
+        u[(3, 0)] = f64::NAN;
+        assert!(ldlt_solve(&u, &Vector4::repeat(1.0)).is_none());
     }
 
     #[test]

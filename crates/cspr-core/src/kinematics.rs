@@ -46,32 +46,44 @@ impl Default for FkOptions {
     }
 }
 
-#[inline]
-fn rotz(delta: f64, b: &Vector3<f64>) -> Vector3<f64> {
-    let (s, c) = delta.sin_cos();
-    Vector3::new(c * b.x - s * b.y, s * b.x + c * b.y, b.z)
-}
-
 impl Robot {
     /// Unit vectors, lengths and levers of the four pairs at pose `q`.
     #[inline]
     pub fn cables(&self, q: &Vector4<f64>) -> Cables {
-        let p = q.xyz();
-        let mut unit = [Vector3::zeros(); 4];
-        let mut lever = [Vector3::zeros(); 4];
-        let mut length = Vector4::zeros();
-        for i in 0..4 {
-            lever[i] = rotz(q.w, &self.attach[i]);
-            let l = self.exits[i] - p - lever[i];
-            length[i] = l.norm();
-            unit[i] = l / length[i];
+        let lever = self.levers(q.w);
+        let l = self.vectors_from_levers(q, &lever);
+        let length = Vector4::from_fn(|i, _| l[i].norm());
+        let inv_length = length.map(|x| 1.0 / x);
+        let unit = std::array::from_fn(|i| l[i] * inv_length[i]);
+        Cables {
+            unit,
+            length,
+            lever,
         }
-        Cables { unit, length, lever }
     }
 
     /// Cable vectors l_i (end-effector to frame) at pose `q`, m.
     pub fn cable_vectors(&self, q: &Vector4<f64>) -> [Vector3<f64>; 4] {
-        std::array::from_fn(|i| self.exits[i] - q.xyz() - rotz(q.w, &self.attach[i]))
+        self.vectors_from_levers(q, &self.levers(q.w))
+    }
+
+    /// Attachment offsets R_z(delta) b_i in world axes, one sin/cos for all four.
+    #[inline]
+    fn levers(&self, delta: f64) -> [Vector3<f64>; 4] {
+        let (s, c) = delta.sin_cos();
+        self.attach
+            .map(|b| Vector3::new(c * b.x - s * b.y, s * b.x + c * b.y, b.z))
+    }
+
+    /// l_i = f_i - p - R_z(delta) b_i from the levers of [`Robot::levers`].
+    #[inline]
+    fn vectors_from_levers(
+        &self,
+        q: &Vector4<f64>,
+        lever: &[Vector3<f64>; 4],
+    ) -> [Vector3<f64>; 4] {
+        let p = q.xyz();
+        std::array::from_fn(|i| self.exits[i] - p - lever[i])
     }
 
     /// Cable lengths L_i at pose `q`, m.
@@ -166,38 +178,55 @@ impl Robot {
 /// Structure matrix from precomputed cable geometry.
 #[inline]
 pub(crate) fn structure_from(c: &Cables) -> Matrix4<f64> {
-    let mut a = Matrix4::zeros();
-    for i in 0..4 {
+    // Column-major: entry i is column i, [u_i ; (b_i x u_i) . z].
+    Matrix4::from(std::array::from_fn(|i| {
         let u = &c.unit[i];
         let b = &c.lever[i];
-        a[(0, i)] = u.x;
-        a[(1, i)] = u.y;
-        a[(2, i)] = u.z;
-        a[(3, i)] = b.x * u.y - b.y * u.x;
-    }
-    a
+        [u.x, u.y, u.z, b.x * u.y - b.y * u.x]
+    }))
 }
 
 /// dA/dt from precomputed cable geometry and the pose rate.
 #[inline]
 pub(crate) fn structure_dot_from(c: &Cables, qd: &Vector4<f64>) -> Matrix4<f64> {
-    let mut ad = Matrix4::zeros();
     let pd = qd.xyz();
     let wd = qd.w;
-    for i in 0..4 {
+    let inv_length = c.length.map(|x| 1.0 / x);
+    Matrix4::from(std::array::from_fn(|i| {
         let u = &c.unit[i];
         let b = &c.lever[i];
         // d(R b)/dt = delta' z x (R b)
         let bd = Vector3::new(-wd * b.y, wd * b.x, 0.0);
         // l' = -p' - (R b)', u' = (l' - u (u . l')) / L
         let ld = -pd - bd;
-        let ud = (ld - u * u.dot(&ld)) / c.length[i];
-        ad[(0, i)] = ud.x;
-        ad[(1, i)] = ud.y;
-        ad[(2, i)] = ud.z;
-        ad[(3, i)] = bd.x * u.y - bd.y * u.x + b.x * ud.y - b.y * ud.x;
-    }
-    ad
+        let ud = (ld - u * u.dot(&ld)) * inv_length[i];
+        [
+            ud.x,
+            ud.y,
+            ud.z,
+            bd.x * u.y - bd.y * u.x + b.x * ud.y - b.y * ud.x,
+        ]
+    }))
+}
+
+/// The velocity product A'^T Q' (m/s^2 per pair) from precomputed cable
+/// geometry, without forming A'.
+///
+/// Since L' = -A^T Q', L'' = -(A^T Q'' + A'^T Q'), so A'^T Q' is -L'' at
+/// Q'' = 0. With l' = -p' - delta' z x (R b) and, at Q'' = 0,
+/// l'' = delta'^2 (R b)_xy: L'' = (|l'|^2 - (u . l')^2) / L + u . l''.
+#[inline]
+pub(crate) fn structure_dot_tr_mul_from(c: &Cables, qd: &Vector4<f64>) -> Vector4<f64> {
+    let pd = qd.xyz();
+    let wd = qd.w;
+    Vector4::from_fn(|i, _| {
+        let u = &c.unit[i];
+        let b = &c.lever[i];
+        let ld = Vector3::new(-pd.x + wd * b.y, -pd.y - wd * b.x, -pd.z);
+        let ul = u.dot(&ld);
+        let ldd_along = wd * wd * (u.x * b.x + u.y * b.y);
+        -((ld.norm_squared() - ul * ul) / c.length[i] + ldd_along)
+    })
 }
 
 #[cfg(test)]
@@ -206,7 +235,8 @@ mod tests {
     use proptest::prelude::*;
 
     fn workspace_pose() -> impl Strategy<Value = Vector4<f64>> {
-        (0.15..1.05f64, 0.2..1.0f64, 0.1..0.9f64, -0.6..0.6f64).prop_map(|(x, y, z, d)| Vector4::new(x, y, z, d))
+        (0.15..1.05f64, 0.2..1.0f64, 0.1..0.9f64, -0.6..0.6f64)
+            .prop_map(|(x, y, z, d)| Vector4::new(x, y, z, d))
     }
 
     #[test]
@@ -273,6 +303,19 @@ mod tests {
             let alpha = r.motor_angles(&q);
             let back = r.forward_kinematics(&alpha, None, &FkOptions::default()).unwrap();
             prop_assert!((back - q).amax() < 1e-9, "{:?} -> {:?}", q, back);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn velocity_product_equals_structure_matrix_dot(q in workspace_pose(),
+                                                        qd in prop::array::uniform4(-2.0..2.0f64)) {
+            let r = Robot::paper();
+            let qd = Vector4::from(qd);
+            let c = r.cables(&q);
+            let direct = structure_dot_tr_mul_from(&c, &qd);
+            let matrix = r.structure_matrix_dot(&q, &qd).tr_mul(&qd);
+            prop_assert!((direct - matrix).amax() < 1e-12 * (1.0 + matrix.amax()), "{direct:?} {matrix:?}");
         }
     }
 

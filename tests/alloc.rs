@@ -1,0 +1,112 @@
+//! The hot paths do not allocate: a counting global allocator proves it.
+//!
+//! Each check runs its closure once to warm up, then counts the heap
+//! allocations of further calls on the current thread (the counter is
+//! thread-local, so tests running in parallel do not disturb each other).
+//! To cover a new hot path, add a test that calls [`assert_no_alloc`].
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+
+use cspr::nalgebra::Vector4;
+use cspr::{Payload, Robot, State};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    // `try_with`: the thread-local may be gone while a thread shuts down.
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_one();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count_one();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count_one();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+/// Runs `f` once to warm up, then `calls` more times, and fails if those
+/// calls allocated.
+fn assert_no_alloc<R>(what: &str, calls: usize, mut f: impl FnMut() -> R) {
+    black_box(f());
+    let before = allocations();
+    for _ in 0..calls {
+        black_box(f());
+    }
+    let n = allocations() - before;
+    assert_eq!(n, 0, "{what}: {n} allocations in {calls} calls");
+}
+
+fn setup() -> (Robot, State, Vector4<f64>, Payload) {
+    let robot = Robot::paper();
+    let x = State {
+        q: Vector4::new(0.4, 0.7, 0.45, 0.2),
+        qd: Vector4::new(0.3, -0.2, 0.5, 0.7),
+    };
+    let payload = Payload::point(0.2);
+    let tau = robot.holding_torques(&x.q, payload).unwrap() + Vector4::new(0.02, -0.01, 0.015, 0.0);
+    (robot, x, tau, payload)
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    // The proof is only as good as the counter: it must see a Vec.
+    let before = allocations();
+    black_box(vec![1.0f64; 16]);
+    assert!(allocations() > before);
+}
+
+#[test]
+fn forward_dynamics_does_not_allocate() {
+    let (robot, x, tau, payload) = setup();
+    assert_no_alloc("Robot::accel", 1000, || {
+        robot.accel(&x.q, &x.qd, &tau, payload).unwrap()
+    });
+    assert_no_alloc("Robot::forward_dynamics", 1000, || {
+        robot.forward_dynamics(&x.q, &x.qd, &tau, payload).unwrap()
+    });
+}
+
+#[test]
+fn kinematics_do_not_allocate() {
+    let (robot, x, _, _) = setup();
+    assert_no_alloc("Robot::cables", 1000, || robot.cables(&x.q));
+    assert_no_alloc("Robot::motor_angles + structure_matrix", 1000, || {
+        (robot.motor_angles(&x.q), robot.structure_matrix(&x.q))
+    });
+}
+
+#[test]
+fn rk4_step_does_not_allocate() {
+    let (robot, x, tau, payload) = setup();
+    let mut s = x;
+    assert_no_alloc("Robot::rk4_step", 1000, || {
+        s = robot.rk4_step(&s, &tau, 1e-4, payload).unwrap();
+        s
+    });
+    assert!(s.q.iter().all(|v| v.is_finite()));
+}
