@@ -9,9 +9,10 @@
 use std::hint::black_box;
 use std::time::Duration;
 
+use common::setup;
 use criterion::{criterion_group, criterion_main, Criterion};
-use cspr::nalgebra::Vector4;
-use cspr::{Payload, Robot, State};
+
+mod common;
 
 /// CPU time consumed by the calling thread.
 #[cfg(target_os = "linux")]
@@ -56,22 +57,9 @@ fn bench<R>(c: &mut Criterion, name: &str, mut f: impl FnMut() -> R) {
     });
 }
 
-/// A pose and state away from every symmetry of the paper robot.
-fn state() -> State {
-    State {
-        q: Vector4::new(0.4, 0.7, 0.45, 0.2),
-        qd: Vector4::new(0.3, -0.2, 0.5, 0.7),
-    }
-}
-
-fn torques(robot: &Robot, q: &Vector4<f64>, payload: Payload) -> Vector4<f64> {
-    robot.holding_torques(q, payload).expect("holding torques")
-        + Vector4::new(0.02, -0.01, 0.015, 0.0)
-}
-
 fn kinematics(c: &mut Criterion) {
-    let robot = Robot::paper();
-    let q = state().q;
+    let (robot, x, _, _) = setup();
+    let q = x.q;
     bench(c, "ik/motor_angles+structure_matrix", || {
         let q = black_box(&q);
         (robot.motor_angles(q), robot.structure_matrix(q))
@@ -80,10 +68,7 @@ fn kinematics(c: &mut Criterion) {
 }
 
 fn dynamics(c: &mut Criterion) {
-    let robot = Robot::paper();
-    let x = state();
-    let payload = Payload::point(0.2);
-    let tau = torques(&robot, &x.q, payload);
+    let (robot, x, payload, tau) = setup();
     bench(c, "dynamics/accel", || {
         robot.accel(
             black_box(&x.q),
@@ -103,10 +88,7 @@ fn dynamics(c: &mut Criterion) {
 }
 
 fn integration(c: &mut Criterion) {
-    let robot = Robot::paper();
-    let x = state();
-    let payload = Payload::point(0.2);
-    let tau = torques(&robot, &x.q, payload);
+    let (robot, x, payload, tau) = setup();
     let h = 1e-4;
     bench(c, "rk4/1 substep", || {
         robot.rk4_step(

@@ -11,8 +11,9 @@
 
 use std::hint::black_box;
 
-use cspr::nalgebra::Vector4;
-use cspr::{Payload, Robot, State};
+use common::setup;
+
+mod common;
 
 fn main() {
     let args: Vec<String> = std::env::args()
@@ -26,16 +27,7 @@ fn main() {
     let count: usize = args
         .get(1)
         .map_or(2000, |n| n.parse().expect("count: a whole number"));
-    let robot = Robot::paper();
-    let x = State {
-        q: Vector4::new(0.4, 0.7, 0.45, 0.2),
-        qd: Vector4::new(0.3, -0.2, 0.5, 0.7),
-    };
-    let payload = Payload::point(0.2);
-    let tau = robot
-        .holding_torques(&x.q, payload)
-        .expect("holding torques")
-        + Vector4::new(0.02, -0.01, 0.015, 0.0);
+    let (robot, x, payload, tau) = setup();
     for path in paths {
         let mut sum = 0.0;
         for _ in 0..count {

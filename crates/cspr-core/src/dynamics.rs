@@ -110,8 +110,8 @@ fn ldlt_solve(s: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
         for k in 0..j {
             dj -= l[(j, k)] * l[(j, k)] * d[k];
         }
-        // Also rejects NaN.
-        if !(dj > 0.0) {
+        // `dj > 0` is false for NaN too.
+        if dj.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
         d[j] = dj;
