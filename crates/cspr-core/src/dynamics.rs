@@ -37,7 +37,10 @@ impl Payload {
 
     /// A point mass of `mass` kg at the end-effector centre.
     pub const fn point(mass: f64) -> Self {
-        Payload { mass, inertia_z: 0.0 }
+        Payload {
+            mass,
+            inertia_z: 0.0,
+        }
     }
 
     /// Checks that mass and inertia are finite and >= 0.
@@ -91,7 +94,12 @@ impl Robot {
     /// Gravity wrench w_g = (0, 0, -m g, 0) with the payload, N.
     #[inline]
     pub fn gravity_wrench(&self, payload: Payload) -> Vector4<f64> {
-        Vector4::new(0.0, 0.0, -(self.mass() + payload.mass) * self.gravity(), 0.0)
+        Vector4::new(
+            0.0,
+            0.0,
+            -(self.mass() + payload.mass) * self.gravity(),
+            0.0,
+        )
     }
 
     /// Drum rates alpha' = -A^T Q' / r at pose `q`, rad/s.
@@ -105,7 +113,13 @@ impl Robot {
     /// Does not allocate. Errors only when the effective mass is not
     /// positive definite (a degenerate pose).
     #[inline]
-    pub fn accel(&self, q: &Vector4<f64>, qd: &Vector4<f64>, tau: &Vector4<f64>, payload: Payload) -> Result<Accel> {
+    pub fn accel(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        tau: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<Accel> {
         let c = self.cables(q);
         let inv_r = self.radius.map(|r| 1.0 / r);
         // B = A / r (columns scaled), B' = A' / r.
@@ -128,8 +142,9 @@ impl Robot {
             })?
             .solve(&rhs);
         let alpha_dd = -(b.tr_mul(&qdd) + bias);
-        let tension = (tau + self.inertia.component_mul(&alpha_dd) + self.friction.component_mul(&alpha_d))
-            .component_mul(&inv_r);
+        let tension =
+            (tau + self.inertia.component_mul(&alpha_dd) + self.friction.component_mul(&alpha_d))
+                .component_mul(&inv_r);
         Ok(Accel {
             qdd,
             tension,
@@ -226,7 +241,13 @@ impl Robot {
     }
 
     /// Checks a state and torque for non-finite entries; errors name the argument.
-    pub fn check_inputs(&self, q: &Vector4<f64>, qd: &Vector4<f64>, tau: &Vector4<f64>, payload: Payload) -> Result<()> {
+    pub fn check_inputs(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        tau: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<()> {
         check_all_finite("q", q.as_slice())?;
         check_all_finite("qd", qd.as_slice())?;
         check_all_finite("tau", tau.as_slice())?;
@@ -247,19 +268,25 @@ mod tests {
         let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
         let robot = r();
         let tau = robot.holding_torques(&q, Payload::NONE).unwrap();
-        let t = robot.cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE).unwrap();
+        let t = robot
+            .cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE)
+            .unwrap();
         for i in 0..4 {
             assert!((t[i] - 4.394).abs() < 5e-4, "{t:?}");
             assert!((t[i] - t[0]).abs() < 1e-12);
         }
         // Holding at rest: no acceleration.
-        let qdd = robot.forward_dynamics(&q, &Vector4::zeros(), &tau, Payload::NONE).unwrap();
+        let qdd = robot
+            .forward_dynamics(&q, &Vector4::zeros(), &tau, Payload::NONE)
+            .unwrap();
         assert!(qdd.amax() < 1e-12);
     }
 
     #[test]
     fn holding_torque_paper_pose() {
-        let tau = r().holding_torques(&Vector4::new(0.6, 0.6, 0.2, 0.0), Payload::NONE).unwrap();
+        let tau = r()
+            .holding_torques(&Vector4::new(0.6, 0.6, 0.2, 0.0), Payload::NONE)
+            .unwrap();
         for t in tau.iter() {
             assert!((t - 0.238559).abs() < 5e-7, "{tau:?}");
         }
@@ -273,7 +300,9 @@ mod tests {
         let robot = r();
         let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
         let qd = Vector4::new(0.0, 0.0, -0.3, 0.0);
-        let a = robot.accel(&q, &qd, &Vector4::zeros(), Payload::NONE).unwrap();
+        let a = robot
+            .accel(&q, &qd, &Vector4::zeros(), Payload::NONE)
+            .unwrap();
         assert!(a.alpha_d.iter().all(|&v| v > 0.0));
         assert!(a.tension.iter().all(|&t| t > 0.0), "{:?}", a.tension);
         assert!(a.qdd.z < 0.0);
@@ -293,7 +322,9 @@ mod tests {
         let tau = Vector4::new(0.35, 0.3, 0.4, 0.33);
         let p = Payload::point(0.2);
         let a = robot.accel(&q, &qd, &tau, p).unwrap();
-        let (tau2, t2) = robot.inverse_dynamics_with_tension(&q, &qd, &a.qdd, p).unwrap();
+        let (tau2, t2) = robot
+            .inverse_dynamics_with_tension(&q, &qd, &a.qdd, p)
+            .unwrap();
         assert!((tau2 - tau).amax() < 1e-12, "{tau2:?}");
         assert!((t2 - a.tension).amax() < 1e-10);
         // The tensions balance the EE equation M Q'' = A T + w_g.
@@ -301,7 +332,8 @@ mod tests {
         let rhs = robot.structure_matrix(&q) * a.tension + robot.gravity_wrench(p);
         assert!((lhs - rhs).amax() < 1e-12);
         // and the drum equation J alpha'' + nu alpha' = r T - tau.
-        let drum = robot.drum_inertia().component_mul(&a.alpha_dd) + robot.drum_friction().component_mul(&a.alpha_d);
+        let drum = robot.drum_inertia().component_mul(&a.alpha_dd)
+            + robot.drum_friction().component_mul(&a.alpha_d);
         let rt = robot.drum_radius().component_mul(&a.tension) - tau;
         assert!((drum - rt).amax() < 1e-12);
     }
@@ -313,7 +345,8 @@ mod tests {
         let q = Vector4::new(0.4, 0.7, 0.45, 0.2);
         let qd = Vector4::new(0.3, -0.2, 0.5, 0.7);
         let h = 1e-6;
-        let fd = (robot.motor_angles(&(q + qd * h)) - robot.motor_angles(&(q - qd * h))) / (2.0 * h);
+        let fd =
+            (robot.motor_angles(&(q + qd * h)) - robot.motor_angles(&(q - qd * h))) / (2.0 * h);
         assert!((fd - robot.motor_rates(&q, &qd)).amax() < 1e-8);
     }
 
@@ -322,7 +355,9 @@ mod tests {
         let robot = r();
         let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
         let tau = Vector4::new(0.3, 0.3, -0.5, 0.3);
-        let t = robot.cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE).unwrap();
+        let t = robot
+            .cable_tensions(&q, &Vector4::zeros(), &tau, Payload::NONE)
+            .unwrap();
         let mask = slack_mask(&t, 0.0);
         assert!(mask[2], "{t:?}");
         assert_eq!(min_tension(&t).0, 2);

@@ -91,7 +91,9 @@ pub enum Error {
         q: [f64; 4],
     },
     /// A pose is outside the frame box.
-    #[error("pose {field} = {q:?} is outside the frame [0, {width}] x [0, {length}] x [0, {height}] m")]
+    #[error(
+        "pose {field} = {q:?} is outside the frame [0, {width}] x [0, {length}] x [0, {height}] m"
+    )]
     OutsideFrame {
         /// Which pose, e.g. `forward_kinematics` or `moves[2].to`.
         field: String,
@@ -140,7 +142,11 @@ pub enum Error {
 }
 
 impl Error {
-    pub(crate) fn invalid(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+    pub(crate) fn invalid(
+        field: impl Into<String>,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
         Error::InvalidArgument {
             field: field.into(),
             value: value.to_string(),

@@ -19,7 +19,10 @@ pub struct State {
 impl State {
     /// At rest at pose `q`.
     pub fn at_rest(q: Vector4<f64>) -> Self {
-        State { q, qd: Vector4::zeros() }
+        State {
+            q,
+            qd: Vector4::zeros(),
+        }
     }
 
     /// As a vector `(Q, Q')`.
@@ -52,7 +55,12 @@ impl State {
 /// assert!((next[0] - (-0.1f64).exp()).abs() < 1e-6);
 /// ```
 #[inline]
-pub fn rk4_step<const N: usize, E, F>(mut f: F, t: f64, x: &SVector<f64, N>, h: f64) -> Result<SVector<f64, N>, E>
+pub fn rk4_step<const N: usize, E, F>(
+    mut f: F,
+    t: f64,
+    x: &SVector<f64, N>,
+    h: f64,
+) -> Result<SVector<f64, N>, E>
 where
     F: FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
 {
@@ -67,7 +75,12 @@ where
 impl Robot {
     /// x' = (Q', Q'') for constant torques `tau`, with the full [`Accel`].
     #[inline]
-    pub fn state_derivative(&self, x: &State, tau: &Vector4<f64>, payload: Payload) -> Result<(State, Accel)> {
+    pub fn state_derivative(
+        &self,
+        x: &State,
+        tau: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<(State, Accel)> {
         let a = self.accel(&x.q, &x.qd, tau, payload)?;
         Ok((State { q: x.qd, qd: a.qdd }, a))
     }
@@ -84,10 +97,17 @@ impl Robot {
     /// assert!((next.q - q).amax() < 1e-12);
     /// ```
     #[inline]
-    pub fn rk4_step(&self, x: &State, tau: &Vector4<f64>, h: f64, payload: Payload) -> Result<State> {
+    pub fn rk4_step(
+        &self,
+        x: &State,
+        tau: &Vector4<f64>,
+        h: f64,
+        payload: Payload,
+    ) -> Result<State> {
         let f = |_t: f64, v: &SVector<f64, 8>| {
             let s = State::from_vector(v);
-            self.state_derivative(&s, tau, payload).map(|(d, _)| d.to_vector())
+            self.state_derivative(&s, tau, payload)
+                .map(|(d, _)| d.to_vector())
         };
         Ok(State::from_vector(&rk4_step(f, 0.0, &x.to_vector(), h)?))
     }
@@ -110,16 +130,23 @@ mod tests {
     fn rk4_is_fourth_order() {
         let robot = Robot::paper();
         let x0 = State::at_rest(Vector4::new(0.6, 0.6, 0.6, 0.0));
-        let tau = robot.holding_torques(&x0.q, Payload::NONE).unwrap() + Vector4::new(0.02, -0.01, 0.015, 0.0);
+        let tau = robot.holding_torques(&x0.q, Payload::NONE).unwrap()
+            + Vector4::new(0.02, -0.01, 0.015, 0.0);
         let t_end = 0.2;
         let reference = run(&robot, x0, &tau, t_end, 1e-4, Payload::NONE);
         let errs: Vec<f64> = [4e-3, 2e-3, 1e-3]
             .iter()
-            .map(|&h| (run(&robot, x0, &tau, t_end, h, Payload::NONE).to_vector() - reference.to_vector()).amax())
+            .map(|&h| {
+                (run(&robot, x0, &tau, t_end, h, Payload::NONE).to_vector() - reference.to_vector())
+                    .amax()
+            })
             .collect();
         for w in errs.windows(2) {
             let ratio = w[0] / w[1];
-            assert!((13.0..19.0).contains(&ratio), "errors {errs:?}, ratio {ratio}");
+            assert!(
+                (13.0..19.0).contains(&ratio),
+                "errors {errs:?}, ratio {ratio}"
+            );
         }
     }
 
@@ -157,7 +184,10 @@ mod tests {
             scale = scale.max(de.abs());
         }
         assert!(scale > 0.1, "the run must move: energy change {scale}");
-        assert!(max_gap < 1e-9 * scale.max(1.0), "energy gap {max_gap}, scale {scale}");
+        assert!(
+            max_gap < 1e-9 * scale.max(1.0),
+            "energy gap {max_gap}, scale {scale}"
+        );
     }
 
     #[test]

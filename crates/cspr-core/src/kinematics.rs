@@ -66,7 +66,11 @@ impl Robot {
             length[i] = l.norm();
             unit[i] = l / length[i];
         }
-        Cables { unit, length, lever }
+        Cables {
+            unit,
+            length,
+            lever,
+        }
     }
 
     /// Cable vectors l_i (end-effector to frame) at pose `q`, m.
@@ -206,7 +210,8 @@ mod tests {
     use proptest::prelude::*;
 
     fn workspace_pose() -> impl Strategy<Value = Vector4<f64>> {
-        (0.15..1.05f64, 0.2..1.0f64, 0.1..0.9f64, -0.6..0.6f64).prop_map(|(x, y, z, d)| Vector4::new(x, y, z, d))
+        (0.15..1.05f64, 0.2..1.0f64, 0.1..0.9f64, -0.6..0.6f64)
+            .prop_map(|(x, y, z, d)| Vector4::new(x, y, z, d))
     }
 
     #[test]

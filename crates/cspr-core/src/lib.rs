@@ -19,11 +19,11 @@ pub mod scenario;
 pub mod sim;
 pub mod trajectory;
 
+pub use control::{ControllerConfig, Damping, Feedforward, MassModel};
 pub use dynamics::{min_tension, slack_mask, Accel, Payload};
 pub use error::{Error, Result};
 pub use integrate::{rk4_step, State};
-pub use control::{ControllerConfig, Damping, Feedforward, MassModel};
 pub use kinematics::{Cables, FkOptions};
-pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
-pub use reference::{RefSample, Reference, SampledReference};
 pub use nalgebra;
+pub use reference::{RefSample, Reference, SampledReference};
+pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};

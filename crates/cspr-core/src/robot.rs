@@ -213,7 +213,11 @@ impl Robot {
             for j in (i + 1)..4 {
                 for (what, a, b) in [
                     ("exit_upper", p.pairs[i].exit_upper, p.pairs[j].exit_upper),
-                    ("attach_upper", p.pairs[i].attach_upper, p.pairs[j].attach_upper),
+                    (
+                        "attach_upper",
+                        p.pairs[i].attach_upper,
+                        p.pairs[j].attach_upper,
+                    ),
                 ] {
                     let d = (v3(a) - v3(b)).norm();
                     if d < ANCHOR_EPS {
@@ -446,7 +450,10 @@ mod tests {
         let p = RobotParams::paper();
         let (f, e) = (p.frame, p.end_effector);
         let eq3 = 0.5
-            * ((f.width - e.width).powi(2) + (f.length - e.length).powi(2) + (f.height - e.height).powi(2)).sqrt();
+            * ((f.width - e.width).powi(2)
+                + (f.length - e.length).powi(2)
+                + (f.height - e.height).powi(2))
+            .sqrt();
         for i in 0..4 {
             assert!((r.home_lengths()[i] - eq3).abs() < 1e-12);
             assert!((r.home_lengths()[i] - 0.8958236).abs() < 5e-8);
@@ -504,25 +511,39 @@ mod tests {
     fn non_finite_and_non_positive_are_named() {
         let mut p = RobotParams::paper();
         p.end_effector.mass = f64::NAN;
-        assert!(matches!(expect_err(p), Error::NonFinite { ref field, .. } if field == "end_effector.mass"));
+        assert!(
+            matches!(expect_err(p), Error::NonFinite { ref field, .. } if field == "end_effector.mass")
+        );
         let mut p = RobotParams::paper();
         p.end_effector.mass = 0.0;
-        assert!(matches!(expect_err(p), Error::NonPositive { ref field, value } if field == "end_effector.mass" && value == 0.0));
+        assert!(
+            matches!(expect_err(p), Error::NonPositive { ref field, value } if field == "end_effector.mass" && value == 0.0)
+        );
         let mut p = RobotParams::paper();
         p.drums[2].radius = -0.1;
-        assert!(matches!(expect_err(p), Error::NonPositive { ref field, .. } if field == "drums[2].radius"));
+        assert!(
+            matches!(expect_err(p), Error::NonPositive { ref field, .. } if field == "drums[2].radius")
+        );
         let mut p = RobotParams::paper();
         p.drums[1].inertia = 0.0;
-        assert!(matches!(expect_err(p), Error::NonPositive { ref field, .. } if field == "drums[1].inertia"));
+        assert!(
+            matches!(expect_err(p), Error::NonPositive { ref field, .. } if field == "drums[1].inertia")
+        );
         let mut p = RobotParams::paper();
         p.end_effector.inertia_z = -1.0;
-        assert!(matches!(expect_err(p), Error::NonPositive { ref field, .. } if field == "end_effector.inertia_z"));
+        assert!(
+            matches!(expect_err(p), Error::NonPositive { ref field, .. } if field == "end_effector.inertia_z")
+        );
         let mut p = RobotParams::paper();
         p.pairs[3].exit_lower[1] = f64::INFINITY;
-        assert!(matches!(expect_err(p), Error::NonFinite { ref field, .. } if field == "pairs[3].exit_lower[1]"));
+        assert!(
+            matches!(expect_err(p), Error::NonFinite { ref field, .. } if field == "pairs[3].exit_lower[1]")
+        );
         let mut p = RobotParams::paper();
         p.drums[0].friction = -1e-3;
-        assert!(matches!(expect_err(p), Error::Negative { ref field, .. } if field == "drums[0].friction"));
+        assert!(
+            matches!(expect_err(p), Error::Negative { ref field, .. } if field == "drums[0].friction")
+        );
     }
 
     #[test]
@@ -547,11 +568,17 @@ mod tests {
     fn non_parallelogram_is_rejected() {
         let mut p = RobotParams::paper();
         p.pairs[0].attach_lower[2] = -0.05;
-        assert!(matches!(expect_err(p), Error::NotParallelogram { pair: 0, .. }));
+        assert!(matches!(
+            expect_err(p),
+            Error::NotParallelogram { pair: 0, .. }
+        ));
         let mut p = RobotParams::paper();
         p.pairs[2].exit_lower[0] -= 0.01;
         p.pairs[2].attach_lower[0] -= 0.01;
-        assert!(matches!(expect_err(p), Error::NotParallelogram { pair: 2, .. }));
+        assert!(matches!(
+            expect_err(p),
+            Error::NotParallelogram { pair: 2, .. }
+        ));
     }
 
     #[test]
@@ -564,7 +591,11 @@ mod tests {
             pair.attach_lower[1] = pair.attach_lower[1].signum() * 0.05;
         }
         match expect_err(p) {
-            Error::YawUncontrollable { ee_ratio, frame_ratio, .. } => {
+            Error::YawUncontrollable {
+                ee_ratio,
+                frame_ratio,
+                ..
+            } => {
                 assert_eq!(ee_ratio, 1.0);
                 assert_eq!(frame_ratio, 1.0);
             }
@@ -574,7 +605,9 @@ mod tests {
 
     #[test]
     fn serde_load_validates() {
-        let text = Robot::paper().to_json().replace("\"mass\": 1.0", "\"mass\": -2.0");
+        let text = Robot::paper()
+            .to_json()
+            .replace("\"mass\": 1.0", "\"mass\": -2.0");
         assert!(matches!(
             Robot::from_json_str(&text).unwrap_err(),
             Error::NonPositive { ref field, value } if field == "end_effector.mass" && value == -2.0
