@@ -1,0 +1,560 @@
+//! `cspr.Robot`: the validated robot model, its kinematics and dynamics.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use cspr_core::error::{check_non_negative, check_positive};
+use cspr_core::nalgebra::Vector4;
+use cspr_core::{Error, FkOptions, Payload, Robot, State};
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+use crate::convert::{
+    common_rows, evaluate, finite, map_rows, scalar_or, to_numpy, vec4, vec4_or, Arg,
+};
+use crate::errors::{file_error, to_py};
+
+/// A cable-suspended parallel robot (8 cables, 4 motors): frame, end-effector
+/// box, four cable pairs, four drums and gravity. Immutable.
+///
+/// Poses are q = [x, y, z, delta] in m and rad. Every method takes a single
+/// (4,) value or a batch (N, 4) (payload: a float or (N,), in kg) and
+/// returns (4,) / (4, 4) or (N, 4) / (N, 4, 4).
+#[pyclass(frozen, eq, module = "cspr", name = "Robot")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PyRobot {
+    inner: Robot,
+}
+
+impl PyRobot {
+    /// The core model.
+    pub fn robot(&self) -> &Robot {
+        &self.inner
+    }
+}
+
+impl From<Robot> for PyRobot {
+    fn from(inner: Robot) -> Self {
+        PyRobot { inner }
+    }
+}
+
+/// Reads a whole text file.
+fn read_file(path: &Path) -> PyResult<String> {
+    std::fs::read_to_string(path).map_err(|e| file_error(path, &e))
+}
+
+fn parsed(r: cspr_core::Result<Robot>) -> PyResult<PyRobot> {
+    r.map(PyRobot::from).map_err(to_py)
+}
+
+#[pymethods]
+impl PyRobot {
+    /// The robot of the paper (Table 2) with the same-side cable geometry.
+    #[staticmethod]
+    fn paper() -> Self {
+        Robot::paper().into()
+    }
+
+    /// Reads and validates a robot from a TOML file.
+    #[staticmethod]
+    fn from_toml(path: PathBuf) -> PyResult<Self> {
+        parsed(Robot::from_toml_str(&read_file(&path)?))
+    }
+
+    /// Reads and validates a robot from a JSON file.
+    #[staticmethod]
+    fn from_json(path: PathBuf) -> PyResult<Self> {
+        parsed(Robot::from_json_str(&read_file(&path)?))
+    }
+
+    /// Parses and validates a robot from TOML text.
+    #[staticmethod]
+    fn from_toml_str(text: &str) -> PyResult<Self> {
+        parsed(Robot::from_toml_str(text))
+    }
+
+    /// Parses and validates a robot from JSON text.
+    #[staticmethod]
+    fn from_json_str(text: &str) -> PyResult<Self> {
+        parsed(Robot::from_json_str(text))
+    }
+
+    /// Builds and validates a robot from a dict shaped like `to_dict()`.
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, params: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (params,))?
+            .extract()?;
+        parsed(Robot::from_json_str(&text))
+    }
+
+    /// The description as TOML text.
+    fn to_toml(&self) -> String {
+        self.inner.to_toml()
+    }
+
+    /// The description as JSON text.
+    fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+
+    /// The description as a dict: frame, end_effector, pairs, drums, gravity.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py.import("json")?
+            .call_method1("loads", (self.inner.to_json(),))
+    }
+
+    /// Writes the description to `path`, as JSON for `.json` and TOML for
+    /// `.toml`. An existing file is replaced only with `overwrite=True`.
+    #[pyo3(signature = (path, overwrite = false))]
+    fn to_file(&self, path: PathBuf, overwrite: bool) -> PyResult<()> {
+        let text = match path.extension().and_then(|e| e.to_str()) {
+            Some("json") => self.inner.to_json(),
+            Some("toml") => self.inner.to_toml(),
+            _ => {
+                return Err(to_py(Error::InvalidArgument {
+                    field: "path".into(),
+                    value: path.display().to_string(),
+                    reason: "the file name must end in .toml or .json".into(),
+                }))
+            }
+        };
+        let mut options = std::fs::OpenOptions::new();
+        options.write(true);
+        if overwrite {
+            options.create(true).truncate(true);
+        } else {
+            options.create_new(true);
+        }
+        options
+            .open(&path)
+            .and_then(|mut f| f.write_all(text.as_bytes()))
+            .map_err(|e| file_error(&path, &e))
+    }
+
+    // ---- parameters ----
+
+    /// Home pose (W/2, L/2, H/2, 0), where every motor angle is zero.
+    #[getter]
+    fn home<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_numpy(py, None, &[self.inner.home()])
+    }
+
+    /// Cable lengths at home L0, m.
+    #[getter]
+    fn home_lengths<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_numpy(py, None, &[self.inner.home_lengths()])
+    }
+
+    /// Frame width W (along X), m.
+    #[getter]
+    fn frame_width(&self) -> f64 {
+        self.inner.params().frame.width
+    }
+
+    /// Frame length L (along Y), m.
+    #[getter]
+    fn frame_length(&self) -> f64 {
+        self.inner.params().frame.length
+    }
+
+    /// Frame height H (along Z), m.
+    #[getter]
+    fn frame_height(&self) -> f64 {
+        self.inner.params().frame.height
+    }
+
+    /// End-effector width w (along its x axis), m.
+    #[getter]
+    fn ee_width(&self) -> f64 {
+        self.inner.params().end_effector.width
+    }
+
+    /// End-effector length l (along its y axis), m.
+    #[getter]
+    fn ee_length(&self) -> f64 {
+        self.inner.params().end_effector.length
+    }
+
+    /// End-effector height h, m.
+    #[getter]
+    fn ee_height(&self) -> f64 {
+        self.inner.params().end_effector.height
+    }
+
+    /// End-effector mass without payload, kg.
+    #[getter]
+    fn mass(&self) -> f64 {
+        self.inner.mass()
+    }
+
+    /// End-effector moment of inertia about Z without payload, kg m^2.
+    #[getter]
+    fn inertia_z(&self) -> f64 {
+        self.inner.inertia_z()
+    }
+
+    /// Drum inertias J, kg m^2, shape (4,).
+    #[getter]
+    fn drum_inertia<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_numpy(py, None, &[self.inner.drum_inertia()])
+    }
+
+    /// Drum viscous frictions nu, N m s/rad, shape (4,).
+    #[getter]
+    fn drum_friction<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_numpy(py, None, &[self.inner.drum_friction()])
+    }
+
+    /// Drum radii r, m, shape (4,).
+    #[getter]
+    fn drum_radius<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_numpy(py, None, &[self.inner.drum_radius()])
+    }
+
+    /// Gravity g, m/s^2 (acts along -Z).
+    #[getter]
+    fn gravity(&self) -> f64 {
+        self.inner.gravity()
+    }
+
+    /// The four cable pairs, as dicts of exit_upper, exit_lower (world frame)
+    /// and attach_upper, attach_lower (end-effector frame), m.
+    #[getter]
+    fn pairs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.to_dict(py)?.get_item("pairs")
+    }
+
+    // ---- kinematics ----
+
+    /// Cable vectors from the end-effector to the frame, m: (4, 3) or (N, 4, 3).
+    fn cable_vectors<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let q = vec4("q", q)?;
+        evaluate(py, &[q.shape()], |k| {
+            let qk = q.at(k);
+            finite("cable vectors", &qk, self.inner.cable_vectors(&qk))
+        })
+    }
+
+    /// Cable lengths L(q), m.
+    fn cable_lengths<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let q = vec4("q", q)?;
+        evaluate(py, &[q.shape()], |k| {
+            let qk = q.at(k);
+            finite("cable lengths", &qk, self.inner.cable_lengths(&qk))
+        })
+    }
+
+    /// Motor angles alpha(q) = (L(q) - L0) / r (eq 6), rad; alpha > 0 pays out.
+    fn motor_angles<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let q = vec4("q", q)?;
+        evaluate(py, &[q.shape()], |k| {
+            let qk = q.at(k);
+            finite("motor angles", &qk, self.inner.motor_angles(&qk))
+        })
+    }
+
+    /// Drum rates alpha' = -A^T q' / r, rad/s.
+    fn motor_rates<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, qd) = (vec4("q", q)?, vec4("qd", qd)?);
+        evaluate(py, &[q.shape(), qd.shape()], |k| {
+            let qk = q.at(k);
+            finite("motor rates", &qk, self.inner.motor_rates(&qk, &qd.at(k)))
+        })
+    }
+
+    /// Structure matrix A(q), (4, 4): the cable wrench is A T.
+    fn structure_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let q = vec4("q", q)?;
+        evaluate(py, &[q.shape()], |k| {
+            let qk = q.at(k);
+            finite("structure matrix", &qk, self.inner.structure_matrix(&qk))
+        })
+    }
+
+    /// Time derivative dA/dt of the structure matrix at (q, q'), (4, 4).
+    fn structure_matrix_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, qd) = (vec4("q", q)?, vec4("qd", qd)?);
+        evaluate(py, &[q.shape(), qd.shape()], |k| {
+            let qk = q.at(k);
+            finite(
+                "structure matrix derivative",
+                &qk,
+                self.inner.structure_matrix_dot(&qk, &qd.at(k)),
+            )
+        })
+    }
+
+    /// Forward kinematics: the pose whose motor angles are `alpha`, by
+    /// step-limited Newton from `guess` (default: home). Raises
+    /// ConvergenceError after `max_iter` iterations, InvalidInputError when
+    /// the solution is outside the frame.
+    #[pyo3(signature = (alpha, guess = None, tol = 1e-12, max_iter = 50))]
+    fn forward_kinematics<'py>(
+        &self,
+        py: Python<'py>,
+        alpha: &Bound<'py, PyAny>,
+        guess: Option<&Bound<'py, PyAny>>,
+        tol: f64,
+        max_iter: i64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let alpha = vec4("alpha", alpha)?;
+        let guess = vec4_or("guess", guess, self.inner.home())?;
+        let opts = FkOptions {
+            tolerance: check_positive("tol", tol).map_err(to_py)?,
+            max_iterations: iterations(max_iter)?,
+            ..FkOptions::default()
+        };
+        evaluate(py, &[alpha.shape(), guess.shape()], |k| {
+            self.inner
+                .forward_kinematics(&alpha.at(k), Some(&guess.at(k)), &opts)
+        })
+    }
+
+    // ---- dynamics ----
+
+    /// Forward dynamics q''(q, q', tau, payload), m/s^2 and rad/s^2. tau in
+    /// N m (> 0 reels in), payload in kg.
+    #[pyo3(signature = (q, qd, tau, payload = None), text_signature = "(self, q, qd, tau, payload=0.0)")]
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        payload: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let s = StateArgs::new(q, qd, tau, payload)?;
+        evaluate(py, &s.shapes(), |k| {
+            let qk = s.q.at(k);
+            let qdd = self
+                .inner
+                .forward_dynamics(&qk, &s.qd.at(k), &s.tau.at(k), s.payload(k))?;
+            finite("forward dynamics", &qk, qdd)
+        })
+    }
+
+    /// Pair tensions T (upper + lower cable), N. A value <= 0 means the pair
+    /// is slack and the rigid-cable model does not hold.
+    #[pyo3(signature = (q, qd, tau, payload = None), text_signature = "(self, q, qd, tau, payload=0.0)")]
+    fn cable_tensions<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        payload: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let s = StateArgs::new(q, qd, tau, payload)?;
+        evaluate(py, &s.shapes(), |k| {
+            let qk = s.q.at(k);
+            let t = self
+                .inner
+                .cable_tensions(&qk, &s.qd.at(k), &s.tau.at(k), s.payload(k))?;
+            finite("cable tensions", &qk, t)
+        })
+    }
+
+    /// Holding torques (statics) at pose q with the payload, N m.
+    #[pyo3(signature = (q, payload = None), text_signature = "(self, q, payload=0.0)")]
+    fn holding_torques<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        payload: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, p) = (vec4("q", q)?, payload_arg(payload)?);
+        evaluate(py, &[q.shape(), p.shape()], |k| {
+            let qk = q.at(k);
+            finite(
+                "holding torques",
+                &qk,
+                self.inner.holding_torques(&qk, Payload::point(p.at(k)))?,
+            )
+        })
+    }
+
+    /// Inverse dynamics tau(q, q', q'', payload), N m.
+    #[pyo3(signature = (q, qd, qdd, payload = None), text_signature = "(self, q, qd, qdd, payload=0.0)")]
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        payload: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, qd, qdd, p) = (
+            vec4("q", q)?,
+            vec4("qd", qd)?,
+            vec4("qdd", qdd)?,
+            payload_arg(payload)?,
+        );
+        evaluate(py, &[q.shape(), qd.shape(), qdd.shape(), p.shape()], |k| {
+            let qk = q.at(k);
+            let tau =
+                self.inner
+                    .inverse_dynamics(&qk, &qd.at(k), &qdd.at(k), Payload::point(p.at(k)))?;
+            finite("inverse dynamics", &qk, tau)
+        })
+    }
+
+    /// Mechanical energy 1/2 q'^T M q' + 1/2 J |alpha'|^2 + m g z, J: a
+    /// float or (N,).
+    #[pyo3(signature = (q, qd, payload = None), text_signature = "(self, q, qd, payload=0.0)")]
+    fn energy<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        payload: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, qd, p) = (vec4("q", q)?, vec4("qd", qd)?, payload_arg(payload)?);
+        evaluate(py, &[q.shape(), qd.shape(), p.shape()], |k| {
+            let qk = q.at(k);
+            finite(
+                "energy",
+                &qk,
+                self.inner.energy(&qk, &qd.at(k), Payload::point(p.at(k))),
+            )
+        })
+    }
+
+    /// One classical RK4 step of size h (s) with tau held constant:
+    /// returns (q_next, qd_next).
+    #[pyo3(signature = (q, qd, tau, h, payload = None), text_signature = "(self, q, qd, tau, h, payload=0.0)")]
+    fn rk4_step<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        h: f64,
+        payload: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let s = StateArgs::new(q, qd, tau, payload)?;
+        let h = check_positive("h", h).map_err(to_py)?;
+        let rows = common_rows(&s.shapes())?;
+        let next = map_rows(py, rows, |k| {
+            let x = State {
+                q: s.q.at(k),
+                qd: s.qd.at(k),
+            };
+            let n = self.inner.rk4_step(&x, &s.tau.at(k), h, s.payload(k))?;
+            Ok((
+                finite("RK4 step", &x.q, n.q)?,
+                finite("RK4 step", &x.q, n.qd)?,
+            ))
+        })?;
+        let (q_next, qd_next): (Vec<_>, Vec<_>) = next.into_iter().unzip();
+        PyTuple::new(
+            py,
+            [to_numpy(py, rows, &q_next)?, to_numpy(py, rows, &qd_next)?],
+        )
+    }
+
+    // ---- Python protocol ----
+
+    fn __repr__(&self) -> String {
+        let p = self.inner.params();
+        let (f, e) = (p.frame, p.end_effector);
+        format!(
+            "Robot(frame={:?} m, end_effector={:?} m, mass={} kg, inertia_z={} kg m^2, drum_radius={:?} m, gravity={} m/s^2)",
+            (f.width, f.length, f.height),
+            (e.width, e.length, e.height),
+            e.mass,
+            e.inertia_z,
+            self.inner.drum_radius().as_slice(),
+            p.gravity
+        )
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let rebuild = slf.get_type().getattr("from_json_str")?;
+        Ok((rebuild, (slf.get().inner.to_json(),)))
+    }
+}
+
+/// The payload argument, kg: finite and >= 0; `None` is no payload.
+fn payload_arg(ob: Option<&Bound<'_, PyAny>>) -> PyResult<Arg<f64>> {
+    scalar_or("payload", ob, 0.0, check_non_negative)
+}
+
+/// `max_iter` as an iteration count >= 1.
+fn iterations(max_iter: i64) -> PyResult<usize> {
+    usize::try_from(max_iter)
+        .ok()
+        .filter(|&n| n >= 1)
+        .ok_or_else(|| {
+            to_py(Error::InvalidArgument {
+                field: "max_iter".into(),
+                value: max_iter.to_string(),
+                reason: "must be an integer >= 1".into(),
+            })
+        })
+}
+
+/// The (q, qd, tau, payload) arguments of the dynamics methods.
+struct StateArgs {
+    q: Arg<Vector4<f64>>,
+    qd: Arg<Vector4<f64>>,
+    tau: Arg<Vector4<f64>>,
+    payload: Arg<f64>,
+}
+
+impl StateArgs {
+    fn new(
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        tau: &Bound<'_, PyAny>,
+        payload: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        Ok(StateArgs {
+            q: vec4("q", q)?,
+            qd: vec4("qd", qd)?,
+            tau: vec4("tau", tau)?,
+            payload: payload_arg(payload)?,
+        })
+    }
+
+    fn shapes(&self) -> [(&'static str, crate::convert::Rows); 4] {
+        [
+            self.q.shape(),
+            self.qd.shape(),
+            self.tau.shape(),
+            self.payload.shape(),
+        ]
+    }
+
+    fn payload(&self, k: usize) -> Payload {
+        Payload::point(self.payload.at(k))
+    }
+}
