@@ -10,28 +10,8 @@ in m and rad. Every method takes a single (4,) value or a batch (N, 4).
 array([0.8958236, 0.8958236, 0.8958236, 0.8958236])
 """
 
-from ._cspr import (
-    ConvergenceError,
-    CsprError,
-    ExistingFileError,
-    FileError,
-    InvalidInputError,
-    MissingFileError,
-    ParseError,
-    Robot,
-    SingularError,
-    __version__,
-)
+from . import _cspr
+from ._cspr import *  # noqa: F401,F403  (Robot and the exception classes)
+from ._cspr import __version__
 
-__all__ = [
-    "ConvergenceError",
-    "CsprError",
-    "ExistingFileError",
-    "FileError",
-    "InvalidInputError",
-    "MissingFileError",
-    "ParseError",
-    "Robot",
-    "SingularError",
-    "__version__",
-]
+__all__ = list(_cspr.__all__)

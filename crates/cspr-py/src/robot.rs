@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::convert::{
-    common_rows, evaluate, finite, map_rows, scalar_or, to_numpy, vec4, vec4_or, Arg,
+    common_rows, evaluate, finite, map_rows, scalar_or, to_numpy, vec4, vec4_or, Arg, Item, Rows,
 };
 use crate::errors::{file_error, to_py};
 
@@ -82,7 +82,7 @@ impl PyRobot {
 
     /// Builds and validates a robot from a dict shaped like `to_dict()`.
     #[staticmethod]
-    fn from_dict(py: Python<'_>, params: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn from_dict(py: Python<'_>, params: &Obj<'_>) -> PyResult<Self> {
         let text: String = py
             .import("json")?
             .call_method1("dumps", (params,))?
@@ -101,7 +101,7 @@ impl PyRobot {
     }
 
     /// The description as a dict: frame, end_effector, pairs, drums, gravity.
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         py.import("json")?
             .call_method1("loads", (self.inner.to_json(),))
     }
@@ -138,13 +138,13 @@ impl PyRobot {
 
     /// Home pose (W/2, L/2, H/2, 0), where every motor angle is zero.
     #[getter]
-    fn home<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn home<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         to_numpy(py, None, &[self.inner.home()])
     }
 
     /// Cable lengths at home L0, m.
     #[getter]
-    fn home_lengths<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn home_lengths<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         to_numpy(py, None, &[self.inner.home_lengths()])
     }
 
@@ -198,19 +198,19 @@ impl PyRobot {
 
     /// Drum inertias J, kg m^2, shape (4,).
     #[getter]
-    fn drum_inertia<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn drum_inertia<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         to_numpy(py, None, &[self.inner.drum_inertia()])
     }
 
     /// Drum viscous frictions nu, N m s/rad, shape (4,).
     #[getter]
-    fn drum_friction<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn drum_friction<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         to_numpy(py, None, &[self.inner.drum_friction()])
     }
 
     /// Drum radii r, m, shape (4,).
     #[getter]
-    fn drum_radius<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn drum_radius<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         to_numpy(py, None, &[self.inner.drum_radius()])
     }
 
@@ -223,94 +223,51 @@ impl PyRobot {
     /// The four cable pairs, as dicts of exit_upper, exit_lower (world frame)
     /// and attach_upper, attach_lower (end-effector frame), m.
     #[getter]
-    fn pairs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn pairs<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         self.to_dict(py)?.get_item("pairs")
     }
 
     // ---- kinematics ----
 
     /// Cable vectors from the end-effector to the frame, m: (4, 3) or (N, 4, 3).
-    fn cable_vectors<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let q = vec4("q", q)?;
-        evaluate(py, &[q.shape()], |k| {
-            let qk = q.at(k);
-            finite("cable vectors", &qk, self.inner.cable_vectors(&qk))
-        })
+    fn cable_vectors<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
+        self.of_pose(py, "cable vectors", q, Robot::cable_vectors)
     }
 
     /// Cable lengths L(q), m.
-    fn cable_lengths<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let q = vec4("q", q)?;
-        evaluate(py, &[q.shape()], |k| {
-            let qk = q.at(k);
-            finite("cable lengths", &qk, self.inner.cable_lengths(&qk))
-        })
+    fn cable_lengths<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
+        self.of_pose(py, "cable lengths", q, Robot::cable_lengths)
     }
 
     /// Motor angles alpha(q) = (L(q) - L0) / r (eq 6), rad; alpha > 0 pays out.
-    fn motor_angles<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let q = vec4("q", q)?;
-        evaluate(py, &[q.shape()], |k| {
-            let qk = q.at(k);
-            finite("motor angles", &qk, self.inner.motor_angles(&qk))
-        })
-    }
-
-    /// Drum rates alpha' = -A^T q' / r, rad/s.
-    fn motor_rates<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (q, qd) = (vec4("q", q)?, vec4("qd", qd)?);
-        evaluate(py, &[q.shape(), qd.shape()], |k| {
-            let qk = q.at(k);
-            finite("motor rates", &qk, self.inner.motor_rates(&qk, &qd.at(k)))
-        })
+    fn motor_angles<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
+        self.of_pose(py, "motor angles", q, Robot::motor_angles)
     }
 
     /// Structure matrix A(q), (4, 4): the cable wrench is A T.
-    fn structure_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let q = vec4("q", q)?;
-        evaluate(py, &[q.shape()], |k| {
-            let qk = q.at(k);
-            finite("structure matrix", &qk, self.inner.structure_matrix(&qk))
-        })
+    fn structure_matrix<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
+        self.of_pose(py, "structure matrix", q, Robot::structure_matrix)
+    }
+
+    /// Drum rates alpha' = -A^T q' / r, rad/s.
+    fn motor_rates<'py>(&self, py: Python<'py>, q: &Obj<'py>, qd: &Obj<'py>) -> PyResult<Obj<'py>> {
+        self.of_state(py, "motor rates", q, qd, Robot::motor_rates)
     }
 
     /// Time derivative dA/dt of the structure matrix at (q, q'), (4, 4).
     fn structure_matrix_dot<'py>(
         &self,
         py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (q, qd) = (vec4("q", q)?, vec4("qd", qd)?);
-        evaluate(py, &[q.shape(), qd.shape()], |k| {
-            let qk = q.at(k);
-            finite(
-                "structure matrix derivative",
-                &qk,
-                self.inner.structure_matrix_dot(&qk, &qd.at(k)),
-            )
-        })
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+    ) -> PyResult<Obj<'py>> {
+        self.of_state(
+            py,
+            "structure matrix derivative",
+            q,
+            qd,
+            Robot::structure_matrix_dot,
+        )
     }
 
     /// Forward kinematics: the pose whose motor angles are `alpha`, by
@@ -321,11 +278,11 @@ impl PyRobot {
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
-        alpha: &Bound<'py, PyAny>,
-        guess: Option<&Bound<'py, PyAny>>,
+        alpha: &Obj<'py>,
+        guess: Option<&Obj<'py>>,
         tol: f64,
         max_iter: i64,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    ) -> PyResult<Obj<'py>> {
         let alpha = vec4("alpha", alpha)?;
         let guess = vec4_or("guess", guess, self.inner.home())?;
         let opts = FkOptions {
@@ -347,19 +304,13 @@ impl PyRobot {
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        tau: &Bound<'py, PyAny>,
-        payload: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let s = StateArgs::new(q, qd, tau, payload)?;
-        evaluate(py, &s.shapes(), |k| {
-            let qk = s.q.at(k);
-            let qdd = self
-                .inner
-                .forward_dynamics(&qk, &s.qd.at(k), &s.tau.at(k), s.payload(k))?;
-            finite("forward dynamics", &qk, qdd)
-        })
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        tau: &Obj<'py>,
+        payload: Option<&Obj<'py>>,
+    ) -> PyResult<Obj<'py>> {
+        let args = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
+        self.of_dynamics(py, "forward dynamics", &args, Robot::forward_dynamics)
     }
 
     /// Pair tensions T (upper + lower cable), N. A value <= 0 means the pair
@@ -368,19 +319,13 @@ impl PyRobot {
     fn cable_tensions<'py>(
         &self,
         py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        tau: &Bound<'py, PyAny>,
-        payload: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let s = StateArgs::new(q, qd, tau, payload)?;
-        evaluate(py, &s.shapes(), |k| {
-            let qk = s.q.at(k);
-            let t = self
-                .inner
-                .cable_tensions(&qk, &s.qd.at(k), &s.tau.at(k), s.payload(k))?;
-            finite("cable tensions", &qk, t)
-        })
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        tau: &Obj<'py>,
+        payload: Option<&Obj<'py>>,
+    ) -> PyResult<Obj<'py>> {
+        let args = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
+        self.of_dynamics(py, "cable tensions", &args, Robot::cable_tensions)
     }
 
     /// Holding torques (statics) at pose q with the payload, N m.
@@ -388,9 +333,9 @@ impl PyRobot {
     fn holding_torques<'py>(
         &self,
         py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        payload: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+        q: &Obj<'py>,
+        payload: Option<&Obj<'py>>,
+    ) -> PyResult<Obj<'py>> {
         let (q, p) = (vec4("q", q)?, payload_arg(payload)?);
         evaluate(py, &[q.shape(), p.shape()], |k| {
             let qk = q.at(k);
@@ -407,24 +352,13 @@ impl PyRobot {
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        qdd: &Bound<'py, PyAny>,
-        payload: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (q, qd, qdd, p) = (
-            vec4("q", q)?,
-            vec4("qd", qd)?,
-            vec4("qdd", qdd)?,
-            payload_arg(payload)?,
-        );
-        evaluate(py, &[q.shape(), qd.shape(), qdd.shape(), p.shape()], |k| {
-            let qk = q.at(k);
-            let tau =
-                self.inner
-                    .inverse_dynamics(&qk, &qd.at(k), &qdd.at(k), Payload::point(p.at(k)))?;
-            finite("inverse dynamics", &qk, tau)
-        })
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        qdd: &Obj<'py>,
+        payload: Option<&Obj<'py>>,
+    ) -> PyResult<Obj<'py>> {
+        let args = DynamicsArgs::new(["q", "qd", "qdd"], [q, qd, qdd], payload)?;
+        self.of_dynamics(py, "inverse dynamics", &args, Robot::inverse_dynamics)
     }
 
     /// Mechanical energy 1/2 q'^T M q' + 1/2 J |alpha'|^2 + m g z, J: a
@@ -433,10 +367,10 @@ impl PyRobot {
     fn energy<'py>(
         &self,
         py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        payload: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        payload: Option<&Obj<'py>>,
+    ) -> PyResult<Obj<'py>> {
         let (q, qd, p) = (vec4("q", q)?, vec4("qd", qd)?, payload_arg(payload)?);
         evaluate(py, &[q.shape(), qd.shape(), p.shape()], |k| {
             let qk = q.at(k);
@@ -454,21 +388,21 @@ impl PyRobot {
     fn rk4_step<'py>(
         &self,
         py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        tau: &Bound<'py, PyAny>,
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        tau: &Obj<'py>,
         h: f64,
-        payload: Option<&Bound<'py, PyAny>>,
+        payload: Option<&Obj<'py>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let s = StateArgs::new(q, qd, tau, payload)?;
+        let s = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
         let h = check_positive("h", h).map_err(to_py)?;
         let rows = common_rows(&s.shapes())?;
         let next = map_rows(py, rows, |k| {
             let x = State {
                 q: s.q.at(k),
-                qd: s.qd.at(k),
+                qd: s.a.at(k),
             };
-            let n = self.inner.rk4_step(&x, &s.tau.at(k), h, s.payload(k))?;
+            let n = self.inner.rk4_step(&x, &s.b.at(k), h, s.payload(k))?;
             Ok((
                 finite("RK4 step", &x.q, n.q)?,
                 finite("RK4 step", &x.q, n.qd)?,
@@ -497,14 +431,14 @@ impl PyRobot {
         )
     }
 
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Obj<'py>, (String,))> {
         let rebuild = slf.get_type().getattr("from_json_str")?;
         Ok((rebuild, (slf.get().inner.to_json(),)))
     }
 }
 
 /// The payload argument, kg: finite and >= 0; `None` is no payload.
-fn payload_arg(ob: Option<&Bound<'_, PyAny>>) -> PyResult<Arg<f64>> {
+fn payload_arg(ob: Option<&Obj<'_>>) -> PyResult<Arg<f64>> {
     scalar_or("payload", ob, 0.0, check_non_negative)
 }
 
@@ -522,39 +456,99 @@ fn iterations(max_iter: i64) -> PyResult<usize> {
         })
 }
 
-/// The (q, qd, tau, payload) arguments of the dynamics methods.
-struct StateArgs {
+/// The (q, a, b, payload) arguments of the dynamics methods: (q, qd, tau)
+/// or (q, qd, qdd).
+struct DynamicsArgs {
     q: Arg<Vector4<f64>>,
-    qd: Arg<Vector4<f64>>,
-    tau: Arg<Vector4<f64>>,
+    a: Arg<Vector4<f64>>,
+    b: Arg<Vector4<f64>>,
     payload: Arg<f64>,
 }
 
-impl StateArgs {
+impl DynamicsArgs {
     fn new(
-        q: &Bound<'_, PyAny>,
-        qd: &Bound<'_, PyAny>,
-        tau: &Bound<'_, PyAny>,
-        payload: Option<&Bound<'_, PyAny>>,
+        names: [&'static str; 3],
+        values: [&Obj<'_>; 3],
+        payload: Option<&Obj<'_>>,
     ) -> PyResult<Self> {
-        Ok(StateArgs {
-            q: vec4("q", q)?,
-            qd: vec4("qd", qd)?,
-            tau: vec4("tau", tau)?,
+        Ok(DynamicsArgs {
+            q: vec4(names[0], values[0])?,
+            a: vec4(names[1], values[1])?,
+            b: vec4(names[2], values[2])?,
             payload: payload_arg(payload)?,
         })
     }
 
-    fn shapes(&self) -> [(&'static str, crate::convert::Rows); 4] {
+    fn shapes(&self) -> [(&'static str, Rows); 4] {
         [
             self.q.shape(),
-            self.qd.shape(),
-            self.tau.shape(),
+            self.a.shape(),
+            self.b.shape(),
             self.payload.shape(),
         ]
     }
 
     fn payload(&self, k: usize) -> Payload {
         Payload::point(self.payload.at(k))
+    }
+}
+
+/// Vector argument of a core method.
+type V4 = Vector4<f64>;
+
+/// Any Python object (an argument or a result).
+type Obj<'py> = Bound<'py, PyAny>;
+
+impl PyRobot {
+    /// `f(q)` for the pose argument `q`, row by row.
+    fn of_pose<'py, T: Item + Send>(
+        &self,
+        py: Python<'py>,
+        what: &'static str,
+        q: &Obj<'py>,
+        f: impl Fn(&Robot, &V4) -> T + Sync,
+    ) -> PyResult<Obj<'py>> {
+        let q = vec4("q", q)?;
+        evaluate(py, &[q.shape()], |k| {
+            let qk = q.at(k);
+            finite(what, &qk, f(&self.inner, &qk))
+        })
+    }
+
+    /// `f(q, qd)` for a pose and a pose rate, row by row.
+    fn of_state<'py, T: Item + Send>(
+        &self,
+        py: Python<'py>,
+        what: &'static str,
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        f: impl Fn(&Robot, &V4, &V4) -> T + Sync,
+    ) -> PyResult<Obj<'py>> {
+        let (q, qd) = (vec4("q", q)?, vec4("qd", qd)?);
+        evaluate(py, &[q.shape(), qd.shape()], |k| {
+            let qk = q.at(k);
+            finite(what, &qk, f(&self.inner, &qk, &qd.at(k)))
+        })
+    }
+
+    /// `f(q, a, b, payload)` for the dynamics methods, row by row.
+    fn of_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        what: &'static str,
+        args: &DynamicsArgs,
+        f: impl Fn(&Robot, &V4, &V4, &V4, Payload) -> cspr_core::Result<V4> + Sync,
+    ) -> PyResult<Obj<'py>> {
+        evaluate(py, &args.shapes(), |k| {
+            let qk = args.q.at(k);
+            let out = f(
+                &self.inner,
+                &qk,
+                &args.a.at(k),
+                &args.b.at(k),
+                args.payload(k),
+            )?;
+            finite(what, &qk, out)
+        })
     }
 }
