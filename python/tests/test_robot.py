@@ -403,7 +403,7 @@ def test_degenerate_pose_raises_instead_of_nan(robot):
     for method, args in ((dyadic.structure_matrix, (q,)), (dyadic.holding_torques, (q,)),
                          (dyadic.forward_dynamics, (q, np.zeros(4), np.zeros(4))),
                          (dyadic.rk4_step, (q, np.zeros(4), np.zeros(4), 1e-3))):
-        with pytest.raises(cspr.SingularError, match=r"at pose q = \[0.0625, 0.125, 0.875, 0.0\]"):
+        with pytest.raises(cspr.SingularError, match=r"^singular .* at pose q = \[0.0625, 0.125, 0.875, 0.0\]"):
             method(*args)
 
 

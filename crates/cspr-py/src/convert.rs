@@ -263,8 +263,8 @@ impl Item for [Vector3<f64>; 4] {
     }
 }
 
-/// `value` if it is finite, else [`Error::Singular`] naming `what` at pose `q`:
-/// a finite input must never give a NaN result.
+/// `value` if it is finite, else [`Error::Singular`] naming `what` at pose `q`
+/// (e.g. a zero cable length): a finite input must never give a NaN result.
 pub fn finite<T: Item>(what: &'static str, q: &Vector4<f64>, value: T) -> Result<T> {
     if value.all_finite() {
         Ok(value)

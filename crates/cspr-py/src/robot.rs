@@ -231,27 +231,53 @@ impl PyRobot {
 
     /// Cable vectors from the end-effector to the frame, m: (4, 3) or (N, 4, 3).
     fn cable_vectors<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
-        self.of_pose(py, "cable vectors", q, Robot::cable_vectors)
+        self.of_pose(
+            py,
+            "geometry (non-finite result) in cable_vectors",
+            q,
+            Robot::cable_vectors,
+        )
     }
 
     /// Cable lengths L(q), m.
     fn cable_lengths<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
-        self.of_pose(py, "cable lengths", q, Robot::cable_lengths)
+        self.of_pose(
+            py,
+            "geometry (non-finite result) in cable_lengths",
+            q,
+            Robot::cable_lengths,
+        )
     }
 
     /// Motor angles alpha(q) = (L(q) - L0) / r (eq 6), rad; alpha > 0 pays out.
     fn motor_angles<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
-        self.of_pose(py, "motor angles", q, Robot::motor_angles)
+        self.of_pose(
+            py,
+            "geometry (non-finite result) in motor_angles",
+            q,
+            Robot::motor_angles,
+        )
     }
 
     /// Structure matrix A(q), (4, 4): the cable wrench is A T.
     fn structure_matrix<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
-        self.of_pose(py, "structure matrix", q, Robot::structure_matrix)
+        self.of_pose(
+            py,
+            "geometry (non-finite result) in structure_matrix",
+            q,
+            Robot::structure_matrix,
+        )
     }
 
     /// Drum rates alpha' = -A^T q' / r, rad/s.
     fn motor_rates<'py>(&self, py: Python<'py>, q: &Obj<'py>, qd: &Obj<'py>) -> PyResult<Obj<'py>> {
-        self.of_state(py, "motor rates", q, qd, Robot::motor_rates)
+        self.of_state(
+            py,
+            "geometry (non-finite result) in motor_rates",
+            q,
+            qd,
+            Robot::motor_rates,
+        )
     }
 
     /// Time derivative dA/dt of the structure matrix at (q, q'), (4, 4).
@@ -263,7 +289,7 @@ impl PyRobot {
     ) -> PyResult<Obj<'py>> {
         self.of_state(
             py,
-            "structure matrix derivative",
+            "geometry (non-finite result) in structure_matrix_dot",
             q,
             qd,
             Robot::structure_matrix_dot,
@@ -310,7 +336,12 @@ impl PyRobot {
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
         let args = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
-        self.of_dynamics(py, "forward dynamics", &args, Robot::forward_dynamics)
+        self.of_dynamics(
+            py,
+            "geometry (non-finite result) in forward_dynamics",
+            &args,
+            Robot::forward_dynamics,
+        )
     }
 
     /// Pair tensions T (upper + lower cable), N. A value <= 0 means the pair
@@ -325,7 +356,12 @@ impl PyRobot {
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
         let args = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
-        self.of_dynamics(py, "cable tensions", &args, Robot::cable_tensions)
+        self.of_dynamics(
+            py,
+            "geometry (non-finite result) in cable_tensions",
+            &args,
+            Robot::cable_tensions,
+        )
     }
 
     /// Holding torques (statics) at pose q with the payload, N m.
@@ -340,7 +376,7 @@ impl PyRobot {
         evaluate(py, &[q.shape(), p.shape()], |k| {
             let qk = q.at(k);
             finite(
-                "holding torques",
+                "geometry (non-finite result) in holding_torques",
                 &qk,
                 self.inner.holding_torques(&qk, Payload::point(p.at(k)))?,
             )
@@ -358,7 +394,12 @@ impl PyRobot {
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
         let args = DynamicsArgs::new(["q", "qd", "qdd"], [q, qd, qdd], payload)?;
-        self.of_dynamics(py, "inverse dynamics", &args, Robot::inverse_dynamics)
+        self.of_dynamics(
+            py,
+            "geometry (non-finite result) in inverse_dynamics",
+            &args,
+            Robot::inverse_dynamics,
+        )
     }
 
     /// Mechanical energy 1/2 q'^T M q' + 1/2 J |alpha'|^2 + m g z, J: a
@@ -375,7 +416,7 @@ impl PyRobot {
         evaluate(py, &[q.shape(), qd.shape(), p.shape()], |k| {
             let qk = q.at(k);
             finite(
-                "energy",
+                "geometry (non-finite result) in energy",
                 &qk,
                 self.inner.energy(&qk, &qd.at(k), Payload::point(p.at(k))),
             )
@@ -404,8 +445,8 @@ impl PyRobot {
             };
             let n = self.inner.rk4_step(&x, &s.b.at(k), h, s.payload(k))?;
             Ok((
-                finite("RK4 step", &x.q, n.q)?,
-                finite("RK4 step", &x.q, n.qd)?,
+                finite("geometry (non-finite result) in rk4_step", &x.q, n.q)?,
+                finite("geometry (non-finite result) in rk4_step", &x.q, n.qd)?,
             ))
         })?;
         let (q_next, qd_next): (Vec<_>, Vec<_>) = next.into_iter().unzip();
