@@ -349,7 +349,7 @@ def test_bad_payload_is_an_error(robot, name):
                          (np.array([0.1, np.inf]), r"`payload\[1\]` must be finite")):
         with pytest.raises(cspr.InvalidInputError, match=message):
             method(**kwargs, payload=bad)
-    with pytest.raises(cspr.InvalidInputError, match=r"payload must have a float or shape \(N,\), got \(2, 2\)"):
+    with pytest.raises(cspr.InvalidInputError, match=r"payload must be a float or have shape \(N,\), got \(2, 2\)"):
         method(**kwargs, payload=np.zeros((2, 2)))
 
 

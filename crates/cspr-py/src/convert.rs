@@ -15,7 +15,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyFloat;
 
-use crate::errors::{at_row, invalid_input};
+use crate::errors::{at_row, invalid_input, to_py};
 
 /// Number of rows of a batch; `None` for a single value.
 pub type Rows = Option<usize>;
@@ -100,26 +100,26 @@ fn parse<'py>(
         ([n, w], _) if *w == width => Some(*n),
         (s, _) => {
             let expected = if width == 0 {
-                "a float or shape (N,)".to_string()
+                "be a float or have shape (N,)".to_string()
             } else {
-                format!("shape ({width},) or (N, {width})")
+                format!("have shape ({width},) or (N, {width})")
             };
             return Err(invalid_input(
                 name,
-                format!("{name} must have {expected}, got {}", shape_text(s)),
+                format!("{name} must {expected}, got {}", shape_text(s)),
             ));
         }
     };
     let mut data = Vec::with_capacity(view.len());
     for (i, &v) in view.iter().enumerate() {
-        if check(name, v).is_err() {
+        if let Err(e) = check(name, v) {
             let field = match (rows, width) {
                 (None, 0) => name.to_string(),
                 (Some(_), 0) => format!("{name}[{i}]"),
                 (None, w) => format!("{name}[{}]", i % w),
                 (Some(_), w) => format!("{name}[{}, {}]", i / w, i % w),
             };
-            return Err(at_row(check(&field, v).unwrap_err(), None));
+            return Err(to_py(check(&field, v).err().unwrap_or(e)));
         }
         data.push(v);
     }
