@@ -27,3 +27,7 @@ pub use kinematics::{Cables, FkOptions};
 pub use nalgebra;
 pub use reference::{RefSample, Reference, SampledReference};
 pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
+pub use scenario::{Move, Object, Scenario, Waypoint};
+pub use trajectory::{
+    plan_pick_place, DurationRule, Feasibility, Plan, PlannerOptions, Segment, TimeLaw,
+};

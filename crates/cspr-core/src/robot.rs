@@ -391,11 +391,18 @@ pub fn read_text(path: &std::path::Path) -> Result<String> {
     })
 }
 
+/// 1-based line of byte offset `offset` in `text`.
+pub(crate) fn line_at(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
 /// Converts a TOML parse error into [`Error::Parse`] with its 1-based line.
 pub fn toml_error(text: &str, e: &toml::de::Error) -> Error {
-    let line = e
-        .span()
-        .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+    let line = e.span().map(|s| line_at(text, s.start));
     Error::Parse {
         format: "TOML",
         line,
