@@ -75,6 +75,37 @@ fn run() -> cspr::Result<()> {
         }
     );
 
+    // Largest horizontal reference acceleration |(x'', y'')| per segment.
+    print!("\nLargest horizontal reference acceleration [m/s^2] per segment:");
+    for seg in plan.segments() {
+        let n = 10_000;
+        let a = (0..=n)
+            .map(|i| {
+                seg.sample(seg.duration() * i as f64 / n as f64)
+                    .qdd
+                    .xy()
+                    .norm()
+            })
+            .fold(0.0, f64::max);
+        print!(" {a:.2}");
+    }
+    println!();
+
+    // Statics at the first pick pose with its object, for three yaw angles.
+    if let Some(m) = scenario.moves.iter().find(|m| m.payload.mass > 0.0) {
+        for deg in [-9.0f64, 0.0, 9.0] {
+            let mut q = m.from.q;
+            q.w = deg.to_radians();
+            let t = robot
+                .holding_torques(&q, m.payload)?
+                .component_div(&robot.drum_radius());
+            println!(
+                "Static tensions at {} with yaw {deg:+.0} deg: [{:.3}, {:.3}, {:.3}, {:.3}] N",
+                m.from.name, t[0], t[1], t[2], t[3]
+            );
+        }
+    }
+
     // Path speed |dP/ds| over the first segment (1 on the straight pieces).
     let path = plan.segments()[0].path();
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
