@@ -185,13 +185,20 @@ impl Scenario {
         let mut segments = Vec::with_capacity(self.moves.len());
         for (k, m) in self.moves.iter().enumerate() {
             robot.check_pose(&format!("moves[{k}].to ({})", m.to.name), &m.to.q)?;
-            segments.push(Segment::plan(
-                robot,
-                &m.from.q,
-                &m.to.q,
-                m.payload,
-                &self.planner,
-            )?);
+            let seg = Segment::plan(robot, &m.from.q, &m.to.q, m.payload, &self.planner);
+            // Name the move in the planner's refusals (duration bound, tension).
+            segments.push(seg.map_err(|e| match e {
+                Error::InvalidArgument {
+                    field,
+                    value,
+                    reason,
+                } => Error::InvalidArgument {
+                    field,
+                    value,
+                    reason: format!("{reason} (moves[{k}]: {} -> {})", m.from.name, m.to.name),
+                },
+                e => e,
+            })?);
         }
         let names = std::iter::once(&self.start)
             .chain(self.moves.iter().map(|m| &m.to))
@@ -545,6 +552,7 @@ mod tests {
         strict.planner.rule = crate::trajectory::DurationRule::Tension;
         let e = strict.plan(&robot).unwrap_err();
         assert!(e.to_string().contains("static tension of pair 2"), "{e}");
+        assert!(e.to_string().contains("(moves[0]: Q0 -> 1a)"), "{e}");
     }
 
     #[test]

@@ -1656,6 +1656,27 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(ProptestConfig::with_cases(12))]
+        #[test]
+        fn random_az_durations_are_grid_shortest(
+            xa in 0.2..1.0f64, ya in 0.2..1.0f64, za in 0.1..0.6f64,
+            xb in 0.2..1.0f64, yb in 0.2..1.0f64, zb in 0.1..0.6f64,
+            quintic in proptest::bool::ANY,
+        ) {
+            let (a, b) = (v(xa, ya, za, 0.1), v(xb, yb, zb, -0.1));
+            prop_assume!((b - a).xyz().norm() > 1e-3);
+            let law = if quintic { TimeLaw::Quintic } else { TimeLaw::Cubic };
+            let o = PlannerOptions { time_law: law, samples: 400, ..opts() };
+            let seg = Segment::plan(&Robot::paper(), &a, &b, Payload::NONE, &o).unwrap();
+            prop_assert!(seg.min_az().1 >= o.az_min);
+            let shorter = Segment::with_duration(
+                seg.path().clone(), law, seg.duration() - o.grid, Payload::NONE, o.samples,
+            ).unwrap();
+            prop_assert!(shorter.min_az().1 < o.az_min);
+        }
+    }
+
+    proptest! {
         #![proptest_config(ProptestConfig::with_cases(48))]
         #[test]
         fn random_moves_hit_ends_and_have_exact_derivatives(
