@@ -19,7 +19,10 @@ pub mod scenario;
 pub mod sim;
 pub mod trajectory;
 
-pub use control::{ControllerConfig, Damping, Feedforward, MassModel};
+pub use control::{
+    tune_cascade_pd, CascadePd, ControlLoop, ControlOutput, ControllerConfig, Damping, Feedforward,
+    Gains, MassModel,
+};
 pub use dynamics::{min_tension, slack_mask, Accel, Payload};
 pub use error::{Error, Result};
 pub use integrate::{rk4_step, State};
@@ -28,6 +31,7 @@ pub use nalgebra;
 pub use reference::{RefSample, Reference, SampledReference};
 pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
 pub use scenario::{Move, Object, Scenario, Waypoint};
+pub use sim::{simulate, Log, OnSlack, SimOptions, SimResult, SlackInterval, SlackStop, Summary};
 pub use trajectory::{
     plan_pick_place, DurationRule, Feasibility, Plan, PlannerOptions, Segment, TimeLaw,
 };
