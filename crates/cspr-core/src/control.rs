@@ -493,6 +493,31 @@ mod tests {
         assert!(tune_cascade_pd(2.6e-4, 2.1e-2, 260.0, 72.0).is_ok());
     }
 
+    proptest::proptest! {
+        #[test]
+        fn tuning_places_crossover_or_reports_negative_kd(
+            j in 1e-5f64..1e-2,
+            nu in 0.0f64..0.1,
+            wc in 10.0f64..3000.0,
+            pm in 1.0f64..89.0,
+        ) {
+            match tune_cascade_pd(j, nu, wc, pm) {
+                Ok((kp, kd)) => {
+                    proptest::prop_assert!(kp > 0.0 && kd >= 0.0);
+                    let h = open_loop(j, nu, kp, kd, wc);
+                    proptest::prop_assert!((h.norm() - 1.0).abs() < 1e-9, "|H| = {}", h.norm());
+                    let margin = std::f64::consts::PI + h.arg();
+                    proptest::prop_assert!((margin - pm.to_radians()).abs() < 1e-9, "margin {}", margin);
+                }
+                Err(Error::InvalidArgument { field, .. }) => {
+                    proptest::prop_assert_eq!(field, "kd");
+                    proptest::prop_assert!(wc * j * pm.to_radians().tan() < nu);
+                }
+                Err(e) => proptest::prop_assert!(false, "unexpected {e:?}"),
+            }
+        }
+    }
+
     #[test]
     fn tuning_rejects_bad_input() {
         let field = |r: Result<(f64, f64)>| match r {

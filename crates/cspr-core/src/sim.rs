@@ -5,8 +5,10 @@
 //!
 //! The plant carries the true payload of the reference at each control
 //! instant ([`RefSample::payload`]): an object is picked at the start of its
-//! segment and released at its end, as the reference says. The controller's
-//! mass model is its own ([`crate::MassModel`]).
+//! segment and released at its end, as the reference says. Like the torque,
+//! the payload is sampled at the control instants and held over each
+//! period, so a switch between two instants takes effect at the next one.
+//! The controller's mass model is its own ([`crate::MassModel`]).
 //!
 //! Pair tensions are evaluated at the start of every substep (the first
 //! stage of each RK4 step, so at no extra cost). A pair whose tension is at
@@ -1014,6 +1016,14 @@ mod tests {
         assert_eq!(no_log.summary, full.summary);
         assert_eq!(no_log.final_state, full.final_state);
         assert!((full.final_time - 1.001).abs() < 1e-12);
+        let json: serde_json::Value = serde_json::to_value(&full.summary).unwrap();
+        assert_eq!(json["overall"]["steps"], 1001);
+        assert_eq!(json["segments"].as_array().unwrap().len(), 1);
+        assert_eq!(
+            json["overall"]["max_error_3d"],
+            full.summary.overall.max_error_3d
+        );
+        assert!(json["stopped"].is_null());
     }
 
     #[test]
