@@ -431,9 +431,10 @@ impl<'a, R: Reference + ?Sized> ControlLoop<'a, R> {
         alpha_d: &Vector4<f64>,
     ) -> Result<&ControlOutput> {
         check_non_negative("t", t)?;
-        // Control instant index of t; the tolerance lets t = k * period
-        // computed in floating point land on instant k.
-        let k = (t / self.period + 1e-9).floor();
+        // Control instant index of t. The tolerance, a millionth of a period,
+        // lets t = k * period computed in floating point land on instant k
+        // (the rounding of t / period grows with k: about 2e-7 at k = 1e9).
+        let k = (t / self.period + 1e-6).floor();
         if k >= self.next_tick as f64 {
             check_all_finite("alpha", alpha.as_slice())?;
             check_all_finite("alpha_d", alpha_d.as_slice())?;
@@ -713,5 +714,19 @@ mod tests {
             Err(Error::NonFinite { ref field, .. }) if field == "alpha[1]"
         ));
         assert!(ControlLoop::new(&c, &wave, 0.0).is_err());
+        // Far into a run the instants k * period still trigger each update
+        // (with period 0.7 ms, (k * period) / period rounds below k = 100000002).
+        let period = 7e-4;
+        let mut late = ControlLoop::new(&c, &wave, period).unwrap();
+        for k in [100_000_000u64, 100_000_001, 100_000_002, 100_000_003] {
+            let a = a0 * (k % 7) as f64;
+            let tau = late.update(k as f64 * period, &a, &z).unwrap().tau;
+            assert_eq!(
+                tau,
+                c.compute(&wave.sample(k as f64 * period), &a, &z)
+                    .unwrap()
+                    .tau
+            );
+        }
     }
 }

@@ -483,7 +483,8 @@ impl SlackTracker {
 /// (s): one per control instant `k dt` in `[0, duration]`, so a
 /// [`crate::SampledReference`] of `n` samples at `dt` gives `n` rows.
 pub fn step_count(duration: f64, dt: f64) -> usize {
-    (duration / dt + 1e-9).floor() as usize + 1
+    // The tolerance (a millionth of a step) absorbs the rounding of duration / dt.
+    (duration / dt + 1e-6).floor() as usize + 1
 }
 
 /// Simulates `controller` tracking `reference` on `plant` in closed loop.
@@ -958,6 +959,14 @@ mod tests {
             })),
             "initial.q"
         );
+    }
+
+    #[test]
+    fn step_count_survives_rounding() {
+        // (k * 0.7 ms) / 0.7 ms rounds below k for k = 100000002.
+        for k in [0usize, 1, 1000, 100_000_002, 100_000_009] {
+            assert_eq!(step_count(k as f64 * 7e-4, 7e-4), k + 1);
+        }
     }
 
     #[test]
