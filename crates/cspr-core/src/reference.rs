@@ -82,7 +82,7 @@ impl Reference for SampledReference {
 
     fn sample(&self, t: f64) -> RefSample {
         // A small tolerance so that t = k dt computed in floating point picks sample k.
-        let k = ((t / self.dt) + 1e-9).floor().max(0.0) as usize;
+        let k = ((t / self.dt) + 1e-6).floor().max(0.0) as usize;
         self.samples[k.min(self.samples.len() - 1)]
     }
 
