@@ -110,3 +110,34 @@ fn rk4_step_does_not_allocate() {
     });
     assert!(s.q.iter().all(|v| v.is_finite()));
 }
+
+#[test]
+fn controller_step_and_tick_do_not_allocate() {
+    use cspr::control::{CascadePd, ControlLoop};
+    use cspr::{ControllerConfig, RefSample, SampledReference};
+    let (robot, x, _, payload) = setup();
+    let pd = CascadePd::new(&robot, &ControllerConfig::default()).unwrap();
+    let r = RefSample {
+        q: x.q,
+        qd: x.qd,
+        qdd: Vector4::new(0.5, -0.3, 1.0, 0.2),
+        payload,
+        segment: 0,
+    };
+    let alpha = robot.motor_angles(&x.q);
+    let alpha_d = robot.motor_rates(&x.q, &x.qd);
+    assert_no_alloc("CascadePd::compute", 1000, || {
+        pd.compute(&r, &alpha, &alpha_d).unwrap()
+    });
+    let reference = SampledReference::new(1e-3, vec![r]).unwrap();
+    let mut control = ControlLoop::new(&pd, &reference, 1e-3).unwrap();
+    let mut t = 0.0;
+    for substeps in [1, 10] {
+        assert_no_alloc("sim::tick", 200, || {
+            let out =
+                cspr::sim::tick(&robot, &mut control, t, &x, 1e-3, substeps, |_, _, _| {}).unwrap();
+            t += 1e-3;
+            out
+        });
+    }
+}

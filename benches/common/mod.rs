@@ -1,5 +1,12 @@
-//! Inputs shared by the benches.
+//! Inputs and the timing helper shared by the benches.
 
+// Each bench target compiles this module and uses only part of it.
+#![allow(dead_code)]
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::Criterion;
 use cspr::nalgebra::Vector4;
 use cspr::{Payload, Robot, State};
 
@@ -17,4 +24,60 @@ pub fn setup() -> (Robot, State, Payload, Vector4<f64>) {
         .expect("holding torques")
         + Vector4::new(0.02, -0.01, 0.015, 0.0);
     (robot, x, payload, tau)
+}
+
+/// A reference sample near the state of [`setup`], moving and
+/// accelerating, with the payload of [`setup`].
+pub fn reference_sample() -> cspr::RefSample {
+    let (_, x, payload, _) = setup();
+    cspr::RefSample {
+        q: x.q + Vector4::new(1e-3, -2e-3, 1.5e-3, 1e-3),
+        qd: x.qd,
+        qdd: Vector4::new(0.5, -0.3, 1.0, 0.2),
+        payload,
+        segment: 0,
+    }
+}
+
+/// CPU time consumed by the calling thread.
+#[cfg(target_os = "linux")]
+fn thread_cpu_time() -> Duration {
+    #[repr(C)]
+    struct Timespec {
+        tv_sec: i64,
+        tv_nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut ts = Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is Linux's.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
+/// Benches `f` under `name`, by wall clock or, with `CSPR_BENCH_CLOCK=cpu`,
+/// by the thread's CPU clock.
+pub fn bench<R>(c: &mut Criterion, name: &str, mut f: impl FnMut() -> R) {
+    let cpu_clock =
+        cfg!(target_os = "linux") && std::env::var("CSPR_BENCH_CLOCK").is_ok_and(|v| v == "cpu");
+    c.bench_function(name, |b| {
+        if cpu_clock {
+            #[cfg(target_os = "linux")]
+            b.iter_custom(|iters| {
+                let start = thread_cpu_time();
+                for _ in 0..iters {
+                    black_box(f());
+                }
+                thread_cpu_time() - start
+            });
+        } else {
+            b.iter(&mut f);
+        }
+    });
 }
