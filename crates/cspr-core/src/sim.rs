@@ -18,12 +18,16 @@
 //!
 //! Measurements are exact: the controller reads the plant's drum angles and
 //! rates (eq 6 and `alpha' = -A^T Q' / r`) at each control instant.
+//!
+//! The loop runs over the [`Plant`] trait: [`simulate`] and [`tick`] drive
+//! the rigid model ([`RigidPlant`]); [`simulate_plant`] and [`tick_plant`]
+//! drive any other plant with the same controller, log and summary.
 
 use nalgebra::{SVector, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{CascadePd, ControlLoop, ControlOutput};
-use crate::dynamics::slack_mask;
+use crate::dynamics::{slack_mask, Payload};
 use crate::error::{check_all_finite, check_non_negative, check_positive, Error, Result};
 use crate::integrate::{rk4_step, State};
 use crate::reference::{RefSample, Reference};
@@ -284,9 +288,105 @@ pub struct Tick {
     pub tension_min: Vector4<f64>,
 }
 
+/// A plant the closed loop drives: anything that reports its pose and its
+/// drum angles and rates, and advances over a control period under held
+/// torques and a carried payload.
+///
+/// [`RigidPlant`] is MODEL.md's rigid-cable model integrated by RK4; other
+/// plants (another multibody engine, hardware in the loop) implement the
+/// same four methods and run in [`simulate_plant`] with the same log and
+/// summary.
+pub trait Plant {
+    /// The pose Q and pose rate Q' now (m, rad, m/s, rad/s).
+    fn state(&self) -> Result<State>;
+    /// Drum angles alpha (rad) and rates alpha' (rad/s) now, as the
+    /// controller measures them.
+    fn drums(&self) -> Result<(Vector4<f64>, Vector4<f64>)>;
+    /// Advances the plant by `dt` (s) in `substeps` equal steps with the
+    /// drum torques `tau` (N m) held and `payload` carried. Calls
+    /// `observe(j, tension)` once per substep `j` (in order) with the pair
+    /// tensions of that substep (N); [`RigidPlant`] gives them at the
+    /// substep's start, under `tau`.
+    fn advance<F: FnMut(usize, &Vector4<f64>)>(
+        &mut self,
+        tau: &Vector4<f64>,
+        payload: Payload,
+        dt: f64,
+        substeps: usize,
+        observe: F,
+    ) -> Result<()>;
+}
+
+/// MODEL.md's rigid-cable dynamics of `robot` with the true mass, integrated
+/// by RK4: the default plant. Exact measurements (eq 6 and
+/// `alpha' = -A^T Q' / r`). Does not allocate.
+#[derive(Debug, Clone, Copy)]
+pub struct RigidPlant<'a> {
+    robot: &'a Robot,
+    x: State,
+}
+
+impl<'a> RigidPlant<'a> {
+    /// The plant `robot` in state `x`.
+    pub fn new(robot: &'a Robot, x: State) -> Self {
+        RigidPlant { robot, x }
+    }
+
+    /// The robot model.
+    pub fn robot(&self) -> &'a Robot {
+        self.robot
+    }
+}
+
+impl Plant for RigidPlant<'_> {
+    #[inline]
+    fn state(&self) -> Result<State> {
+        Ok(self.x)
+    }
+
+    #[inline]
+    fn drums(&self) -> Result<(Vector4<f64>, Vector4<f64>)> {
+        Ok((
+            self.robot.motor_angles(&self.x.q),
+            self.robot.motor_rates(&self.x.q, &self.x.qd),
+        ))
+    }
+
+    #[inline]
+    fn advance<F: FnMut(usize, &Vector4<f64>)>(
+        &mut self,
+        tau: &Vector4<f64>,
+        payload: Payload,
+        dt: f64,
+        substeps: usize,
+        mut observe: F,
+    ) -> Result<()> {
+        let h = dt / substeps as f64;
+        let mut s = self.x.to_vector();
+        for j in 0..substeps {
+            let mut start = None;
+            let f = |_t: f64, v: &SVector<f64, 8>| {
+                let (d, a) = self
+                    .robot
+                    .state_derivative(&State::from_vector(v), tau, payload)?;
+                // The first stage of an RK4 step is evaluated at the step's start.
+                start.get_or_insert(a.tension);
+                Ok::<_, Error>(d.to_vector())
+            };
+            s = rk4_step(f, 0.0, &s, h)?;
+            if let Some(tension) = start {
+                observe(j, &tension);
+            }
+        }
+        self.x = State::from_vector(&s);
+        Ok(())
+    }
+}
+
 /// One control period: measure the drums of state `x` at time `t`, run the
-/// controller, then integrate the plant over `dt` (s) with `substeps` RK4
-/// steps, the torque and the reference's payload held.
+/// controller, then integrate the rigid plant `plant` over `dt` (s) with
+/// `substeps` RK4 steps, the torque and the reference's payload held
+/// ([`tick_plant`] on a [`RigidPlant`]).
 ///
 /// `observe(t_s, tension, segment)` is called at every substep start with
 /// the pair tensions there (N). Does not allocate. Options are not checked
@@ -302,34 +402,61 @@ pub fn tick<R, F>(
     x: &State,
     dt: f64,
     substeps: usize,
-    mut observe: F,
+    observe: F,
 ) -> Result<Tick>
 where
     R: Reference + ?Sized,
     F: FnMut(f64, &Vector4<f64>, usize),
 {
-    let alpha = plant.motor_angles(&x.q);
-    let alpha_d = plant.motor_rates(&x.q, &x.qd);
+    tick_plant(
+        &mut RigidPlant::new(plant, *x),
+        control,
+        t,
+        dt,
+        substeps,
+        observe,
+    )
+}
+
+/// One control period on any [`Plant`]: measure its drums at time `t`, run
+/// the controller, then advance the plant over `dt` (s) in `substeps`
+/// steps with the torque and the reference's payload held.
+///
+/// `observe(t_s, tension, segment)` is called once per substep with the
+/// plant's pair tensions (N) and `t_s = t + j dt / substeps`. Allocates
+/// nothing itself. Errors: those of the controller and the plant, a
+/// non-finite plant state at the end of the period.
+#[inline]
+pub fn tick_plant<P, R, F>(
+    plant: &mut P,
+    control: &mut ControlLoop<'_, R>,
+    t: f64,
+    dt: f64,
+    substeps: usize,
+    mut observe: F,
+) -> Result<Tick>
+where
+    P: Plant,
+    R: Reference + ?Sized,
+    F: FnMut(f64, &Vector4<f64>, usize),
+{
+    let (alpha, alpha_d) = plant.drums()?;
     let out = *control.update(t, &alpha, &alpha_d)?;
-    let payload = out.reference.payload;
     let h = dt / substeps as f64;
-    let mut s = x.to_vector();
+    let segment = out.reference.segment;
     let mut tension_min = Vector4::repeat(f64::INFINITY);
-    for j in 0..substeps {
-        let mut start = None;
-        let f = |_t: f64, v: &SVector<f64, 8>| {
-            let (d, a) = plant.state_derivative(&State::from_vector(v), &out.tau, payload)?;
-            // The first stage of an RK4 step is evaluated at the step's start.
-            start.get_or_insert(a.tension);
-            Ok::<_, Error>(d.to_vector())
-        };
-        s = rk4_step(f, 0.0, &s, h)?;
-        if let Some(tension) = start {
-            observe(t + j as f64 * h, &tension, out.reference.segment);
-            tension_min = tension_min.inf(&tension);
-        }
-    }
-    if let Some(v) = s.iter().find(|v| !v.is_finite()) {
+    plant.advance(
+        &out.tau,
+        out.reference.payload,
+        dt,
+        substeps,
+        |j, tension| {
+            observe(t + j as f64 * h, tension, segment);
+            tension_min = tension_min.inf(tension);
+        },
+    )?;
+    let next = plant.state()?;
+    if let Some(v) = next.q.iter().chain(next.qd.iter()).find(|v| !v.is_finite()) {
         return Err(Error::NonFinite {
             field: format!("plant state at t = {} s", t + dt),
             value: *v,
@@ -338,7 +465,7 @@ where
     Ok(Tick {
         control: out,
         alpha,
-        next: State::from_vector(&s),
+        next,
         tension_min,
     })
 }
@@ -515,16 +642,38 @@ pub fn simulate<R: Reference + ?Sized>(
     reference: &R,
     controller: &CascadePd,
     options: &SimOptions,
+    progress: Option<&mut dyn FnMut(f64)>,
+) -> Result<SimResult> {
+    options.validate()?;
+    let x = options
+        .initial
+        .unwrap_or_else(|| State::at_rest(reference.sample(0.0).q));
+    plant.check_pose("initial.q", &x.q)?;
+    simulate_plant(
+        &mut RigidPlant::new(plant, x),
+        reference,
+        controller,
+        options,
+        progress,
+    )
+}
+
+/// [`simulate`] on any [`Plant`], which starts in the state it is in
+/// (`options.initial` is not used). The log, the summary and the errors
+/// are those of [`simulate`]; the plant's pair tensions are those its
+/// [`Plant::advance`] reports.
+pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
+    plant: &mut P,
+    reference: &R,
+    controller: &CascadePd,
+    options: &SimOptions,
     mut progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<SimResult> {
     options.validate()?;
     let duration = check_non_negative("reference.duration", reference.duration())?;
     let (dt, substeps) = (options.dt, options.substeps);
     let steps = step_count(duration, dt);
-    let mut x = options
-        .initial
-        .unwrap_or_else(|| State::at_rest(reference.sample(0.0).q));
-    plant.check_pose("initial.q", &x.q)?;
+    let mut x = plant.state()?;
     let mut control = ControlLoop::new(controller, reference, dt)?;
     let mut log = options.keep_log.then(|| Log::with_capacity(steps));
     let n_seg = reference.segments().max(1);
@@ -535,25 +684,17 @@ pub fn simulate<R: Reference + ?Sized>(
     for k in 0..steps {
         t = k as f64 * dt;
         let mut bad_segment = None;
-        let out = tick(
-            plant,
-            &mut control,
-            t,
-            &x,
-            dt,
-            substeps,
-            |ts, tension, seg| {
-                let Some(a) = acc.get_mut(seg) else {
-                    bad_segment = Some(seg);
-                    return;
-                };
-                a.min_t = a.min_t.min(tension.min());
-                a.max_t = a.max_t.max(tension.max());
-                if slack.observe(ts, tension, seg) {
-                    a.slack_substeps += 1;
-                }
-            },
-        )?;
+        let out = tick_plant(plant, &mut control, t, dt, substeps, |ts, tension, seg| {
+            let Some(a) = acc.get_mut(seg) else {
+                bad_segment = Some(seg);
+                return;
+            };
+            a.min_t = a.min_t.min(tension.min());
+            a.max_t = a.max_t.max(tension.max());
+            if slack.observe(ts, tension, seg) {
+                a.slack_substeps += 1;
+            }
+        })?;
         if let Some(seg) = bad_segment {
             return Err(Error::invalid(
                 "reference.segment",
@@ -959,6 +1100,82 @@ mod tests {
             })),
             "initial.q"
         );
+    }
+
+    /// A plant that delegates to the rigid one and counts the calls.
+    struct Counting<'a> {
+        inner: RigidPlant<'a>,
+        advances: usize,
+        observed: usize,
+    }
+
+    impl Plant for Counting<'_> {
+        fn state(&self) -> Result<State> {
+            self.inner.state()
+        }
+        fn drums(&self) -> Result<(Vector4<f64>, Vector4<f64>)> {
+            self.inner.drums()
+        }
+        fn advance<F: FnMut(usize, &Vector4<f64>)>(
+            &mut self,
+            tau: &Vector4<f64>,
+            payload: Payload,
+            dt: f64,
+            substeps: usize,
+            mut observe: F,
+        ) -> Result<()> {
+            self.advances += 1;
+            let seen = &mut self.observed;
+            self.inner.advance(tau, payload, dt, substeps, |j, t| {
+                *seen += 1;
+                observe(j, t)
+            })
+        }
+    }
+
+    #[test]
+    fn any_plant_runs_the_same_loop() {
+        let robot = Robot::paper();
+        let wave = Wave::demo(Payload::point(0.1));
+        let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
+        let o = SimOptions {
+            substeps: 3,
+            ..opts(1e-3)
+        };
+        let rigid = simulate(&robot, &wave, &c, &o, None).unwrap();
+        let mut plant = Counting {
+            inner: RigidPlant::new(&robot, State::at_rest(wave.sample(0.0).q)),
+            advances: 0,
+            observed: 0,
+        };
+        let other = simulate_plant(&mut plant, &wave, &c, &o, None).unwrap();
+        assert_eq!(other, rigid);
+        assert_eq!(plant.advances, 1001);
+        assert_eq!(plant.observed, 3 * 1001);
+        // A plant whose state turns non-finite is an error naming the time.
+        struct Broken;
+        impl Plant for Broken {
+            fn state(&self) -> Result<State> {
+                Ok(State::at_rest(Vector4::new(f64::NAN, 0.6, 0.6, 0.0)))
+            }
+            fn drums(&self) -> Result<(Vector4<f64>, Vector4<f64>)> {
+                Ok((Vector4::zeros(), Vector4::zeros()))
+            }
+            fn advance<F: FnMut(usize, &Vector4<f64>)>(
+                &mut self,
+                _: &Vector4<f64>,
+                _: Payload,
+                _: f64,
+                _: usize,
+                _: F,
+            ) -> Result<()> {
+                Ok(())
+            }
+        }
+        assert!(matches!(
+            simulate_plant(&mut Broken, &wave, &c, &o, None),
+            Err(Error::NonFinite { ref field, .. }) if field == "plant state at t = 0.001 s"
+        ));
     }
 
     #[test]
