@@ -3,11 +3,19 @@
 //!
 //! - [`errors`], the exception hierarchy and the mapping from `cspr_core::Error`;
 //! - [`convert`], numpy in and out, shapes, batches;
-//! - [`robot`], `cspr.Robot`.
+//! - [`robot`], `cspr.Robot`;
+//! - [`control`], `cspr.tune_cascade_pd` and `cspr.CascadePD`;
+//! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
+//! - [`scenario`], `cspr.Scenario`;
+//! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`.
 
+pub mod control;
 pub mod convert;
 pub mod errors;
 pub mod robot;
+pub mod scenario;
+pub mod sim;
+pub mod trajectory;
 
 use pyo3::prelude::*;
 
@@ -17,5 +25,15 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
+    m.add_function(wrap_pyfunction!(control::tune_cascade_pd, m)?)?;
+    m.add_class::<control::PyCascadePd>()?;
+    m.add_function(wrap_pyfunction!(trajectory::plan_pick_place, m)?)?;
+    m.add_class::<trajectory::PySegment>()?;
+    m.add_class::<trajectory::PyPlan>()?;
+    m.add_class::<trajectory::PyFeasibility>()?;
+    m.add_class::<scenario::PyScenario>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::track, m)?)?;
+    m.add_class::<sim::PySimResult>()?;
     Ok(())
 }

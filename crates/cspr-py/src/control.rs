@@ -1,0 +1,318 @@
+//! `cspr.tune_cascade_pd` and `cspr.CascadePD`: gains by eq (26) and the
+//! feedforward + cascade PD controller's options. Also the keyword-option
+//! helpers shared by the other binding modules.
+
+use cspr_core::control::{CascadePd, Gains};
+use cspr_core::error::{check_non_negative, check_positive};
+use cspr_core::nalgebra::Vector4;
+use cspr_core::{Damping, Error, Feedforward, MassModel, Robot};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::convert::{to_numpy, vec4, Check};
+use crate::errors::{invalid_input, to_py};
+use crate::robot::PyRobot;
+
+/// Any Python object (an argument or a result).
+pub type Obj<'py> = Bound<'py, PyAny>;
+
+/// `value` as one of `choices` (name, value), or an InvalidInputError
+/// naming `field` and listing the choices.
+pub fn choice<T: Copy>(field: &str, value: &str, choices: &[(&str, T)]) -> PyResult<T> {
+    choices
+        .iter()
+        .find(|(name, _)| *name == value)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let list: Vec<String> = choices.iter().map(|(n, _)| format!("'{n}'")).collect();
+            to_py(Error::InvalidArgument {
+                field: field.into(),
+                value: format!("'{value}'"),
+                reason: format!("must be one of {}", list.join(", ")),
+            })
+        })
+}
+
+/// The name of `value` among `choices`.
+pub fn name_of<T: PartialEq>(value: T, choices: &[(&'static str, T)]) -> &'static str {
+    choices
+        .iter()
+        .find(|(_, v)| *v == value)
+        .map_or("?", |(n, _)| n)
+}
+
+/// Feedforward modes by name.
+pub const FEEDFORWARD: [(&str, Feedforward); 2] =
+    [("paper", Feedforward::Paper), ("full", Feedforward::Full)];
+/// Damping modes by name.
+pub const DAMPING: [(&str, Damping); 2] =
+    [("measured", Damping::Measured), ("error", Damping::Error)];
+/// Mass models by name.
+pub const MASS: [(&str, MassModel); 2] =
+    [("known", MassModel::Known), ("nominal", MassModel::Nominal)];
+
+/// The keyword arguments in `kwargs` as (name, value), each name checked
+/// against `allowed`: an unknown one raises TypeError naming it (as Python
+/// does for a function's unknown keyword).
+pub fn keywords<'py>(
+    function: &str,
+    kwargs: Option<&Bound<'py, PyDict>>,
+    allowed: &[&str],
+) -> PyResult<Vec<(String, Obj<'py>)>> {
+    let mut out = Vec::new();
+    if let Some(kw) = kwargs {
+        for (k, v) in kw.iter() {
+            let key: String = k.extract()?;
+            if !allowed.contains(&key.as_str()) {
+                return Err(PyTypeError::new_err(format!(
+                    "{function}() got an unexpected keyword argument '{key}' (allowed: {})",
+                    allowed.join(", ")
+                )));
+            }
+            out.push((key, v));
+        }
+    }
+    Ok(out)
+}
+
+/// A float option; a non-number raises InvalidInputError naming it.
+pub fn float_option(field: &str, value: &Obj<'_>) -> PyResult<f64> {
+    value.extract::<f64>().map_err(|_| {
+        invalid_input(
+            field,
+            format!("`{field}` must be a number, got {}", repr(value)),
+        )
+    })
+}
+
+/// A string option; a non-string raises InvalidInputError naming it.
+pub fn str_option(field: &str, value: &Obj<'_>) -> PyResult<String> {
+    value.extract::<String>().map_err(|_| {
+        invalid_input(
+            field,
+            format!("`{field}` must be a string, got {}", repr(value)),
+        )
+    })
+}
+
+/// `repr(value)`, for messages.
+pub fn repr(value: &Obj<'_>) -> String {
+    value
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
+/// A gain argument: a float for every motor (checked by `check`), or a
+/// (4,) array.
+fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<Vector4<f64>> {
+    if let Ok(v) = ob.extract::<f64>() {
+        return Ok(Vector4::repeat(check(name, v).map_err(to_py)?));
+    }
+    let arg = vec4(name, ob)?;
+    if arg.shape().1.is_some() {
+        return Err(invalid_input(
+            name,
+            format!("{name} must be a float or have shape (4,), not a batch"),
+        ));
+    }
+    Ok(arg.at(0))
+}
+
+/// Gains of eq (26) for each motor of `robot`: `(kp, kd)`, each a (4,)
+/// array (N m/rad, N m s/rad).
+#[pyfunction]
+#[pyo3(signature = (robot, crossover = 260.0, phase_margin_deg = 72.0))]
+pub fn tune_cascade_pd<'py>(
+    py: Python<'py>,
+    robot: PyRef<'_, PyRobot>,
+    crossover: f64,
+    phase_margin_deg: f64,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let g = Gains::tuned(robot.robot(), crossover, phase_margin_deg).map_err(to_py)?;
+    PyTuple::new(
+        py,
+        [to_numpy(py, None, &[g.kp])?, to_numpy(py, None, &[g.kd])?],
+    )
+}
+
+/// Feedforward + cascade PD controller (section 3 of the paper, signs as in
+/// MODEL.md), one per motor:
+///
+/// tau = tau_ff - Kp (alpha* - alpha) + Kd alpha'          (damping "measured")
+/// tau = tau_ff - Kp (alpha* - alpha) - Kd (alpha*' - alpha') (damping "error")
+///
+/// feedforward "paper" (eq 19: EE inertia and gravity) or "full" (adds drum
+/// inertia and friction: exact inverse dynamics of the model); mass "known"
+/// (uses the reference's payload) or "nominal" (EE mass only). `model` is
+/// the controller's robot model; None uses the plant's robot.
+#[pyclass(frozen, module = "cspr", name = "CascadePD")]
+#[derive(Debug, Clone)]
+pub struct PyCascadePd {
+    gains: Gains,
+    feedforward: Feedforward,
+    damping: Damping,
+    mass: MassModel,
+    model: Option<Robot>,
+}
+
+impl PyCascadePd {
+    /// The core controller, with the model or else `plant`.
+    pub fn build(&self, plant: &Robot) -> PyResult<CascadePd> {
+        CascadePd::with_gains(
+            self.model.as_ref().unwrap_or(plant),
+            self.gains,
+            self.feedforward,
+            self.damping,
+            self.mass,
+        )
+        .map_err(to_py)
+    }
+}
+
+/// The `feedforward`, `damping`, `mass` and `model` options.
+struct Modes {
+    feedforward: Feedforward,
+    damping: Damping,
+    mass: MassModel,
+    model: Option<Robot>,
+}
+
+impl Modes {
+    fn parse(
+        feedforward: &str,
+        damping: &str,
+        mass: &str,
+        model: Option<PyRef<'_, PyRobot>>,
+    ) -> PyResult<Self> {
+        Ok(Modes {
+            feedforward: choice("feedforward", feedforward, &FEEDFORWARD)?,
+            damping: choice("damping", damping, &DAMPING)?,
+            mass: choice("mass", mass, &MASS)?,
+            model: model.map(|m| m.robot().clone()),
+        })
+    }
+
+    fn with(self, gains: Gains) -> PyResult<PyCascadePd> {
+        gains.validate().map_err(to_py)?;
+        Ok(PyCascadePd {
+            gains,
+            feedforward: self.feedforward,
+            damping: self.damping,
+            mass: self.mass,
+            model: self.model,
+        })
+    }
+}
+
+#[pymethods]
+impl PyCascadePd {
+    /// A controller with given gains: `kp` (N m/rad) and `kd` (N m s/rad),
+    /// each a float for every motor or a (4,) array.
+    #[new]
+    #[pyo3(signature = (kp, kd, feedforward = "paper", damping = "measured", mass = "known", model = None))]
+    fn new(
+        kp: &Obj<'_>,
+        kd: &Obj<'_>,
+        feedforward: &str,
+        damping: &str,
+        mass: &str,
+        model: Option<PyRef<'_, PyRobot>>,
+    ) -> PyResult<Self> {
+        let gains = Gains {
+            kp: gain("kp", kp, check_positive)?,
+            kd: gain("kd", kd, check_non_negative)?,
+        };
+        Modes::parse(feedforward, damping, mass, model)?.with(gains)
+    }
+
+    /// A controller with the gains of eq (26) on each motor of `robot`;
+    /// `options`: feedforward, damping, mass, model (as the constructor).
+    #[staticmethod]
+    #[pyo3(signature = (robot, crossover = 260.0, phase_margin_deg = 72.0, **options))]
+    fn tuned(
+        robot: PyRef<'_, PyRobot>,
+        crossover: f64,
+        phase_margin_deg: f64,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let (mut ff, mut damping, mut mass) =
+            ("paper".to_string(), "measured".into(), "known".into());
+        let mut model = None;
+        for (key, value) in keywords(
+            "CascadePD.tuned",
+            options,
+            &["feedforward", "damping", "mass", "model"],
+        )? {
+            match key.as_str() {
+                "feedforward" => ff = str_option("feedforward", &value)?,
+                "damping" => damping = str_option("damping", &value)?,
+                "mass" => mass = str_option("mass", &value)?,
+                _ if value.is_none() => {}
+                _ => {
+                    model = Some(value.extract::<PyRef<'_, PyRobot>>().map_err(|_| {
+                        PyTypeError::new_err(format!(
+                            "model must be a cspr.Robot or None, got {}",
+                            repr(&value)
+                        ))
+                    })?)
+                }
+            }
+        }
+        let gains = Gains::tuned(robot.robot(), crossover, phase_margin_deg).map_err(to_py)?;
+        Modes::parse(&ff, &damping, &mass, model)?.with(gains)
+    }
+
+    /// Proportional gains Kp, N m/rad, (4,).
+    #[getter]
+    fn kp<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
+        to_numpy(py, None, &[self.gains.kp])
+    }
+
+    /// Derivative gains Kd, N m s/rad, (4,).
+    #[getter]
+    fn kd<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
+        to_numpy(py, None, &[self.gains.kd])
+    }
+
+    /// "paper" or "full".
+    #[getter]
+    fn feedforward(&self) -> &'static str {
+        name_of(self.feedforward, &FEEDFORWARD)
+    }
+
+    /// "measured" or "error".
+    #[getter]
+    fn damping(&self) -> &'static str {
+        name_of(self.damping, &DAMPING)
+    }
+
+    /// "known" or "nominal".
+    #[getter]
+    fn mass(&self) -> &'static str {
+        name_of(self.mass, &MASS)
+    }
+
+    /// The controller's robot model, or None (the plant's robot).
+    #[getter]
+    fn model(&self) -> Option<PyRobot> {
+        self.model.clone().map(PyRobot::from)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "CascadePD(kp={:?}, kd={:?}, feedforward='{}', damping='{}', mass='{}', model={})",
+            self.gains.kp.as_slice(),
+            self.gains.kd.as_slice(),
+            self.feedforward(),
+            self.damping(),
+            self.mass(),
+            if self.model.is_some() {
+                "Robot(...)"
+            } else {
+                "None"
+            }
+        )
+    }
+}

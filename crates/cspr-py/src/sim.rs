@@ -1,0 +1,606 @@
+//! `cspr.simulate`, `cspr.track` and `cspr.SimResult`: the closed loop from
+//! Python, on the rigid cspr plant (without the GIL) or on a Python plant
+//! object (MuJoCo, or any object with the plant methods).
+
+use std::cell::RefCell;
+
+use cspr_core::control::CascadePd;
+use cspr_core::error::check_non_negative;
+use cspr_core::nalgebra::Vector4;
+use cspr_core::sim::{self, Plant, SimOptions, SimResult, Summary, DEFAULT_DT, DEFAULT_SUBSTEPS};
+use cspr_core::{
+    ControllerConfig, Error, OnSlack, Payload, RefSample, Reference, Robot, SampledReference, State,
+};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString, PyTuple};
+
+use crate::control::{choice, repr, Obj, PyCascadePd};
+use crate::convert::{common_rows, scalar, to_numpy, vec4};
+use crate::errors::{invalid_input, to_py};
+use crate::robot::PyRobot;
+use crate::scenario::PyScenario;
+use crate::trajectory::{pose, with_planner_options, PyPlan};
+
+/// Slack handling by name.
+const ON_SLACK: [(&str, OnSlack); 2] = [("flag", OnSlack::Flag), ("stop", OnSlack::Stop)];
+
+/// The methods a plant object must have.
+const PLANT_METHODS: [&str; 5] = ["set_payload", "step", "pose", "drums", "tensions"];
+
+/// Which plant a run drives.
+enum PlantArg<'py> {
+    /// cspr's rigid-cable model (`plant="cspr"`, the default).
+    Rigid,
+    /// `cspr.mujoco.MujocoPlant`, built for the run (`plant="mujoco"`).
+    Mujoco,
+    /// A Python object with the plant methods.
+    Object(Obj<'py>),
+}
+
+impl<'py> PlantArg<'py> {
+    fn parse(ob: Option<Obj<'py>>) -> PyResult<Self> {
+        let Some(ob) = ob.filter(|o| !o.is_none()) else {
+            return Ok(PlantArg::Rigid);
+        };
+        if let Ok(s) = ob.cast::<PyString>() {
+            let name = s.to_cow()?;
+            let rigid = choice(
+                "plant",
+                &name,
+                &[("cspr", true), ("mujoco", false)],
+            )
+            .map_err(|_| {
+                invalid_input(
+                    "plant",
+                    format!(
+                        "invalid `plant` = '{name}': must be one of 'cspr', 'mujoco', or an object with the methods {}",
+                        PLANT_METHODS.join(", ")
+                    ),
+                )
+            })?;
+            return Ok(if rigid {
+                PlantArg::Rigid
+            } else {
+                PlantArg::Mujoco
+            });
+        }
+        let missing: Vec<&str> = PLANT_METHODS
+            .iter()
+            .copied()
+            .filter(|m| !ob.hasattr(*m).unwrap_or(false))
+            .collect();
+        if !missing.is_empty() {
+            return Err(PyTypeError::new_err(format!(
+                "plant must be 'cspr', 'mujoco' or an object with the methods {}; {} lacks {}",
+                PLANT_METHODS.join(", "),
+                repr(&ob),
+                missing.join(", ")
+            )));
+        }
+        Ok(PlantArg::Object(ob))
+    }
+}
+
+/// A Python plant object driven through its methods (with the GIL held):
+///
+/// - `set_payload(kg)` when the carried payload changes;
+/// - `step(tau, 1)` once per substep, with `tau` a (4,) array (N m), then
+///   `tensions()` -> (4,) pair tensions of that substep (N);
+/// - `pose()` -> `(q (4,), roll_pitch (2,))` and `drums()` ->
+///   `(alpha (4,), alpha_dot (4,))` at the control instants;
+/// - `pose_rate()` -> (4,), if the object has it; otherwise `Q'` is solved
+///   from the drum rates with the plant robot's structure matrix,
+///   `A^T Q' = -r alpha'`.
+///
+/// A Python exception in a method is kept and raised after the run.
+struct ObjectPlant<'py, 'r> {
+    obj: Obj<'py>,
+    robot: &'r Robot,
+    has_rate: bool,
+    payload: Option<f64>,
+    err: RefCell<Option<PyErr>>,
+}
+
+impl<'py, 'r> ObjectPlant<'py, 'r> {
+    fn new(obj: Obj<'py>, robot: &'r Robot) -> PyResult<Self> {
+        Ok(ObjectPlant {
+            has_rate: obj.hasattr("pose_rate")?,
+            obj,
+            robot,
+            payload: None,
+            err: RefCell::new(None),
+        })
+    }
+
+    /// Keeps the first Python error; the core sees a placeholder.
+    fn keep<T>(&self, r: PyResult<T>) -> cspr_core::Result<T> {
+        r.map_err(|e| {
+            let reason = e.to_string();
+            self.err.borrow_mut().get_or_insert(e);
+            Error::InvalidArgument {
+                field: "plant".into(),
+                value: repr(&self.obj),
+                reason,
+            }
+        })
+    }
+
+    fn pair(&self, method: &str) -> PyResult<(Obj<'py>, Obj<'py>)> {
+        self.obj.call_method0(method)?.extract().map_err(|_| {
+            PyTypeError::new_err(format!("plant.{method}() must return a pair of arrays"))
+        })
+    }
+
+    fn drums_py(&self) -> PyResult<(Vector4<f64>, Vector4<f64>)> {
+        let (a, ad) = self.pair("drums")?;
+        Ok((
+            pose("plant.drums()[0]", &a)?,
+            pose("plant.drums()[1]", &ad)?,
+        ))
+    }
+
+    fn state_py(&self) -> PyResult<State> {
+        let q = pose("plant.pose()[0]", &self.pair("pose")?.0)?;
+        let qd = if self.has_rate {
+            pose("plant.pose_rate()", &self.obj.call_method0("pose_rate")?)?
+        } else {
+            let (_, alpha_d) = self.drums_py()?;
+            let b = -self.robot.drum_radius().component_mul(&alpha_d);
+            self.robot
+                .structure_matrix(&q)
+                .transpose()
+                .lu()
+                .solve(&b)
+                .ok_or_else(|| {
+                    to_py(Error::Singular {
+                        what: "structure matrix (pose rate from the drum rates)",
+                        q: q.into(),
+                    })
+                })?
+        };
+        Ok(State { q, qd })
+    }
+}
+
+impl Plant for ObjectPlant<'_, '_> {
+    fn state(&self) -> cspr_core::Result<State> {
+        self.keep(self.state_py())
+    }
+
+    fn drums(&self) -> cspr_core::Result<(Vector4<f64>, Vector4<f64>)> {
+        self.keep(self.drums_py())
+    }
+
+    fn advance<F: FnMut(usize, &Vector4<f64>)>(
+        &mut self,
+        tau: &Vector4<f64>,
+        payload: Payload,
+        _dt: f64,
+        substeps: usize,
+        mut observe: F,
+    ) -> cspr_core::Result<()> {
+        let py = self.obj.py();
+        let r = (|| -> PyResult<()> {
+            if self.payload != Some(payload.mass) {
+                self.obj.call_method1("set_payload", (payload.mass,))?;
+                self.payload = Some(payload.mass);
+            }
+            for j in 0..substeps {
+                let t = PyArray1::from_slice(py, tau.as_slice());
+                self.obj.call_method1("step", (t, 1))?;
+                let tension = pose("plant.tensions()", &self.obj.call_method0("tensions")?)?;
+                observe(j, &tension);
+            }
+            Ok(())
+        })();
+        self.keep(r)
+    }
+}
+
+/// The closed-loop result: numpy arrays with one row per control step,
+/// the summary, the final state.
+#[pyclass(frozen, module = "cspr", name = "SimResult")]
+pub struct PySimResult {
+    /// Time t_k = k dt, s, (N,).
+    #[pyo3(get)]
+    t: Py<PyAny>,
+    /// Plant pose Q, (N, 4).
+    #[pyo3(get)]
+    q: Py<PyAny>,
+    /// Plant pose rate Q', (N, 4).
+    #[pyo3(get)]
+    qd: Py<PyAny>,
+    /// Reference pose Q*, (N, 4).
+    #[pyo3(get)]
+    q_ref: Py<PyAny>,
+    /// Measured drum angles, rad, (N, 4).
+    #[pyo3(get)]
+    alpha: Py<PyAny>,
+    /// Reference drum angles, rad, (N, 4).
+    #[pyo3(get)]
+    alpha_ref: Py<PyAny>,
+    /// Torques, N m, (N, 4).
+    #[pyo3(get)]
+    tau: Py<PyAny>,
+    /// Feedforward part, N m, (N, 4).
+    #[pyo3(get)]
+    tau_ff: Py<PyAny>,
+    /// Feedback part, N m, (N, 4).
+    #[pyo3(get)]
+    tau_fb: Py<PyAny>,
+    /// Pair tensions (minimum over the step's substeps), N, (N, 4).
+    #[pyo3(get)]
+    tension: Py<PyAny>,
+    /// Payload carried, kg, (N,).
+    #[pyo3(get)]
+    payload: Py<PyAny>,
+    /// Segment index, (N,) int64.
+    #[pyo3(get)]
+    segment: Py<PyAny>,
+    /// End of the last control step run, s.
+    #[pyo3(get)]
+    final_time: f64,
+    rows: usize,
+    final_state: State,
+    summary: Summary,
+}
+
+/// `v` (4 values per row) as an (N, 4) array, moved, not copied.
+fn rows4(py: Python<'_>, n: usize, v: Vec<f64>) -> PyResult<Py<PyAny>> {
+    let a =
+        Array2::from_shape_vec((n, 4), v).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    Ok(a.into_pyarray(py).into_any().unbind())
+}
+
+impl PySimResult {
+    fn new(py: Python<'_>, r: SimResult) -> PyResult<Self> {
+        let log = r.log.unwrap_or_default();
+        let n = log.len();
+        let segment: Vec<i64> = log.segment.iter().map(|&s| s as i64).collect();
+        Ok(PySimResult {
+            t: log.t.into_pyarray(py).into_any().unbind(),
+            q: rows4(py, n, log.q)?,
+            qd: rows4(py, n, log.qd)?,
+            q_ref: rows4(py, n, log.q_ref)?,
+            alpha: rows4(py, n, log.alpha)?,
+            alpha_ref: rows4(py, n, log.alpha_ref)?,
+            tau: rows4(py, n, log.tau)?,
+            tau_ff: rows4(py, n, log.tau_ff)?,
+            tau_fb: rows4(py, n, log.tau_fb)?,
+            tension: rows4(py, n, log.tension)?,
+            payload: log.payload.into_pyarray(py).into_any().unbind(),
+            segment: segment.into_pyarray(py).into_any().unbind(),
+            final_time: r.final_time,
+            rows: n,
+            final_state: r.final_state,
+            summary: r.summary,
+        })
+    }
+}
+
+/// `value` serialised to JSON and loaded as Python objects.
+fn to_python<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Obj<'py>> {
+    let text = serde_json::to_string(value).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+#[pymethods]
+impl PySimResult {
+    /// The summary as a dict: overall and segments (steps, duration,
+    /// max_error_x/y/z/delta, max_error_3d, min_tension, max_tension,
+    /// slack_time, min_ref_accel_z, slack_intervals: pair, start, end,
+    /// min_tension, segment), stopped, dt, substeps, tension_min.
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
+        to_python(py, &self.summary)
+    }
+
+    /// Where the run stopped on slack (time, pair, tension, segment), or
+    /// None.
+    #[getter]
+    fn stopped<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
+        to_python(py, &self.summary.stopped)
+    }
+
+    /// Plant state at final_time: (q (4,), qd (4,)).
+    #[getter]
+    fn final_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let x = &self.final_state;
+        PyTuple::new(
+            py,
+            [to_numpy(py, None, &[x.q])?, to_numpy(py, None, &[x.qd])?],
+        )
+    }
+
+    fn __len__(&self) -> usize {
+        self.rows
+    }
+
+    fn __repr__(&self) -> String {
+        let o = &self.summary.overall;
+        format!(
+            "SimResult({} steps, dt={} s, substeps={}, max 3D error {:.3e} m, {} slack intervals{})",
+            self.rows,
+            self.summary.dt,
+            self.summary.substeps,
+            o.max_error_3d,
+            o.slack_intervals.len(),
+            if self.summary.stopped.is_some() { ", stopped on slack" } else { "" }
+        )
+    }
+}
+
+/// The run options of `simulate` and `track`.
+struct RunArgs<'py> {
+    options: SimOptions,
+    progress: Option<Py<PyAny>>,
+    plant: PlantArg<'py>,
+}
+
+impl<'py> RunArgs<'py> {
+    fn parse(
+        dt: f64,
+        substeps: Option<i64>,
+        on_slack: &str,
+        tension_min: f64,
+        progress: Option<Obj<'py>>,
+        plant: Option<Obj<'py>>,
+    ) -> PyResult<Self> {
+        let substeps = match substeps {
+            None => DEFAULT_SUBSTEPS,
+            Some(n) => usize::try_from(n).map_err(|_| {
+                to_py(Error::InvalidArgument {
+                    field: "substeps".into(),
+                    value: n.to_string(),
+                    reason: "must be an integer >= 1".into(),
+                })
+            })?,
+        };
+        let options = SimOptions {
+            dt,
+            substeps,
+            on_slack: choice("on_slack", on_slack, &ON_SLACK)?,
+            tension_min,
+            initial: None,
+            keep_log: true,
+        };
+        options.validate().map_err(to_py)?;
+        let progress = match progress.filter(|p| !p.is_none()) {
+            Some(p) if p.is_callable() => Some(p.unbind()),
+            Some(p) => {
+                return Err(PyTypeError::new_err(format!(
+                    "progress must be a callable taking the fraction done, got {}",
+                    repr(&p)
+                )))
+            }
+            None => None,
+        };
+        Ok(RunArgs {
+            options,
+            progress,
+            plant: PlantArg::parse(plant)?,
+        })
+    }
+
+    /// Runs `controller` on `reference`, the plant starting at `q0`
+    /// (default: the first reference pose) and `qd0` (default: at rest).
+    fn run<R: Reference + Sync + ?Sized>(
+        self,
+        py: Python<'py>,
+        robot: &Robot,
+        reference: &R,
+        controller: &CascadePd,
+        q0: Option<Vector4<f64>>,
+        qd0: Option<Vector4<f64>>,
+    ) -> PyResult<PySimResult> {
+        let mut options = self.options;
+        let x0 = State {
+            q: q0.unwrap_or_else(|| reference.sample(0.0).q),
+            qd: qd0.unwrap_or_else(Vector4::zeros),
+        };
+        let mut failed: Option<PyErr> = None;
+        let callback = self.progress;
+        let mut report = |f: f64| {
+            if let Some(cb) = &callback {
+                Python::attach(|py| {
+                    if let Err(e) = cb.call1(py, (f,)) {
+                        failed.get_or_insert(e);
+                    }
+                });
+            }
+        };
+        let progress = callback
+            .is_some()
+            .then_some(&mut report as &mut (dyn FnMut(f64) + Send));
+        let obj = match self.plant {
+            PlantArg::Rigid => {
+                options.initial = Some(x0);
+                let r = py.detach(|| {
+                    let progress = progress.map(|p| p as &mut dyn FnMut(f64));
+                    sim::simulate(robot, reference, controller, &options, progress)
+                });
+                drop(report);
+                if let Some(e) = failed {
+                    return Err(e);
+                }
+                return PySimResult::new(py, r.map_err(to_py)?);
+            }
+            PlantArg::Mujoco => {
+                if qd0.is_some_and(|v| v != Vector4::zeros()) {
+                    return Err(invalid_input(
+                        "qd0",
+                        "plant='mujoco' starts at rest: qd0 must be None or zero".into(),
+                    ));
+                }
+                robot.check_pose("q0", &x0.q).map_err(to_py)?;
+                let module = py.import("cspr.mujoco").map_err(|e| {
+                    PyImportError::new_err(format!(
+                        "plant='mujoco' needs the cspr.mujoco module and the mujoco package: \
+                         pip install .[mujoco] ({e})"
+                    ))
+                })?;
+                let kwargs = PyDict::new(py);
+                kwargs.set_item("timestep", options.dt / options.substeps as f64)?;
+                module.getattr("MujocoPlant")?.call(
+                    (PyRobot::from(robot.clone()), to_numpy(py, None, &[x0.q])?),
+                    Some(&kwargs),
+                )?
+            }
+            PlantArg::Object(obj) => {
+                if q0.is_some() || qd0.is_some() {
+                    return Err(invalid_input(
+                        if q0.is_some() { "q0" } else { "qd0" },
+                        "a plant object starts in its own state: leave q0 and qd0 as None".into(),
+                    ));
+                }
+                obj
+            }
+        };
+        let mut plant = ObjectPlant::new(obj, robot)?;
+        let progress = progress.map(|p| p as &mut dyn FnMut(f64));
+        let r = sim::simulate_plant(&mut plant, reference, controller, &options, progress);
+        drop(report);
+        if let Some(e) = plant.err.take().or(failed) {
+            return Err(e);
+        }
+        PySimResult::new(py, r.map_err(to_py)?)
+    }
+}
+
+/// The controller argument, or the default built from `config` on `robot`.
+fn controller_or(
+    controller: Option<PyRef<'_, PyCascadePd>>,
+    robot: &Robot,
+    config: &ControllerConfig,
+) -> PyResult<CascadePd> {
+    match controller {
+        Some(c) => c.build(robot),
+        None => CascadePd::new(robot, config).map_err(to_py),
+    }
+}
+
+/// Simulates `scenario` (a Scenario, planned here with its planner options
+/// and `planner_options`, or a Plan) in closed loop on `robot`.
+#[pyfunction]
+#[pyo3(signature = (
+    robot, scenario, controller = None, dt = DEFAULT_DT, substeps = None, on_slack = "flag",
+    tension_min = None, progress = None, plant = None, **planner_options
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    robot: PyRef<'_, PyRobot>,
+    scenario: &Obj<'py>,
+    controller: Option<PyRef<'_, PyCascadePd>>,
+    dt: f64,
+    substeps: Option<i64>,
+    on_slack: &str,
+    tension_min: Option<f64>,
+    progress: Option<Obj<'py>>,
+    plant: Option<Obj<'py>>,
+    planner_options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<PySimResult> {
+    let run = RunArgs::parse(
+        dt,
+        substeps,
+        on_slack,
+        tension_min.unwrap_or(0.0),
+        progress,
+        plant,
+    )?;
+    let robot = robot.robot();
+    if let Ok(plan) = scenario.cast::<PyPlan>() {
+        if planner_options.is_some_and(|d| !d.is_empty()) {
+            return Err(PyTypeError::new_err(
+                "simulate() got planner options with a Plan: they apply to a Scenario only",
+            ));
+        }
+        let c = controller_or(controller, robot, &ControllerConfig::default())?;
+        return run.run(py, robot, plan.get().plan(), &c, None, None);
+    }
+    let Ok(s) = scenario.cast::<PyScenario>() else {
+        return Err(PyTypeError::new_err(format!(
+            "scenario must be a cspr.Scenario or a cspr.Plan, got {}",
+            repr(scenario)
+        )));
+    };
+    let mut s = s.get().scenario().clone();
+    s.planner = with_planner_options("simulate", s.planner, planner_options)?;
+    if let Some(t) = tension_min {
+        s.planner.tension_min = t;
+    }
+    let c = controller_or(controller, robot, &s.controller)?;
+    let plan = py.detach(|| s.plan(robot)).map_err(to_py)?;
+    run.run(py, robot, &plan, &c, None, None)
+}
+
+/// Tracks an arbitrary reference sampled at the control period: `q_ref`,
+/// `qd_ref`, `qdd_ref` (N, 4) and `payload` (kg, a float or (N,)),
+/// optionally `segment` (N,) ints, with `controller` (None: eq (26) gains,
+/// paper feedforward, measured damping, known mass).
+#[pyfunction]
+#[pyo3(signature = (
+    robot, q_ref, qd_ref, qdd_ref, payload, controller, dt = DEFAULT_DT, substeps = None,
+    q0 = None, qd0 = None, on_slack = "flag", tension_min = 0.0, progress = None, plant = None,
+    segment = None
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn track<'py>(
+    py: Python<'py>,
+    robot: PyRef<'_, PyRobot>,
+    q_ref: &Obj<'py>,
+    qd_ref: &Obj<'py>,
+    qdd_ref: &Obj<'py>,
+    payload: &Obj<'py>,
+    controller: Option<PyRef<'_, PyCascadePd>>,
+    dt: f64,
+    substeps: Option<i64>,
+    q0: Option<Obj<'py>>,
+    qd0: Option<Obj<'py>>,
+    on_slack: &str,
+    tension_min: f64,
+    progress: Option<Obj<'py>>,
+    plant: Option<Obj<'py>>,
+    segment: Option<Vec<usize>>,
+) -> PyResult<PySimResult> {
+    let run = RunArgs::parse(dt, substeps, on_slack, tension_min, progress, plant)?;
+    let (q, qd, qdd) = (
+        vec4("q_ref", q_ref)?,
+        vec4("qd_ref", qd_ref)?,
+        vec4("qdd_ref", qdd_ref)?,
+    );
+    let p = scalar("payload", payload, check_non_negative)?;
+    let n = common_rows(&[q.shape(), qd.shape(), qdd.shape(), p.shape()])?.unwrap_or(1);
+    if let Some(s) = &segment {
+        if s.len() != n {
+            return Err(invalid_input(
+                "segment",
+                format!(
+                    "segment has {} entries but the reference has {n} rows",
+                    s.len()
+                ),
+            ));
+        }
+    }
+    let samples = (0..n)
+        .map(|k| RefSample {
+            q: q.at(k),
+            qd: qd.at(k),
+            qdd: qdd.at(k),
+            payload: Payload::point(p.at(k)),
+            segment: segment.as_ref().map_or(0, |s| s[k]),
+        })
+        .collect();
+    let reference = SampledReference::new(dt, samples).map_err(to_py)?;
+    let opt_pose = |name: &'static str, ob: Option<Obj<'py>>| -> PyResult<Option<Vector4<f64>>> {
+        ob.filter(|o| !o.is_none())
+            .map(|o| pose(name, &o))
+            .transpose()
+    };
+    let (q0, qd0) = (opt_pose("q0", q0)?, opt_pose("qd0", qd0)?);
+    let robot = robot.robot();
+    let c = controller_or(controller, robot, &ControllerConfig::default())?;
+    run.run(py, robot, &reference, &c, q0, qd0)
+}
