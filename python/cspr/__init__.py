@@ -8,6 +8,18 @@ in m and rad. Every method takes a single (4,) value or a batch (N, 4).
 >>> robot = cspr.Robot.paper()
 >>> robot.home_lengths.round(7)
 array([0.8958236, 0.8958236, 0.8958236, 0.8958236])
+
+Pick and place in closed loop (the paper's scenario, Table 3):
+
+>>> result = cspr.simulate(robot, cspr.Scenario.paper())
+>>> result.q.shape == (len(result), 4)
+True
+>>> len(result.summary()["segments"])
+11
+
+Also: cspr.tune_cascade_pd and cspr.CascadePD (controller),
+cspr.plan_pick_place (one segment), Scenario.plan (a Plan, with
+.feasibility), cspr.track (any reference sampled at the control rate).
 """
 
 from . import _cspr

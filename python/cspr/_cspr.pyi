@@ -1,23 +1,33 @@
 """Type stubs of the compiled module cspr._cspr (re-exported by cspr)."""
 
 import os
-from typing import Any, ClassVar, Dict, List, Optional, Tuple, Union, final
+from typing import Any, Callable, ClassVar, Dict, List, Optional, Protocol, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
 __all__ = [
+    "CascadePD",
     "ConvergenceError",
     "CsprError",
     "ExistingFileError",
+    "Feasibility",
     "FileError",
     "InvalidInputError",
     "MissingFileError",
     "ParseError",
+    "Plan",
     "Robot",
+    "Scenario",
+    "Segment",
+    "SimResult",
     "SingularError",
     "__version__",
+    "plan_pick_place",
+    "simulate",
+    "track",
+    "tune_cascade_pd",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -181,3 +191,326 @@ class Robot:
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
     def __reduce__(self) -> Tuple[Any, Tuple[str]]: ...
+
+# ---- control ----
+
+_Gain = Union[float, npt.ArrayLike]
+
+def tune_cascade_pd(
+    robot: Robot, crossover: float = 260.0, phase_margin_deg: float = 72.0
+) -> Tuple[_F64, _F64]:
+    """Gains of eq (26) for each motor of robot: (kp, kd), each a (4,) array
+    (N m/rad, N m s/rad). Kp = w_c^2 J / cos(phi_m), Kd = w_c J tan(phi_m) - nu
+    place the gain crossover of the loop (24) at crossover (rad/s) with
+    phase margin phase_margin_deg (degrees, in (0, 90)). Raises
+    InvalidInputError (field "kd") when the crossover is too low for the
+    drum friction."""
+
+@final
+class CascadePD:
+    """Feedforward + cascade PD controller (section 3, signs as in MODEL.md).
+
+    tau = tau_ff - Kp (alpha* - alpha) + Kd alpha'            (damping "measured")
+    tau = tau_ff - Kp (alpha* - alpha) - Kd (alpha*' - alpha')  (damping "error")
+
+    feedforward "paper" (eq 19: end-effector inertia and gravity) or "full"
+    (adds drum inertia and friction: the model's exact inverse dynamics);
+    mass "known" (the reference's payload) or "nominal" (end-effector mass
+    only). model is the controller's robot model; None uses the plant's.
+    Bad mode strings raise InvalidInputError listing the choices.
+    """
+
+    def __init__(
+        self,
+        kp: _Gain,
+        kd: _Gain,
+        feedforward: str = "paper",
+        damping: str = "measured",
+        mass: str = "known",
+        model: Optional[Robot] = None,
+    ) -> None:
+        """kp (N m/rad, > 0) and kd (N m s/rad, >= 0): a float for every
+        motor or a (4,) array."""
+    @staticmethod
+    def tuned(
+        robot: Robot,
+        crossover: float = 260.0,
+        phase_margin_deg: float = 72.0,
+        *,
+        feedforward: str = "paper",
+        damping: str = "measured",
+        mass: str = "known",
+        model: Optional[Robot] = None,
+    ) -> CascadePD:
+        """The gains of eq (26) on each motor of robot, with the given modes."""
+    @property
+    def kp(self) -> _F64:
+        """Proportional gains Kp, N m/rad, (4,)."""
+    @property
+    def kd(self) -> _F64:
+        """Derivative gains Kd, N m s/rad, (4,)."""
+    @property
+    def feedforward(self) -> str:
+        """"paper" or "full"."""
+    @property
+    def damping(self) -> str:
+        """"measured" or "error"."""
+    @property
+    def mass(self) -> str:
+        """"known" or "nominal"."""
+    @property
+    def model(self) -> Optional[Robot]:
+        """The controller's robot model, or None (the plant's robot)."""
+
+# ---- trajectories ----
+
+_Times = Union[float, npt.ArrayLike]
+
+@final
+class Segment:
+    """One pick-and-place segment from a to b: vertical rise, quintic blend,
+    horizontal line, blend down, vertical descent (docs/trajectory.md)."""
+
+    @property
+    def duration(self) -> float:
+        """Duration T, s."""
+    @property
+    def payload(self) -> float:
+        """Payload mass carried, kg."""
+    @property
+    def time_law(self) -> str:
+        """"cubic" or "quintic"."""
+    @property
+    def start(self) -> _F64:
+        """Start pose a, (4,)."""
+    @property
+    def end(self) -> _F64:
+        """End pose b, (4,)."""
+    @property
+    def length(self) -> float:
+        """Path length S, m."""
+    @property
+    def corners(self) -> Optional[_F64]:
+        """Corner poses P1..P4, (4, 4), or None for a straight vertical move."""
+    def sample(self, t: _Times) -> Tuple[_F64, _F64, _F64]:
+        """(q, qd, qdd) at time t (s from the segment start): (4,) each for a
+        float, (N, 4) each for N times. Analytic derivatives; outside [0, T]
+        the end pose is held at rest."""
+
+def plan_pick_place(
+    robot: Robot,
+    qa: _Array,
+    qb: _Array,
+    payload: float = 0.0,
+    *,
+    h0: float = 0.1,
+    h1: float = 0.1,
+    b0: float = 0.1,
+    b1: float = 0.1,
+    b2: float = 0.1,
+    time_law: str = "cubic",
+    rule: str = "az",
+    az_min: float = -0.8 * 9.81,
+    tension_min: float = 0.0,
+    grid: float = 1e-3,
+    samples: int = 1000,
+    max_duration: float = 60.0,
+) -> Segment:
+    """Plans one segment from pose qa to qb carrying payload (kg), with the
+    shortest duration on the grid (s) that keeps the reference Z
+    acceleration >= az_min (m/s^2, rule "az") or every reference pair
+    tension >= tension_min (N, rule "tension"), checked at samples + 1
+    times. h0, h1: minimum rise above a and descent to b; b0, b2:
+    horizontal extents of the blends; b1: their height (m). An unknown
+    option raises TypeError, a bad value InvalidInputError naming
+    "planner.<option>"."""
+
+@final
+class Plan:
+    """A planned sequence of segments: the reference of a closed-loop run."""
+
+    @property
+    def duration(self) -> float:
+        """Total duration, s."""
+    @property
+    def names(self) -> List[str]:
+        """Waypoint names, one more than the segments."""
+    @property
+    def waypoints(self) -> _F64:
+        """Waypoint poses, (segments + 1, 4)."""
+    @property
+    def start_times(self) -> _F64:
+        """Start time of each segment, s."""
+    @property
+    def segments(self) -> List[Segment]:
+        """The segments."""
+    def __len__(self) -> int: ...
+    def sample(self, dt: float) -> Dict[str, _F64]:
+        """The reference every dt s from 0 to the end, as a control loop at
+        period dt sees it: a dict of arrays t (N,), q, qd, qdd (N, 4),
+        payload (N,, kg) and segment (N,, int64)."""
+    def feasibility(self, robot: Robot) -> Feasibility:
+        """Static tensions at every waypoint (with the payload held there)
+        and the lowest reference tension of every segment."""
+
+@final
+class Feasibility:
+    """Feasibility of a plan. str() is the printed report (it names every
+    infeasible waypoint with its tensions); to_dict() gives the data."""
+
+    @property
+    def feasible(self) -> bool:
+        """True when every waypoint tension and every segment's lowest
+        reference tension is > 0."""
+    @property
+    def infeasible_waypoints(self) -> List[str]:
+        """Names of the waypoints with a static pair tension <= 0."""
+    def to_dict(self) -> Dict[str, Any]:
+        """feasible; waypoints: index, name, q, payload (kg), tension (N, 4
+        values), feasible; segments: index, from, to, duration (s), payload,
+        min_tension (N), min_pair (0-based), min_time (s), min_az (m/s^2),
+        min_az_time (s)."""
+
+@final
+class Scenario:
+    """A pick-and-place scenario: a start pose, moves carrying payloads,
+    planner options and controller options."""
+
+    @staticmethod
+    def paper() -> Scenario:
+        """Table 3 of the paper: Q0 -> 1a -> 1b -> ... -> 5b -> Q0, 11 segments."""
+    @staticmethod
+    def from_toml(path: _Path) -> Scenario:
+        """Reads a scenario from a TOML file (docs/trajectory.md). A bad file
+        raises ParseError naming the key and the line."""
+    @staticmethod
+    def from_toml_str(text: str) -> Scenario:
+        """Parses a scenario from TOML text."""
+    def plan(self, robot: Robot, **planner_options: Any) -> Plan:
+        """Plans every move with the scenario's planner options overridden by
+        planner_options (as in plan_pick_place)."""
+    @property
+    def names(self) -> List[str]:
+        """Waypoint names."""
+    @property
+    def waypoints(self) -> _F64:
+        """Waypoint poses, (moves + 1, 4)."""
+    @property
+    def payloads(self) -> List[float]:
+        """Payload mass of every move, kg."""
+    @property
+    def moves(self) -> List[Dict[str, Any]]:
+        """The moves: from, to (names), payload (kg)."""
+    @property
+    def planner(self) -> Dict[str, Any]:
+        """The planner options."""
+    @property
+    def controller(self) -> Dict[str, Any]:
+        """The controller options: kp, kd (None: tuned), crossover (rad/s),
+        phase_margin_deg, feedforward, damping, mass."""
+    def __len__(self) -> int: ...
+
+# ---- closed loop ----
+
+class PlantObject(Protocol):
+    """What a plant object passed as plant= must provide. Per control step
+    the loop calls set_payload(kg) when the payload changes, then per
+    substep step(tau, 1) (tau (4,), N m) and tensions() (the pair tensions
+    of that step, N); it reads pose() and drums() at the control instants.
+    pose_rate() -> (4,) is optional: without it Q' is solved from the drum
+    rates, A^T Q' = -r alpha'."""
+
+    def set_payload(self, kg: float) -> None: ...
+    def step(self, tau: _F64, n: int) -> None: ...
+    def pose(self) -> Tuple[_Array, _Array]: ...
+    def drums(self) -> Tuple[_Array, _Array]: ...
+    def tensions(self) -> _Array: ...
+
+_Plant = Union[str, PlantObject]
+
+@final
+class SimResult:
+    """A closed-loop run: arrays with one row per control step t_k = k dt."""
+
+    t: _F64
+    """Time, s, (N,)."""
+    q: _F64
+    """Plant pose Q, (N, 4)."""
+    qd: _F64
+    """Plant pose rate Q', (N, 4)."""
+    q_ref: _F64
+    """Reference pose Q*, (N, 4)."""
+    alpha: _F64
+    """Measured drum angles, rad, (N, 4)."""
+    alpha_ref: _F64
+    """Reference drum angles IK(Q*) of the controller's model, rad, (N, 4)."""
+    tau: _F64
+    """Torques held over each step, N m, (N, 4)."""
+    tau_ff: _F64
+    """Feedforward part of tau, N m, (N, 4)."""
+    tau_fb: _F64
+    """Feedback part of tau, N m, (N, 4)."""
+    tension: _F64
+    """Pair tensions, the minimum over the step's substeps, N, (N, 4)."""
+    payload: _F64
+    """Payload carried by the plant, kg, (N,)."""
+    segment: npt.NDArray[np.int64]
+    """Segment index, (N,)."""
+    final_time: float
+    """End of the last control step run, s."""
+    @property
+    def final_state(self) -> Tuple[_F64, _F64]:
+        """Plant state (q, qd) at final_time."""
+    @property
+    def stopped(self) -> Optional[Dict[str, Any]]:
+        """With on_slack="stop": time (s), pair (0-based), tension (N) and
+        segment of the first slack substep; else None."""
+    def summary(self) -> Dict[str, Any]:
+        """overall and segments (list): steps, duration (s), max_error_x/y/z
+        (m), max_error_delta (rad), max_error_3d (m), min_tension and
+        max_tension (N), slack_time (s), min_ref_accel_z (m/s^2),
+        slack_intervals (pair, start, end, min_tension, segment); stopped;
+        dt; substeps; tension_min."""
+    def __len__(self) -> int: ...
+
+def simulate(
+    robot: Robot,
+    scenario: Union[Scenario, Plan],
+    controller: Optional[CascadePD] = None,
+    dt: float = 1e-3,
+    substeps: Optional[int] = None,
+    on_slack: str = "flag",
+    tension_min: Optional[float] = None,
+    progress: Optional[Callable[[float], Any]] = None,
+    plant: Optional[_Plant] = "cspr",
+    **planner_options: Any,
+) -> SimResult:
+    """Closed-loop run of a scenario (planned here, planner_options
+    overriding its own) or a plan on robot. controller None: the scenario's
+    controller options on robot. on_slack: "flag" or "stop". tension_min
+    (N): the slack threshold, and the planner's bound for rule="tension".
+    progress: called with the fraction done. plant: "cspr" (rigid model,
+    run without the GIL), "mujoco" (cspr.mujoco.MujocoPlant, timestep
+    dt / substeps; ImportError when not installed) or a PlantObject."""
+
+def track(
+    robot: Robot,
+    q_ref: _Array,
+    qd_ref: _Array,
+    qdd_ref: _Array,
+    payload: _Payload,
+    controller: Optional[CascadePD],
+    dt: float = 1e-3,
+    substeps: Optional[int] = None,
+    q0: Optional[_Array] = None,
+    qd0: Optional[_Array] = None,
+    on_slack: str = "flag",
+    tension_min: float = 0.0,
+    progress: Optional[Callable[[float], Any]] = None,
+    plant: Optional[_Plant] = "cspr",
+    segment: Optional[npt.ArrayLike] = None,
+) -> SimResult:
+    """Closed-loop tracking of a reference sampled at dt: q_ref, qd_ref,
+    qdd_ref (N, 4), payload (kg, float or (N,)), segment (N,) ints. The
+    plant starts at q0 (default: the first reference pose) and qd0
+    (default: at rest); a plant object starts in its own state."""

@@ -421,7 +421,6 @@ impl<'py> RunArgs<'py> {
                     let progress = progress.map(|p| p as &mut dyn FnMut(f64));
                     sim::simulate(robot, reference, controller, &options, progress)
                 });
-                drop(report);
                 if let Some(e) = failed {
                     return Err(e);
                 }
@@ -461,7 +460,6 @@ impl<'py> RunArgs<'py> {
         let mut plant = ObjectPlant::new(obj, robot)?;
         let progress = progress.map(|p| p as &mut dyn FnMut(f64));
         let r = sim::simulate_plant(&mut plant, reference, controller, &options, progress);
-        drop(report);
         if let Some(e) = plant.err.take().or(failed) {
             return Err(e);
         }
@@ -481,13 +479,28 @@ fn controller_or(
     }
 }
 
-/// Simulates `scenario` (a Scenario, planned here with its planner options
-/// and `planner_options`, or a Plan) in closed loop on `robot`.
+/// Simulates `scenario` in closed loop on `robot` (the plant, with the
+/// true payloads) and returns a SimResult.
+///
+/// - scenario: a Scenario (planned here with its planner options, overridden
+///   by `planner_options`: h0, h1, b0, b1, b2, time_law, rule, az_min,
+///   grid, samples, max_duration) or a Plan.
+/// - controller: a CascadePD; None builds the scenario's controller options
+///   on `robot`.
+/// - dt: control period, s; substeps: RK4 steps per period (None: the
+///   default of the convergence study).
+/// - on_slack: "flag" (record every slack interval and go on) or "stop".
+/// - tension_min: a pair at or below it is slack, N (default 0); also the
+///   planner's bound for rule="tension" when given.
+/// - progress: a callable taking the fraction done (about every 1 %).
+/// - plant: "cspr" (rigid model, run without the GIL), "mujoco"
+///   (cspr.mujoco.MujocoPlant at timestep dt / substeps), or an object with
+///   set_payload(kg), step(tau, n), pose(), drums(), tensions().
 #[pyfunction]
 #[pyo3(signature = (
     robot, scenario, controller = None, dt = DEFAULT_DT, substeps = None, on_slack = "flag",
     tension_min = None, progress = None, plant = None, **planner_options
-))]
+), text_signature = "(robot, scenario, controller=None, dt=1e-3, substeps=None, on_slack='flag', tension_min=None, progress=None, plant='cspr', **planner_options)")]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -536,16 +549,21 @@ pub fn simulate<'py>(
     run.run(py, robot, &plan, &c, None, None)
 }
 
-/// Tracks an arbitrary reference sampled at the control period: `q_ref`,
-/// `qd_ref`, `qdd_ref` (N, 4) and `payload` (kg, a float or (N,)),
-/// optionally `segment` (N,) ints, with `controller` (None: eq (26) gains,
-/// paper feedforward, measured damping, known mass).
+/// Tracks an arbitrary reference sampled at the control period `dt`:
+/// `q_ref`, `qd_ref`, `qdd_ref` (N, 4; m, rad and their rates) and
+/// `payload` (kg, a float or (N,)), optionally `segment` (N,) ints
+/// (non-decreasing segment indices for the summary), with `controller`
+/// (None: eq (26) gains, paper feedforward, measured damping, known mass).
+/// Row k of the reference is held over [k dt, (k + 1) dt).
+///
+/// The plant starts at `q0` (default: the first reference pose) with rate
+/// `qd0` (default: at rest). Other options as in simulate().
 #[pyfunction]
 #[pyo3(signature = (
     robot, q_ref, qd_ref, qdd_ref, payload, controller, dt = DEFAULT_DT, substeps = None,
     q0 = None, qd0 = None, on_slack = "flag", tension_min = 0.0, progress = None, plant = None,
     segment = None
-))]
+), text_signature = "(robot, q_ref, qd_ref, qdd_ref, payload, controller, dt=1e-3, substeps=None, q0=None, qd0=None, on_slack='flag', tension_min=0.0, progress=None, plant='cspr', segment=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn track<'py>(
     py: Python<'py>,

@@ -1,0 +1,272 @@
+"""Closed-loop bindings: simulate, track, plant objects, results and errors."""
+
+import importlib.util
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import cspr
+
+ROWS4 = ("q", "qd", "q_ref", "alpha", "alpha_ref", "tau", "tau_ff", "tau_fb", "tension")
+QA = np.array([0.3, 0.5, 0.35, np.radians(-5.0)])
+QB = np.array([0.8, 0.7, 0.45, np.radians(8.0)])
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    robot = cspr.Robot.paper()
+    seen = []
+    result = cspr.simulate(robot, cspr.Scenario.paper(), progress=seen.append)
+    return robot, result, seen
+
+
+def test_paper_scenario_log_and_summary(paper_run):
+    robot, r, seen = paper_run
+    plan = cspr.Scenario.paper().plan(robot)
+    n = int(np.floor(plan.duration / 1e-3 + 1e-6)) + 1
+    assert len(r) == n
+    assert r.t.shape == r.payload.shape == r.segment.shape == (n,)
+    for name in ROWS4:
+        assert getattr(r, name).shape == (n, 4), name
+    assert r.segment.dtype == np.int64
+    assert_allclose(r.t, np.arange(n) * 1e-3, rtol=1e-12)
+    # The log is the plan sampled at the control rate, the torque split in two parts.
+    ref = plan.sample(1e-3)
+    assert_allclose(r.q_ref, ref["q"], rtol=0, atol=0)
+    assert_allclose(r.payload, ref["payload"], rtol=0, atol=0)
+    assert np.array_equal(r.segment, ref["segment"])
+    assert_allclose(r.tau, r.tau_ff + r.tau_fb, rtol=1e-15, atol=1e-15)
+    assert_allclose(r.alpha, robot.motor_angles(r.q), atol=1e-12)
+    assert_allclose(r.alpha_ref, robot.motor_angles(r.q_ref), atol=1e-12)
+    s = r.summary()
+    assert set(s) == {"overall", "segments", "stopped", "dt", "substeps", "tension_min"}
+    assert len(s["segments"]) == 11 and s["stopped"] is None and r.stopped is None
+    keys = {
+        "steps", "duration", "max_error_x", "max_error_y", "max_error_z", "max_error_delta",
+        "max_error_3d", "min_tension", "max_tension", "slack_time", "min_ref_accel_z",
+        "slack_intervals",
+    }
+    assert set(s["overall"]) == keys
+    assert sum(g["steps"] for g in s["segments"]) == s["overall"]["steps"] == n
+    e = r.q - r.q_ref
+    assert_allclose(s["overall"]["max_error_3d"], np.linalg.norm(e[:, :3], axis=1).max(), rtol=1e-12)
+    assert_allclose(s["overall"]["max_error_delta"], abs(e[:, 3]).max(), rtol=1e-12)
+    assert_allclose(s["overall"]["min_tension"], r.tension.min(), rtol=1e-12)
+    # Waypoint 1a is statically infeasible: pair index 1 goes slack around it.
+    iv = s["overall"]["slack_intervals"]
+    assert iv and all(set(v) == {"pair", "start", "end", "min_tension", "segment"} for v in iv)
+    assert any(v["pair"] == 1 and v["segment"] in (0, 1) for v in iv)
+    assert all(v["min_tension"] <= 0.0 and v["end"] >= v["start"] for v in iv)
+    assert s["overall"]["slack_time"] > 0.0
+    q_end, qd_end = r.final_state
+    assert q_end.shape == qd_end.shape == (4,)
+    assert_allclose(r.final_time, n * 1e-3, rtol=1e-12)
+    # Progress: increasing fractions ending at 1.
+    assert 50 <= len(seen) <= 101 and seen[-1] == 1.0 and np.all(np.diff(seen) > 0)
+
+
+def test_slack_stop_and_threshold(paper_run):
+    robot, full, _ = paper_run
+    s = cspr.Scenario.paper()
+    stop = cspr.simulate(robot, s, on_slack="stop")
+    assert stop.stopped is not None and len(stop) < len(full)
+    assert set(stop.stopped) == {"time", "pair", "tension", "segment"}
+    first = full.summary()["overall"]["slack_intervals"][0]
+    assert_allclose(stop.stopped["time"], first["start"], rtol=1e-12)
+    # The run is the same up to the stop.
+    assert_allclose(stop.q, full.q[: len(stop)], rtol=0, atol=0)
+    # A higher slack threshold flags more time.
+    strict = cspr.simulate(robot, s, tension_min=1.0)
+    assert strict.summary()["overall"]["slack_time"] > full.summary()["overall"]["slack_time"]
+    assert strict.summary()["tension_min"] == 1.0
+
+
+def test_plan_and_controller_arguments(paper_run):
+    robot, full, _ = paper_run
+    plan = cspr.Scenario.paper().plan(robot)
+    same = cspr.simulate(robot, plan, controller=cspr.CascadePD.tuned(robot))
+    assert_allclose(same.q, full.q, rtol=0, atol=0)
+    with pytest.raises(TypeError, match="Scenario only"):
+        cspr.simulate(robot, plan, h0=0.2)
+    # The controller's model may differ from the plant: a 10 % heavier model
+    # with known-mass feedforward leaves a different error.
+    heavy = cspr.Robot.from_dict(
+        {**robot.to_dict(), "end_effector": {**robot.to_dict()["end_effector"], "mass": 1.1}}
+    )
+    other = cspr.simulate(robot, plan, controller=cspr.CascadePD.tuned(robot, model=heavy))
+    assert not np.allclose(other.q, full.q, rtol=0, atol=1e-6)
+    assert_allclose(other.q_ref, full.q_ref, rtol=0, atol=0)
+
+
+def segment_reference(robot, dt, payload=0.1):
+    seg = cspr.plan_pick_place(robot, QA, QB, payload=payload, time_law="quintic")
+    t = np.arange(int(np.floor(seg.duration / dt + 1e-6)) + 1) * dt
+    q, qd, qdd = seg.sample(t)
+    return q, qd, qdd
+
+
+def test_exact_inverse_dynamics_error_halves_with_dt(robot):
+    # Feedforward full, damping error, mass known: the controller is the plant's
+    # inverse dynamics at the reference, and the plant starts on it, so the
+    # error comes from the zero-order hold (first order in dt) and RK4.
+    exact = cspr.CascadePD.tuned(robot, feedforward="full", damping="error", mass="known")
+    err = []
+    for dt in (2e-3, 1e-3, 5e-4):
+        q, qd, qdd = segment_reference(robot, dt)
+        r = cspr.track(robot, q, qd, qdd, 0.1, exact, dt=dt)
+        assert len(r) == len(q)
+        err.append(r.summary()["overall"]["max_error_3d"])
+    ratios = np.array(err[:-1]) / np.array(err[1:])
+    assert np.all((ratios > 1.8) & (ratios < 2.2)), (err, ratios)
+    q, qd, qdd = segment_reference(robot, 1e-3)
+    paper = cspr.track(robot, q, qd, qdd, 0.1, cspr.CascadePD.tuned(robot), dt=1e-3)
+    assert err[1] < 0.1 * paper.summary()["overall"]["max_error_3d"]
+
+
+def test_track_initial_state_and_payload_array(robot):
+    q, qd, qdd = segment_reference(robot, 1e-3)
+    n = len(q)
+    payload = np.where(np.arange(n) < n // 2, 0.2, 0.0)
+    segment = (np.arange(n) >= n // 2).astype(int)
+    r = cspr.track(robot, q, qd, qdd, payload, None, segment=segment, substeps=2)
+    assert_allclose(r.payload, payload, rtol=0, atol=0)
+    assert np.array_equal(r.segment, segment)
+    assert len(r.summary()["segments"]) == 2
+    assert r.summary()["substeps"] == 2
+    # Started on the reference at rest: the first row is the reference.
+    assert_allclose(r.q[0], q[0], rtol=0, atol=0)
+    assert_allclose(r.qd[0], 0.0, atol=0)
+    off = cspr.track(robot, q, qd, qdd, payload, None, q0=q[0] + [0.0, 0.0, 0.01, 0.0],
+                     qd0=[0.0, 0.0, 0.05, 0.0])
+    assert_allclose(off.q[0], q[0] + [0.0, 0.0, 0.01, 0.0], rtol=0, atol=0)
+    assert_allclose(off.qd[0], [0.0, 0.0, 0.05, 0.0], rtol=0, atol=0)
+    assert abs(off.q[0, 2] - off.q_ref[0, 2]) > 0.009
+
+
+class RigidObjectPlant:
+    """A plant object with the plant methods, integrating a cspr.Robot by RK4."""
+
+    def __init__(self, robot, q0, timestep, with_rate=True):
+        self.robot, self.h = robot, timestep
+        self.q, self.qd = np.array(q0, float), np.zeros(4)
+        self.mass, self.last, self.payloads = 0.0, None, []
+        if with_rate:
+            self.pose_rate = lambda: self.qd
+
+    def set_payload(self, kg):
+        self.mass = kg
+        self.payloads.append(kg)
+
+    def step(self, tau, n):
+        for _ in range(n):
+            self.last = self.robot.cable_tensions(self.q, self.qd, tau, self.mass)
+            self.q, self.qd = self.robot.rk4_step(self.q, self.qd, tau, self.h, self.mass)
+
+    def pose(self):
+        return self.q, np.zeros(2)
+
+    def drums(self):
+        return self.robot.motor_angles(self.q), self.robot.motor_rates(self.q, self.qd)
+
+    def tensions(self):
+        return self.last
+
+
+@pytest.mark.parametrize("with_rate", [True, False])
+def test_object_plant_gives_the_same_log(robot, with_rate):
+    q, qd, qdd = segment_reference(robot, 1e-3, payload=0.15)
+    q, qd, qdd = q[:400], qd[:400], qdd[:400]
+    c = cspr.CascadePD.tuned(robot, feedforward="full")
+    rigid = cspr.track(robot, q, qd, qdd, 0.15, c, substeps=2)
+    twin = RigidObjectPlant(cspr.Robot.paper(), q[0], 5e-4, with_rate)
+    other = cspr.track(robot, q, qd, qdd, 0.15, c, substeps=2, plant=twin)
+    # With pose_rate the state is the object's own; without, Q' is solved from the drum rates.
+    tol = 0.0 if with_rate else 1e-12
+    for name in ("t", "payload") + ROWS4:
+        assert_allclose(getattr(other, name), getattr(rigid, name), rtol=tol, atol=tol, err_msg=name)
+    assert twin.payloads == [0.15]
+    a, b = other.summary(), rigid.summary()
+    assert a["overall"]["steps"] == b["overall"]["steps"]
+    assert_allclose(a["overall"]["max_error_3d"], b["overall"]["max_error_3d"], rtol=1e-9)
+
+
+def test_object_plant_errors(robot):
+    q, qd, qdd = segment_reference(robot, 1e-3)
+    q, qd, qdd = q[:20], qd[:20], qdd[:20]
+
+    class Failing(RigidObjectPlant):
+        def step(self, tau, n):
+            raise RuntimeError("motor driver fault")
+
+    with pytest.raises(RuntimeError, match="motor driver fault"):
+        cspr.track(robot, q, qd, qdd, 0.0, None, plant=Failing(robot, q[0], 1e-3))
+
+    class BadShape(RigidObjectPlant):
+        def tensions(self):
+            return np.zeros(3)
+
+    with pytest.raises(cspr.InvalidInputError, match="tensions"):
+        cspr.track(robot, q, qd, qdd, 0.0, None, plant=BadShape(robot, q[0], 1e-3))
+    with pytest.raises(TypeError, match="set_payload, step"):
+        cspr.track(robot, q, qd, qdd, 0.0, None, plant=object())
+    with pytest.raises(cspr.InvalidInputError, match="own state") as e:
+        cspr.track(robot, q, qd, qdd, 0.0, None, plant=RigidObjectPlant(robot, q[0], 1e-3), q0=q[0])
+    assert e.value.field == "q0"
+    with pytest.raises(cspr.InvalidInputError, match="'cspr', 'mujoco'") as e:
+        cspr.track(robot, q, qd, qdd, 0.0, None, plant="bullet")
+    assert e.value.field == "plant"
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("mujoco") is not None,
+    reason="the mujoco package is installed",
+)
+def test_mujoco_plant_without_the_package(robot):
+    q, qd, qdd = segment_reference(robot, 1e-3)
+    with pytest.raises(ImportError, match=r"pip install \.\[mujoco\]"):
+        cspr.track(robot, q[:10], qd[:10], qdd[:10], 0.0, None, plant="mujoco")
+
+
+def test_bad_run_options(robot):
+    s = cspr.Scenario.paper()
+    with pytest.raises(cspr.InvalidInputError, match="'flag', 'stop'") as e:
+        cspr.simulate(robot, s, on_slack="ignore")
+    assert e.value.field == "on_slack"
+    for kw, field in [
+        ({"dt": 0.0}, "dt"),
+        ({"dt": float("nan")}, "dt"),
+        ({"substeps": 0}, "substeps"),
+        ({"substeps": -3}, "substeps"),
+        ({"tension_min": -1.0}, "tension_min"),
+        ({"h0": -1.0}, "planner.h0"),
+        ({"rule": "slow"}, "planner.rule"),
+    ]:
+        with pytest.raises(cspr.InvalidInputError) as e:
+            cspr.simulate(robot, s, **kw)
+        assert e.value.field == field, kw
+    with pytest.raises(TypeError, match="'substep'"):
+        cspr.simulate(robot, s, substep=2)
+    with pytest.raises(TypeError, match="Scenario or a cspr.Plan"):
+        cspr.simulate(robot, "paper")
+    with pytest.raises(TypeError, match="progress"):
+        cspr.simulate(robot, s, progress=3)
+    q, qd, qdd = segment_reference(robot, 1e-3)
+    with pytest.raises(cspr.InvalidInputError, match=r"\(N, 4\)") as e:
+        cspr.track(robot, q[:, :3], qd, qdd, 0.0, None)
+    assert e.value.field == "q_ref"
+    with pytest.raises(cspr.InvalidInputError, match="same N"):
+        cspr.track(robot, q, qd[:-1], qdd, 0.0, None)
+    bad = qdd.copy()
+    bad[5, 2] = np.inf
+    with pytest.raises(cspr.InvalidInputError) as e:
+        cspr.track(robot, q, qd, bad, 0.0, None)
+    assert e.value.field == "qdd_ref[5, 2]"
+    with pytest.raises(cspr.InvalidInputError) as e:
+        cspr.track(robot, q, qd, qdd, -0.1, None)
+    assert e.value.field == "payload"
+    with pytest.raises(cspr.InvalidInputError, match="segment"):
+        cspr.track(robot, q, qd, qdd, 0.0, None, segment=[0, 1])
+    with pytest.raises(cspr.InvalidInputError) as e:
+        cspr.track(robot, q, qd, qdd, 0.0, None, q0=[0.6, 0.6, 1.5, 0.0])
+    assert e.value.field == "initial.q"
