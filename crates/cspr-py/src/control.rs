@@ -104,20 +104,25 @@ pub fn repr(value: &Obj<'_>) -> String {
         .unwrap_or_else(|_| "?".into())
 }
 
-/// A gain argument: a float for every motor (checked by `check`), or a
-/// (4,) array.
-fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<Vector4<f64>> {
-    if let Ok(v) = ob.extract::<f64>() {
-        return Ok(Vector4::repeat(check(name, v).map_err(to_py)?));
-    }
+/// A single (4,) argument with finite entries (a pose, a rate, a gain vector).
+pub fn pose(name: &'static str, ob: &Obj<'_>) -> PyResult<Vector4<f64>> {
     let arg = vec4(name, ob)?;
     if arg.shape().1.is_some() {
         return Err(invalid_input(
             name,
-            format!("{name} must be a float or have shape (4,), not a batch"),
+            format!("{name} must have shape (4,), not a batch"),
         ));
     }
     Ok(arg.at(0))
+}
+
+/// A gain argument: a float for every motor (checked by `check`), or a
+/// (4,) array.
+fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<Vector4<f64>> {
+    match ob.extract::<f64>() {
+        Ok(v) => Ok(Vector4::repeat(check(name, v).map_err(to_py)?)),
+        Err(_) => pose(name, ob),
+    }
 }
 
 /// Gains of eq (26) for each motor of `robot`: `(kp, kd)`, each a (4,)

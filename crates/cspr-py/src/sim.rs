@@ -17,12 +17,12 @@ use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
-use crate::control::{choice, repr, Obj, PyCascadePd};
+use crate::control::{choice, pose, repr, Obj, PyCascadePd};
 use crate::convert::{common_rows, scalar, to_numpy, vec4};
 use crate::errors::{invalid_input, to_py};
 use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
-use crate::trajectory::{pose, with_planner_options, PyPlan};
+use crate::trajectory::{with_planner_options, PyPlan};
 
 /// Slack handling by name.
 const ON_SLACK: [(&str, OnSlack); 2] = [("flag", OnSlack::Flag), ("stop", OnSlack::Stop)];

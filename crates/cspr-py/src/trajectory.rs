@@ -10,8 +10,8 @@ use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
-use crate::control::{choice, float_option, keywords, name_of, str_option, Obj};
-use crate::convert::{scalar, to_numpy, vec4, Rows};
+use crate::control::{choice, float_option, keywords, name_of, pose, str_option, Obj};
+use crate::convert::{scalar, to_numpy, Rows};
 use crate::errors::{invalid_input, to_py};
 use crate::robot::PyRobot;
 
@@ -106,18 +106,6 @@ pub fn planner_dict<'py>(py: Python<'py>, o: &PlannerOptions) -> PyResult<Bound<
     d.set_item("rule", name_of(o.rule, &RULE))?;
     d.set_item("samples", o.samples)?;
     Ok(d)
-}
-
-/// A single (4,) pose argument.
-pub fn pose(name: &'static str, ob: &Obj<'_>) -> PyResult<Vector4<f64>> {
-    let arg = vec4(name, ob)?;
-    if arg.shape().1.is_some() {
-        return Err(invalid_input(
-            name,
-            format!("{name} must have shape (4,), not a batch"),
-        ));
-    }
-    Ok(arg.at(0))
 }
 
 /// `(q, qd, qdd)` of `samples` as numpy arrays, (4,) each for a single
