@@ -270,3 +270,35 @@ def test_bad_run_options(robot):
     with pytest.raises(cspr.InvalidInputError) as e:
         cspr.track(robot, q, qd, qdd, 0.0, None, q0=[0.6, 0.6, 1.5, 0.0])
     assert e.value.field == "initial.q"
+
+
+def test_runs_without_the_gil(robot):
+    # While a rigid-plant run is in Rust, another Python thread keeps running.
+    import threading
+
+    plan = cspr.Scenario.paper().plan(robot)
+    done = threading.Event()
+    out = {}
+
+    def run():
+        out["r"] = cspr.simulate(robot, plan, substeps=3)
+        done.set()
+
+    worker = threading.Thread(target=run)
+    count = 0
+    worker.start()
+    while not done.is_set():
+        count += 1
+    worker.join()
+    assert len(out["r"]) > 0
+    assert count > 1000, count
+
+
+def test_progress_errors_propagate(robot):
+    q, qd, qdd = segment_reference(robot, 1e-3)
+
+    def fail(fraction):
+        raise KeyError("stop here")
+
+    with pytest.raises(KeyError, match="stop here"):
+        cspr.track(robot, q, qd, qdd, 0.0, None, progress=fail)
