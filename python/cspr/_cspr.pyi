@@ -481,7 +481,7 @@ def simulate(
     substeps: Optional[int] = None,
     on_slack: str = "flag",
     tension_min: Optional[float] = None,
-    progress: Optional[Callable[[float], Any]] = None,
+    progress: Union[None, bool, Callable[[float], Any]] = None,
     plant: Optional[_Plant] = "cspr",
     **planner_options: Any,
 ) -> SimResult:
@@ -489,7 +489,7 @@ def simulate(
     overriding its own) or a plan on robot. controller None: the scenario's
     controller options on robot. on_slack: "flag" or "stop". tension_min
     (N): the slack threshold, and the planner's bound for rule="tension".
-    progress: called with the fraction done. plant: "cspr" (rigid model,
+    progress: called with the fraction done (True: a line on stderr). plant: "cspr" (rigid model,
     run without the GIL), "mujoco" (cspr.mujoco.MujocoPlant, timestep
     dt / substeps; ImportError when not installed) or a PlantObject."""
 
@@ -506,7 +506,7 @@ def track(
     qd0: Optional[_Array] = None,
     on_slack: str = "flag",
     tension_min: float = 0.0,
-    progress: Optional[Callable[[float], Any]] = None,
+    progress: Union[None, bool, Callable[[float], Any]] = None,
     plant: Optional[_Plant] = "cspr",
     segment: Optional[npt.ArrayLike] = None,
 ) -> SimResult:

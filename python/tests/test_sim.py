@@ -302,3 +302,12 @@ def test_progress_errors_propagate(robot):
 
     with pytest.raises(KeyError, match="stop here"):
         cspr.track(robot, q, qd, qdd, 0.0, None, progress=fail)
+
+
+def test_text_progress(robot, capsys):
+    q, qd, qdd = segment_reference(robot, 1e-3)
+    cspr.track(robot, q, qd, qdd, 0.0, None, progress=True)
+    err = capsys.readouterr().err
+    assert err.endswith("100.0 %\n") and "simulating:" in err
+    cspr.track(robot, q, qd, qdd, 0.0, None, progress=False)
+    assert capsys.readouterr().err == ""

@@ -15,7 +15,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyString, PyTuple};
 
 use crate::control::{choice, pose, repr, Obj, PyCascadePd};
 use crate::convert::{common_rows, scalar, to_numpy, vec4};
@@ -368,10 +368,19 @@ impl<'py> RunArgs<'py> {
         };
         options.validate().map_err(to_py)?;
         let progress = match progress.filter(|p| !p.is_none()) {
+            Some(p) if p.is_instance_of::<PyBool>() => match p.is_truthy()? {
+                true => Some(
+                    p.py()
+                        .import("cspr.sim")?
+                        .getattr("text_progress")?
+                        .unbind(),
+                ),
+                false => None,
+            },
             Some(p) if p.is_callable() => Some(p.unbind()),
             Some(p) => {
                 return Err(PyTypeError::new_err(format!(
-                    "progress must be a callable taking the fraction done, got {}",
+                    "progress must be a callable taking the fraction done, True or None, got {}",
                     repr(&p)
                 )))
             }
@@ -492,7 +501,8 @@ fn controller_or(
 /// - on_slack: "flag" (record every slack interval and go on) or "stop".
 /// - tension_min: a pair at or below it is slack, N (default 0); also the
 ///   planner's bound for rule="tension" when given.
-/// - progress: a callable taking the fraction done (about every 1 %).
+/// - progress: a callable taking the fraction done (about every 1 %), or
+///   True for a line on stderr (cspr.sim.text_progress).
 /// - plant: "cspr" (rigid model, run without the GIL), "mujoco"
 ///   (cspr.mujoco.MujocoPlant at timestep dt / substeps), or an object with
 ///   set_payload(kg), step(tau, n), pose(), drums(), tensions().
