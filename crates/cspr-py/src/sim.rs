@@ -436,12 +436,6 @@ impl<'py> RunArgs<'py> {
                 return PySimResult::new(py, r.map_err(to_py)?);
             }
             PlantArg::Mujoco => {
-                if qd0.is_some_and(|v| v != Vector4::zeros()) {
-                    return Err(invalid_input(
-                        "qd0",
-                        "plant='mujoco' starts at rest: qd0 must be None or zero".into(),
-                    ));
-                }
                 robot.check_pose("q0", &x0.q).map_err(to_py)?;
                 let module = py.import("cspr.mujoco").map_err(|e| {
                     PyImportError::new_err(format!(
@@ -451,6 +445,9 @@ impl<'py> RunArgs<'py> {
                 })?;
                 let kwargs = PyDict::new(py);
                 kwargs.set_item("timestep", options.dt / options.substeps as f64)?;
+                if let Some(v) = qd0 {
+                    kwargs.set_item("qd0", to_numpy(py, None, &[v])?)?;
+                }
                 module.getattr("MujocoPlant")?.call(
                     (PyRobot::from(robot.clone()), to_numpy(py, None, &[x0.q])?),
                     Some(&kwargs),
@@ -504,8 +501,10 @@ fn controller_or(
 /// - progress: a callable taking the fraction done (about every 1 %), or
 ///   True for a line on stderr (cspr.sim.text_progress).
 /// - plant: "cspr" (rigid model, run without the GIL), "mujoco"
-///   (cspr.mujoco.MujocoPlant at timestep dt / substeps), or an object with
-///   set_payload(kg), step(tau, n), pose(), drums(), tensions().
+///   (cspr.mujoco.MujocoPlant(robot, q0, timestep=dt / substeps), with
+///   qd0= when given), or an object with set_payload(kg), step(tau, n),
+///   pose(), drums(), tensions(): per substep the loop calls step(tau, 1)
+///   then tensions(), the pair tensions the object reports for that step.
 #[pyfunction]
 #[pyo3(signature = (
     robot, scenario, controller = None, dt = DEFAULT_DT, substeps = None, on_slack = "flag",
