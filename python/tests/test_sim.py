@@ -311,3 +311,34 @@ def test_text_progress(robot, capsys):
     assert err.endswith("100.0 %\n") and "simulating:" in err
     cspr.track(robot, q, qd, qdd, 0.0, None, progress=False)
     assert capsys.readouterr().err == ""
+
+
+def test_mujoco_plant_is_built_with_the_run_timestep(robot, monkeypatch):
+    # A stand-in cspr.mujoco module: plant="mujoco" builds its MujocoPlant
+    # with the robot, q0, timestep = dt / substeps and qd0.
+    import sys
+    import types
+
+    built = {}
+
+    class MujocoPlant(RigidObjectPlant):
+        def __init__(self, robot, q0, timestep=1e-4, qd0=None):
+            built.update(robot=robot, q0=np.array(q0), timestep=timestep, qd0=qd0)
+            super().__init__(robot, q0, timestep)
+            if qd0 is not None:
+                self.qd = np.array(qd0, float)
+
+    fake = types.ModuleType("cspr.mujoco")
+    fake.MujocoPlant = MujocoPlant
+    monkeypatch.setitem(sys.modules, "cspr.mujoco", fake)
+    q, qd, qdd = segment_reference(robot, 1e-3)
+    q, qd, qdd = q[:200], qd[:200], qdd[:200]
+    rigid = cspr.track(robot, q, qd, qdd, 0.0, None, substeps=4)
+    other = cspr.track(robot, q, qd, qdd, 0.0, None, substeps=4, plant="mujoco")
+    assert built["robot"] == robot and built["timestep"] == 2.5e-4 and built["qd0"] is None
+    assert_allclose(built["q0"], q[0], rtol=0, atol=0)
+    assert_allclose(other.q, rigid.q, rtol=0, atol=0)
+    assert_allclose(other.tension, rigid.tension, rtol=0, atol=0)
+    moving = cspr.track(robot, q, qd, qdd, 0.0, None, plant="mujoco", qd0=[0.0, 0.0, 0.01, 0.0])
+    assert_allclose(built["qd0"], [0.0, 0.0, 0.01, 0.0])
+    assert_allclose(moving.qd[0], [0.0, 0.0, 0.01, 0.0], rtol=0, atol=0)
