@@ -212,8 +212,9 @@ def _planner_options(args: argparse.Namespace) -> Dict[str, Any]:
     return {k: v for k, v in opts.items() if v is not None}
 
 
-def _controller(args: argparse.Namespace, robot):
-    """The controller the options ask for, or None for the scenario's own."""
+def _controller(args: argparse.Namespace, robot, scenario):
+    """The controller the options ask for, on top of the scenario's own
+    controller options; None when no controller option is given."""
     if (args.kp is None) != (args.kd is None):
         raise UsageError("--kp and --kd go together")
     given = args.kp is not None
@@ -231,16 +232,24 @@ def _controller(args: argparse.Namespace, robot):
         )
         if v is not None
     }
+    if not (given or tuned or modes):
+        return None
+    base = dict(getattr(scenario, "controller", None) or {})
     if given:
-        return cspr.CascadePD(args.kp, args.kd, **modes)
-    if tuned or modes:
-        tune = {}
+        base.update(kp=args.kp, kd=args.kd)
+    if tuned:
+        base.update(kp=None, kd=None)
         if args.crossover is not None:
-            tune["crossover"] = args.crossover
+            base["crossover"] = args.crossover
         if args.phase_margin is not None:
-            tune["phase_margin_deg"] = args.phase_margin
-        return cspr.CascadePD.tuned(robot, **tune, **modes)
-    return None
+            base["phase_margin_deg"] = args.phase_margin
+    for k in ("feedforward", "damping", "mass"):
+        if k in base and base[k] is not None:
+            modes.setdefault(k, base[k])
+    if base.get("kp") is not None:
+        return cspr.CascadePD(base["kp"], base["kd"], **modes)
+    tune = {k: base[k] for k in ("crossover", "phase_margin_deg") if base.get(k) is not None}
+    return cspr.CascadePD.tuned(robot, **tune, **modes)
 
 
 # ---------------------------------------------------------------- output folder
@@ -522,7 +531,7 @@ def cmd_simulate(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=stdout))
     robot = _load_robot(args.robot)
     scenario = _load_scenario(args.scenario)
-    controller = _controller(args, robot)
+    controller = _controller(args, robot, scenario)
     planner = _planner_options(args)
     out = OutputDir(args.out, args.force)
 

@@ -1,0 +1,238 @@
+"""The ``cspr`` command, run in-process through ``cspr.cli.main``."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import cspr
+from cspr import cli, plots
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    """`cspr simulate --no-plots` on the paper scenario, and the same run
+    through the Python API."""
+    out = tmp_path_factory.mktemp("cli") / "out"
+    code = cli.main(["simulate", "--out", str(out), "--no-plots", "--quiet"])
+    robot = cspr.Robot.paper()
+    result = cspr.simulate(robot, cspr.Scenario.paper())
+    return code, out, result
+
+
+def read_csv(path):
+    with open(path, newline="", encoding="utf-8") as f:
+        header = next(csv.reader(f))
+    data = np.loadtxt(path, delimiter=",", skiprows=1)
+    return header, data
+
+
+def test_simulate_writes_log_and_summary(paper_run):
+    code, out, result = paper_run
+    assert code == 0
+    names = sorted(os.listdir(out))
+    assert names == sorted(["log.csv", "log.npz", "summary.json", cli.MANIFEST])
+    with open(out / cli.MANIFEST, encoding="utf-8") as f:
+        assert sorted(json.load(f)["files"]) == ["log.csv", "log.npz", "summary.json"]
+    with open(out / "summary.json", encoding="utf-8") as f:
+        assert json.load(f) == json.loads(json.dumps(result.summary()))
+
+
+def test_csv_columns_and_rows_match_result(paper_run):
+    _, out, result = paper_run
+    header, data = read_csv(out / "log.csv")
+    assert header[:9] == [
+        "t [s]",
+        "x [m]",
+        "y [m]",
+        "z [m]",
+        "delta [rad]",
+        "x_ref [m]",
+        "y_ref [m]",
+        "z_ref [m]",
+        "delta_ref [rad]",
+    ]
+    for name in ("alpha1 [rad]", "tau4 [N m]", "T1 [N]", "T4 [N]", "payload [kg]", "zdd_ref [m/s^2]"):
+        assert name in header
+    assert data.shape == (len(result.t), len(header))
+    col = {name: k for k, name in enumerate(header)}
+
+    def block(prefix, unit, names=("1", "2", "3", "4")):
+        return data[:, [col[f"{prefix}{n} [{unit}]"] for n in names]]
+
+    # %.17g round-trips every float64 exactly.
+    np.testing.assert_array_equal(data[:, col["t [s]"]], result.t)
+    pose = data[:, [col[h] for h in ("x [m]", "y [m]", "z [m]", "delta [rad]")]]
+    np.testing.assert_array_equal(pose, result.q)
+    ref = data[:, [col[h] for h in ("x_ref [m]", "y_ref [m]", "z_ref [m]", "delta_ref [rad]")]]
+    np.testing.assert_array_equal(ref, result.q_ref)
+    np.testing.assert_array_equal(block("alpha", "rad"), result.alpha)
+    np.testing.assert_array_equal(block("tau", "N m"), result.tau)
+    np.testing.assert_array_equal(block("T", "N"), result.tension)
+    np.testing.assert_array_equal(data[:, col["payload [kg]"]], result.payload)
+    # The reference Z acceleration of the log is the plan's, at the same instants.
+    plan = cspr.Scenario.paper().plan(cspr.Robot.paper())
+    qdd = np.asarray(plan.sample(1e-3)["qdd"])[: len(result.t), 2]
+    np.testing.assert_array_equal(data[: len(qdd), col["zdd_ref [m/s^2]"]], qdd)
+
+
+def test_npz_matches_csv(paper_run):
+    _, out, result = paper_run
+    with np.load(out / "log.npz") as z:
+        np.testing.assert_array_equal(z["q"], result.q)
+        np.testing.assert_array_equal(z["tension"], result.tension)
+        units = json.loads(str(z["units"]))
+    assert units["t"] == "s" and units["tension"] == ["N"] * 4
+
+
+def test_rerun_into_own_folder_is_allowed(paper_run):
+    _, out, _ = paper_run
+    assert cli.main(["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]) == 0
+
+
+def test_prints_feasibility_and_summary(tmp_path, capsys):
+    assert cli.main(["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]) == 0
+    text = capsys.readouterr().out
+    assert "Feasibility" in text
+    assert "1a" in text and "overall" in text
+    summary = cspr.simulate(cspr.Robot.paper(), cspr.Scenario.paper()).summary()
+    # One table row per segment, named by its waypoints.
+    assert "0: Q0 -> 1a" in text and "10: 5b -> Q0" in text
+    if summary["overall"]["slack_intervals"]:
+        assert f"Slack intervals (tension <= 0 N): {len(summary['overall']['slack_intervals'])}" in text
+    assert f"{1e3 * summary['overall']['max_error_3d']:.3f}" in text
+
+
+def test_plots_are_written(tmp_path):
+    out = tmp_path / "plots"
+    assert cli.main(["simulate", "--out", str(out), "--format", "npz", "--quiet"]) == 0
+    import matplotlib.image
+
+    for name in plots.FIGURES.values():
+        path = out / name
+        assert path.stat().st_size > 20_000, name
+        with open(path, "rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+        img = matplotlib.image.imread(str(path))
+        # Not a blank canvas: a good share of the pixels are drawn.
+        assert (img[..., :3] < 0.9).any(axis=-1).mean() > 0.01, name
+
+
+def test_refuses_folder_with_foreign_files(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("my notes")
+    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]
+    assert cli.main(args) == 1
+    err = capsys.readouterr().err
+    assert "notes.txt" in err and "--force" in err and "Traceback" not in err
+    assert sorted(os.listdir(out)) == ["notes.txt"]
+    assert cli.main(args + ["--force"]) == 0
+    assert (out / "notes.txt").read_text() == "my notes"
+    assert (out / "log.csv").exists()
+
+
+def test_refuses_cspr_file_changed_by_user(tmp_path, capsys):
+    out = tmp_path / "o"
+    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]
+    assert cli.main(args) == 0
+    (out / "summary.json").write_text("{}")
+    assert cli.main(args) == 1
+    assert "summary.json" in capsys.readouterr().err
+    assert (out / "summary.json").read_text() == "{}"
+
+
+def test_out_is_a_file(tmp_path, capsys):
+    path = tmp_path / "file"
+    path.write_text("x")
+    assert cli.main(["simulate", "--out", str(path), "--quiet"]) == 1
+    assert "not a folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--dt", "-1e-3"], "--dt"),
+        (["--dt", "nan"], "--dt"),
+        (["--substeps", "0"], "--substeps"),
+        (["--feedforward", "exact"], "--feedforward"),
+        (["--damping", "none"], "--damping"),
+        (["--kp", "50"], "--kp and --kd"),
+        (["--kp", "50", "--kd", "0.2", "--crossover", "200"], "not both"),
+        (["--phase-margin", "95"], "--phase-margin"),
+        (["--az-min", "1.0"], "--az-min"),
+        (["--format", "xls"], "--format"),
+        (["--bogus"], "--bogus"),
+    ],
+)
+def test_bad_options_exit_2(tmp_path, capsys, args, words):
+    out = tmp_path / "o"
+    assert cli.main(["simulate", "--out", str(out), "--quiet", *args]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
+    assert not out.exists() or os.listdir(out) == []
+
+
+def test_bad_scenario_file_names_key_and_line(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    text = open(os.path.join(os.path.dirname(__file__), "..", "..", "scenarios", "paper.toml")).read()
+    lines = text.splitlines()
+    k = next(i for i, line in enumerate(lines) if line.startswith("b0 ="))
+    lines[k] = "b0 = -0.1"
+    bad.write_text("\n".join(lines) + "\n")
+    assert cli.main(["simulate", "--scenario", str(bad), "--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert "b0" in err and f"line {k + 1}" in err and "Traceback" not in err
+
+    typo = tmp_path / "typo.toml"
+    typo.write_text('start = { x = 0.6, y = "near", z = 0.6, delta_deg = 0.0 }\n')
+    assert cli.main(["plan", "--scenario", str(typo)]) == 1
+    err = capsys.readouterr().err
+    assert "start.y" in err and "line 1" in err
+
+
+def test_missing_scenario_file(tmp_path, capsys):
+    missing = tmp_path / "none.toml"
+    assert cli.main(["simulate", "--scenario", str(missing), "--out", str(tmp_path / "o")]) == 1
+    assert "none.toml" in capsys.readouterr().err
+
+
+def test_scenario_file_equals_builtin(tmp_path):
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "scenarios", "paper.toml")
+    args = ["--no-plots", "--quiet", "--format", "csv"]
+    assert cli.main(["simulate", "--out", str(tmp_path / "a"), *args]) == 0
+    assert cli.main(["simulate", "--scenario", path, "--out", str(tmp_path / "b"), *args]) == 0
+    assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
+
+
+def test_controller_options_change_the_run(tmp_path):
+    base = ["simulate", "--no-plots", "--quiet", "--format", "csv"]
+    assert cli.main([*base, "--out", str(tmp_path / "a"), "--kp", "40.46", "--kd", "0.1537"]) == 0
+    robot = cspr.Robot.paper()
+    expect = cspr.simulate(robot, cspr.Scenario.paper(), controller=cspr.CascadePD(40.46, 0.1537))
+    _, data = read_csv(tmp_path / "a" / "log.csv")
+    np.testing.assert_array_equal(data[:, 1:5], expect.q)
+    with open(tmp_path / "a" / "summary.json", encoding="utf-8") as f:
+        assert json.load(f)["overall"] == json.loads(json.dumps(expect.summary()["overall"]))
+
+
+def test_plan_and_robot_commands(capsys):
+    assert cli.main(["plan"]) == 0
+    assert "Feasibility" in capsys.readouterr().out
+    assert cli.main(["robot"]) == 0
+    assert cspr.Robot.from_toml_str(capsys.readouterr().out) == cspr.Robot.paper()
+
+
+def test_module_entry_point():
+    done = subprocess.run(
+        [sys.executable, "-m", "cspr.cli", "simulate", "--dt", "0"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2
+    assert "--dt" in done.stderr and "Traceback" not in done.stderr

@@ -1,0 +1,377 @@
+#!/usr/bin/env python3
+"""Regenerates the tables of docs/paper.md from one run of the cspr tools.
+
+    python scripts/paper_table.py            # rewrite the generated blocks of docs/paper.md
+    python scripts/paper_table.py --check    # exit 1 if docs/paper.md is not up to date
+
+docs/paper.md is hand-written prose with generated blocks between
+``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->``; only those
+blocks are rewritten. The script also draws two of the paper-scenario figures
+into docs/img/ (``--no-images`` skips them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import sys
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+import cspr
+from cspr import plots
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DOC = os.path.join(ROOT, "docs", "paper.md")
+IMG = os.path.join(ROOT, "docs", "img")
+G = 9.81
+#: Gains printed in the paper as eq (30), N m/rad and N m s/rad.
+PAPER_GAINS = (40.46, 0.1537)
+#: The paper's tuning: gain crossover (rad/s) and phase margin (deg).
+PAPER_TUNING = (260.0, 72.0)
+
+
+def mm(v: Optional[float]) -> str:
+    return "-" if v is None else f"{1e3 * v:.3f}"
+
+
+def deg(v: float) -> str:
+    return f"{math.degrees(v):.3f}"
+
+
+def num(v: Optional[float], spec: str = ".3f") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- runs
+
+
+def variants(robot) -> List[Tuple[str, object]]:
+    """The controllers compared on the paper scenario: (label, controller)."""
+    kp30, kd30 = PAPER_GAINS
+    tuned = cspr.CascadePD.tuned
+    return [
+        ("gains (26), feedforward paper, damping measured, mass known (default)", tuned(robot)),
+        ("gains (30), feedforward paper, damping measured, mass known", cspr.CascadePD(kp30, kd30)),
+        ("gains (26), mass nominal", tuned(robot, mass="nominal")),
+        ("gains (30), mass nominal", cspr.CascadePD(kp30, kd30, mass="nominal")),
+        ("gains (26), damping error", tuned(robot, damping="error")),
+        ("gains (26), feedforward full", tuned(robot, feedforward="full")),
+        (
+            "gains (26), feedforward full, damping error (exact inverse dynamics)",
+            tuned(robot, feedforward="full", damping="error"),
+        ),
+        (
+            "gains (26), feedforward full, damping error, mass nominal",
+            tuned(robot, feedforward="full", damping="error", mass="nominal"),
+        ),
+    ]
+
+
+def row_of(label: str, s: Dict) -> List[str]:
+    o = s["overall"]
+    return [
+        label,
+        mm(o["max_error_x"]),
+        mm(o["max_error_y"]),
+        mm(o["max_error_z"]),
+        mm(o["max_error_3d"]),
+        deg(o["max_error_delta"]),
+        num(o["min_tension"]),
+        f"{o['slack_time']:.3f}",
+        str(len(o["slack_intervals"])),
+    ]
+
+
+VARIANT_HEAD = [
+    "controller",
+    "max \\|e_x\\| [mm]",
+    "max \\|e_y\\| [mm]",
+    "max \\|e_z\\| [mm]",
+    "max e_Q [mm]",
+    "max \\|e_delta\\| [deg]",
+    "min T [N]",
+    "slack time [s]",
+    "slack intervals",
+]
+
+
+def feasible_subset_toml() -> str:
+    """The paper scenario without object 1 (whose pick pose is statically infeasible)."""
+    s = cspr.Scenario.paper()
+    q = np.asarray(s.waypoints)
+    names = s.names
+    masses = s.payloads
+    lines = [
+        "# Table 3 without object 1 (its pick pose 1a is statically infeasible).",
+        f'start = {{ name = "Q0", x = {q[0, 0]!r}, y = {q[0, 1]!r}, z = {q[0, 2]!r}, delta_deg = 0.0 }}',
+    ]
+    # Waypoints: Q0, 1a, 1b, 2a, 2b, ...; moves k = 2j+1 carry object j+1.
+    for j in range(1, (len(names) - 1) // 2):
+        a, b = q[2 * j + 1], q[2 * j + 2]
+        lines += [
+            "",
+            "[[objects]]",
+            f'name = "{names[2 * j + 1][:-1]}"',
+            f"mass = {masses[2 * j + 1]!r}",
+            f"pick = {{ x = {a[0]!r}, y = {a[1]!r}, z = {a[2]!r}, delta_deg = {math.degrees(a[3])!r} }}",
+            f"place = {{ x = {b[0]!r}, y = {b[1]!r}, z = {b[2]!r}, delta_deg = {math.degrees(b[3])!r} }}",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def invert_26(robot, kp: float, kd: float) -> Tuple[float, float]:
+    """(w_c, phi_m deg) for which eq (26) gives (kp, kd) on `robot`'s drum:
+    Kp cos(phi) = w^2 J and (Kd + nu) = w J tan(phi) give
+    sin(phi) = w (Kd + nu) / Kp, then w^2 from sin^2 + cos^2 = 1."""
+    j, nu = float(robot.drum_inertia[0]), float(robot.drum_friction[0])
+    a = ((kd + nu) / kp) ** 2  # coefficient of w^2 in sin^2
+    b = (j / kp) ** 2  # coefficient of w^4 in cos^2
+    w2 = (-a + math.sqrt(a * a + 4 * b)) / (2 * b)
+    w = math.sqrt(w2)
+    phi = math.degrees(math.atan2(w * (kd + nu) / kp, w2 * j / kp))
+    return w, phi
+
+
+# ---------------------------------------------------------------- blocks
+
+
+def build(images: bool) -> Dict[str, str]:
+    robot = cspr.Robot.paper()
+    paper = cspr.Scenario.paper()
+    blocks: Dict[str, str] = {}
+
+    # Default run, and the variants.
+    runs = []
+    for label, ctl in variants(robot):
+        result = cspr.simulate(robot, paper, controller=ctl)
+        runs.append((label, result.summary(), result))
+    base_label, base, base_result = runs[0]
+    o = base["overall"]
+    worst_seg = max(range(len(base["segments"])), key=lambda k: base["segments"][k]["max_error_3d"])
+    plan = paper.plan(robot)
+    names = plan.names
+    kp26, kd26 = cspr.tune_cascade_pd(robot, *PAPER_TUNING)
+    w30, phi30 = invert_26(robot, *PAPER_GAINS)
+    kp_back, kd_back = cspr.tune_cascade_pd(robot, crossover=w30, phase_margin_deg=phi30)
+    slack = o["slack_intervals"]
+    max_axis = max(o["max_error_x"], o["max_error_y"], o["max_error_z"])
+    blocks["paper-vs-ours"] = table(
+        ["paper's figure", "paper", "cspr (same scenario, default options)"],
+        [
+            [
+                "max tracking error per axis (Fig. 10)",
+                "< 2e-3 m in x, y and z; about 1.5e-3 m",
+                f"x {mm(o['max_error_x'])} mm, y {mm(o['max_error_y'])} mm, "
+                f"z {mm(o['max_error_z'])} mm (largest {mm(max_axis)} mm)",
+            ],
+            [
+                "max 3D error e_Q (Fig. 10)",
+                "not stated (about 1.5e-3 m)",
+                f"{mm(o['max_error_3d'])} mm, in segment {worst_seg} "
+                f"({names[worst_seg]} -> {names[worst_seg + 1]})",
+            ],
+            ["max orientation error (Fig. 10)", "< 0.5 deg", f"{deg(o['max_error_delta'])} deg"],
+            [
+                "cable tensions (Fig. 12)",
+                "positive during the entire simulation",
+                f"min {num(o['min_tension'])} N; {len(slack)} slack intervals, "
+                f"{o['slack_time']:.3f} s with a pair slack",
+            ],
+            [
+                "reference Z acceleration (Fig. 8)",
+                ">= -0.8 g = -7.85 m/s^2",
+                f"min {num(o['min_ref_accel_z'])} m/s^2",
+            ],
+            [
+                "model vs MSC-ADAMS (Fig. 6)",
+                "agree within 2e-4",
+                "no ADAMS model here; the Fig. 6 step is reproduced and checked in "
+                "[validation.md](validation.md)",
+            ],
+            [
+                "gains (30) from (26) at 260 rad/s, 72 deg",
+                f"Kp = {PAPER_GAINS[0]}, Kd = {PAPER_GAINS[1]}",
+                f"Kp = {kp26:.3f} N m/rad, Kd = {kd26:.5f} N m s/rad",
+            ],
+            [
+                "total scenario time",
+                "not stated",
+                f"{plan.duration:.3f} s, 11 segments",
+            ],
+        ],
+    )
+
+    blocks["variants"] = table(VARIANT_HEAD, [row_of(label, s) for label, s, _ in runs])
+
+    # The slack intervals of the default run.
+    if slack:
+        blocks["slack"] = table(
+            ["pair", "start [s]", "end [s]", "min T [N]", "segment"],
+            [
+                [
+                    str(iv["pair"] + 1),
+                    f"{iv['start']:.3f}",
+                    f"{iv['end']:.3f}",
+                    f"{iv['min_tension']:.3f}",
+                    f"{iv['segment']} ({names[iv['segment']]} -> {names[iv['segment'] + 1]})",
+                ]
+                for iv in slack
+            ],
+        )
+    else:
+        blocks["slack"] = "No slack interval."
+
+    blocks["gains"] = "\n".join(
+        [
+            f"- eq (26) with Table 2 (J = {robot.drum_inertia[0]:g} kg m^2, "
+            f"nu = {robot.drum_friction[0]:g} N m s/rad) at w_c = {PAPER_TUNING[0]:g} rad/s, "
+            f"phi_m = {PAPER_TUNING[1]:g} deg: Kp = {kp26:.4f} N m/rad, Kd = {kd26:.5f} N m s/rad "
+            f"(`cspr.tune_cascade_pd`).",
+            f"- The paper's (30), Kp = {PAPER_GAINS[0]}, Kd = {PAPER_GAINS[1]}, is what (26) gives "
+            f"with the same drum at w_c = {w30:.1f} rad/s, phi_m = {phi30:.2f} deg "
+            f"(inverting (26); `tune_cascade_pd` there gives Kp = {kp_back:.4f}, Kd = {kd_back:.5f}).",
+        ]
+    )
+
+    # Feasibility of the plan: the waypoints that fail, the segments' lowest reference tension.
+    rep = plan.feasibility(robot).to_dict()
+    bad = [w for w in rep["waypoints"] if not w["feasible"]]
+    lines = []
+    for w in bad:
+        q = w["q"]
+        lines.append(
+            f"- waypoint {w['name']} at ({q[0]:.2f}, {q[1]:.2f}, {q[2]:.2f}) m, "
+            f"{math.degrees(q[3]):.0f} deg, holding {w['payload']:.3f} kg: static pair tensions "
+            f"[{', '.join(f'{t:.3f}' for t in w['tension'])}] N"
+        )
+    for yaw in (0.0, 9.0):
+        w = bad[0] if bad else None
+        if w is None:
+            break
+        q = np.array(w["q"], dtype=float)
+        q[3] = math.radians(yaw)
+        t = robot.holding_torques(q, w["payload"]) / robot.drum_radius
+        lines.append(
+            f"  - the same position with yaw {yaw:+.0f} deg: "
+            f"[{', '.join(f'{v:.3f}' for v in t)}] N"
+        )
+    blocks["static"] = "\n".join(lines) if lines else "Every waypoint is statically feasible."
+
+    # Per segment: az rule durations and min reference tension, horizontal acceleration,
+    # tension rule durations.
+    seg_rows = []
+    q = np.asarray(paper.waypoints)
+    for k, s in enumerate(rep["segments"]):
+        seg = cspr.plan_pick_place(robot, q[k], q[k + 1], payload=paper.payloads[k])
+        _, _, qdd = seg.sample(np.linspace(0.0, seg.duration, 2001))
+        ah = np.hypot(qdd[:, 0], qdd[:, 1]).max()
+        try:
+            tseg = cspr.plan_pick_place(
+                robot, q[k], q[k + 1], payload=paper.payloads[k], rule="tension"
+            )
+            tdur = f"{tseg.duration:.3f}"
+        except cspr.CsprError as e:
+            tdur = f"none: {str(e).split(';')[0]}"
+        seg_rows.append(
+            [
+                f"{k}: {s['from']} -> {s['to']}",
+                f"{s['payload']:.3f}",
+                f"{s['duration']:.3f}",
+                f"{s['min_az']:.3f}",
+                f"{s['min_tension']:.3f} (pair {s['min_pair'] + 1})",
+                f"{ah:.2f} ({ah / G:.2f} g)",
+                tdur,
+            ]
+        )
+    negative = sum(1 for s in rep["segments"] if s["min_tension"] <= 0.0)
+    blocks["segments"] = (
+        table(
+            [
+                "segment",
+                "payload [kg]",
+                "T, rule az [s]",
+                "min z*'' [m/s^2]",
+                "min planned tension, rule az [N]",
+                "max horizontal \\|a*\\| [m/s^2]",
+                "T, rule tension >= 0 N [s]",
+            ],
+            seg_rows,
+        )
+        + f"\n\n{negative} of {len(rep['segments'])} segments planned by the az rule have a "
+        "planned pair tension <= 0."
+    )
+
+    # The paper scenario where feasible, planned with the tension rule, in closed loop.
+    subset = cspr.Scenario.from_toml_str(feasible_subset_toml())
+    rows = []
+    for rule in ("az", "tension"):
+        p = subset.plan(robot, rule=rule)
+        frep = p.feasibility(robot).to_dict()
+        for label, ctl in variants(robot)[:1] + variants(robot)[6:7]:
+            s = cspr.simulate(robot, subset, controller=ctl, rule=rule).summary()
+            r = row_of(f"rule {rule} ({p.duration:.3f} s); {label.split(' (')[0]}", s)
+            r.insert(1, f"{min(x['min_tension'] for x in frep['segments']):.3f}")
+            rows.append(r)
+    try:
+        paper.plan(robot, rule="tension")
+        full = "The full paper scenario plans with the tension rule."
+    except cspr.CsprError as e:
+        full = f"The full paper scenario does not plan with the tension rule: `{e}`"
+    blocks["tension-rule"] = (
+        full
+        + "\n\n"
+        + table([VARIANT_HEAD[0], "min planned T [N]"] + VARIANT_HEAD[1:], rows)
+    )
+
+    if images:
+        os.makedirs(IMG, exist_ok=True)
+        run = {k: np.asarray(getattr(base_result, k)) for k in ("t", "q", "q_ref", "tau", "tension", "payload")}
+        run["qdd_ref"] = np.asarray(plan.sample(1e-3)["qdd"])[: len(run["t"])]
+        for n in (10, 12):
+            path = plots.save_figures(run, IMG, slack=slack, figures=(n,))[0]
+            os.replace(path, os.path.join(IMG, "paper_" + os.path.basename(path)))
+    return blocks
+
+
+def fill(text: str, blocks: Dict[str, str]) -> str:
+    for name, body in blocks.items():
+        pat = re.compile(
+            rf"(<!-- generated:{re.escape(name)} -->\n).*?(\n<!-- /generated:{re.escape(name)} -->)",
+            re.S,
+        )
+        if not pat.search(text):
+            raise SystemExit(f"docs/paper.md has no block `generated:{name}`")
+        text = pat.sub(lambda m: m.group(1) + body + m.group(2), text)
+    return text
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="fail if docs/paper.md is out of date")
+    ap.add_argument("--no-images", action="store_true", help="do not draw docs/img/*.png")
+    args = ap.parse_args(argv)
+    with open(DOC, encoding="utf-8") as f:
+        old = f.read()
+    new = fill(old, build(images=not (args.no_images or args.check)))
+    if args.check:
+        if new != old:
+            print("docs/paper.md is out of date: run python scripts/paper_table.py", file=sys.stderr)
+            return 1
+        return 0
+    with open(DOC, "w", encoding="utf-8") as f:
+        f.write(new)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
