@@ -108,7 +108,8 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
         "--tension-min",
         type=_finite_float,
         metavar="T",
-        help="bound of rule tension, N (default 0)",
+        help="bound of rule tension, N (default 0); with simulate also the slack threshold "
+        "(a pair at or below max(T, 0) is slack)",
     )
 
 
@@ -212,17 +213,22 @@ def _planner_options(args: argparse.Namespace) -> Dict[str, Any]:
     return {k: v for k, v in opts.items() if v is not None}
 
 
-def _controller(args: argparse.Namespace, robot, scenario):
-    """The controller the options ask for, on top of the scenario's own
-    controller options; None when no controller option is given."""
+def _check_controller_options(args: argparse.Namespace) -> None:
+    """Usage errors among the controller options."""
     if (args.kp is None) != (args.kd is None):
         raise UsageError("--kp and --kd go together")
-    given = args.kp is not None
-    tuned = args.crossover is not None or args.phase_margin is not None
-    if given and tuned:
+    if args.kp is not None and (args.crossover is not None or args.phase_margin is not None):
         raise UsageError("give either --kp/--kd or --crossover/--phase-margin, not both")
     if args.phase_margin is not None and not 0.0 < args.phase_margin < 90.0:
         raise UsageError(f"--phase-margin must lie in (0, 90) degrees, got {args.phase_margin}")
+
+
+def _controller(args: argparse.Namespace, robot, scenario):
+    """The controller the options ask for, on top of the scenario's own
+    controller options."""
+    _check_controller_options(args)
+    given = args.kp is not None
+    tuned = args.crossover is not None or args.phase_margin is not None
     modes = {
         k: v
         for k, v in (
@@ -232,8 +238,6 @@ def _controller(args: argparse.Namespace, robot, scenario):
         )
         if v is not None
     }
-    if not (given or tuned or modes):
-        return None
     base = dict(getattr(scenario, "controller", None) or {})
     if given:
         base.update(kp=args.kp, kd=args.kd)
@@ -293,7 +297,6 @@ class OutputDir:
                     "choose another folder or pass --force to write into it anyway"
                 )
         self.known = known
-        os.makedirs(path, exist_ok=True)
 
     def _read_manifest(self) -> Dict[str, str]:
         try:
@@ -304,7 +307,8 @@ class OutputDir:
             return {}
 
     def file(self, name: str) -> str:
-        """The path to write `name` to."""
+        """The path to write `name` to (the folder is made on first use)."""
+        os.makedirs(self.path, exist_ok=True)
         return os.path.join(self.path, name)
 
     def record(self, path: str) -> None:
@@ -507,21 +511,20 @@ class Progress:
             self.stream.flush()
 
 
-def _simulate(robot, scenario, controller, args, planner, progress):
-    kwargs: Dict[str, Any] = dict(controller=controller, dt=args.dt, on_slack=args.on_slack)
+def _simulate(robot, plan, controller, args, progress):
+    kwargs: Dict[str, Any] = dict(
+        controller=controller, dt=args.dt, on_slack=args.on_slack, progress=progress
+    )
     if args.substeps is not None:
         kwargs["substeps"] = args.substeps
+    if args.tension_min is not None:
+        kwargs["tension_min"] = max(args.tension_min, 0.0)
     if args.plant != "cspr":
         kwargs["plant"] = args.plant
-    kwargs.update(planner)
     try:
-        return cspr.simulate(robot, scenario, progress=progress, **kwargs)
-    except TypeError as e:
-        if "progress" in str(e):
-            return cspr.simulate(robot, scenario, **kwargs)
-        if "plant" in str(e):
-            raise UsageError(f"--plant {args.plant}: this build of cspr has no plant option") from None
-        raise
+        return cspr.simulate(robot, plan, **kwargs)
+    except ImportError as e:
+        raise CliError(str(e)) from None
 
 
 # ---------------------------------------------------------------- commands
@@ -529,6 +532,7 @@ def _simulate(robot, scenario, controller, args, planner, progress):
 
 def cmd_simulate(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=stdout))
+    _check_controller_options(args)
     robot = _load_robot(args.robot)
     scenario = _load_scenario(args.scenario)
     controller = _controller(args, robot, scenario)
@@ -540,7 +544,7 @@ def cmd_simulate(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     say("")
     progress = Progress(stderr, "simulating") if not args.quiet else None
     try:
-        result = _simulate(robot, scenario, controller, args, planner, progress)
+        result = _simulate(robot, plan, controller, args, progress)
     finally:
         if progress is not None:
             progress.done()

@@ -187,6 +187,7 @@ def test_bad_scenario_file_names_key_and_line(tmp_path, capsys):
     assert cli.main(["simulate", "--scenario", str(bad), "--out", str(tmp_path / "o")]) == 1
     err = capsys.readouterr().err
     assert "b0" in err and f"line {k + 1}" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
 
     typo = tmp_path / "typo.toml"
     typo.write_text('start = { x = 0.6, y = "near", z = 0.6, delta_deg = 0.0 }\n')
