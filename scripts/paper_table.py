@@ -105,28 +105,81 @@ VARIANT_HEAD = [
 ]
 
 
+def lag_table(robot, ctls, runs) -> str:
+    """Drum-angle error of each run against the lag the controller law
+    predicts from the reference alone.
+
+    With the `paper` feedforward, which supplies the end-effector's share
+    r T* of the torque, the drum equation J a'' + nu a' = r T - tau and the
+    law tau = tau_ff - Kp (a* - a) + Kd a' leave, on the reference,
+    Kp (a* - a) = (nu + Kd) a*' + J a*'' (measured damping) or
+    nu a*' + J a*'' (error damping); feedforward `full` removes the nu and J
+    terms. The reference drum rates are central differences of the logged
+    a* (a diagnostic only)."""
+    j, nu, r = (float(v[0]) for v in (robot.drum_inertia, robot.drum_friction, robot.drum_radius))
+    rows = []
+    for (label, ctl), (_, _, res) in zip(ctls, runs):
+        kp, kd = float(ctl.kp[0]), float(ctl.kd[0])
+        a_ref, t = np.asarray(res.alpha_ref), np.asarray(res.t)
+        ad = np.gradient(a_ref, t, axis=0)
+        add = np.gradient(ad, t, axis=0)
+        c_rate = (kd if ctl.damping == "measured" else 0.0) + (nu if ctl.feedforward == "paper" else 0.0)
+        c_acc = j if ctl.feedforward == "paper" else 0.0
+        pred = (c_rate * ad + c_acc * add) / kp
+        err = a_ref - np.asarray(res.alpha)
+        rows.append(
+            [
+                label,
+                f"{1e3 * np.abs(err).max():.2f}",
+                f"{1e3 * np.abs(pred).max():.2f}",
+                f"{1e3 * np.abs(err - pred).max():.2f}",
+                f"{1e3 * r * np.abs(err).max():.3f}",
+            ]
+        )
+    return table(
+        [
+            "controller",
+            "max \\|a* - a\\| [mrad]",
+            "max predicted lag [mrad]",
+            "max \\|error - prediction\\| [mrad]",
+            "cable length error r max \\|a* - a\\| [mm]",
+        ],
+        rows,
+    )
+
+
 def feasible_subset_toml() -> str:
     """The paper scenario without object 1 (whose pick pose is statically infeasible)."""
     s = cspr.Scenario.paper()
-    q = np.asarray(s.waypoints)
-    names = s.names
-    masses = s.payloads
+    q = np.asarray(s.waypoints, dtype=float)
+    names, masses = s.names, s.payloads
+
+    def pose(p: np.ndarray) -> str:
+        x, y, z, d = (repr(float(v)) for v in (p[0], p[1], p[2], math.degrees(p[3])))
+        return f"x = {x}, y = {y}, z = {z}, delta_deg = {d}"
+
     lines = [
         "# Table 3 without object 1 (its pick pose 1a is statically infeasible).",
-        f'start = {{ name = "Q0", x = {q[0, 0]!r}, y = {q[0, 1]!r}, z = {q[0, 2]!r}, delta_deg = 0.0 }}',
+        f'start = {{ name = "{names[0]}", {pose(q[0])} }}',
     ]
-    # Waypoints: Q0, 1a, 1b, 2a, 2b, ...; moves k = 2j+1 carry object j+1.
+    # Waypoints Q0, 1a, 1b, 2a, 2b, ...: move 2j + 1 carries object j + 1.
     for j in range(1, (len(names) - 1) // 2):
-        a, b = q[2 * j + 1], q[2 * j + 2]
         lines += [
             "",
             "[[objects]]",
             f'name = "{names[2 * j + 1][:-1]}"',
-            f"mass = {masses[2 * j + 1]!r}",
-            f"pick = {{ x = {a[0]!r}, y = {a[1]!r}, z = {a[2]!r}, delta_deg = {math.degrees(a[3])!r} }}",
-            f"place = {{ x = {b[0]!r}, y = {b[1]!r}, z = {b[2]!r}, delta_deg = {math.degrees(b[3])!r} }}",
+            f"mass = {float(masses[2 * j + 1])!r}",
+            f"pick = {{ {pose(q[2 * j + 1])} }}",
+            f"place = {{ {pose(q[2 * j + 2])} }}",
         ]
     return "\n".join(lines) + "\n"
+
+
+def uniform_gains(robot, crossover: float, phase_margin_deg: float) -> Tuple[float, float]:
+    """`cspr.tune_cascade_pd` for a robot whose four drums are equal: (Kp, Kd)."""
+    kp, kd = cspr.tune_cascade_pd(robot, crossover=crossover, phase_margin_deg=phase_margin_deg)
+    assert np.ptp(kp) == 0.0 and np.ptp(kd) == 0.0, "the drums differ"
+    return float(kp[0]), float(kd[0])
 
 
 def invert_26(robot, kp: float, kd: float) -> Tuple[float, float]:
@@ -160,9 +213,9 @@ def build(images: bool) -> Dict[str, str]:
     worst_seg = max(range(len(base["segments"])), key=lambda k: base["segments"][k]["max_error_3d"])
     plan = paper.plan(robot)
     names = plan.names
-    kp26, kd26 = cspr.tune_cascade_pd(robot, *PAPER_TUNING)
+    kp26, kd26 = uniform_gains(robot, *PAPER_TUNING)
     w30, phi30 = invert_26(robot, *PAPER_GAINS)
-    kp_back, kd_back = cspr.tune_cascade_pd(robot, crossover=w30, phase_margin_deg=phi30)
+    kp_back, kd_back = uniform_gains(robot, w30, phi30)
     slack = o["slack_intervals"]
     max_axis = max(o["max_error_x"], o["max_error_y"], o["max_error_z"])
     blocks["paper-vs-ours"] = table(
@@ -212,6 +265,16 @@ def build(images: bool) -> Dict[str, str]:
     )
 
     blocks["variants"] = table(VARIANT_HEAD, [row_of(label, s) for label, s, _ in runs])
+    blocks["lag"] = lag_table(robot, variants(robot), runs)
+    by = {label: s["overall"] for label, s, _ in runs}
+    labels = [label for label, _, _ in runs]
+    blocks["error-claim"] = (
+        f"The paper's controller as written (first row) reaches {mm(o['max_error_3d'])} mm "
+        f"(largest axis {mm(max_axis)} mm) against the paper's < 2 mm; with the gains (30) "
+        f"{mm(by[labels[1]]['max_error_3d'])} mm. With damping on the rate error it is "
+        f"{mm(by[labels[4]]['max_error_3d'])} mm, with exact inverse dynamics "
+        f"{mm(by[labels[6]]['max_error_3d'])} mm."
+    )
 
     # The slack intervals of the default run.
     if slack:
@@ -313,13 +376,26 @@ def build(images: bool) -> Dict[str, str]:
 
     # The paper scenario where feasible, planned with the tension rule, in closed loop.
     subset = cspr.Scenario.from_toml_str(feasible_subset_toml())
+    controllers = [
+        ("paper controller", cspr.CascadePD.tuned(robot)),
+        ("exact inverse dynamics", cspr.CascadePD.tuned(robot, feedforward="full", damping="error")),
+    ]
+    # A margin can be no larger than the smallest static waypoint tension.
+    w_min = min(
+        (min(w["tension"]), w["name"])
+        for w in subset.plan(robot).feasibility(robot).to_dict()["waypoints"]
+    )
+    margin = float(f"{0.5 * w_min[0]:.2g}")
     rows = []
-    for rule in ("az", "tension"):
-        p = subset.plan(robot, rule=rule)
+    for rule, tmin in (("az", None), ("tension", 0.0), ("tension", margin)):
+        opts = {"rule": rule} if tmin is None else {"rule": rule, "tension_min": tmin}
+        p = subset.plan(robot, **opts)
         frep = p.feasibility(robot).to_dict()
-        for label, ctl in variants(robot)[:1] + variants(robot)[6:7]:
-            s = cspr.simulate(robot, subset, controller=ctl, rule=rule).summary()
-            r = row_of(f"rule {rule} ({p.duration:.3f} s); {label.split(' (')[0]}", s)
+        what = "rule az" if tmin is None else f"rule tension >= {tmin:g} N"
+        for label, ctl in controllers:
+            # Simulating the Plan keeps the slack threshold at 0 N.
+            s = cspr.simulate(robot, p, controller=ctl).summary()
+            r = row_of(f"{what} ({p.duration:.3f} s), {label}", s)
             r.insert(1, f"{min(x['min_tension'] for x in frep['segments']):.3f}")
             rows.append(r)
     try:
@@ -330,6 +406,9 @@ def build(images: bool) -> Dict[str, str]:
     blocks["tension-rule"] = (
         full
         + "\n\n"
+        + f"Without object 1 the smallest static waypoint tension is {w_min[0]:.3f} N (at "
+        f"{w_min[1]}), which bounds any planned margin; the last rows plan with "
+        f"{margin:g} N.\n\n"
         + table([VARIANT_HEAD[0], "min planned T [N]"] + VARIANT_HEAD[1:], rows)
     )
 
@@ -346,12 +425,12 @@ def build(images: bool) -> Dict[str, str]:
 def fill(text: str, blocks: Dict[str, str]) -> str:
     for name, body in blocks.items():
         pat = re.compile(
-            rf"(<!-- generated:{re.escape(name)} -->\n).*?(\n<!-- /generated:{re.escape(name)} -->)",
+            rf"(<!-- generated:{re.escape(name)} -->\n)(?:.*?\n)?(<!-- /generated:{re.escape(name)} -->)",
             re.S,
         )
         if not pat.search(text):
             raise SystemExit(f"docs/paper.md has no block `generated:{name}`")
-        text = pat.sub(lambda m: m.group(1) + body + m.group(2), text)
+        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
     return text
 
 
