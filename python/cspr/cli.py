@@ -43,41 +43,26 @@ class UsageError(Exception):
 # ---------------------------------------------------------------- options
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
-    return v
+def _number(kind: type, ok, requirement: str):
+    """An argparse type: `kind(text)` that is finite and satisfies `ok`."""
+
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            what = "an integer" if kind is int else "a number"
+            raise argparse.ArgumentTypeError(f"not {what}: {text!r}") from None
+        if not (math.isfinite(v) and ok(v)):
+            raise argparse.ArgumentTypeError(f"must be {requirement}, got {text}")
+        return v
+
+    return parse
 
 
-def _finite_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text}")
-    return v
-
-
-def _negative_float(text: str) -> float:
-    v = _finite_float(text)
-    if not v < 0.0:
-        raise argparse.ArgumentTypeError(f"must be < 0 (m/s^2), got {text}")
-    return v
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
-    return v
+_positive_float = _number(float, lambda v: v > 0.0, "a finite number > 0")
+_finite_float = _number(float, lambda v: True, "finite")
+_negative_float = _number(float, lambda v: v < 0.0, "a finite number < 0 (m/s^2)")
+_positive_int = _number(int, lambda v: v >= 1, ">= 1")
 
 
 def _add_model_options(p: argparse.ArgumentParser) -> None:
@@ -489,11 +474,17 @@ def waypoints(plan) -> Optional[np.ndarray]:
     return None if w is None else np.asarray(w, dtype=float)
 
 
-class Progress:
-    """A progress line on a terminal's stderr, for runs longer than `after` s."""
+#: A run shows its progress line once it has taken this long, s.
+PROGRESS_AFTER = 0.5
 
-    def __init__(self, stream: TextIO, label: str, after: float = 0.5):
-        self.stream, self.label, self.after = stream, label, after
+
+class Progress:
+    """A progress line on a terminal's stderr, shown once the run has taken
+    `after` s (default :data:`PROGRESS_AFTER`)."""
+
+    def __init__(self, stream: TextIO, label: str, after: Optional[float] = None):
+        self.stream, self.label = stream, label
+        self.after = PROGRESS_AFTER if after is None else after
         self.start = time.monotonic()
         self.shown = False
         self.enabled = bool(getattr(stream, "isatty", lambda: False)())

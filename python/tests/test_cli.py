@@ -1,6 +1,7 @@
 """The ``cspr`` command, run in-process through ``cspr.cli.main``."""
 
 import csv
+import io
 import json
 import os
 import subprocess
@@ -237,3 +238,55 @@ def test_module_entry_point():
     )
     assert done.returncode == 2
     assert "--dt" in done.stderr and "Traceback" not in done.stderr
+
+
+class FakeTerminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_on_a_terminal(tmp_path, monkeypatch):
+    monkeypatch.setattr(cli, "PROGRESS_AFTER", 0.0)
+    err, out = FakeTerminal(), io.StringIO()
+    args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]
+    assert cli.main(args, stdout=out, stderr=err) == 0
+    shown = err.getvalue()
+    assert "\rsimulating" in shown and "100.0 %" in shown
+    # Not on a file or pipe.
+    err = io.StringIO()
+    assert cli.main(args, stdout=out, stderr=err) == 0
+    assert err.getvalue() == ""
+
+
+def test_stop_on_slack(tmp_path, capsys):
+    args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]
+    assert cli.main([*args, "--on-slack", "stop"]) == 0
+    text = capsys.readouterr().out
+    stopped = json.loads((tmp_path / "o" / "summary.json").read_text())["stopped"]
+    assert stopped is not None
+    assert f"Stopped on slack at t = {stopped['time']:.4f} s: pair {stopped['pair'] + 1}" in text
+    with np.load(tmp_path / "o" / "log.npz") as z:
+        assert z["t"][-1] <= stopped["time"] + 1e-3
+
+
+def test_planner_options_reach_the_plan(tmp_path):
+    args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--quiet", "--format", "npz"]
+    assert cli.main([*args, "--time-law", "quintic"]) == 0
+    robot = cspr.Robot.paper()
+    plan = cspr.Scenario.paper().plan(robot, time_law="quintic")
+    with np.load(tmp_path / "o" / "log.npz") as z:
+        np.testing.assert_array_equal(z["q_ref"], np.asarray(plan.sample(1e-3)["q"]))
+
+
+def test_robot_file(tmp_path, capsys):
+    path = tmp_path / "robot.json"
+    cspr.Robot.paper().to_file(str(path))
+    args = ["--no-plots", "--quiet", "--format", "csv"]
+    assert cli.main(["simulate", "--out", str(tmp_path / "a"), *args]) == 0
+    assert cli.main(["simulate", "--robot", str(path), "--out", str(tmp_path / "b"), *args]) == 0
+    assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(cspr.Robot.paper().to_toml().replace("radius = 0.075", "radius = -0.075"))
+    assert cli.main(["robot", "--robot", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert "radius" in err and "Traceback" not in err
