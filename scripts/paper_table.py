@@ -123,7 +123,9 @@ def lag_table(robot, ctls, runs) -> str:
         a_ref, t = np.asarray(res.alpha_ref), np.asarray(res.t)
         ad = np.gradient(a_ref, t, axis=0)
         add = np.gradient(ad, t, axis=0)
-        c_rate = (kd if ctl.damping == "measured" else 0.0) + (nu if ctl.feedforward == "paper" else 0.0)
+        c_rate = (kd if ctl.damping == "measured" else 0.0) + (
+            nu if ctl.feedforward == "paper" else 0.0
+        )
         c_acc = j if ctl.feedforward == "paper" else 0.0
         pred = (c_rate * ad + c_acc * add) / kp
         err = a_ref - np.asarray(res.alpha)
@@ -378,7 +380,10 @@ def build(images: bool) -> Dict[str, str]:
     subset = cspr.Scenario.from_toml_str(feasible_subset_toml())
     controllers = [
         ("paper controller", cspr.CascadePD.tuned(robot)),
-        ("exact inverse dynamics", cspr.CascadePD.tuned(robot, feedforward="full", damping="error")),
+        (
+            "exact inverse dynamics",
+            cspr.CascadePD.tuned(robot, feedforward="full", damping="error"),
+        ),
     ]
     # A margin can be no larger than the smallest static waypoint tension.
     w_min = min(
@@ -414,7 +419,10 @@ def build(images: bool) -> Dict[str, str]:
 
     if images:
         os.makedirs(IMG, exist_ok=True)
-        run = {k: np.asarray(getattr(base_result, k)) for k in ("t", "q", "q_ref", "tau", "tension", "payload")}
+        run = {
+            k: np.asarray(getattr(base_result, k))
+            for k in ("t", "q", "q_ref", "tau", "tension", "payload")
+        }
         run["qdd_ref"] = np.asarray(plan.sample(1e-3)["qdd"])[: len(run["t"])]
         for n in (10, 12):
             path = plots.save_figures(run, IMG, slack=slack, figures=(n,))[0]
@@ -444,7 +452,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     new = fill(old, build(images=not (args.no_images or args.check)))
     if args.check:
         if new != old:
-            print("docs/paper.md is out of date: run python scripts/paper_table.py", file=sys.stderr)
+            print(
+                "docs/paper.md is out of date: run python scripts/paper_table.py", file=sys.stderr
+            )
             return 1
         return 0
     with open(DOC, "w", encoding="utf-8") as f:

@@ -87,7 +87,10 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
         help="duration rule: reference z'' >= az-min (paper) or planned tensions >= tension-min",
     )
     g.add_argument(
-        "--az-min", type=_negative_float, metavar="A", help="bound of rule az, m/s^2 (default -0.8 g)"
+        "--az-min",
+        type=_negative_float,
+        metavar="A",
+        help="bound of rule az, m/s^2 (default -0.8 g)",
     )
     g.add_argument(
         "--tension-min",
@@ -116,9 +119,7 @@ def _parser() -> argparse.ArgumentParser:
         "the paper's Figs 7-12 into the output folder.",
     )
     _add_model_options(sim)
-    sim.add_argument(
-        "--out", default="out", metavar="DIR", help="output folder (default ./out)"
-    )
+    sim.add_argument("--out", default="out", metavar="DIR", help="output folder (default ./out)")
     sim.add_argument(
         "--force",
         action="store_true",
@@ -127,7 +128,9 @@ def _parser() -> argparse.ArgumentParser:
     ctl = sim.add_argument_group("controller (default: gains of eq (26) at 260 rad/s, 72 deg)")
     ctl.add_argument("--kp", type=_positive_float, help="proportional gain, N m/rad (with --kd)")
     ctl.add_argument("--kd", type=_finite_float, help="derivative gain, N m s/rad (with --kp)")
-    ctl.add_argument("--crossover", type=_positive_float, metavar="W", help="w_c for eq (26), rad/s")
+    ctl.add_argument(
+        "--crossover", type=_positive_float, metavar="W", help="w_c for eq (26), rad/s"
+    )
     ctl.add_argument(
         "--phase-margin", type=_finite_float, metavar="DEG", help="phi_m for eq (26), degrees"
     )
@@ -136,9 +139,13 @@ def _parser() -> argparse.ArgumentParser:
     ctl.add_argument("--mass", choices=("known", "nominal"), help="controller's mass model")
     _add_planner_options(sim)
     run = sim.add_argument_group("simulation")
-    run.add_argument("--dt", type=_positive_float, default=1e-3, help="control period, s (default 1e-3)")
     run.add_argument(
-        "--substeps", type=_positive_int, help="RK4 substeps per control period (default: the library's)"
+        "--dt", type=_positive_float, default=1e-3, help="control period, s (default 1e-3)"
+    )
+    run.add_argument(
+        "--substeps",
+        type=_positive_int,
+        help="RK4 substeps per control period (default: the library's)",
     )
     run.add_argument(
         "--on-slack",
@@ -572,7 +579,10 @@ def cmd_simulate(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
             out.record(p)
             written.append(p)
     say("")
-    say(f"Wrote {len(written)} files to {out.path}: " + ", ".join(os.path.basename(p) for p in written))
+    say(
+        f"Wrote {len(written)} files to {out.path}: "
+        + ", ".join(os.path.basename(p) for p in written)
+    )
     return 0
 
 

@@ -57,7 +57,14 @@ def test_csv_columns_and_rows_match_result(paper_run):
         "z_ref [m]",
         "delta_ref [rad]",
     ]
-    for name in ("alpha1 [rad]", "tau4 [N m]", "T1 [N]", "T4 [N]", "payload [kg]", "zdd_ref [m/s^2]"):
+    for name in (
+        "alpha1 [rad]",
+        "tau4 [N m]",
+        "T1 [N]",
+        "T4 [N]",
+        "payload [kg]",
+        "zdd_ref [m/s^2]",
+    ):
         assert name in header
     assert data.shape == (len(result.t), len(header))
     col = {name: k for k, name in enumerate(header)}
@@ -92,11 +99,15 @@ def test_npz_matches_csv(paper_run):
 
 def test_rerun_into_own_folder_is_allowed(paper_run):
     _, out, _ = paper_run
-    assert cli.main(["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]) == 0
+    assert (
+        cli.main(["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]) == 0
+    )
 
 
 def test_prints_feasibility_and_summary(tmp_path, capsys):
-    assert cli.main(["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]) == 0
+    assert (
+        cli.main(["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]) == 0
+    )
     text = capsys.readouterr().out
     assert "Feasibility" in text
     assert "1a" in text and "overall" in text
@@ -104,7 +115,10 @@ def test_prints_feasibility_and_summary(tmp_path, capsys):
     # One table row per segment, named by its waypoints.
     assert "0: Q0 -> 1a" in text and "10: 5b -> Q0" in text
     if summary["overall"]["slack_intervals"]:
-        assert f"Slack intervals (tension <= 0 N): {len(summary['overall']['slack_intervals'])}" in text
+        assert (
+            f"Slack intervals (tension <= 0 N): {len(summary['overall']['slack_intervals'])}"
+            in text
+        )
     assert f"{1e3 * summary['overall']['max_error_3d']:.3f}" in text
 
 
@@ -180,7 +194,9 @@ def test_bad_options_exit_2(tmp_path, capsys, args, words):
 
 def test_bad_scenario_file_names_key_and_line(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
-    text = open(os.path.join(os.path.dirname(__file__), "..", "..", "scenarios", "paper.toml")).read()
+    text = open(
+        os.path.join(os.path.dirname(__file__), "..", "..", "scenarios", "paper.toml")
+    ).read()
     lines = text.splitlines()
     k = next(i for i, line in enumerate(lines) if line.startswith("b0 ="))
     lines[k] = "b0 = -0.1"
