@@ -427,6 +427,13 @@ def build(images: bool) -> Dict[str, str]:
         for n in (10, 12):
             path = plots.save_figures(run, IMG, slack=slack, figures=(n,))[0]
             os.replace(path, os.path.join(IMG, "paper_" + os.path.basename(path)))
+    w, l, h = robot.ee_width, robot.ee_length, robot.ee_height
+    blocks["geometry"] = (
+        f"With Table 2 and same-side attachments the home lengths are "
+        f"[{', '.join(f'{v:.7f}' for v in robot.home_lengths)}] m; eq (11)'s "
+        f"d = {math.sqrt(w * w + l * l + h * h) / 2:.4f} m, the lever arm "
+        f"rho = {math.sqrt(w * w + l * l) / 2:.4f} m."
+    )
     return blocks
 
 

@@ -327,6 +327,7 @@ def _columns(run: Mapping[str, np.ndarray]) -> List[tuple]:
     specs = [
         ("q", [f"{a}" for a in _POSE], ("m", "m", "m", "rad")),
         ("q_ref", [f"{a}_ref" for a in _POSE], ("m", "m", "m", "rad")),
+        ("qd", [f"{a}d" for a in _POSE], ("m/s", "m/s", "m/s", "rad/s")),
         ("qdd_ref", [f"{a}dd_ref" for a in _POSE], ("m/s^2", "m/s^2", "m/s^2", "rad/s^2")),
         ("alpha", [f"alpha{i}" for i in _PAIRS], ("rad",) * 4),
         ("alpha_ref", [f"alpha{i}_ref" for i in _PAIRS], ("rad",) * 4),
@@ -363,10 +364,12 @@ def csv_matrix(run: Mapping[str, np.ndarray]) -> np.ndarray:
 
 
 def write_csv(path: str, run: Mapping[str, np.ndarray]) -> None:
-    """Writes the log as CSV (header row of names with units, full precision)."""
+    """Writes the log as CSV: a header row of names with units, then each
+    value as the shortest decimal that reads back to the same float64."""
     with open(path, "w", encoding="utf-8", newline="") as f:
         f.write(",".join(csv_header(run)) + "\n")
-        np.savetxt(f, csv_matrix(run), delimiter=",", fmt="%.17g")
+        for row in csv_matrix(run).tolist():
+            f.write(",".join(map(repr, row)) + "\n")
 
 
 def write_npz(path: str, run: Mapping[str, np.ndarray]) -> None:

@@ -72,13 +72,21 @@ def test_csv_columns_and_rows_match_result(paper_run):
     def block(prefix, unit, names=("1", "2", "3", "4")):
         return data[:, [col[f"{prefix}{n} [{unit}]"] for n in names]]
 
-    # %.17g round-trips every float64 exactly.
+    # The CSV values read back to the same float64s.
     np.testing.assert_array_equal(data[:, col["t [s]"]], result.t)
     pose = data[:, [col[h] for h in ("x [m]", "y [m]", "z [m]", "delta [rad]")]]
     np.testing.assert_array_equal(pose, result.q)
     ref = data[:, [col[h] for h in ("x_ref [m]", "y_ref [m]", "z_ref [m]", "delta_ref [rad]")]]
     np.testing.assert_array_equal(ref, result.q_ref)
+    rate = data[:, [col[h] for h in ("xd [m/s]", "yd [m/s]", "zd [m/s]", "deltad [rad/s]")]]
+    np.testing.assert_array_equal(rate, result.qd)
     np.testing.assert_array_equal(block("alpha", "rad"), result.alpha)
+    np.testing.assert_array_equal(
+        block("alpha", "rad", [f"{i}_ref" for i in "1234"]), result.alpha_ref
+    )
+    np.testing.assert_array_equal(block("tau", "N m", [f"{i}_ff" for i in "1234"]), result.tau_ff)
+    np.testing.assert_array_equal(block("tau", "N m", [f"{i}_fb" for i in "1234"]), result.tau_fb)
+    np.testing.assert_array_equal(data[:, col["segment [-]"]], result.segment)
     np.testing.assert_array_equal(block("tau", "N m"), result.tau)
     np.testing.assert_array_equal(block("T", "N"), result.tension)
     np.testing.assert_array_equal(data[:, col["payload [kg]"]], result.payload)
