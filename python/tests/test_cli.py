@@ -247,8 +247,13 @@ def test_controller_options_change_the_run(tmp_path):
 
 
 def test_plan_and_robot_commands(capsys):
+    assert cli.main(["simulate", "--help"]) == 0
+    assert "--phase-margin" in capsys.readouterr().out
     assert cli.main(["plan"]) == 0
     assert "Feasibility" in capsys.readouterr().out
+    # The paper scenario cannot be planned with the tension rule: the error names the move.
+    assert cli.main(["plan", "--rule", "tension"]) == 1
+    assert "moves[0]: Q0 -> 1a" in capsys.readouterr().err
     assert cli.main(["robot"]) == 0
     assert cspr.Robot.from_toml_str(capsys.readouterr().out) == cspr.Robot.paper()
 
