@@ -119,7 +119,13 @@ def _parser() -> argparse.ArgumentParser:
         "the paper's Figs 7-12 into the output folder.",
     )
     _add_model_options(sim)
-    sim.add_argument("--out", default="out", metavar="DIR", help="output folder (default ./out)")
+    sim.add_argument(
+        "--out",
+        default="out",
+        metavar="DIR",
+        help="output folder (default ./out); cspr lists what it writes there in "
+        f"{MANIFEST} and refuses a folder holding other files",
+    )
     sim.add_argument(
         "--force",
         action="store_true",
@@ -305,12 +311,29 @@ class OutputDir:
 
     def record(self, path: str) -> None:
         """Records a written file in the manifest."""
-        name = os.path.basename(path)
-        self.written[name] = _digest(path)
-        files = {**self.known, **self.written}
+        self.written[os.path.basename(path)] = _digest(path)
+        self._write_manifest({**self.known, **self.written})
+
+    def finish(self) -> List[str]:
+        """Removes the files an earlier run wrote that this one did not
+        (stale plots, say), if they are unchanged, and returns their names.
+        Changed ones are left in place and dropped from the manifest."""
+        removed = []
+        for name, digest in self.known.items():
+            path = os.path.join(self.path, name)
+            if name in self.written or not os.path.isfile(path):
+                continue
+            if _digest(path) == digest:
+                os.remove(path)
+                removed.append(name)
+        self.known = {}
+        self._write_manifest(self.written)
+        return removed
+
+    def _write_manifest(self, files: Mapping[str, str]) -> None:
         tmp = self.file(MANIFEST + ".tmp")
         with open(tmp, "w", encoding="utf-8") as f:
-            json.dump({"written_by": f"cspr {cspr.__version__}", "files": files}, f, indent=1)
+            json.dump({"written_by": f"cspr {cspr.__version__}", "files": dict(files)}, f, indent=1)
         os.replace(tmp, self.file(MANIFEST))
 
 
@@ -581,11 +604,14 @@ def cmd_simulate(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         ):
             out.record(p)
             written.append(p)
+    removed = out.finish()
     say("")
     say(
         f"Wrote {len(written)} files to {out.path}: "
         + ", ".join(os.path.basename(p) for p in written)
     )
+    if removed:
+        say("Removed what an earlier run wrote there: " + ", ".join(sorted(removed)))
     return 0
 
 

@@ -145,6 +145,17 @@ def test_plots_are_written(tmp_path):
         assert (img[..., :3] < 0.9).any(axis=-1).mean() > 0.01, name
 
 
+def test_rerun_removes_stale_own_files(tmp_path, capsys):
+    out = tmp_path / "o"
+    args = ["simulate", "--out", str(out), "--quiet"]
+    assert cli.main([*args, "--no-plots", "--format", "both"]) == 0
+    assert (out / "log.npz").exists()
+    assert cli.main([*args, "--no-plots", "--format", "csv"]) == 0
+    assert sorted(os.listdir(out)) == sorted([cli.MANIFEST, "log.csv", "summary.json"])
+    with open(out / cli.MANIFEST, encoding="utf-8") as f:
+        assert sorted(json.load(f)["files"]) == ["log.csv", "summary.json"]
+
+
 def test_refuses_folder_with_foreign_files(tmp_path, capsys):
     out = tmp_path / "mine"
     out.mkdir()
