@@ -12,7 +12,9 @@ control step (the columns of the log written by ``cspr simulate``):
 - ``payload`` (N,): mass carried, kg;
 
 and the run's slack intervals as dicts with ``pair`` (0-based), ``start``
-and ``end`` (s). matplotlib runs with the Agg backend (files only, no window).
+and ``end`` (s). :func:`save_figures` draws on Agg canvases of its own
+(files only, no window, pyplot's state untouched); the ``fig*`` functions
+draw on any matplotlib figure.
 """
 
 from __future__ import annotations
@@ -37,15 +39,6 @@ _PAIR_COLORS = ("C0", "C1", "C2", "C3")
 #: The paper's bounds on the tracking errors (section 5.2): 2 mm per axis, 0.5 deg.
 PAPER_ERROR_BOUND_M = 2e-3
 PAPER_ERROR_BOUND_DEG = 0.5
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _deg_last(q: np.ndarray) -> np.ndarray:
@@ -179,7 +172,9 @@ def save_figures(
     """Draws the paper's Figs 7-12 of `run` into `out_dir` as PNG files
     (names in :data:`FIGURES`) and returns their paths. `on_write(path)` is
     called before each file is written."""
-    plt = _pyplot()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     draw = {
         7: lambda f: fig7_path(f, run, waypoints),
         8: lambda f: fig8_reference(f, run),
@@ -191,15 +186,13 @@ def save_figures(
     sizes = {7: (7.0, 6.0), 8: (10.0, 7.0)}
     paths = []
     for n in figures:
-        fig = plt.figure(figsize=sizes.get(n, (10.0, 8.0)))
-        try:
-            draw[n](fig)
-            fig.tight_layout()
-            path = os.path.join(os.fspath(out_dir), FIGURES[n])
-            if on_write is not None:
-                on_write(path)
-            fig.savefig(path, dpi=dpi)
-            paths.append(path)
-        finally:
-            plt.close(fig)
+        fig = Figure(figsize=sizes.get(n, (10.0, 8.0)))
+        FigureCanvasAgg(fig)
+        draw[n](fig)
+        fig.tight_layout()
+        path = os.path.join(os.fspath(out_dir), FIGURES[n])
+        if on_write is not None:
+            on_write(path)
+        fig.savefig(path, dpi=dpi)
+        paths.append(path)
     return paths
