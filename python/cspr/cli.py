@@ -21,13 +21,12 @@ import math
 import os
 import sys
 import time
-from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, TextIO
+from typing import Any, Dict, List, Mapping, Optional, Sequence, TextIO
 
 import numpy as np
 
 import cspr
 
-G = 9.81
 #: Name of the file, in the output folder, that lists what cspr wrote there.
 MANIFEST = ".cspr-manifest.json"
 
