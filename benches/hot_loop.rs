@@ -11,7 +11,9 @@
 
 use std::hint::black_box;
 
-use common::setup;
+use common::{reference_sample, setup};
+use cspr::control::{CascadePd, ControlLoop};
+use cspr::{ControllerConfig, Reference, SampledReference, Scenario};
 
 mod common;
 
@@ -22,12 +24,17 @@ fn main() {
         .collect();
     let paths: Vec<&str> = match args.first() {
         Some(p) => vec![p.as_str()],
-        None => vec!["cables", "accel", "rk4"],
+        None => vec!["cables", "accel", "rk4", "step", "tick1", "tick10", "plan"],
     };
     let count: usize = args
         .get(1)
         .map_or(2000, |n| n.parse().expect("count: a whole number"));
     let (robot, x, payload, tau) = setup();
+    let pd = CascadePd::new(&robot, &ControllerConfig::default()).expect("controller");
+    let r = reference_sample();
+    let reference = SampledReference::new(1e-3, vec![r]).expect("reference");
+    let (alpha, alpha_d) = (robot.motor_angles(&x.q), robot.motor_rates(&x.q, &x.qd));
+    let scenario = Scenario::paper();
     for path in paths {
         let mut sum = 0.0;
         for _ in 0..count {
@@ -42,7 +49,32 @@ fn main() {
                     let s = robot.rk4_step(black_box(&x), black_box(&tau), 1e-4, payload);
                     s.expect("rk4 step").q[2]
                 }
-                other => panic!("unknown path {other}: cables, accel or rk4"),
+                "step" => {
+                    let out = pd.compute(black_box(&r), black_box(&alpha), black_box(&alpha_d));
+                    out.expect("controller step").tau[0]
+                }
+                "tick1" | "tick10" => {
+                    let substeps = if path == "tick1" { 1 } else { 10 };
+                    // A new loop each time, so that the controller runs in every tick.
+                    let mut control = ControlLoop::new(&pd, &reference, 1e-3).expect("loop");
+                    let out = cspr::sim::tick(
+                        &robot,
+                        &mut control,
+                        0.0,
+                        black_box(&x),
+                        1e-3,
+                        substeps,
+                        |_, _, _| {},
+                    );
+                    out.expect("tick").next.q[2]
+                }
+                "plan" => {
+                    let plan = black_box(&scenario).plan(&robot).expect("plan");
+                    plan.duration()
+                }
+                other => {
+                    panic!("unknown path {other}: cables, accel, rk4, step, tick1, tick10 or plan")
+                }
             };
         }
         black_box(sum);
