@@ -8,14 +8,108 @@
 //! Divide the total by the count; the fixed start-up cost is measured by
 //! running the same binary with the count 0. Under `cargo bench` it runs
 //! every path a few thousand times as a smoke test.
+//!
+//! Each path's loop is a function of its own, not inlined into `main`, so
+//! that the compiler's inlining choices for one path do not depend on the
+//! others.
 
 use std::hint::black_box;
 
 use common::{reference_sample, setup};
 use cspr::control::{CascadePd, ControlLoop};
-use cspr::{ControllerConfig, Reference, SampledReference, Scenario};
+use cspr::nalgebra::Vector4;
+use cspr::{ControllerConfig, Payload, Reference, Robot, SampledReference, Scenario, State};
 
 mod common;
+
+/// Everything the paths need, built once.
+struct Inputs {
+    robot: Robot,
+    x: State,
+    payload: Payload,
+    tau: Vector4<f64>,
+    pd: CascadePd,
+    reference: SampledReference,
+    alpha: Vector4<f64>,
+    alpha_d: Vector4<f64>,
+    scenario: Scenario,
+}
+
+#[inline(never)]
+fn cables(s: &Inputs, count: usize) -> f64 {
+    (0..count)
+        .map(|_| s.robot.cables(black_box(&s.x.q)).length[0])
+        .sum()
+}
+
+#[inline(never)]
+fn accel(s: &Inputs, count: usize) -> f64 {
+    (0..count)
+        .map(|_| {
+            let a = s.robot.accel(
+                black_box(&s.x.q),
+                black_box(&s.x.qd),
+                black_box(&s.tau),
+                s.payload,
+            );
+            a.expect("accel").qdd[2]
+        })
+        .sum()
+}
+
+#[inline(never)]
+fn rk4(s: &Inputs, count: usize) -> f64 {
+    (0..count)
+        .map(|_| {
+            let x = s
+                .robot
+                .rk4_step(black_box(&s.x), black_box(&s.tau), 1e-4, s.payload);
+            x.expect("rk4 step").q[2]
+        })
+        .sum()
+}
+
+#[inline(never)]
+fn step(s: &Inputs, count: usize) -> f64 {
+    let r = reference_sample();
+    (0..count)
+        .map(|_| {
+            let out =
+                s.pd.compute(black_box(&r), black_box(&s.alpha), black_box(&s.alpha_d));
+            out.expect("controller step").tau[0]
+        })
+        .sum()
+}
+
+#[inline(never)]
+fn tick(s: &Inputs, count: usize, substeps: usize) -> f64 {
+    (0..count)
+        .map(|_| {
+            // A new loop each time, so that the controller runs in every tick.
+            let mut control = ControlLoop::new(&s.pd, &s.reference, 1e-3).expect("loop");
+            let out = cspr::sim::tick(
+                &s.robot,
+                &mut control,
+                0.0,
+                black_box(&s.x),
+                1e-3,
+                substeps,
+                |_, _, _| {},
+            );
+            out.expect("tick").next.q[2]
+        })
+        .sum()
+}
+
+#[inline(never)]
+fn plan(s: &Inputs, count: usize) -> f64 {
+    (0..count)
+        .map(|_| {
+            let plan = black_box(&s.scenario).plan(&s.robot).expect("plan");
+            plan.duration()
+        })
+        .sum()
+}
 
 fn main() {
     let args: Vec<String> = std::env::args()
@@ -28,55 +122,35 @@ fn main() {
     };
     let count: usize = args
         .get(1)
-        .map_or(2000, |n| n.parse().expect("count: a whole number"));
+        .map_or(200, |n| n.parse().expect("count: a whole number"));
     let (robot, x, payload, tau) = setup();
     let pd = CascadePd::new(&robot, &ControllerConfig::default()).expect("controller");
-    let r = reference_sample();
-    let reference = SampledReference::new(1e-3, vec![r]).expect("reference");
+    let reference = SampledReference::new(1e-3, vec![reference_sample()]).expect("reference");
     let (alpha, alpha_d) = (robot.motor_angles(&x.q), robot.motor_rates(&x.q, &x.qd));
-    let scenario = Scenario::paper();
+    let s = Inputs {
+        robot,
+        x,
+        payload,
+        tau,
+        pd,
+        reference,
+        alpha,
+        alpha_d,
+        scenario: Scenario::paper(),
+    };
     for path in paths {
-        let mut sum = 0.0;
-        for _ in 0..count {
-            sum += match path {
-                "cables" => robot.cables(black_box(&x.q)).length[0],
-                "accel" => {
-                    let a =
-                        robot.accel(black_box(&x.q), black_box(&x.qd), black_box(&tau), payload);
-                    a.expect("accel").qdd[2]
-                }
-                "rk4" => {
-                    let s = robot.rk4_step(black_box(&x), black_box(&tau), 1e-4, payload);
-                    s.expect("rk4 step").q[2]
-                }
-                "step" => {
-                    let out = pd.compute(black_box(&r), black_box(&alpha), black_box(&alpha_d));
-                    out.expect("controller step").tau[0]
-                }
-                "tick1" | "tick10" => {
-                    let substeps = if path == "tick1" { 1 } else { 10 };
-                    // A new loop each time, so that the controller runs in every tick.
-                    let mut control = ControlLoop::new(&pd, &reference, 1e-3).expect("loop");
-                    let out = cspr::sim::tick(
-                        &robot,
-                        &mut control,
-                        0.0,
-                        black_box(&x),
-                        1e-3,
-                        substeps,
-                        |_, _, _| {},
-                    );
-                    out.expect("tick").next.q[2]
-                }
-                "plan" => {
-                    let plan = black_box(&scenario).plan(&robot).expect("plan");
-                    plan.duration()
-                }
-                other => {
-                    panic!("unknown path {other}: cables, accel, rk4, step, tick1, tick10 or plan")
-                }
-            };
-        }
+        let sum = match path {
+            "cables" => cables(&s, count),
+            "accel" => accel(&s, count),
+            "rk4" => rk4(&s, count),
+            "step" => step(&s, count),
+            "tick1" => tick(&s, count, 1),
+            "tick10" => tick(&s, count, 10),
+            "plan" => plan(&s, count),
+            other => {
+                panic!("unknown path {other}: cables, accel, rk4, step, tick1, tick10 or plan")
+            }
+        };
         black_box(sum);
     }
 }
