@@ -11,9 +11,11 @@
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 
+use crate::dynamics::InverseDynamics;
 use crate::error::{
     check_all_finite, check_finite, check_non_negative, check_positive, Error, Result,
 };
+use crate::kinematics::Cables;
 use crate::reference::{RefSample, Reference};
 use crate::robot::Robot;
 
@@ -305,22 +307,33 @@ impl CascadePd {
     /// Errors when A(Q*) is singular.
     #[inline]
     pub fn feedforward(&self, r: &RefSample) -> Result<Vector4<f64>> {
+        Ok(self.reference_terms(&self.model.cables(&r.q), r)?.tau)
+    }
+
+    /// Feedforward torque (in `tau`), and the tension and drum rates of the
+    /// controller's inverse dynamics at `r`, from the cable geometry `c`
+    /// of Q*.
+    #[inline]
+    fn reference_terms(&self, c: &Cables, r: &RefSample) -> Result<InverseDynamics> {
         let payload = match self.mass {
             MassModel::Known => r.payload,
             MassModel::Nominal => crate::Payload::NONE,
         };
         // tau_id = r T - J alpha*'' - nu alpha*' with T = A^-1 (M_hat Q*'' - w_g_hat).
-        let (tau_id, tension) = self
+        let mut id = self
             .model
-            .inverse_dynamics_with_tension(&r.q, &r.qd, &r.qdd, payload)?;
-        Ok(match self.feedforward {
-            Feedforward::Paper => self.model.drum_radius().component_mul(&tension),
-            Feedforward::Full => tau_id,
-        })
+            .inverse_dynamics_from(c, &r.q, &r.qd, &r.qdd, payload)?;
+        if self.feedforward == Feedforward::Paper {
+            id.tau = self.model.drum_radius().component_mul(&id.tension);
+        }
+        Ok(id)
     }
 
     /// The torques for reference sample `r` and measured drum angles
     /// `alpha` (rad) and rates `alpha_d` (rad/s). Does not allocate.
+    ///
+    /// The cable geometry of Q* is computed once and shared by the
+    /// feedforward, alpha* = IK(Q*) and alpha*'.
     ///
     /// Errors when A(Q*) is singular.
     #[inline]
@@ -330,15 +343,16 @@ impl CascadePd {
         alpha: &Vector4<f64>,
         alpha_d: &Vector4<f64>,
     ) -> Result<ControlOutput> {
-        let tau_ff = self.feedforward(r)?;
-        let alpha_ref = self.model.motor_angles(&r.q);
+        let c = self.model.cables(&r.q);
+        let id = self.reference_terms(&c, r)?;
+        let tau_ff = id.tau;
+        let alpha_ref = self.model.motor_angles_from(&c);
         let g = &self.gains;
         let p = -g.kp.component_mul(&(alpha_ref - alpha));
         let d = match self.damping {
             Damping::Measured => g.kd.component_mul(alpha_d),
-            Damping::Error => -g
-                .kd
-                .component_mul(&(self.model.motor_rates(&r.q, &r.qd) - alpha_d)),
+            // alpha*' = -A(Q*)^T Q*' / r, as in [`Robot::motor_rates`].
+            Damping::Error => -g.kd.component_mul(&(id.alpha_d - alpha_d)),
         };
         let tau_fb = p + d;
         Ok(ControlOutput {

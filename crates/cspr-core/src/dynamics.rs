@@ -14,7 +14,7 @@ use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_all_finite, check_non_negative, Error, Result};
-use crate::kinematics::{structure_dot_tr_mul_from, structure_from};
+use crate::kinematics::{structure_dot_tr_mul_from, structure_from, Cables};
 use crate::robot::Robot;
 
 /// An object carried by the end-effector: a point mass at the EE centre
@@ -142,6 +142,61 @@ fn ldlt_solve(s: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
     Some(x)
 }
 
+/// Solves `a x = rhs` for a general 4x4 `a` by Gaussian elimination with
+/// partial pivoting; `None` when a pivot is zero (singular `a`) or not a
+/// number.
+///
+/// Hand-written for the fixed size, like [`ldlt_solve`]: the loops unroll,
+/// each pivot is inverted once, and no permutation is stored.
+#[inline]
+pub(crate) fn solve4(a: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
+    // Rows of the augmented system [a | rhs].
+    let mut m: [[f64; 5]; 4] =
+        std::array::from_fn(|i| [a[(i, 0)], a[(i, 1)], a[(i, 2)], a[(i, 3)], rhs[i]]);
+    let mut inv_pivot = [0.0; 4];
+    for j in 0..4 {
+        let mut p = j;
+        for i in j + 1..4 {
+            if m[i][j].abs() > m[p][j].abs() {
+                p = i;
+            }
+        }
+        m.swap(j, p);
+        let pivot = m[j][j];
+        // `pivot != 0` is true for NaN: reject it explicitly.
+        if pivot == 0.0 || pivot.is_nan() {
+            return None;
+        }
+        inv_pivot[j] = 1.0 / pivot;
+        for i in j + 1..4 {
+            let f = m[i][j] * inv_pivot[j];
+            for k in j + 1..5 {
+                m[i][k] -= f * m[j][k];
+            }
+        }
+    }
+    let mut x = Vector4::zeros();
+    for i in (0..4).rev() {
+        let mut v = m[i][4];
+        for k in i + 1..4 {
+            v -= m[i][k] * x[k];
+        }
+        x[i] = v * inv_pivot[i];
+    }
+    Some(x)
+}
+
+/// Inverse dynamics terms at one reference state: [`Robot::inverse_dynamics_from`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct InverseDynamics {
+    /// Drum torques, N m.
+    pub tau: Vector4<f64>,
+    /// Pair tensions, N.
+    pub tension: Vector4<f64>,
+    /// Drum rates alpha' = -A^T Q' / r, rad/s.
+    pub alpha_d: Vector4<f64>,
+}
+
 impl Robot {
     /// Diagonal of M = diag(m, m, m, I_z) with the payload, kg and kg m^2.
     #[inline]
@@ -163,7 +218,13 @@ impl Robot {
 
     /// Drum rates alpha' = -A^T Q' / r at pose `q`, rad/s.
     pub fn motor_rates(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64> {
-        -(self.structure_matrix(q).tr_mul(qd)).component_div(&self.radius)
+        self.motor_rates_from(&self.cables(q), qd)
+    }
+
+    /// [`Robot::motor_rates`] from the cable geometry `c` of the pose.
+    #[inline]
+    pub(crate) fn motor_rates_from(&self, c: &Cables, qd: &Vector4<f64>) -> Vector4<f64> {
+        -(structure_from(c).tr_mul(qd)).component_div(&self.radius)
     }
 
     /// Forward dynamics with all intermediate terms: Q'', pair tensions,
@@ -239,20 +300,39 @@ impl Robot {
         qdd: &Vector4<f64>,
         payload: Payload,
     ) -> Result<(Vector4<f64>, Vector4<f64>)> {
-        let c = self.cables(q);
-        let a = structure_from(&c);
+        let id = self.inverse_dynamics_from(&self.cables(q), q, qd, qdd, payload)?;
+        Ok((id.tau, id.tension))
+    }
+
+    /// Inverse dynamics at pose `q` from its cable geometry `c`
+    /// (`self.cables(q)`), so that a caller that needs the geometry for
+    /// other terms computes it once.
+    #[inline]
+    pub(crate) fn inverse_dynamics_from(
+        &self,
+        c: &Cables,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        qdd: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<InverseDynamics> {
+        let a = structure_from(c);
         let wrench = self.mass_diagonal(payload).component_mul(qdd) - self.gravity_wrench(payload);
-        let tension = a.lu().solve(&wrench).ok_or(Error::Singular {
+        let tension = solve4(&a, &wrench).ok_or(Error::Singular {
             what: "structure matrix",
             q: (*q).into(),
         })?;
         let alpha_d = -a.tr_mul(qd).component_div(&self.radius);
         let alpha_dd =
-            -(a.tr_mul(qdd) + structure_dot_tr_mul_from(&c, qd)).component_div(&self.radius);
+            -(a.tr_mul(qdd) + structure_dot_tr_mul_from(c, qd)).component_div(&self.radius);
         let tau = self.radius.component_mul(&tension)
             - self.inertia.component_mul(&alpha_dd)
             - self.friction.component_mul(&alpha_d);
-        Ok((tau, tension))
+        Ok(InverseDynamics {
+            tau,
+            tension,
+            alpha_d,
+        })
     }
 
     /// Inverse dynamics: tau(q, q', q'', payload), N m.
@@ -431,6 +511,46 @@ mod tests {
             let cond = s.norm() * s.try_inverse().unwrap().norm();
             proptest::prop_assert!((solved - x).amax() < 1e-13 * cond * (1.0 + x.amax()), "{solved:?} {x:?}");
         }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn solve4_matches_lu(g in proptest::array::uniform16(-1.0..1.0f64),
+                             x in proptest::array::uniform4(-10.0..10.0f64)) {
+            let a = Matrix4::from_column_slice(&g);
+            let x = Vector4::from(x);
+            let rhs = a * x;
+            let lu = a.lu().solve(&rhs);
+            let ours = solve4(&a, &rhs);
+            proptest::prop_assert_eq!(lu.is_some(), ours.is_some());
+            if let (Some(lu), Some(ours)) = (lu, ours) {
+                let cond = a.norm() * a.try_inverse().unwrap().norm();
+                let tol = 1e-14 * cond * (1.0 + x.amax());
+                proptest::prop_assert!((ours - x).amax() < tol, "{ours:?} {x:?}");
+                proptest::prop_assert!((ours - lu).amax() < tol, "{ours:?} {lu:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn solve4_pivots_and_rejects_singular_and_nan() {
+        // A zero leading entry needs the row swap.
+        let p = Matrix4::new(
+            0.0, 1.0, 0.0, 0.0, //
+            1.0, 0.0, 0.0, 0.0, //
+            0.0, 0.0, 0.0, 2.0, //
+            0.0, 0.0, 4.0, 0.0,
+        );
+        let x = Vector4::new(1.0, -2.0, 3.0, -4.0);
+        assert_eq!(solve4(&p, &(p * x)), Some(x));
+        let mut s = Matrix4::<f64>::identity();
+        s.set_column(3, &Vector4::new(1.0, 1.0, 1.0, 0.0));
+        s.set_column(2, &Vector4::new(0.0, 0.0, 1.0, 0.0));
+        s[(3, 3)] = 0.0;
+        assert!(solve4(&s, &Vector4::repeat(1.0)).is_none());
+        let mut n = Matrix4::<f64>::identity();
+        n[(1, 1)] = f64::NAN;
+        assert!(solve4(&n, &Vector4::repeat(1.0)).is_none());
     }
 
     #[test]

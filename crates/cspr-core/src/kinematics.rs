@@ -52,9 +52,9 @@ impl Robot {
     pub fn cables(&self, q: &Vector4<f64>) -> Cables {
         let lever = self.levers(q.w);
         let l = self.vectors_from_levers(q, &lever);
-        let length = Vector4::from_fn(|i, _| l[i].norm());
+        let length = per_pair(|i| l[i].norm());
         let inv_length = length.map(|x| 1.0 / x);
-        let unit = std::array::from_fn(|i| l[i] * inv_length[i]);
+        let unit = [0, 1, 2, 3].map(|i| l[i] * inv_length[i]);
         Cables {
             unit,
             length,
@@ -94,7 +94,13 @@ impl Robot {
     /// Motor angles alpha_i = (L_i(q) - L0_i) / r_i, eq (6), rad.
     /// alpha > 0 pays cable out.
     pub fn motor_angles(&self, q: &Vector4<f64>) -> Vector4<f64> {
-        (self.cable_lengths(q) - self.home_lengths).component_div(&self.radius)
+        self.motor_angles_from(&self.cables(q))
+    }
+
+    /// [`Robot::motor_angles`] from the cable geometry `c` of the pose.
+    #[inline]
+    pub(crate) fn motor_angles_from(&self, c: &Cables) -> Vector4<f64> {
+        (c.length - self.home_lengths).component_div(&self.radius)
     }
 
     /// Structure matrix A(q): column i is `[u_i ; (R_z(delta) b_i x u_i) . z]`,
@@ -219,7 +225,7 @@ pub(crate) fn structure_dot_from(c: &Cables, qd: &Vector4<f64>) -> Matrix4<f64> 
 pub(crate) fn structure_dot_tr_mul_from(c: &Cables, qd: &Vector4<f64>) -> Vector4<f64> {
     let pd = qd.xyz();
     let wd = qd.w;
-    Vector4::from_fn(|i, _| {
+    per_pair(|i| {
         let u = &c.unit[i];
         let b = &c.lever[i];
         let ld = Vector3::new(-pd.x + wd * b.y, -pd.y - wd * b.x, -pd.z);
@@ -227,6 +233,16 @@ pub(crate) fn structure_dot_tr_mul_from(c: &Cables, qd: &Vector4<f64>) -> Vector
         let ldd_along = wd * wd * (u.x * b.x + u.y * b.y);
         -((ld.norm_squared() - ul * ul) / c.length[i] + ldd_along)
     })
+}
+
+/// The vector `(f(0), f(1), f(2), f(3))`, one entry per pair.
+///
+/// Written out rather than through a generic constructor, so that `f` is
+/// always inlined into the hot paths whatever the inlining budget of the
+/// caller.
+#[inline(always)]
+fn per_pair(mut f: impl FnMut(usize) -> f64) -> Vector4<f64> {
+    Vector4::new(f(0), f(1), f(2), f(3))
 }
 
 #[cfg(test)]

@@ -327,7 +327,10 @@ impl Robot {
     /// every entry is finite. `field` names the pose in the error.
     pub fn check_pose(&self, field: &str, q: &Vector4<f64>) -> Result<()> {
         for (i, name) in ["x", "y", "z", "delta"].iter().enumerate() {
-            check_finite(&format!("{field}.{name}"), q[i])?;
+            // Format the field name only for the error.
+            if !q[i].is_finite() {
+                check_finite(&format!("{field}.{name}"), q[i])?;
+            }
         }
         let f = &self.params.frame;
         let inside = (0.0..=f.width).contains(&q.x)

@@ -346,9 +346,11 @@ impl Plant for RigidPlant<'_> {
 
     #[inline]
     fn drums(&self) -> Result<(Vector4<f64>, Vector4<f64>)> {
+        // One cable geometry for both measurements.
+        let c = self.robot.cables(&self.x.q);
         Ok((
-            self.robot.motor_angles(&self.x.q),
-            self.robot.motor_rates(&self.x.q, &self.x.qd),
+            self.robot.motor_angles_from(&c),
+            self.robot.motor_rates_from(&c, &self.x.qd),
         ))
     }
 

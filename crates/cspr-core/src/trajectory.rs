@@ -557,7 +557,11 @@ impl Path {
         let corners = self.corners.iter().flatten().map(|c| c.0);
         let grid = (0..=n).map(|i| self.length * i as f64 / n as f64);
         for s in corners.chain(grid) {
-            robot.check_pose(&format!("path point at s = {s:.4} m"), &self.eval(s).q)?;
+            let q = self.eval(s).q;
+            // Name the point only when it fails: formatting costs more than the check.
+            if robot.check_pose("path point", &q).is_err() {
+                robot.check_pose(&format!("path point at s = {s:.4} m"), &q)?;
+            }
         }
         Ok(())
     }
@@ -578,12 +582,14 @@ impl Segment {
     /// the shortest duration on the grid `opts.grid` allowed by `opts.rule`.
     ///
     /// The search: the duration `n * grid` is checked at `opts.samples + 1`
-    /// equally spaced times; `n` doubles from 1 until a candidate passes,
-    /// then bisection between the last failing and the first passing `n`.
-    /// The sampled Z acceleration scales as `1 / T^2` and each sampled
-    /// tension as `T_static + T_dyn / T^2`, so with the same sample fractions
-    /// the check is monotone in `T` and the result is the shortest passing
-    /// duration on the grid.
+    /// equally spaced times. The sampled Z acceleration scales as `1 / T^2`
+    /// and each sampled tension as `T_static + T_dyn / T^2`, so with the same
+    /// sample fractions the check is monotone in `T` and the result is the
+    /// shortest passing duration on the grid. Rule `az` starts from the grid
+    /// point at or above the closed-form bound `sqrt(g_min / az_min)` (`g_min`
+    /// the sampled minimum at `T = 1 s`) and steps until `n` passes and
+    /// `n - 1` fails; rule `tension` doubles `n` from 1 until a candidate
+    /// passes, then bisects between the last failing and the first passing `n`.
     ///
     /// ```
     /// use nalgebra::Vector4;
@@ -617,6 +623,10 @@ impl Segment {
             seg.check_static_tension(robot, opts.tension_min)?;
         }
         let n_max = (opts.max_duration / opts.grid + 1e-9).floor() as u64;
+        let g_min = {
+            seg.duration = 1.0;
+            seg.min_az().1
+        };
         let mut passes = |n: u64| -> Result<bool> {
             seg.duration = n as f64 * opts.grid;
             Ok(match opts.rule {
@@ -624,35 +634,72 @@ impl Segment {
                 DurationRule::Tension => seg.min_tension(robot)?.2 >= opts.tension_min,
             })
         };
-        let (mut lo, mut hi) = (0, 1);
-        while !passes(hi)? {
-            if hi >= n_max {
-                return Err(Error::invalid(
-                    "planner.max_duration",
-                    opts.max_duration,
-                    format!(
-                        "no duration up to it keeps the bound of rule `{}` on the segment from {:?} to {:?}",
-                        match opts.rule {
-                            DurationRule::Az => format!("az: az >= {} m/s^2", opts.az_min),
-                            DurationRule::Tension => format!("tension: T >= {} N", opts.tension_min),
-                        },
-                        <[f64; 4]>::from(*a),
-                        <[f64; 4]>::from(*b)
-                    ),
-                ));
+        let too_long = || {
+            Error::invalid(
+                "planner.max_duration",
+                opts.max_duration,
+                format!(
+                    "no duration up to it keeps the bound of rule `{}` on the segment from {:?} to {:?}",
+                    match opts.rule {
+                        DurationRule::Az => format!("az: az >= {} m/s^2", opts.az_min),
+                        DurationRule::Tension => format!("tension: T >= {} N", opts.tension_min),
+                    },
+                    <[f64; 4]>::from(*a),
+                    <[f64; 4]>::from(*b)
+                ),
+            )
+        };
+        let n = match opts.rule {
+            // The sampled Z acceleration is g_i / T^2 with g_i its value at
+            // T = 1 s, so the bound holds from T* = sqrt(min g / az_min) on.
+            // The grid point at or above T* is the answer up to round-off;
+            // stepping from it checks that and keeps the grid-shortest result.
+            DurationRule::Az => {
+                let guess = if g_min < 0.0 {
+                    ((g_min / opts.az_min).sqrt() / opts.grid).ceil() as u64
+                } else {
+                    1
+                };
+                let mut n = guess.clamp(1, n_max.max(1));
+                if passes(n)? {
+                    while n > 1 && passes(n - 1)? {
+                        n -= 1;
+                    }
+                } else {
+                    loop {
+                        if n >= n_max {
+                            return Err(too_long());
+                        }
+                        n += 1;
+                        if passes(n)? {
+                            break;
+                        }
+                    }
+                }
+                n
             }
-            lo = hi;
-            hi = (2 * hi).min(n_max);
-        }
-        while hi - lo > 1 {
-            let mid = lo + (hi - lo) / 2;
-            if passes(mid)? {
-                hi = mid;
-            } else {
-                lo = mid;
+            // No closed form: double from 1, then bisect.
+            DurationRule::Tension => {
+                let (mut lo, mut hi) = (0, 1);
+                while !passes(hi)? {
+                    if hi >= n_max {
+                        return Err(too_long());
+                    }
+                    lo = hi;
+                    hi = (2 * hi).min(n_max);
+                }
+                while hi - lo > 1 {
+                    let mid = lo + (hi - lo) / 2;
+                    if passes(mid)? {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                hi
             }
-        }
-        seg.duration = hi as f64 * opts.grid;
+        };
+        seg.duration = n as f64 * opts.grid;
         Ok(seg)
     }
 
