@@ -7,7 +7,7 @@
 //!
 //! Divide the total by the count; the fixed start-up cost is measured by
 //! running the same binary with the count 0. Under `cargo bench` it runs
-//! every path a few thousand times as a smoke test.
+//! every path a few times as a smoke test.
 //!
 //! Each path's loop is a function of its own, not inlined into `main`, so
 //! that the compiler's inlining choices for one path do not depend on the
@@ -18,7 +18,9 @@ use std::hint::black_box;
 use common::{reference_sample, setup};
 use cspr::control::{CascadePd, ControlLoop};
 use cspr::nalgebra::Vector4;
-use cspr::{ControllerConfig, Payload, Reference, Robot, SampledReference, Scenario, State};
+use cspr::{
+    ControllerConfig, Payload, Reference, Robot, SampledReference, Scenario, SimOptions, State,
+};
 
 mod common;
 
@@ -111,6 +113,22 @@ fn plan(s: &Inputs, count: usize) -> f64 {
         .sum()
 }
 
+#[inline(never)]
+fn simulate(s: &Inputs, count: usize) -> f64 {
+    let plan = s.scenario.plan(&s.robot).expect("plan");
+    let pd = CascadePd::new(&s.robot, &s.scenario.controller).expect("controller");
+    let options = SimOptions {
+        substeps: 10,
+        ..SimOptions::default()
+    };
+    (0..count)
+        .map(|_| {
+            let r = cspr::simulate(&s.robot, black_box(&plan), &pd, &options, None);
+            r.expect("simulate").final_state.q[2]
+        })
+        .sum()
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -118,11 +136,13 @@ fn main() {
         .collect();
     let paths: Vec<&str> = match args.first() {
         Some(p) => vec![p.as_str()],
-        None => vec!["cables", "accel", "rk4", "step", "tick1", "tick10", "plan"],
+        None => vec![
+            "cables", "accel", "rk4", "step", "tick1", "tick10", "plan", "simulate",
+        ],
     };
     let count: usize = args
         .get(1)
-        .map_or(200, |n| n.parse().expect("count: a whole number"));
+        .map_or(20, |n| n.parse().expect("count: a whole number"));
     let (robot, x, payload, tau) = setup();
     let pd = CascadePd::new(&robot, &ControllerConfig::default()).expect("controller");
     let reference = SampledReference::new(1e-3, vec![reference_sample()]).expect("reference");
@@ -147,6 +167,7 @@ fn main() {
             "tick1" => tick(&s, count, 1),
             "tick10" => tick(&s, count, 10),
             "plan" => plan(&s, count),
+            "simulate" => simulate(&s, count),
             other => {
                 panic!("unknown path {other}: cables, accel, rk4, step, tick1, tick10 or plan")
             }

@@ -84,7 +84,7 @@ pub fn min_tension(tension: &Vector4<f64>) -> (usize, f64) {
 }
 
 /// `m diag(s)`: column `i` of `m` scaled by `s[i]`, without a matrix product.
-#[inline]
+#[inline(always)]
 fn scale_columns(mut m: Matrix4<f64>, s: &Vector4<f64>) -> Matrix4<f64> {
     for (mut col, &k) in m.column_iter_mut().zip(s.iter()) {
         col *= k;
@@ -99,7 +99,7 @@ fn scale_columns(mut m: Matrix4<f64>, s: &Vector4<f64>) -> Matrix4<f64> {
 /// Hand-written for the fixed size: no square roots, and each pivot is
 /// inverted once so that the substitutions only multiply. This keeps the
 /// dependency chain short, which sets the cost of the serial RK4 stages.
-#[inline]
+#[inline(always)]
 fn ldlt_solve(s: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
     // Unit lower triangle L (below the diagonal) and 1 / D.
     let mut l = Matrix4::<f64>::zeros();
@@ -148,7 +148,6 @@ fn ldlt_solve(s: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
 ///
 /// Hand-written for the fixed size, like [`ldlt_solve`]: the loops unroll,
 /// each pivot is inverted once, and no permutation is stored.
-#[inline]
 pub(crate) fn solve4(a: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
     // Rows of the augmented system [a | rhs].
     let mut m: [[f64; 5]; 4] =
@@ -222,7 +221,6 @@ impl Robot {
     }
 
     /// [`Robot::motor_rates`] from the cable geometry `c` of the pose.
-    #[inline]
     pub(crate) fn motor_rates_from(&self, c: &Cables, qd: &Vector4<f64>) -> Vector4<f64> {
         -(structure_from(c).tr_mul(qd)).component_div(&self.radius)
     }
@@ -307,7 +305,6 @@ impl Robot {
     /// Inverse dynamics at pose `q` from its cable geometry `c`
     /// (`self.cables(q)`), so that a caller that needs the geometry for
     /// other terms computes it once.
-    #[inline]
     pub(crate) fn inverse_dynamics_from(
         &self,
         c: &Cables,

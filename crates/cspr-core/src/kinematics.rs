@@ -48,7 +48,10 @@ impl Default for FkOptions {
 
 impl Robot {
     /// Unit vectors, lengths and levers of the four pairs at pose `q`.
-    #[inline]
+    ///
+    /// Always inlined: it is the first part of every dynamics evaluation,
+    /// and a call would pass its 28 values through memory.
+    #[inline(always)]
     pub fn cables(&self, q: &Vector4<f64>) -> Cables {
         let lever = self.levers(q.w);
         let l = self.vectors_from_levers(q, &lever);
@@ -182,7 +185,7 @@ impl Robot {
 }
 
 /// Structure matrix from precomputed cable geometry.
-#[inline]
+#[inline(always)]
 pub(crate) fn structure_from(c: &Cables) -> Matrix4<f64> {
     // Column-major: entry i is column i, [u_i ; (b_i x u_i) . z].
     Matrix4::from(std::array::from_fn(|i| {
@@ -221,7 +224,7 @@ pub(crate) fn structure_dot_from(c: &Cables, qd: &Vector4<f64>) -> Matrix4<f64> 
 /// Since L' = -A^T Q', L'' = -(A^T Q'' + A'^T Q'), so A'^T Q' is -L'' at
 /// Q'' = 0. With l' = -p' - delta' z x (R b) and, at Q'' = 0,
 /// l'' = delta'^2 (R b)_xy: L'' = (|l'|^2 - (u . l')^2) / L + u . l''.
-#[inline]
+#[inline(always)]
 pub(crate) fn structure_dot_tr_mul_from(c: &Cables, qd: &Vector4<f64>) -> Vector4<f64> {
     let pd = qd.xyz();
     let wd = qd.w;
