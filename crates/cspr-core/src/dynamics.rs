@@ -167,10 +167,11 @@ pub(crate) fn solve4(a: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64
             return None;
         }
         inv_pivot[j] = 1.0 / pivot;
-        for i in j + 1..4 {
-            let f = m[i][j] * inv_pivot[j];
-            for k in j + 1..5 {
-                m[i][k] -= f * m[j][k];
+        let row = m[j];
+        for r in &mut m[j + 1..] {
+            let f = r[j] * inv_pivot[j];
+            for (v, p) in r[j + 1..].iter_mut().zip(&row[j + 1..]) {
+                *v -= f * p;
             }
         }
     }
