@@ -8,6 +8,7 @@
 //! Units are SI throughout; poses are `q = [x, y, z, delta]` in m and rad.
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod control;
 pub mod dynamics;
 pub mod error;
@@ -19,6 +20,7 @@ pub mod scenario;
 pub mod sim;
 pub mod trajectory;
 
+pub use batch::{simulate_batch, BatchControl, ModelError, Outcome, Run, Source};
 pub use control::{
     tune_cascade_pd, CascadePd, ControlLoop, ControlOutput, ControllerConfig, Damping, Feedforward,
     Gains, MassModel,
