@@ -41,7 +41,7 @@ use rayon::prelude::*;
 use crate::control::{CascadePd, ControllerConfig};
 use crate::error::{check_all_finite, check_finite, check_non_negative, Error, Result};
 use crate::integrate::State;
-use crate::reference::{Reference, SampledReference};
+use crate::reference::Reference;
 use crate::robot::Robot;
 use crate::scenario::Scenario;
 use crate::sim::{simulate, SimOptions, SimResult};
@@ -104,14 +104,15 @@ impl ModelError {
 }
 
 /// What a run tracks.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub enum Source {
     /// A scenario, planned on the plant robot. Runs that hold the same
     /// `Arc` share one plan when the plan does not depend on the payloads
     /// (duration rule `az`).
     Scenario(Arc<Scenario>),
-    /// A reference sampled at the control rate.
-    Reference(Arc<SampledReference>),
+    /// A given reference: a [`Plan`], a [`crate::SampledReference`] or any
+    /// other.
+    Reference(Arc<dyn Reference + Send + Sync>),
 }
 
 impl Default for Source {
@@ -119,6 +120,35 @@ impl Default for Source {
     fn default() -> Self {
         Source::Scenario(Arc::new(Scenario::paper()))
     }
+}
+
+impl std::fmt::Debug for Source {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Source::Scenario(s) => f.debug_tuple("Scenario").field(s).finish(),
+            Source::Reference(r) => write!(
+                f,
+                "Reference({} s, {} segments)",
+                r.duration(),
+                r.segments()
+            ),
+        }
+    }
+}
+
+/// The controller of a run.
+#[derive(Debug, Clone, Default)]
+pub enum ControllerSpec {
+    /// The scenario's options ([`Scenario::controller`]), or the defaults
+    /// for a given reference; gains tuned on the controller's model unless
+    /// the options give them.
+    #[default]
+    Scenario,
+    /// These options; gains tuned on the controller's model unless given.
+    Config(ControllerConfig),
+    /// This controller's gains and modes, with the model errors applied to
+    /// its model.
+    Given(Arc<CascadePd>),
 }
 
 /// One run of a batch.
@@ -133,9 +163,8 @@ pub struct Run {
     pub payloads: Option<Vec<f64>>,
     /// Errors of the controller's model. Default none.
     pub model_error: ModelError,
-    /// Controller options. Default `None`: the scenario's
-    /// ([`Scenario::controller`]), or the defaults for a sampled reference.
-    pub controller: Option<ControllerConfig>,
+    /// The controller. Default [`ControllerSpec::Scenario`].
+    pub controller: ControllerSpec,
     /// Added to the initial pose (the first reference pose at rest, or
     /// `options.initial`), m and rad. Default zero.
     pub q0_offset: Vector4<f64>,
@@ -150,7 +179,7 @@ impl Default for Run {
             source: Source::default(),
             payloads: None,
             model_error: ModelError::NONE,
-            controller: None,
+            controller: ControllerSpec::Scenario,
             q0_offset: Vector4::zeros(),
             options: SimOptions {
                 keep_log: false,
@@ -167,6 +196,49 @@ impl Run {
         self.simulate_with(robot, None)
     }
 
+    /// Checks what can be checked before planning and simulating on
+    /// `robot`: the offset, the options, the payloads against the
+    /// scenario's objects, the model errors and the controller.
+    pub fn validate(&self, robot: &Robot) -> Result<()> {
+        self.prepare(robot).map(|_| ())
+    }
+
+    /// The checks of [`Run::validate`]; returns the run's controller.
+    fn prepare(&self, robot: &Robot) -> Result<CascadePd> {
+        check_all_finite("q0_offset", self.q0_offset.as_slice())?;
+        self.options.validate()?;
+        let scenario =
+            match (&self.source, &self.payloads) {
+                (Source::Scenario(s), Some(m)) => {
+                    check_payloads(s, m)?;
+                    Some(s)
+                }
+                (Source::Scenario(s), None) => Some(s),
+                (Source::Reference(_), Some(_)) => return Err(Error::invalid(
+                    "payloads",
+                    "[...]",
+                    "payloads vary the objects of a scenario; a given reference carries its own",
+                )),
+                (Source::Reference(_), None) => None,
+            };
+        match &self.controller {
+            ControllerSpec::Given(c) => CascadePd::with_gains(
+                &self.model_error.apply(c.model())?,
+                *c.gains(),
+                c.feedforward_mode(),
+                c.damping(),
+                c.mass_model(),
+            ),
+            spec => {
+                let config = match spec {
+                    ControllerSpec::Config(c) => *c,
+                    _ => scenario.map_or_else(ControllerConfig::default, |s| s.controller),
+                };
+                CascadePd::new(&self.model_error.apply(robot)?, &config)
+            }
+        }
+    }
+
     /// Whether the run can use the plan of its scenario with the
     /// scenario's own payloads: always, but for varied payloads under a
     /// duration rule that depends on them.
@@ -177,59 +249,44 @@ impl Run {
     /// Runs it, with `shared` the plan of its scenario with the scenario's
     /// own payloads (or its planning error), when known and usable.
     fn simulate_with(&self, robot: &Robot, shared: Option<&Result<Plan>>) -> Result<SimResult> {
-        check_all_finite("q0_offset", self.q0_offset.as_slice())?;
-        let model = self.model_error.apply(robot)?;
-        match &self.source {
-            Source::Scenario(scenario) => {
-                let config = self.controller.unwrap_or(scenario.controller);
-                let own;
-                let plan = match (shared, &self.payloads) {
-                    (Some(p), None) => p.as_ref().map_err(Error::clone)?,
-                    (Some(p), Some(m)) if self.uses_shared_plan(scenario) => {
-                        let plan = p.as_ref().map_err(Error::clone)?;
-                        own = with_payloads(plan, scenario, m)?;
-                        &own
-                    }
-                    (_, None) => {
-                        own = scenario.plan(robot)?;
-                        &own
-                    }
-                    (_, Some(m)) => {
-                        own = carrying(scenario, m)?.plan(robot)?;
-                        &own
-                    }
-                };
-                self.track(robot, &model, &config, plan)
+        let controller = self.prepare(robot)?;
+        let scenario = match &self.source {
+            Source::Scenario(s) => s,
+            Source::Reference(r) => return self.track(robot, &controller, r.as_ref()),
+        };
+        let own;
+        let plan = match (shared, &self.payloads) {
+            (Some(p), None) => p.as_ref().map_err(Error::clone)?,
+            (Some(p), Some(m)) if self.uses_shared_plan(scenario) => {
+                let plan = p.as_ref().map_err(Error::clone)?;
+                own = with_payloads(plan, scenario, m)?;
+                &own
             }
-            Source::Reference(reference) => {
-                if self.payloads.is_some() {
-                    return Err(Error::invalid(
-                        "payloads",
-                        "[...]",
-                        "payloads vary the objects of a scenario; a sampled reference carries its own",
-                    ));
-                }
-                let config = self.controller.unwrap_or_default();
-                self.track(robot, &model, &config, reference.as_ref())
+            (_, None) => {
+                own = scenario.plan(robot)?;
+                &own
             }
-        }
+            (_, Some(m)) => {
+                own = carrying(scenario, m)?.plan(robot)?;
+                &own
+            }
+        };
+        self.track(robot, &controller, plan)
     }
 
-    fn track<R: Reference>(
+    fn track<R: Reference + ?Sized>(
         &self,
         robot: &Robot,
-        model: &Robot,
-        config: &ControllerConfig,
+        controller: &CascadePd,
         reference: &R,
     ) -> Result<SimResult> {
-        let controller = CascadePd::new(model, config)?;
         let mut options = self.options;
         let mut x = options
             .initial
             .unwrap_or_else(|| State::at_rest(reference.sample(0.0).q));
         x.q += self.q0_offset;
         options.initial = Some(x);
-        simulate(robot, reference, &controller, &options, None)
+        simulate(robot, reference, controller, &options, None)
     }
 }
 
@@ -390,7 +447,7 @@ mod tests {
     use super::*;
     use crate::control::Gains;
     use crate::dynamics::Payload;
-    use crate::reference::RefSample;
+    use crate::reference::{RefSample, SampledReference};
     use crate::scenario::{Object, Waypoint};
     use crate::trajectory::DurationRule;
 
@@ -462,11 +519,24 @@ mod tests {
                     inertia: 0.05 * (2.0 - f),
                     friction: 0.1 * f - 0.2,
                 },
-                controller: (k % 2 == 1).then_some(ControllerConfig {
-                    crossover: 200.0 + 20.0 * f,
-                    phase_margin_deg: 60.0 + f,
-                    ..Default::default()
-                }),
+                controller: match k {
+                    1 => ControllerSpec::Config(ControllerConfig {
+                        crossover: 200.0 + 20.0 * f,
+                        phase_margin_deg: 60.0 + f,
+                        ..Default::default()
+                    }),
+                    3 => ControllerSpec::Given(Arc::new(
+                        CascadePd::with_gains(
+                            &Robot::paper(),
+                            Gains::uniform(40.0, 0.15).unwrap(),
+                            crate::Feedforward::Full,
+                            crate::Damping::Error,
+                            crate::MassModel::Nominal,
+                        )
+                        .unwrap(),
+                    )),
+                    _ => ControllerSpec::Scenario,
+                },
                 q0_offset: Vector4::new(1e-3 * f, -5e-4 * f, 2e-4, 0.01 * (f - 2.0)),
                 options: SimOptions {
                     dt: 2e-3,
@@ -576,10 +646,27 @@ mod tests {
         };
         let model = run.model_error.apply(&robot).unwrap();
         assert_eq!(model.mass(), robot.mass() * (1.0 + e));
-        let log = run.simulate(&robot).unwrap().log.unwrap();
+        let result = run.simulate(&robot).unwrap();
+        // A given controller with the same gains gets the same model error.
+        let gains = Gains::tuned(&model, 260.0, 72.0).unwrap();
+        let given = Run {
+            controller: ControllerSpec::Given(Arc::new(
+                CascadePd::with_gains(
+                    &robot,
+                    gains,
+                    Default::default(),
+                    Default::default(),
+                    Default::default(),
+                )
+                .unwrap(),
+            )),
+            ..run.clone()
+        };
+        assert_eq!(bits(&given.simulate(&robot).unwrap()), bits(&result));
+        let log = result.log.unwrap();
         let dtau = robot.holding_torques(&CENTRE, Payload::NONE).unwrap()
             - model.holding_torques(&CENTRE, Payload::NONE).unwrap();
-        let kp = Gains::tuned(&model, 260.0, 72.0).unwrap().kp[0];
+        let kp = gains.kp[0];
         let at_inv = robot
             .structure_matrix(&CENTRE)
             .transpose()
@@ -746,7 +833,7 @@ mod tests {
                 ..good.clone()
             },
             Run {
-                controller: Some(ControllerConfig {
+                controller: ControllerSpec::Config(ControllerConfig {
                     kp: Some(10.0),
                     ..Default::default()
                 }),

@@ -20,7 +20,7 @@ pub mod scenario;
 pub mod sim;
 pub mod trajectory;
 
-pub use batch::{simulate_batch, BatchControl, ModelError, Outcome, Run, Source};
+pub use batch::{simulate_batch, BatchControl, ControllerSpec, ModelError, Outcome, Run, Source};
 pub use control::{
     tune_cascade_pd, CascadePd, ControlLoop, ControlOutput, ControllerConfig, Damping, Feedforward,
     Gains, MassModel,
