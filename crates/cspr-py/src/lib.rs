@@ -7,8 +7,10 @@
 //! - [`control`], `cspr.tune_cascade_pd` and `cspr.CascadePD`;
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
 //! - [`scenario`], `cspr.Scenario`;
-//! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`.
+//! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`;
+//! - [`batch`], `cspr.simulate_batch`.
 
+pub mod batch;
 pub mod control;
 pub mod convert;
 pub mod errors;
@@ -35,5 +37,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::track, m)?)?;
     m.add_class::<sim::PySimResult>()?;
+    m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     Ok(())
 }

@@ -25,7 +25,7 @@ use crate::scenario::PyScenario;
 use crate::trajectory::{pose, with_planner_options, PyPlan};
 
 /// Slack handling by name.
-const ON_SLACK: [(&str, OnSlack); 2] = [("flag", OnSlack::Flag), ("stop", OnSlack::Stop)];
+pub const ON_SLACK: [(&str, OnSlack); 2] = [("flag", OnSlack::Flag), ("stop", OnSlack::Stop)];
 
 /// The methods a plant object must have.
 const PLANT_METHODS: [&str; 5] = ["set_payload", "step", "pose", "drums", "tensions"];
@@ -256,7 +256,7 @@ fn rows4(py: Python<'_>, n: usize, v: Vec<f64>) -> PyResult<Py<PyAny>> {
 }
 
 impl PySimResult {
-    fn new(py: Python<'_>, r: SimResult) -> PyResult<Self> {
+    pub fn new(py: Python<'_>, r: SimResult) -> PyResult<Self> {
         let log = r.log.unwrap_or_default();
         let n = log.len();
         let segment: Vec<i64> = log.segment.iter().map(|&s| s as i64).collect();
