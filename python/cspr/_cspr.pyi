@@ -26,6 +26,7 @@ __all__ = [
     "__version__",
     "plan_pick_place",
     "simulate",
+    "simulate_batch",
     "track",
     "tune_cascade_pd",
 ]
@@ -514,3 +515,32 @@ def track(
     qdd_ref (N, 4), payload (kg, float or (N,)), segment (N,) ints. The
     plant starts at q0 (default: the first reference pose) and qd0
     (default: at rest); a plant object starts in its own state."""
+
+def simulate_batch(
+    robot: Robot,
+    runs: List[Dict[str, Any]],
+    threads: Optional[int] = None,
+    progress: Union[bool, None, Callable[[int, int], Any]] = True,
+    logs: bool = False,
+) -> Dict[str, Any]:
+    """Many closed-loop runs of robot (the plant, rigid model) in parallel,
+    without the GIL. Each run is a dict of simulate() keyword arguments
+    (scenario: Scenario or Plan, default Scenario.paper(); controller; dt;
+    substeps; on_slack; tension_min; planner options) and variations:
+    payloads (kg, one per object of the scenario), model_error (dict of
+    relative errors "mass", "inertia", "friction" of the controller's
+    model), kp, kd, crossover, phase_margin_deg, feedforward, damping, mass
+    (controller options, instead of controller), q0_offset (4,) added to the
+    initial pose. {} is simulate(robot, Scenario.paper()).
+
+    threads: worker threads (None: one per core); the results do not depend
+    on it. progress: True (a line on stderr), False/None, or a callable
+    taking (finished, total). logs: also return "logs", a list of SimResult
+    (None for a failed run).
+
+    Returns arrays with one row per run: max_error (N, 4), max_error_3d,
+    min_tension, max_tension, slack_time, slack_intervals, steps, stopped,
+    stop_time, final_time, error (message of a failed run, else ""); NaN
+    where a run failed. A bad run dict raises before anything runs, naming
+    runs[i] and the key. Ctrl-C stops after the runs under way and raises
+    KeyboardInterrupt saying how many runs finished."""

@@ -365,7 +365,7 @@ fn model_error(ob: &Obj<'_>) -> PyResult<ModelError> {
                 return Err(invalid_input(
                     &field,
                     format!(
-                        "unknown key '{key}' in model_error (allowed: {})",
+                        "unknown key '{field}' (allowed in model_error: {})",
                         MODEL_ERROR_KEYS.join(", ")
                     ),
                 ))
