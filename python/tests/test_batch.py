@@ -241,3 +241,16 @@ def test_ctrl_c_stops_cleanly_and_says_how_many_finished(robot):
     assert line.startswith("interrupted: simulate_batch interrupted: "), line
     done = int(line.split(": ")[-1].split()[0])
     assert 0 < done < 5000, line
+
+
+def test_runs_from_a_generator_keep_their_own_scenarios(robot):
+    # Each scenario object dies after its dict is parsed; a reused id must not
+    # give a later run an earlier scenario.
+    heights = [0.45, 0.40, 0.35]
+    runs = ({"scenario": cspr.Scenario.from_toml_str(SHORT.replace("z = 0.45", f"z = {z}"))}
+            for z in heights)
+    out = cspr.simulate_batch(robot, runs, progress=False)
+    alone = [cspr.simulate(robot, cspr.Scenario.from_toml_str(SHORT.replace("z = 0.45", f"z = {z}")))
+             for z in heights]
+    assert out["steps"].tolist() == [len(r) for r in alone]
+    assert len(set(out["steps"].tolist())) == 3

@@ -449,6 +449,7 @@ mod tests {
     use crate::dynamics::Payload;
     use crate::reference::{RefSample, SampledReference};
     use crate::scenario::{Object, Waypoint};
+    use crate::sim::Summary;
     use crate::trajectory::DurationRule;
 
     /// One object moved by about 0.1 m, with short rises and blends (2 s).
@@ -594,6 +595,27 @@ mod tests {
         }
     }
 
+    /// One run of `source` per mass of its single object.
+    fn carrying_runs(source: &Source, masses: &[f64]) -> Vec<Run> {
+        masses
+            .iter()
+            .map(|&m| Run {
+                source: source.clone(),
+                payloads: Some(vec![m]),
+                ..Default::default()
+            })
+            .collect()
+    }
+
+    /// The summaries of a batch of runs that must all succeed, on 2 threads.
+    fn summaries(robot: &Robot, runs: &[Run]) -> Vec<Summary> {
+        simulate_batch(robot, runs, Some(2), &BatchControl::default())
+            .unwrap()
+            .into_iter()
+            .map(|o| o.unwrap().unwrap().summary)
+            .collect()
+    }
+
     #[test]
     fn payload_rule_tension_replans() {
         // Under rule `tension` the durations depend on the payload. The pair
@@ -604,22 +626,10 @@ mod tests {
         s.planner.rule = DurationRule::Tension;
         s.planner.tension_min = 1.0;
         s.planner.samples = 200;
-        let source = Source::Scenario(Arc::new(s));
-        let runs: Vec<Run> = [0.0, 0.6]
+        let runs = carrying_runs(&Source::Scenario(Arc::new(s)), &[0.0, 0.6]);
+        let steps: Vec<Vec<usize>> = summaries(&robot, &runs)
             .iter()
-            .map(|&m| Run {
-                source: source.clone(),
-                payloads: Some(vec![m]),
-                ..Default::default()
-            })
-            .collect();
-        let out = simulate_batch(&robot, &runs, Some(2), &BatchControl::default()).unwrap();
-        let steps: Vec<Vec<usize>> = out
-            .iter()
-            .map(|o| {
-                let s = &o.as_ref().unwrap().as_ref().unwrap().summary;
-                s.segments.iter().map(|g| g.steps).collect()
-            })
+            .map(|s| s.segments.iter().map(|g| g.steps).collect())
             .collect();
         assert_eq!(steps[0][0], steps[1][0], "{steps:?}");
         assert!(steps[1][1] < steps[0][1], "{steps:?}");
@@ -762,19 +772,7 @@ mod tests {
     fn heavier_payload_changes_the_run() {
         let robot = Robot::paper();
         let source = Source::Scenario(short_scenario());
-        let runs: Vec<Run> = [0.2, 0.2, 0.5]
-            .iter()
-            .map(|&m| Run {
-                source: source.clone(),
-                payloads: Some(vec![m]),
-                ..Default::default()
-            })
-            .collect();
-        let s: Vec<Summary> = simulate_batch(&robot, &runs, Some(2), &BatchControl::default())
-            .unwrap()
-            .into_iter()
-            .map(|o| o.unwrap().unwrap().summary)
-            .collect();
+        let s = summaries(&robot, &carrying_runs(&source, &[0.2, 0.2, 0.5]));
         // 0.2 kg is the scenario's own payload.
         let plain = Run {
             source: source.clone(),
@@ -788,8 +786,6 @@ mod tests {
         assert_ne!(heavy.max_error_3d, light.max_error_3d);
         assert_eq!(s[0].segments[0], s[2].segments[0]);
     }
-
-    use crate::sim::Summary;
 
     #[test]
     fn a_bad_run_is_its_own_outcome() {

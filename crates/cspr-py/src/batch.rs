@@ -98,6 +98,9 @@ struct RunParser<'r> {
     plans: HashMap<usize, Arc<dyn Reference + Send + Sync>>,
     /// By controller object id.
     controllers: HashMap<usize, Arc<CascadePd>>,
+    /// The objects whose ids are keys above, held so that no id is reused
+    /// while parsing (runs may come from a generator).
+    held: Vec<Py<PyAny>>,
 }
 
 impl<'r> RunParser<'r> {
@@ -109,7 +112,14 @@ impl<'r> RunParser<'r> {
             scenarios: HashMap::new(),
             plans: HashMap::new(),
             controllers: HashMap::new(),
+            held: Vec::new(),
         }
+    }
+
+    /// The id of `ob`, kept valid until parsing ends.
+    fn hold(&mut self, ob: &Obj<'_>) -> usize {
+        self.held.push(ob.clone().unbind());
+        ob.as_ptr() as usize
     }
 
     /// Run `i`; its errors say `runs[i]: ` and name the key.
@@ -243,7 +253,7 @@ impl<'r> RunParser<'r> {
                             "planner options apply to a Scenario only, not to a Plan",
                         ));
                     }
-                    let id = ob.as_ptr() as usize;
+                    let id = self.hold(ob);
                     let plan = self
                         .plans
                         .entry(id)
@@ -259,7 +269,7 @@ impl<'r> RunParser<'r> {
                         repr(ob)
                     )));
                 };
-                (ob.as_ptr() as usize, Arc::new(s.get().scenario().clone()))
+                (self.hold(ob), Arc::new(s.get().scenario().clone()))
             }
         };
         let options = with_planner_options("simulate_batch", base.planner, Some(planner))?;
@@ -303,7 +313,7 @@ impl<'r> RunParser<'r> {
                     repr(ob)
                 ))
             })?;
-            let id = ob.as_ptr() as usize;
+            let id = self.hold(ob);
             let c = match self.controllers.get(&id) {
                 Some(c) => Arc::clone(c),
                 None => {
