@@ -2,7 +2,7 @@
 //! plant, without the GIL, with progress and Ctrl-C.
 //!
 //! Each run is a dict of `cspr.simulate` keyword arguments plus the
-//! variations of [`cspr_core::batch::Run`]. [`RunParser`] turns the list
+//! variations of [`cspr_core::batch::Run`]. `RunParser` turns the list
 //! into core runs; runs that name the same scenario object (or none: the
 //! paper's) with the same planner options share one scenario, and so one
 //! plan.
@@ -611,7 +611,7 @@ fn results<'py>(
 /// final_time (s), error (the message of a failed run, else ""). NaN
 /// where a run failed. The results do not depend on `threads`.
 ///
-/// A bad run dict raises before anything runs, naming runs[i] and the key.
+/// A bad run dict raises before anything runs, naming `runs[i]` and the key.
 /// Ctrl-C stops the batch after the runs under way and raises
 /// KeyboardInterrupt saying how many runs finished.
 #[pyfunction]
