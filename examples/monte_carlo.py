@@ -115,9 +115,11 @@ def main() -> None:
     nominal = cspr.simulate_batch(robot, [{}], progress=False)
     threads = args.threads or os.cpu_count()
 
+    cpu0 = time.process_time()
     start = time.perf_counter()
     out = cspr.simulate_batch(robot, runs, threads=args.threads)
     wall = time.perf_counter() - start
+    cpu = time.process_time() - cpu0
 
     failed = np.flatnonzero(out["error"] != "")
     ok = out["error"] == ""
@@ -187,7 +189,8 @@ def main() -> None:
         f"  {args.n / wall:.0f} runs/s, {steps / wall / 1e6:.2f} M steps/s;",
         f"- threads: {threads} (`cspr.simulate_batch(..., threads={args.threads})`), on "
         f"{platform.machine()} with {os.cpu_count()} logical CPUs ({cpu_name()}),",
-        "  a machine shared with other work while it ran: the wall time is an upper bound.",
+        f"  a machine shared with other work while it ran: the process used {cpu:.1f} s of CPU time,",
+        f"  {cpu / wall:.2f} cores on average, so the wall time is an upper bound.",
         "",
         "## Max tracking error",
         "",
