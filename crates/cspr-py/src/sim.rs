@@ -15,14 +15,14 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyString, PyTuple};
 
-use crate::control::{choice, repr, Obj, PyCascadePd};
+use crate::control::{choice, pose, repr, Obj, PyCascadePd};
 use crate::convert::{common_rows, scalar, to_numpy, vec4};
 use crate::errors::{invalid_input, to_py};
 use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
-use crate::trajectory::{pose, with_planner_options, PyPlan};
+use crate::trajectory::{with_planner_options, PyPlan};
 
 /// Slack handling by name.
 pub const ON_SLACK: [(&str, OnSlack); 2] = [("flag", OnSlack::Flag), ("stop", OnSlack::Stop)];
@@ -368,10 +368,19 @@ impl<'py> RunArgs<'py> {
         };
         options.validate().map_err(to_py)?;
         let progress = match progress.filter(|p| !p.is_none()) {
+            Some(p) if p.is_instance_of::<PyBool>() => match p.is_truthy()? {
+                true => Some(
+                    p.py()
+                        .import("cspr.sim")?
+                        .getattr("text_progress")?
+                        .unbind(),
+                ),
+                false => None,
+            },
             Some(p) if p.is_callable() => Some(p.unbind()),
             Some(p) => {
                 return Err(PyTypeError::new_err(format!(
-                    "progress must be a callable taking the fraction done, got {}",
+                    "progress must be a callable taking the fraction done, True or None, got {}",
                     repr(&p)
                 )))
             }
@@ -427,12 +436,6 @@ impl<'py> RunArgs<'py> {
                 return PySimResult::new(py, r.map_err(to_py)?);
             }
             PlantArg::Mujoco => {
-                if qd0.is_some_and(|v| v != Vector4::zeros()) {
-                    return Err(invalid_input(
-                        "qd0",
-                        "plant='mujoco' starts at rest: qd0 must be None or zero".into(),
-                    ));
-                }
                 robot.check_pose("q0", &x0.q).map_err(to_py)?;
                 let module = py.import("cspr.mujoco").map_err(|e| {
                     PyImportError::new_err(format!(
@@ -442,6 +445,9 @@ impl<'py> RunArgs<'py> {
                 })?;
                 let kwargs = PyDict::new(py);
                 kwargs.set_item("timestep", options.dt / options.substeps as f64)?;
+                if let Some(v) = qd0 {
+                    kwargs.set_item("qd0", to_numpy(py, None, &[v])?)?;
+                }
                 module.getattr("MujocoPlant")?.call(
                     (PyRobot::from(robot.clone()), to_numpy(py, None, &[x0.q])?),
                     Some(&kwargs),
@@ -492,10 +498,13 @@ fn controller_or(
 /// - on_slack: "flag" (record every slack interval and go on) or "stop".
 /// - tension_min: a pair at or below it is slack, N (default 0); also the
 ///   planner's bound for rule="tension" when given.
-/// - progress: a callable taking the fraction done (about every 1 %).
+/// - progress: a callable taking the fraction done (about every 1 %), or
+///   True for a line on stderr (cspr.sim.text_progress).
 /// - plant: "cspr" (rigid model, run without the GIL), "mujoco"
-///   (cspr.mujoco.MujocoPlant at timestep dt / substeps), or an object with
-///   set_payload(kg), step(tau, n), pose(), drums(), tensions().
+///   (cspr.mujoco.MujocoPlant(robot, q0, timestep=dt / substeps), with
+///   qd0= when given), or an object with set_payload(kg), step(tau, n),
+///   pose(), drums(), tensions(): per substep the loop calls step(tau, 1)
+///   then tensions(), the pair tensions the object reports for that step.
 #[pyfunction]
 #[pyo3(signature = (
     robot, scenario, controller = None, dt = DEFAULT_DT, substeps = None, on_slack = "flag",
