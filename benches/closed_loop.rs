@@ -1,10 +1,10 @@
-//! Criterion benches of the closed loop at 1 kHz: the controller step, one
-//! tick (controller plus plant) with 1 and 10 RK4 substeps, the paper
-//! scenario planned and simulated, and a batch of 1000 runs of 1000 ticks
-//! on 1 and on 2 threads.
+//! Criterion benches of whole closed-loop runs at 1 kHz: the paper scenario
+//! planned and simulated, and a batch of 1000 runs of 1000 ticks on 1 and on
+//! 2 threads. (The controller step and one tick are in `benches/control.rs`.)
 //!
 //! Run with `cargo bench --bench closed_loop`; one group with, e.g.,
-//! `cargo bench --bench closed_loop -- tick`.
+//! `cargo bench --bench closed_loop -- batch`. The batch speed-up needs both
+//! cores free: on a machine shared with other work it is smaller.
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -15,61 +15,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use cspr::batch::{simulate_batch, BatchControl, ModelError, Run, Source};
 use cspr::nalgebra::Vector4;
 use cspr::sim::{self, SimOptions};
-use cspr::{
-    CascadePd, ControlLoop, ControllerConfig, Plan, RefSample, Reference, Robot, SampledReference,
-    Scenario, State,
-};
-
-/// The paper robot, its default controller, the paper plan, and a plant
-/// state near the plan 1.0 s in (on the rise to waypoint 1a), a little off it.
-fn setup() -> (Robot, CascadePd, Plan, f64, State) {
-    let robot = Robot::paper();
-    let pd = CascadePd::new(&robot, &ControllerConfig::default()).expect("controller");
-    let plan = Scenario::paper().plan(&robot).expect("paper plan");
-    let t = 1.0;
-    let r = plan.sample(t);
-    let x = State {
-        q: r.q + Vector4::new(1e-3, -2e-3, 1.5e-3, 0.01),
-        qd: r.qd + Vector4::new(0.01, 0.02, -0.01, 0.05),
-    };
-    (robot, pd, plan, t, x)
-}
-
-fn controller(c: &mut Criterion) {
-    let (robot, pd, plan, t, x) = setup();
-    let r: RefSample = plan.sample(t);
-    let alpha = robot.motor_angles(&x.q);
-    let alpha_d = robot.motor_rates(&x.q, &x.qd);
-    c.bench_function("controller/compute", |b| {
-        b.iter(|| {
-            pd.compute(black_box(&r), black_box(&alpha), black_box(&alpha_d))
-                .expect("controller")
-        })
-    });
-}
-
-fn tick(c: &mut Criterion) {
-    let (robot, pd, plan, t, x) = setup();
-    let mut control = ControlLoop::new(&pd, &plan, 1e-3).expect("control loop");
-    for substeps in [1, 10] {
-        c.bench_function(&format!("tick/{substeps} substeps"), |b| {
-            b.iter(|| {
-                // Forget the held output so that every tick runs the controller.
-                control.reset();
-                sim::tick(
-                    &robot,
-                    &mut control,
-                    black_box(t),
-                    black_box(&x),
-                    1e-3,
-                    substeps,
-                    |_, _, _| {},
-                )
-                .expect("tick")
-            })
-        });
-    }
-}
+use cspr::{CascadePd, Reference, Robot, SampledReference, Scenario};
 
 fn scenario(c: &mut Criterion) {
     let robot = Robot::paper();
@@ -136,5 +82,5 @@ fn batch(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, controller, tick, scenario, batch);
+criterion_group!(benches, scenario, batch);
 criterion_main!(benches);

@@ -22,13 +22,13 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::control::{
-    choice, float_option, repr, str_option, Obj, PyCascadePd, DAMPING, FEEDFORWARD, MASS,
+    choice, float_option, pose, repr, str_option, Obj, PyCascadePd, DAMPING, FEEDFORWARD, MASS,
 };
 use crate::errors::{invalid_input, to_py};
 use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
 use crate::sim::{PySimResult, ON_SLACK};
-use crate::trajectory::{pose, with_planner_options, PyPlan, PLANNER_OPTIONS};
+use crate::trajectory::{with_planner_options, PyPlan, PLANNER_OPTIONS};
 
 /// Run keys besides the planner options and the controller options.
 const RUN_KEYS: [&str; 8] = [
