@@ -254,3 +254,25 @@ def test_runs_from_a_generator_keep_their_own_scenarios(robot):
              for z in heights]
     assert out["steps"].tolist() == [len(r) for r in alone]
     assert len(set(out["steps"].tolist())) == 3
+
+
+def test_the_gil_is_released_while_the_batch_runs(robot, short):
+    import threading
+
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+            stop.wait(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        cspr.simulate_batch(robot, [{"scenario": short}] * 300, threads=1, progress=False)
+    finally:
+        stop.set()
+        t.join()
+    # About 0.5 s of runs: a thread starved of the GIL would count a handful.
+    assert len(ticks) > 50, len(ticks)
