@@ -17,3 +17,4 @@ cargo bench --no-run --quiet
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 "$PY" -m pytest python/tests -q
+"$PY" scripts/paper_table.py --check
