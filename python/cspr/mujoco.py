@@ -1,0 +1,420 @@
+"""A multibody model of a cspr robot in MuJoCo: an independent second plant.
+
+The model is built from the robot's description only (frame exits, end-effector
+attachments, box, mass, drums, gravity); it does not use cspr's reduced
+equations. It is the cspr counterpart of the paper's MSC-ADAMS check (Fig. 6)
+and a plant that a Python control loop can drive.
+
+Model (MJCF, see :func:`model_xml`):
+
+- the end-effector is a free 6-DOF body with the robot's mass; its inertia is
+  the box value for ``ixx`` and ``iyy`` and the robot's ``inertia_z`` for
+  ``izz``. A payload is a point mass at the box centre (optionally with an
+  inertia about Z), changed at run time by :meth:`MujocoPlant.set_payload`;
+- the 8 cables are spatial tendons from a frame site to an end-effector site;
+- each drum is a hinge joint with armature ``J`` and damping ``nu``. A fixed
+  tendon of length ``r * alpha`` stands for the cable wound on the drum, and
+  one tendon equality constraint per cable ties the cable to it:
+  ``L - L0 = r * alpha`` (``alpha > 0`` pays cable out, MODEL.md). The
+  reference configuration ``qpos0`` is the home pose with every drum at 0, so
+  ``L0`` are the home lengths and ``alpha`` equals cspr's motor angles;
+- each motor is a torque actuator on its drum joint with gear -1, so that
+  ``tau > 0`` reels in (MODEL.md);
+- gravity ``(0, 0, -g)``; contacts are disabled (cables and box do not touch).
+
+Pair tensions are read from the forces of the equality constraints. With the
+constraint written ``(L - L0) - r alpha = 0``, its force ``f`` acts on the
+end-effector as ``f dL/dq`` and on the drum as ``-r f``; a cable in tension
+pulls the end-effector so as to shorten itself, so the cable tension is
+``-f`` and the drum feels ``r T`` (paying out), as in MODEL.md's drum equation.
+
+Units: SI throughout (m, rad, s, kg, N, N m).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any, Mapping, Sequence
+
+import mujoco
+import numpy as np
+
+__all__ = [
+    "DEFAULT_SOLREF",
+    "DEFAULT_SOLIMP",
+    "DEFAULT_TOLERANCE",
+    "DEFAULT_ITERATIONS",
+    "robot_params",
+    "home_pose",
+    "model_xml",
+    "MujocoPlant",
+    "MujocoUnstableError",
+]
+
+#: Default ``solref`` of the cable constraints: direct stiffness and damping
+#: (MuJoCo's negative form, 1/s^2 and 1/s). Stiff enough that the constraint
+#: violation stays far below 1e-9 m on the paper robot at 1e-4 s, damping
+#: chosen critical (b = 2 sqrt(k)); RK4 at 1e-4 s is stable with it.
+DEFAULT_SOLREF: tuple[float, float] = (-1.0e7, -6324.555320336759)
+#: Default ``solimp`` of the cable constraints: impedance 0.9999 (MuJoCo's
+#: maximum) at every violation, so the regularisation is as small as allowed.
+DEFAULT_SOLIMP: tuple[float, float, float, float, float] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+#: Default solver tolerance (MuJoCo ``option/tolerance``), dimensionless.
+DEFAULT_TOLERANCE: float = 1e-12
+#: Default maximum number of solver iterations (MuJoCo ``option/iterations``).
+DEFAULT_ITERATIONS: int = 100
+
+_INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+
+
+def robot_params(robot: Any) -> dict:
+    """The robot description as a dict in the schema of ``Robot.to_json()``.
+
+    ``robot`` is a ``cspr.Robot`` (anything with ``to_json()``), a JSON string
+    or a mapping with that schema.
+    """
+    if hasattr(robot, "to_json"):
+        return json.loads(robot.to_json())
+    if isinstance(robot, str):
+        return json.loads(robot)
+    if isinstance(robot, Mapping):
+        return dict(robot)
+    raise TypeError(f"robot: expected a cspr.Robot, a JSON string or a dict, got {type(robot).__name__}")
+
+
+def home_pose(robot: Any) -> np.ndarray:
+    """Home pose Q0 = (W/2, L/2, H/2, 0) of the frame, m and rad."""
+    fr = robot_params(robot)["frame"]
+    return np.array([fr["width"] / 2.0, fr["length"] / 2.0, fr["height"] / 2.0, 0.0])
+
+
+def _num(x: float) -> str:
+    """A float written so that MuJoCo's parser reads back the same double."""
+    return repr(float(x))
+
+
+def _vec(v: Sequence[float]) -> str:
+    return " ".join(_num(x) for x in v)
+
+
+def _check_vector(name: str, value: Any, n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise ValueError(f"{name}: expected shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: non-finite value {arr.tolist()}")
+    return arr
+
+
+def _check_non_negative(name: str, value: Any) -> float:
+    v = float(value)
+    if not math.isfinite(v) or v < 0.0:
+        raise ValueError(f"{name}: expected a finite value >= 0, got {value!r}")
+    return v
+
+
+def model_xml(
+    robot: Any,
+    *,
+    timestep: float = 1e-4,
+    integrator: str = "RK4",
+    solref: Sequence[float] = DEFAULT_SOLREF,
+    solimp: Sequence[float] = DEFAULT_SOLIMP,
+    tolerance: float = DEFAULT_TOLERANCE,
+    iterations: int = DEFAULT_ITERATIONS,
+) -> str:
+    """The MJCF model of ``robot`` (a ``cspr.Robot`` or its JSON dict).
+
+    The end-effector body stands at the home pose, drums at 0: that is
+    MuJoCo's ``qpos0``, the reference of the cable equality constraints.
+
+    Args:
+        timestep: MuJoCo time step, s. Default 1e-4.
+        integrator: ``"RK4"`` (default), ``"Euler"``, ``"implicit"`` or ``"implicitfast"``.
+        solref: ``solref`` of the 8 cable constraints (default :data:`DEFAULT_SOLREF`).
+        solimp: ``solimp`` of the 8 cable constraints (default :data:`DEFAULT_SOLIMP`).
+        tolerance: solver tolerance (default 1e-12).
+        iterations: maximum solver iterations (default 100).
+    """
+    p = robot_params(robot)
+    if not (math.isfinite(timestep) and timestep > 0.0):
+        raise ValueError(f"timestep: expected a finite value > 0, got {timestep!r}")
+    if integrator not in _INTEGRATORS:
+        raise ValueError(f"integrator: expected one of {_INTEGRATORS}, got {integrator!r}")
+    solref = _check_vector("solref", solref, 2)
+    solimp = _check_vector("solimp", solimp, 5)
+    ee = p["end_effector"]
+    w, l, h, m = ee["width"], ee["length"], ee["height"], ee["mass"]
+    ixx = m * (l * l + h * h) / 12.0
+    iyy = m * (w * w + h * h) / 12.0
+    izz = ee["inertia_z"]
+    home = home_pose(p)
+    g = p["gravity"]
+    eq_attr = f'solref="{_vec(solref)}" solimp="{_vec(solimp)}"'
+
+    exits, attaches, drums, cables, fixed, equality, motors = [], [], [], [], [], [], []
+    for i, (pair, drum) in enumerate(zip(p["pairs"], p["drums"])):
+        for side in ("upper", "lower"):
+            s = side[0]
+            exits.append(f'    <site name="exit_{s}{i}" pos="{_vec(pair["exit_" + side])}"/>')
+            attaches.append(f'      <site name="attach_{s}{i}" pos="{_vec(pair["attach_" + side])}"/>')
+            cables.append(
+                f'    <spatial name="cable_{s}{i}"><site site="exit_{s}{i}"/><site site="attach_{s}{i}"/></spatial>'
+            )
+            equality.append(
+                f'    <tendon name="couple_{s}{i}" tendon1="cable_{s}{i}" tendon2="wound{i}" '
+                f'polycoef="0 1 0 0 0" {eq_attr}/>'
+            )
+        # MuJoCo needs a positive body inertia on a moving body: a tiny one on
+        # the axis, and the armature makes up the rest, so the drum's inertia
+        # about its axis is J.
+        j = drum["inertia"]
+        eps = 1e-9 * j
+        drums.append(
+            f'    <body name="drum{i}" pos="{_vec(pair["exit_upper"])}">\n'
+            f'      <inertial pos="0 0 0" mass="{_num(1e-9)}" diaginertia="{_vec((eps, eps, eps))}"/>\n'
+            f'      <joint name="drum{i}" type="hinge" axis="1 0 0" armature="{_num(j - eps)}" '
+            f'damping="{_num(drum["friction"])}"/>\n'
+            f"    </body>"
+        )
+        fixed.append(f'    <fixed name="wound{i}"><joint joint="drum{i}" coef="{_num(drum["radius"])}"/></fixed>')
+        motors.append(f'    <motor name="motor{i}" joint="drum{i}" gear="-1"/>')
+
+    nl = "\n"
+    return f"""<mujoco model="cspr">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{_num(timestep)}" integrator="{integrator}" gravity="0 0 {_num(-g)}"
+          solver="Newton" tolerance="{_num(tolerance)}" ls_tolerance="1e-12" iterations="{int(iterations)}">
+    <flag contact="disable" warmstart="enable"/>
+  </option>
+  <worldbody>
+{nl.join(exits)}
+    <body name="end_effector" pos="{_vec(home[:3])}">
+      <freejoint name="end_effector"/>
+      <inertial pos="0 0 0" mass="{_num(m)}" diaginertia="{_vec((ixx, iyy, izz))}"/>
+      <geom type="box" size="{_vec((w / 2, l / 2, h / 2))}" contype="0" conaffinity="0" mass="0"/>
+{nl.join(attaches)}
+    </body>
+{nl.join(drums)}
+  </worldbody>
+  <tendon>
+{nl.join(cables)}
+{nl.join(fixed)}
+  </tendon>
+  <equality>
+{nl.join(equality)}
+  </equality>
+  <actuator>
+{nl.join(motors)}
+  </actuator>
+</mujoco>
+"""
+
+
+class MujocoUnstableError(RuntimeError):
+    """MuJoCo's integration blew up (it reset the state): the settings are too stiff for the step."""
+
+
+def _quat_yaw(yaw: float) -> np.ndarray:
+    return np.array([math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0)])
+
+
+def _roll_pitch_yaw(quat: np.ndarray) -> tuple[float, float, float]:
+    """Z-Y-X Euler angles (yaw about Z, then pitch about Y, then roll about X) of a unit quaternion."""
+    w, x, y, z = quat
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+class MujocoPlant:
+    """The MuJoCo model of a cspr robot as a plant driven by drum torques.
+
+    Args:
+        robot: a ``cspr.Robot`` or its JSON dict.
+        q0: initial pose [x, y, z, delta], m and rad; the end-effector starts
+            with roll = pitch = 0 and the drums at the matching angles.
+        timestep: MuJoCo time step, s. Default 1e-4.
+        payload: initial payload, kg (point mass at the EE centre). Default 0.
+        qd0: initial pose rate [x', y', z', delta'], m/s and rad/s. Default 0 (at rest).
+        **options: ``integrator``, ``solref``, ``solimp``, ``tolerance``,
+            ``iterations`` as in :func:`model_xml`.
+
+    The MuJoCo objects are public as ``model`` and ``data``.
+    """
+
+    def __init__(
+        self,
+        robot: Any,
+        q0: Sequence[float],
+        timestep: float = 1e-4,
+        payload: float = 0.0,
+        qd0: Sequence[float] | None = None,
+        **options: Any,
+    ) -> None:
+        self.params = robot_params(robot)
+        self.model = mujoco.MjModel.from_xml_string(model_xml(self.params, timestep=timestep, **options))
+        self.data = mujoco.MjData(self.model)
+        self._scratch = mujoco.MjData(self.model)
+        m = self.model
+        name = mujoco.mj_name2id
+        self._ee = name(m, mujoco.mjtObj.mjOBJ_BODY, "end_effector")
+        self._ee_qpos = m.jnt_qposadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, "end_effector")]
+        self._ee_dof = m.jnt_dofadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, "end_effector")]
+        drum_joints = [name(m, mujoco.mjtObj.mjOBJ_JOINT, f"drum{i}") for i in range(4)]
+        self._drum_qpos = m.jnt_qposadr[drum_joints].copy()
+        self._drum_dof = m.jnt_dofadr[drum_joints].copy()
+        self._cable = np.array([[name(m, mujoco.mjtObj.mjOBJ_TENDON, f"cable_{s}{i}") for s in "ul"] for i in range(4)])
+        self._exit = np.array([[name(m, mujoco.mjtObj.mjOBJ_SITE, f"exit_{s}{i}") for s in "ul"] for i in range(4)])
+        self._attach = np.array(
+            [[name(m, mujoco.mjtObj.mjOBJ_SITE, f"attach_{s}{i}") for s in "ul"] for i in range(4)]
+        )
+        self._couple = np.array(
+            [[name(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"couple_{s}{i}") for s in "ul"] for i in range(4)]
+        )
+        self.radius = np.array([d["radius"] for d in self.params["drums"]])
+        self._mass0 = float(m.body_mass[self._ee])
+        self._inertia0 = m.body_inertia[self._ee].copy()
+        self.payload = 0.0
+        self.set_payload(payload)
+        self.reset(q0, qd0)
+
+    # ----------------------------------------------------------------- state
+    def reset(self, q0: Sequence[float], qd0: Sequence[float] | None = None) -> None:
+        """Puts the end-effector at pose ``q0`` with rate ``qd0`` (default at
+        rest), roll = pitch = 0, and the drums at the angles and rates that
+        keep every cable on its constraint. Time restarts at 0; torques are zeroed."""
+        q0 = _check_vector("q0", q0, 4)
+        qd0 = np.zeros(4) if qd0 is None else _check_vector("qd0", qd0, 4)
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        a, b = self._ee_qpos, self._ee_dof
+        d.qpos[a : a + 3] = q0[:3]
+        d.qpos[a + 3 : a + 7] = _quat_yaw(q0[3])
+        d.qvel[b : b + 3] = qd0[:3]
+        d.qvel[b + 3 : b + 6] = (0.0, 0.0, qd0[3])  # body frame; Z is world Z at roll = pitch = 0
+        mujoco.mj_forward(m, d)
+        # Cable length and rate from MuJoCo's own tendon kinematics.
+        length = d.ten_length[self._cable[:, 0]] - m.tendon_length0[self._cable[:, 0]]
+        rate = d.ten_velocity[self._cable[:, 0]]
+        d.qpos[self._drum_qpos] = length / self.radius
+        d.qvel[self._drum_dof] = rate / self.radius
+        mujoco.mj_forward(m, d)
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the last reset, s."""
+        return float(self.data.time)
+
+    def set_payload(self, kg: float, inertia_z: float = 0.0) -> None:
+        """Sets the payload: ``kg`` kg at the EE centre, with ``inertia_z``
+        kg m^2 about the vertical axis (default 0, a point mass). Recomputes
+        MuJoCo's mass-dependent constants (``mj_setConst``)."""
+        kg = _check_non_negative("payload", kg)
+        inertia_z = _check_non_negative("inertia_z", inertia_z)
+        m = self.model
+        m.body_mass[self._ee] = self._mass0 + kg
+        m.body_inertia[self._ee] = self._inertia0 + np.array([0.0, 0.0, inertia_z])
+        # mj_setConst works from qpos0 and overwrites the data it is given: use a scratch copy.
+        mujoco.mj_setConst(m, self._scratch)
+        self.payload = kg
+        mujoco.mj_forward(m, self.data)
+
+    def step(self, tau: Sequence[float], n: int = 1) -> None:
+        """Holds drum torques ``tau`` (N m, > 0 reels in) for ``n`` time steps.
+
+        Raises :class:`MujocoUnstableError` if MuJoCo's accelerations blow up."""
+        tau = _check_vector("tau", tau, 4)
+        if int(n) != n or n < 1:
+            raise ValueError(f"n: expected an integer >= 1, got {n!r}")
+        d = self.data
+        d.ctrl[:] = tau
+        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        before, t0 = bad.number, d.time
+        mujoco.mj_step(self.model, d, nstep=int(n))
+        if bad.number != before:
+            # MuJoCo resets the state when its accelerations blow up: never hand that back as a result.
+            raise MujocoUnstableError(
+                f"MuJoCo became unstable after t = {t0:.6g} s (bad acceleration at DOF {bad.lastinfo}; "
+                f"solref, solimp or timestep too stiff for the integrator); the state was reset"
+            )
+
+    # --------------------------------------------------------------- read out
+    def pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, roll_pitch)``: q = [x, y, z, delta] (m, rad) of the EE centre,
+        and the roll and pitch (rad) that the reduced model holds at zero."""
+        a = self._ee_qpos
+        roll, pitch, yaw = _roll_pitch_yaw(self.data.qpos[a + 3 : a + 7])
+        q = np.array([*self.data.qpos[a : a + 3], yaw])
+        return q, np.array([roll, pitch])
+
+    def velocity(self) -> np.ndarray:
+        """[x', y', z', omega_z] of the EE (m/s, rad/s), omega_z the world-Z angular
+        rate (= delta' while roll = pitch = 0)."""
+        d, b = self.data, self._ee_dof
+        rot = d.xmat[self._ee].reshape(3, 3)
+        omega = rot @ d.qvel[b + 3 : b + 6]
+        return np.array([*d.qvel[b : b + 3], omega[2]])
+
+    def drums(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(alpha, alpha_dot)``: drum angles (rad, > 0 pays out) and rates (rad/s)."""
+        return self.data.qpos[self._drum_qpos].copy(), self.data.qvel[self._drum_dof].copy()
+
+    def cable_tensions(self) -> np.ndarray:
+        """Tension of each cable, N, shape (4, 2): [pair, (upper, lower)], at the
+        current state and torques. How a pair's tension splits between its two
+        cables is not fixed by rigid-body mechanics (the parallelogram is
+        statically indeterminate); MuJoCo's regularisation chooses it."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        force = np.zeros(m.neq)
+        rows = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        force[d.efc_id[: d.nefc][rows]] = d.efc_force[: d.nefc][rows]
+        return -force[self._couple]
+
+    def constraint_violation(self) -> np.ndarray:
+        """Violation ``(L - L0) - r alpha`` of each cable's constraint, m, shape
+        (4, 2): [pair, (upper, lower)]. Positive: the cable is stretched. With
+        soft constraints it is about the cable's velocity-product term
+        ``(dJ/dt q')`` over the stiffness ``k`` of ``solref``."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        viol = np.zeros(m.neq)
+        rows = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        viol[d.efc_id[: d.nefc][rows]] = d.efc_pos[: d.nefc][rows]
+        return viol[self._couple]
+
+    def velocity_product(self) -> np.ndarray:
+        """The part of each cable's L'' that does not depend on the
+        accelerations, ``(dJ/dt q')_i``, m/s^2, shape (4, 2): [pair, (upper, lower)].
+
+        For a cable from a fixed exit f to a point p of the end-effector
+        (p - c = rho, c the centre, omega the angular velocity, u = (f - p) / L):
+        ``L'' = -u . p'' + (|p'|^2 - (u . p')^2) / L`` with
+        ``p'' = (terms linear in q'') + omega x (omega x rho)``. MuJoCo's
+        constraint reference acts on ``J q''`` only, so in steady motion a
+        cable stretches by about this term over the stiffness of ``solref``
+        (see :meth:`constraint_violation`)."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        b = self._ee_dof
+        omega = d.xmat[self._ee].reshape(3, 3) @ d.qvel[b + 3 : b + 6]
+        out = np.zeros((4, 2))
+        for i in range(4):
+            for j in range(2):
+                p = d.site_xpos[self._attach[i, j]]
+                u = d.site_xpos[self._exit[i, j]] - p
+                length = np.linalg.norm(u)
+                u /= length
+                rho = p - d.xpos[self._ee]
+                pd = d.qvel[b : b + 3] + np.cross(omega, rho)
+                out[i, j] = -u @ np.cross(omega, np.cross(omega, rho)) + (pd @ pd - (u @ pd) ** 2) / length
+        return out
+
+    def tensions(self) -> np.ndarray:
+        """Pair tensions T_i = upper + lower, N, at the current state and
+        torques, from the constraint forces. Compare with cspr's
+        ``cable_tensions``; a value <= 0 means the pair is slack."""
+        return self.cable_tensions().sum(axis=1)

@@ -1,0 +1,193 @@
+"""cspr's reduced model against the independent MuJoCo multibody model (cspr.mujoco).
+
+Tolerances are the agreement measured by scripts/validate_mujoco.py
+(docs/validation.md) with a margin of about 2x, and each has its cause:
+with the default settings (RK4, 1e-4 s, solref k = 1e7) the position
+difference is the stretch of MuJoCo's soft cable constraints, about
+(dJ/dt q')/k, 4.4e-7 m in the fast Fig. 6 motion and 8e-10 m in a gentle step;
+the tension difference after the first 10 ms is the integration error of the
+constraints' fast dynamics (7.5e-5 N in Fig. 6).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+import cspr  # noqa: E402
+from cspr.mujoco import MujocoPlant, MujocoUnstableError, model_xml  # noqa: E402
+
+H = 1e-4
+FIG6_Q0 = np.array([0.6, 0.6, 0.2, 0.0])
+FIG6_TAU = 0.4956 + 0.1 * np.arange(4)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return cspr.Robot.paper()
+
+
+def run_both(robot, q0, tau, duration, payload=0.0, plant=None):
+    """cspr RK4 and MuJoCo at the same step under a held torque; per-step arrays."""
+    plant = plant or MujocoPlant(robot, q0, payload=payload)
+    q, qd = np.asarray(q0, float), np.zeros(4)
+    rows = []
+    for k in range(int(round(duration / H))):
+        q, qd = robot.rk4_step(q, qd, tau, H, payload)
+        plant.step(tau, 1)
+        qm, rp = plant.pose()
+        rows.append(((k + 1) * H, q, qm, rp, robot.cable_tensions(q, qd, tau, payload), plant.tensions()))
+    t, qc, qm, rp, tc, tm = (np.array(x) for x in zip(*rows))
+    return t, qc, qm, rp, tc, tm
+
+
+def test_model_structure(robot):
+    m = mujoco.MjModel.from_xml_string(model_xml(robot))
+    assert (m.ntendon, m.neq, m.nu, m.nv) == (12, 8, 4, 10)
+    assert all(m.tendon_num[:8] == 2)  # spatial: two sites each
+    assert np.all(m.actuator_gear[:, 0] == -1.0)
+    ee = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "end_effector")
+    w, l, h, mass = robot.ee_width, robot.ee_length, robot.ee_height, robot.mass
+    assert m.body_mass[ee] == mass
+    np.testing.assert_allclose(
+        m.body_inertia[ee], [mass * (l * l + h * h) / 12, mass * (w * w + h * h) / 12, robot.inertia_z], rtol=1e-15
+    )
+    # Reference lengths are cspr's home lengths; the drum inertia about its axis is J.
+    np.testing.assert_allclose(m.tendon_length0[:8], np.repeat(robot.home_lengths, 2), rtol=0, atol=1e-15)
+    drum = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"drum{i}") for i in range(4)]
+    dof = m.jnt_dofadr[drum]
+    body = m.jnt_bodyid[drum]
+    np.testing.assert_allclose(m.dof_armature[dof] + m.body_inertia[body, 0], robot.drum_inertia, rtol=1e-14)
+    np.testing.assert_array_equal(m.dof_damping[dof], robot.drum_friction)
+    np.testing.assert_array_equal(m.opt.gravity, [0.0, 0.0, -robot.gravity])
+    # A cspr.Robot and its JSON dict give the same model.
+    assert model_xml(json.loads(robot.to_json())) == model_xml(robot)
+
+
+def test_initial_state_matches_cspr_kinematics(robot):
+    q0 = np.array([0.45, 0.72, 0.35, 0.12])
+    qd0 = np.array([0.1, -0.05, 0.2, 0.3])
+    plant = MujocoPlant(robot, q0, qd0=qd0)
+    q, rp = plant.pose()
+    np.testing.assert_allclose(q, q0, atol=1e-15)
+    np.testing.assert_allclose(rp, 0.0, atol=1e-15)
+    alpha, alpha_d = plant.drums()
+    np.testing.assert_allclose(alpha, robot.motor_angles(q0), atol=1e-13)
+    np.testing.assert_allclose(alpha_d, robot.motor_rates(q0, qd0), atol=1e-13)
+    np.testing.assert_allclose(plant.velocity(), qd0, atol=1e-15)
+    assert np.abs(plant.constraint_violation()).max() < 1e-15
+
+
+@pytest.mark.parametrize("payload", [0.0, 0.25])
+@pytest.mark.parametrize("q0", [[0.6, 0.6, 0.2, 0.0], [0.4, 0.8, 0.5, -0.15]])
+def test_holding_torque_holds_and_tensions_match_statics(robot, q0, payload):
+    q0 = np.array(q0)
+    hold = robot.holding_torques(q0, payload)
+    plant = MujocoPlant(robot, q0, payload=payload)
+    plant.step(hold, 2000)
+    q, rp = plant.pose()
+    # Measured: drift 4e-10 to 7e-10 m (the constraints' static stretch, about R f / k);
+    # roll and pitch up to 5.6e-9 rad (upper and lower cables stretch unequally).
+    assert np.abs(q - q0).max() < 2e-9
+    assert np.abs(rp).max() < 1e-8
+    tension = plant.tensions()
+    static = robot.cable_tensions(q0, np.zeros(4), hold, payload)
+    assert np.all(tension > 0.0)  # sign: a holding cable pulls
+    # Measured: 6e-9 N (pair 2 of the second pose holds only 3e-3 N: an absolute bound).
+    np.testing.assert_allclose(tension, static, rtol=0, atol=3e-8)
+
+
+def test_tension_sign_and_drum_direction(robot):
+    # More torque than holding reels in (alpha falls) and raises the tension;
+    # no torque lets the end-effector fall, paying the cables out.
+    q0 = np.array([0.6, 0.6, 0.4, 0.0])
+    hold = robot.holding_torques(q0)
+    up, down = MujocoPlant(robot, q0), MujocoPlant(robot, q0)
+    up.step(hold + 0.05, 100)
+    down.step(np.zeros(4), 100)
+    assert np.all(up.drums()[1] < 0.0) and up.pose()[0][2] > q0[2]
+    assert np.all(down.drums()[1] > 0.0) and down.pose()[0][2] < q0[2]
+    assert np.all(up.tensions() > robot.cable_tensions(q0, np.zeros(4), hold))
+    np.testing.assert_allclose(up.tensions(), robot.cable_tensions(*_reduced_state(robot, up), hold + 0.05), rtol=1e-4)
+
+
+def _reduced_state(robot, plant):
+    return plant.pose()[0], plant.velocity()
+
+
+def test_fig6_agreement(robot):
+    t, qc, qm, rp, tc, tm = run_both(robot, FIG6_Q0, FIG6_TAU, 1.0)
+    assert tc.min() > 0.0 and tm.min() > 0.0  # no slack within 1 s (docs/validation.md)
+    assert np.abs(qm[:, :3] - qc[:, :3]).max() < 1e-6  # measured 4.4e-7 m
+    assert np.abs(qm[:, 3] - qc[:, 3]).max() < 1e-7  # measured 4.7e-8 rad
+    assert np.abs(rp).max() < 2e-8  # measured 6.4e-9 rad
+    late = t > 0.01
+    assert np.abs(tm[late] - tc[late]).max() < 2e-4  # measured 7.5e-5 N
+    assert np.abs(tm - tc).max() < 1e-3  # measured 3.7e-4 N, the first steps after the torque step
+
+
+def test_position_difference_is_the_constraint_stretch(robot):
+    # The cause of the Fig. 6 difference: each cable stretches by (dJ/dt q')/k.
+    for k in (1e6, 1e7):
+        plant = MujocoPlant(robot, FIG6_Q0, solref=(-k, -2.0 * np.sqrt(k)))
+        plant.step(FIG6_TAU, 3000)
+        np.testing.assert_allclose(plant.constraint_violation(), plant.velocity_product() / k, rtol=0.02)
+
+
+@pytest.mark.parametrize("payload", [0.0, 0.25])
+def test_gentle_step_agreement(robot, payload):
+    q0 = np.array([0.5, 0.7, 0.4, 0.1])
+    tau = robot.holding_torques(q0, payload) + np.array([0.02, -0.01, 0.01, -0.02])
+    t, qc, qm, rp, tc, tm = run_both(robot, q0, tau, 0.5, payload)
+    assert np.abs(qm - qc).max() < 2e-9  # measured 8.4e-10 m, 7.8e-10 rad over 1 s
+    assert np.abs(tm[t > 0.01] - tc[t > 0.01]).max() < 2e-7  # measured 9.3e-8 N
+
+
+def test_set_payload_takes_effect(robot):
+    q0 = np.array([0.6, 0.6, 0.4, 0.0])
+    hold = robot.holding_torques(q0)  # holds the bare end-effector only
+    plant = MujocoPlant(robot, q0)
+    ee = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_BODY, "end_effector")
+    plant.set_payload(0.25)
+    assert plant.model.body_subtreemass[ee] == robot.mass + 0.25  # mj_setConst ran
+    t, qc, qm, rp, tc, tm = run_both(robot, q0, hold, 0.05, payload=0.25, plant=plant)
+    assert qc[-1, 2] < q0[2] - 1e-3  # it sinks
+    assert np.abs(qm - qc).max() < 1e-9
+    # Without mj_setConst MuJoCo keeps the old subtree mass and the acceleration is wrong.
+    stale = MujocoPlant(robot, q0)
+    stale.model.body_mass[ee] += 0.25
+    stale.data.ctrl[:] = hold
+    mujoco.mj_forward(stale.model, stale.data)
+    zdd = robot.forward_dynamics(q0, np.zeros(4), hold, 0.25)[2]
+    assert abs(stale.data.qacc[2] - zdd) > 0.1 * abs(zdd)
+    plant.set_payload(0.0)
+    assert plant.model.body_subtreemass[ee] == robot.mass
+
+
+def test_bad_input(robot):
+    with pytest.raises(ValueError, match="q0"):
+        MujocoPlant(robot, [0.6, 0.6, 0.6])
+    with pytest.raises(ValueError, match="q0"):
+        MujocoPlant(robot, [0.6, np.nan, 0.6, 0.0])
+    plant = MujocoPlant(robot, FIG6_Q0)
+    with pytest.raises(ValueError, match="tau"):
+        plant.step([0.1, 0.1, np.inf, 0.1])
+    with pytest.raises(ValueError, match="n"):
+        plant.step(FIG6_TAU, 0)
+    with pytest.raises(ValueError, match="payload"):
+        plant.set_payload(-0.1)
+    with pytest.raises(ValueError, match="timestep"):
+        MujocoPlant(robot, FIG6_Q0, timestep=0.0)
+    with pytest.raises(ValueError, match="integrator"):
+        MujocoPlant(robot, FIG6_Q0, integrator="rk45")
+    with pytest.raises(TypeError, match="robot"):
+        model_xml(42)
+
+
+def test_too_stiff_settings_are_reported(robot):
+    # b h = 4 is outside RK4's stability region: an error, not a silently reset state.
+    plant = MujocoPlant(robot, FIG6_Q0, solref=(-1e8, -4e4))
+    with pytest.raises(MujocoUnstableError, match="unstable"):
+        plant.step(FIG6_TAU, 200)
