@@ -78,9 +78,7 @@ class Run:
 
 
 def inside(robot: cspr.Robot, q: np.ndarray) -> bool:
-    return (
-        0.0 < q[0] < robot.frame_width and 0.0 < q[1] < robot.frame_length and 0.0 < q[2] < robot.frame_height
-    )
+    return 0.0 < q[0] < robot.frame_width and 0.0 < q[1] < robot.frame_length and 0.0 < q[2] < robot.frame_height
 
 
 def run_cspr(robot, q0, tau, payload, duration, sample, h=H):
@@ -189,7 +187,10 @@ SETTINGS = [
     ("solref k = 1e7, damping ratio 2.5", {"solref": (-1e7, -2.5 * 6324.555320336759)}),
     ("solref k = 1e8, damping ratio 2 (b h = 4)", {"solref": (-1e8, -4e4)}),
     ("solimp 0.99", {"solimp": (0.99, 0.99, 0.001, 0.5, 2.0)}),
-    ("MuJoCo defaults: solref (0.02, 1), solimp (0.9, 0.95, ...)", {"solref": (0.02, 1.0), "solimp": (0.9, 0.95, 0.001, 0.5, 2.0)}),
+    (
+        "MuJoCo defaults: solref (0.02, 1), solimp (0.9, 0.95, ...)",
+        {"solref": (0.02, 1.0), "solimp": (0.9, 0.95, 0.001, 0.5, 2.0)},
+    ),
     ("time step 5e-5 s", {"timestep": 5e-5}),
     ("time step 2e-4 s", {"timestep": 2e-4}),
     ("time step 5e-5 s, solref k = 1e8", {"timestep": 5e-5, "solref": (-1e8, -2e4)}),
@@ -278,7 +279,10 @@ def machine() -> str:
                     break
     except OSError:
         pass
-    return f"{cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, MuJoCo {mujoco.__version__}, cspr {cspr.__version__}"
+    return (
+        f"{cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
+        f"MuJoCo {mujoco.__version__}, cspr {cspr.__version__}"
+    )
 
 
 def main() -> None:
@@ -309,6 +313,12 @@ def main() -> None:
     drift = np.abs(plant.pose()[0] - FIG6_Q0).max()
     static_t = plant.tensions()
     static_c = robot.cable_tensions(FIG6_Q0, np.zeros(4), hold)
+    split_q = np.array([0.4, 0.8, 0.5, -0.15])
+    split_hold = robot.holding_torques(split_q)
+    split_plant = MujocoPlant(robot, split_q)
+    split_plant.step(split_hold, 2000)
+    split = split_plant.cable_tensions()
+    split_pair = robot.cable_tensions(split_q, np.zeros(4), split_hold)
 
     print("settings ...")
     study = settings_study(robot)
@@ -359,6 +369,20 @@ def main() -> None:
     w(f"end-effector has moved {fmt(drift)} m; its pair tensions are {np.array2string(static_t, precision=6)} N,")
     w(f"cspr's {np.array2string(static_c, precision=6)} N (difference {fmt(np.abs(static_t - static_c).max())} N).")
     w("")
+    w("cspr's model has pair tensions only: how a pair's tension splits between its upper and lower cable")
+    w("is statically indeterminate for rigid cables (a parallelogram can carry a self-stress, equal and")
+    w("opposite in its two cables). MuJoCo fixes the split through its constraint compliance, which is")
+    w("not a model of real cable elasticity. At rest at (0.4, 0.8, 0.5, -0.15) under the holding torques:")
+    w("")
+    w("| pair | cspr pair tension | MuJoCo pair tension | MuJoCo upper cable | MuJoCo lower cable |")
+    w("|---|---|---|---|---|")
+    for i in range(4):
+        w(f"| {i + 1} | {split_pair[i]:.6f} N | {split[i].sum():.6f} N | {split[i, 0]:.4f} N | {split[i, 1]:.4f} N |")
+    w("")
+    w("The pair sums agree; a negative entry in MuJoCo's split would be a cable pushing, so")
+    w("`MujocoPlant.cable_tensions()` is no evidence about single cables going slack. Pair 2 at that pose")
+    w("holds almost nothing, which both models report alike.")
+    w("")
     w("## Fig. 6: step torques from (0.6, 0.6, 0.2, 0)")
     w("")
     w("tau_i = 0.4956 + 0.1 (i - 1) N m, from rest. cspr: `robot.rk4_step` at 1e-4 s; MuJoCo: default settings;")
@@ -373,7 +397,10 @@ def main() -> None:
     w(f"| pair tension, t > {SETTLE:g} s | {fmt(e6['tension_late'])} N |")
     w(f"| MuJoCo roll and pitch (cspr: 0) | {fmt(e6['roll_pitch'])} rad |")
     w("")
-    w(f"The end-effector ends at {np.array2string(fig6.q_c[-1], precision=4)} (cspr); the paper's tolerance was 2e-4.")
+    k_top = int(np.argmax(fig6.q_c[:, 2]))
+    w(f"The end-effector rises to z = {fig6.q_c[k_top, 2]:.3f} m at t = {fig6.t[k_top]:.3f} s and")
+    w(f"ends at {np.array2string(fig6.q_c[-1], precision=4)} (cspr); the smallest pair tension is")
+    w(f"{fig6.tension_c.min():.3f} N (cspr), {fig6.tension_m.min():.3f} N (MuJoCo). The paper's agreement was 2e-4.")
     w("The largest tension difference is in the first milliseconds: the torques step at t = 0, the reduced")
     w("model's tensions jump at once, and MuJoCo's soft constraints need about 1/sqrt(k) = 0.3 ms per e-fold")
     w("to settle (the regularisation makes the first force about (1 - d) of the jump short).")
@@ -386,7 +413,7 @@ def main() -> None:
     w("")
     w("| payload | position | yaw | pair tension (t > 0.01 s) | pair tension (all) | roll, pitch |")
     w("|---|---|---|---|---|---|")
-    for payload, _tau, run, e in steps:
+    for payload, _tau, _run, e in steps:
         w(
             f"| {payload:g} kg | {fmt(e['pos'])} m | {fmt(e['yaw'])} rad | {fmt(e['tension_late'])} N "
             f"| {fmt(e['tension'])} N | {fmt(e['roll_pitch'])} rad |"
@@ -453,7 +480,7 @@ def main() -> None:
     w("## Closed loop")
     w("")
     if loop is None:
-        w("Not run: this build has no `cspr.simulate` taking `plant=\"mujoco\"` yet. `MujocoPlant` is ready to be")
+        w('Not run: this build has no `cspr.simulate` taking `plant="mujoco"` yet. `MujocoPlant` is ready to be')
         w("driven from a Python loop: `step(tau, n)`, `drums()` for the encoders, `pose()`, `tensions()`,")
         w("`set_payload(kg)` at pick and release.")
     else:

@@ -35,7 +35,8 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -268,9 +269,7 @@ class MujocoPlant:
         self._drum_dof = m.jnt_dofadr[drum_joints].copy()
         self._cable = np.array([[name(m, mujoco.mjtObj.mjOBJ_TENDON, f"cable_{s}{i}") for s in "ul"] for i in range(4)])
         self._exit = np.array([[name(m, mujoco.mjtObj.mjOBJ_SITE, f"exit_{s}{i}") for s in "ul"] for i in range(4)])
-        self._attach = np.array(
-            [[name(m, mujoco.mjtObj.mjOBJ_SITE, f"attach_{s}{i}") for s in "ul"] for i in range(4)]
-        )
+        self._attach = np.array([[name(m, mujoco.mjtObj.mjOBJ_SITE, f"attach_{s}{i}") for s in "ul"] for i in range(4)])
         self._couple = np.array(
             [[name(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"couple_{s}{i}") for s in "ul"] for i in range(4)]
         )
@@ -320,7 +319,6 @@ class MujocoPlant:
         # mj_setConst works from qpos0 and overwrites the data it is given: use a scratch copy.
         mujoco.mj_setConst(m, self._scratch)
         self.payload = kg
-        mujoco.mj_forward(m, self.data)
 
     def step(self, tau: Sequence[float], n: int = 1) -> None:
         """Holds drum torques ``tau`` (N m, > 0 reels in) for ``n`` time steps.
@@ -342,6 +340,19 @@ class MujocoPlant:
             )
 
     # --------------------------------------------------------------- read out
+    def _evaluate(self) -> mujoco.MjData:
+        """MuJoCo's forward dynamics at the current state and torques, on a
+        scratch copy: read-outs leave the simulation's own data untouched, so
+        reading does not change the trajectory."""
+        d, s = self.data, self._scratch
+        s.time = d.time
+        s.qpos[:] = d.qpos
+        s.qvel[:] = d.qvel
+        s.ctrl[:] = d.ctrl
+        s.qacc_warmstart[:] = d.qacc_warmstart
+        mujoco.mj_forward(self.model, s)
+        return s
+
     def pose(self) -> tuple[np.ndarray, np.ndarray]:
         """``(q, roll_pitch)``: q = [x, y, z, delta] (m, rad) of the EE centre,
         and the roll and pitch (rad) that the reduced model holds at zero."""
@@ -353,9 +364,9 @@ class MujocoPlant:
     def velocity(self) -> np.ndarray:
         """[x', y', z', omega_z] of the EE (m/s, rad/s), omega_z the world-Z angular
         rate (= delta' while roll = pitch = 0)."""
-        d, b = self.data, self._ee_dof
-        rot = d.xmat[self._ee].reshape(3, 3)
-        omega = rot @ d.qvel[b + 3 : b + 6]
+        d, a, b = self.data, self._ee_qpos, self._ee_dof
+        omega = np.zeros(3)
+        mujoco.mju_rotVecQuat(omega, d.qvel[b + 3 : b + 6], d.qpos[a + 3 : a + 7])
         return np.array([*d.qvel[b : b + 3], omega[2]])
 
     def drums(self) -> tuple[np.ndarray, np.ndarray]:
@@ -367,8 +378,7 @@ class MujocoPlant:
         current state and torques. How a pair's tension splits between its two
         cables is not fixed by rigid-body mechanics (the parallelogram is
         statically indeterminate); MuJoCo's regularisation chooses it."""
-        m, d = self.model, self.data
-        mujoco.mj_forward(m, d)
+        m, d = self.model, self._evaluate()
         force = np.zeros(m.neq)
         rows = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
         force[d.efc_id[: d.nefc][rows]] = d.efc_force[: d.nefc][rows]
@@ -379,8 +389,7 @@ class MujocoPlant:
         (4, 2): [pair, (upper, lower)]. Positive: the cable is stretched. With
         soft constraints it is about the cable's velocity-product term
         ``(dJ/dt q')`` over the stiffness ``k`` of ``solref``."""
-        m, d = self.model, self.data
-        mujoco.mj_forward(m, d)
+        m, d = self.model, self._evaluate()
         viol = np.zeros(m.neq)
         rows = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
         viol[d.efc_id[: d.nefc][rows]] = d.efc_pos[: d.nefc][rows]
@@ -397,8 +406,7 @@ class MujocoPlant:
         constraint reference acts on ``J q''`` only, so in steady motion a
         cable stretches by about this term over the stiffness of ``solref``
         (see :meth:`constraint_violation`)."""
-        m, d = self.model, self.data
-        mujoco.mj_forward(m, d)
+        d = self._evaluate()
         b = self._ee_dof
         omega = d.xmat[self._ee].reshape(3, 3) @ d.qvel[b + 3 : b + 6]
         out = np.zeros((4, 2))

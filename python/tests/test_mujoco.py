@@ -140,7 +140,7 @@ def test_position_difference_is_the_constraint_stretch(robot):
 def test_gentle_step_agreement(robot, payload):
     q0 = np.array([0.5, 0.7, 0.4, 0.1])
     tau = robot.holding_torques(q0, payload) + np.array([0.02, -0.01, 0.01, -0.02])
-    t, qc, qm, rp, tc, tm = run_both(robot, q0, tau, 0.5, payload)
+    t, qc, qm, _, tc, tm = run_both(robot, q0, tau, 0.5, payload)
     assert np.abs(qm - qc).max() < 2e-9  # measured 8.4e-10 m, 7.8e-10 rad over 1 s
     assert np.abs(tm[t > 0.01] - tc[t > 0.01]).max() < 2e-7  # measured 9.3e-8 N
 
@@ -152,7 +152,7 @@ def test_set_payload_takes_effect(robot):
     ee = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_BODY, "end_effector")
     plant.set_payload(0.25)
     assert plant.model.body_subtreemass[ee] == robot.mass + 0.25  # mj_setConst ran
-    t, qc, qm, rp, tc, tm = run_both(robot, q0, hold, 0.05, payload=0.25, plant=plant)
+    _, qc, qm, *_ = run_both(robot, q0, hold, 0.05, payload=0.25, plant=plant)
     assert qc[-1, 2] < q0[2] - 1e-3  # it sinks
     assert np.abs(qm - qc).max() < 1e-9
     # Without mj_setConst MuJoCo keeps the old subtree mass and the acceleration is wrong.
@@ -164,6 +164,19 @@ def test_set_payload_takes_effect(robot):
     assert abs(stale.data.qacc[2] - zdd) > 0.1 * abs(zdd)
     plant.set_payload(0.0)
     assert plant.model.body_subtreemass[ee] == robot.mass
+
+
+def test_reading_does_not_change_the_run(robot):
+    # Read-outs evaluate on a scratch copy: a plant that is read every step
+    # follows the same trajectory, bit for bit, as one that is not.
+    read, quiet = MujocoPlant(robot, FIG6_Q0), MujocoPlant(robot, FIG6_Q0)
+    for _ in range(50):
+        read.step(FIG6_TAU, 2)
+        read.tensions(), read.constraint_violation(), read.velocity_product(), read.pose(), read.drums()
+    quiet.step(FIG6_TAU, 100)
+    np.testing.assert_array_equal(read.data.qpos, quiet.data.qpos)
+    np.testing.assert_array_equal(read.data.qvel, quiet.data.qvel)
+    assert read.time == quiet.time == pytest.approx(0.01)
 
 
 def test_bad_input(robot):
