@@ -186,7 +186,8 @@ def model_xml(
     return f"""<mujoco model="cspr">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{_num(timestep)}" integrator="{integrator}" gravity="0 0 {_num(-g)}"
-          solver="Newton" tolerance="{_num(tolerance)}" ls_tolerance="1e-12" iterations="{int(iterations)}">
+          solver="Newton" tolerance="{_num(tolerance)}" ls_tolerance="1e-12" iterations="{int(iterations)}"
+          jacobian="dense">
     <flag contact="disable" warmstart="enable"/>
   </option>
   <worldbody>
