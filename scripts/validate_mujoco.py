@@ -251,6 +251,98 @@ def tick_speed(robot, ticks=2000):
     return res
 
 
+# Closed loop driven from Python: MODEL.md section 3 with the full
+# feedforward (exact inverse dynamics with the known payload) and damping on
+# the rate error, gains of eq (26) for w_c = 260 rad/s and phi_m = 72 deg.
+KP, KD = 56.877, 0.18705
+LOOP_POSES = (
+    np.array([0.6, 0.6, 0.6, 0.0]),
+    np.array([0.34, 0.32, 0.25, np.radians(6)]),
+    np.array([0.8, 0.35, 0.35, 0.0]),
+)
+LOOP_PICK, LOOP_MOVE, LOOP_END = 1.2, 1.0, 2.5  # s: pick time, duration of each move, end of the run
+LOOP_PAYLOAD = 0.25  # kg
+
+
+def loop_reference(t: float):
+    """Quintic moves home -> a (0 to 1 s), hold, pick at 1.2 s, a -> b (1.2 to 2.2 s), hold."""
+    a, b, c = LOOP_POSES
+    start, (qa, qb) = (0.0, (a, b)) if t < LOOP_PICK else (LOOP_PICK, (b, c))
+    s = min(max((t - start) / LOOP_MOVE, 0.0), 1.0)
+    inside_move = 0.0 < (t - start) < LOOP_MOVE
+    p = 10 * s**3 - 15 * s**4 + 6 * s**5
+    pd = (30 * s**2 - 60 * s**3 + 30 * s**4) / LOOP_MOVE if inside_move else 0.0
+    pdd = (60 * s - 180 * s**2 + 120 * s**3) / LOOP_MOVE**2 if inside_move else 0.0
+    d = qb - qa
+    return qa + p * d, pd * d, pdd * d
+
+
+def loop_payload(t: float) -> float:
+    return LOOP_PAYLOAD if t >= LOOP_PICK else 0.0
+
+
+def loop_controller(robot):
+    def control(t, alpha, alpha_dot):
+        q, qd, qdd = loop_reference(t)
+        tau_ff = robot.inverse_dynamics(q, qd, qdd, loop_payload(t))
+        return tau_ff - KP * (robot.motor_angles(q) - alpha) + KD * (alpha_dot - robot.motor_rates(q, qd))
+
+    return control
+
+
+def cspr_loop(robot, controller, q0, duration, dt=1e-3, substeps=10):
+    """The same loop on cspr's reduced model: RK4 with `substeps` steps per tick."""
+    q, qd = q0.astype(float), np.zeros(4)
+    rows = []
+    for k in range(round(duration / dt)):
+        t = k * dt
+        payload = loop_payload(t)
+        tau = controller(t, robot.motor_angles(q), robot.motor_rates(q, qd))
+        rows.append((t, q, tau, robot.cable_tensions(q, qd, tau, payload)))
+        for _ in range(substeps):
+            q, qd = robot.rk4_step(q, qd, tau, dt / substeps, payload)
+    t, qs, taus, ts = (np.array(x) for x in zip(*rows))
+    return {"t": t, "q": qs, "tau": taus, "tension": ts}
+
+
+def python_loop(robot):
+    controller = loop_controller(robot)
+    t0 = time.perf_counter()
+    c = cspr_loop(robot, controller, LOOP_POSES[0], LOOP_END)
+    wall_c = time.perf_counter() - t0
+    plant = MujocoPlant(robot, LOOP_POSES[0])
+    t0 = time.perf_counter()
+    m = plant.run(controller, LOOP_END, payload=loop_payload)
+    wall_m = time.perf_counter() - t0
+    q_ref = np.array([loop_reference(t)[0] for t in c["t"]])
+    return c, m, q_ref, wall_c, wall_m
+
+
+def plot_loop(c, m, q_ref, path: Path) -> None:
+    fig, ax = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    for i, name in enumerate("xyz"):
+        ax[0].plot(c["t"], 1e3 * (c["q"][:, i] - q_ref[:, i]), label=f"e_{name} cspr")
+        ax[0].plot(m["t"], 1e3 * (m["q"][:, i] - q_ref[:, i]), "--", label=f"e_{name} MuJoCo")
+    ax[0].set_ylabel("tracking error, mm")
+    ax[0].legend(fontsize=7, ncol=3)
+    for i in range(3):
+        ax[1].plot(c["t"], m["q"][:, i] - c["q"][:, i], label="xyz"[i])
+    ax[1].plot(c["t"], m["q"][:, 3] - c["q"][:, 3], label="delta (rad)")
+    ax[1].set_ylabel("MuJoCo - cspr, m")
+    ax[1].legend(fontsize=7)
+    for i in range(4):
+        ax[2].plot(c["t"], c["tension"][:, i], label=f"T{i + 1} cspr")
+        ax[2].plot(m["t"], m["tension"][:, i], "--", label=f"T{i + 1} MuJoCo")
+    ax[2].axhline(0.0, color="k", lw=0.8)
+    ax[2].set_ylabel("pair tension, N")
+    ax[2].set_xlabel("t, s")
+    ax[2].legend(fontsize=7, ncol=4)
+    fig.suptitle("Closed loop at 1 kHz: feedforward + PD, pick at 1.2 s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def closed_loop(robot):
     """The paper scenario on both plants, when cspr.simulate takes plant="mujoco"."""
     if not hasattr(cspr, "simulate"):
@@ -327,6 +419,8 @@ def main() -> None:
     print("speed ...")
     speed = tick_speed(robot)
     print("closed loop ...")
+    loop_c, loop_m, loop_ref, loop_wall_c, loop_wall_m = python_loop(robot)
+    plot_loop(loop_c, loop_m, loop_ref, img / "validation_loop.png")
     loop = closed_loop(robot)
 
     L = []
@@ -479,6 +573,36 @@ def main() -> None:
     w("criterion benches (docs/performance.md).")
     w("")
     w("## Closed loop")
+    w("")
+    dq = np.abs(loop_m["q"] - loop_c["q"])
+    dT = np.abs(loop_m["tension"] - loop_c["tension"])
+    ec = np.abs(loop_c["q"] - loop_ref)
+    em = np.abs(loop_m["q"] - loop_ref)
+    ticks = len(loop_c["t"])
+    w("A 1 kHz loop written in Python drives both plants through the same code path: `MujocoPlant.run`")
+    w("against the same loop on `robot.rk4_step` (10 RK4 steps per tick). Reference: quintic moves")
+    w(f"{LOOP_POSES[0].tolist()} -> {np.round(LOOP_POSES[1], 4).tolist()} (0-1 s), hold, pick {LOOP_PAYLOAD} kg")
+    w(f"at {LOOP_PICK} s, move to {LOOP_POSES[2].tolist()} ({LOOP_PICK}-{LOOP_PICK + LOOP_MOVE} s),")
+    w(f"hold to {LOOP_END} s. Controller: MODEL.md section 3 with feedforward by inverse dynamics (known payload),")
+    w(f"PD on the drum angles with Kp = {KP} N m/rad and damping on the rate error, Kd = {KD} N m s/rad (eq 26).")
+    w("")
+    w("| quantity | value |")
+    w("|---|---|")
+    w(f"| max difference MuJoCo - cspr, position | {fmt(dq[:, :3].max())} m |")
+    w(f"| max difference MuJoCo - cspr, yaw | {fmt(dq[:, 3].max())} rad |")
+    w(f"| max difference MuJoCo - cspr, pair tension | {fmt(dT.max())} N |")
+    w(f"| max tracking error x, y, z: cspr / MuJoCo | {fmt(ec[:, :3].max())} / {fmt(em[:, :3].max())} m |")
+    w(f"| max tracking error delta: cspr / MuJoCo | {fmt(ec[:, 3].max())} / {fmt(em[:, 3].max())} rad |")
+    w(f"| min pair tension: cspr / MuJoCo | {loop_c['tension'].min():.3f} / {loop_m['tension'].min():.3f} N |")
+    w(f"| MuJoCo roll, pitch | {fmt(np.abs(loop_m['roll_pitch']).max())} rad |")
+    w(
+        f"| wall time per tick incl. controller: cspr / MuJoCo | {loop_wall_c / ticks * 1e6:.0f} / "
+        f"{loop_wall_m / ticks * 1e6:.0f} us |"
+    )
+    w("")
+    w("![Closed loop](img/validation_loop.png)")
+    w("")
+    w("### The paper scenario")
     w("")
     if loop is None:
         w('Not run: this build has no `cspr.simulate` taking `plant="mujoco"` yet. `MujocoPlant` is ready to be')

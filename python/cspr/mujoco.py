@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import mujoco
@@ -339,6 +339,47 @@ class MujocoPlant:
                 f"MuJoCo became unstable after t = {t0:.6g} s (bad acceleration at DOF {bad.lastinfo}; "
                 f"solref, solimp or timestep too stiff for the integrator); the state was reset"
             )
+
+    def run(
+        self,
+        controller: Callable[[float, np.ndarray, np.ndarray], Sequence[float]],
+        duration: float,
+        dt: float = 1e-3,
+        payload: Callable[[float], float] | None = None,
+    ) -> dict[str, np.ndarray]:
+        """Closed loop at the control period ``dt`` (s) with zero-order hold.
+
+        At each tick ``t`` the payload is set to ``payload(t)`` (kg; default:
+        unchanged), the encoders are read, ``tau = controller(t, alpha,
+        alpha_dot)`` (N m) is held for ``dt``, which must be a whole number of
+        time steps. Returns one row per tick, taken at the tick before the
+        step: ``t``, ``q``, ``roll_pitch``, ``alpha``, ``alpha_dot``, ``tau``,
+        ``tension`` (pair tensions under ``tau``) and ``payload``.
+        """
+        per = dt / self.model.opt.timestep
+        if not (math.isfinite(dt) and dt > 0.0 and abs(per - round(per)) < 1e-9 and round(per) >= 1):
+            raise ValueError(f"dt: expected a positive multiple of the time step {self.model.opt.timestep}, got {dt!r}")
+        if not (math.isfinite(duration) and duration >= 0.0):
+            raise ValueError(f"duration: expected a finite value >= 0, got {duration!r}")
+        n = int(round(duration / dt))
+        log: dict[str, list] = {
+            k: [] for k in ("t", "q", "roll_pitch", "alpha", "alpha_dot", "tau", "tension", "payload")
+        }
+        t0 = self.time
+        for k in range(n):
+            t = t0 + k * dt
+            if payload is not None:
+                kg = payload(t)
+                if kg != self.payload:
+                    self.set_payload(kg)
+            alpha, alpha_dot = self.drums()
+            tau = _check_vector("controller output", controller(t, alpha, alpha_dot), 4)
+            self.data.ctrl[:] = tau
+            q, rp = self.pose()
+            for key, value in zip(log, (t, q, rp, alpha, alpha_dot, tau, self.tensions(), self.payload)):
+                log[key].append(value)
+            self.step(tau, int(round(per)))
+        return {k: np.array(v) for k, v in log.items()}
 
     # --------------------------------------------------------------- read out
     def _evaluate(self) -> mujoco.MjData:
