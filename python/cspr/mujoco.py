@@ -28,6 +28,11 @@ end-effector as ``f dL/dq`` and on the drum as ``-r f``; a cable in tension
 pulls the end-effector so as to shorten itself, so the cable tension is
 ``-f`` and the drum feels ``r T`` (paying out), as in MODEL.md's drum equation.
 
+The constraints are bilateral, like cspr's rigid cables: a cable of the
+MuJoCo model can push. A pair tension <= 0 from :meth:`MujocoPlant.tensions`
+means that pair would be slack and neither model holds any more; the plant
+reports it and does not hide it, the caller decides what to do.
+
 Units: SI throughout (m, rad, s, kg, N, N m).
 """
 

@@ -113,6 +113,21 @@ def test_tension_sign_and_drum_direction(robot):
     np.testing.assert_allclose(up.tensions(), robot.cable_tensions(*_reduced_state(robot, up), hold + 0.05), rtol=1e-4)
 
 
+def test_slack_is_reported_not_hidden(robot):
+    # The cable constraints are bilateral, as cspr's rigid cables: a drum that
+    # pays out faster than the end-effector can follow gives a negative pair
+    # tension in both models, and tensions() reports it.
+    q0 = np.array([0.6, 0.6, 0.4, 0.0])
+    tau = robot.holding_torques(q0)
+    tau[0] = -0.2
+    plant = MujocoPlant(robot, q0)
+    plant.step(tau, 20)
+    tension = plant.tensions()
+    assert tension[0] < -2.0 and np.all(tension[1:] > 0.0)
+    # Measured 4e-6 N after 2 ms (the first-step transient has settled).
+    np.testing.assert_allclose(tension, robot.cable_tensions(*_reduced_state(robot, plant), tau), atol=2e-5)
+
+
 def _reduced_state(robot, plant):
     return plant.pose()[0], plant.velocity()
 
@@ -177,6 +192,37 @@ def test_reading_does_not_change_the_run(robot):
     np.testing.assert_array_equal(read.data.qpos, quiet.data.qpos)
     np.testing.assert_array_equal(read.data.qvel, quiet.data.qvel)
     assert read.time == quiet.time == pytest.approx(0.01)
+
+
+def test_closed_loop_run_matches_cspr(robot):
+    # A PD on the drum angles around the holding torque, at 1 kHz with zero-order
+    # hold, on both plants; a 0.1 kg payload is picked at 0.1 s. The offset is
+    # small: with these gains a 1 mm step already drives a pair tension below zero.
+    q0 = np.array([0.6, 0.6, 0.4, 0.0])
+    target = q0 + np.array([2e-4, -2e-4, 2e-4, 4e-4])
+    alpha_ref = robot.motor_angles(target)
+
+    def payload(t):
+        return 0.1 if t >= 0.1 else 0.0
+
+    def control(t, alpha, alpha_dot):
+        return robot.holding_torques(target, payload(t)) - 56.877 * (alpha_ref - alpha) + 0.18705 * alpha_dot
+
+    log = MujocoPlant(robot, q0).run(control, 0.3, dt=1e-3, payload=payload)
+    assert log["q"].shape == (300, 4) and log["tau"].shape == (300, 4) and log["t"][-1] == pytest.approx(0.299)
+    assert log["payload"][99] == 0.0 and log["payload"][100] == 0.1
+    q, qd = q0.copy(), np.zeros(4)
+    for k in range(300):
+        t = k * 1e-3
+        tau = control(t, robot.motor_angles(q), robot.motor_rates(q, qd))
+        np.testing.assert_allclose(log["tau"][k], tau, atol=5e-6)  # measured 1.7e-6 N m
+        np.testing.assert_allclose(log["q"][k], q, atol=5e-9)  # measured 1.1e-9 m
+        for _ in range(10):
+            q, qd = robot.rk4_step(q, qd, tau, 1e-4, payload(t))
+    assert log["tension"].min() > 0.0  # taut throughout (a larger step would slacken the cables)
+    assert np.abs(log["q"][-1] - target).max() < 1e-5  # it settles (measured 3.3e-6)
+    with pytest.raises(ValueError, match="dt"):
+        MujocoPlant(robot, q0).run(control, 0.1, dt=1.5e-4)
 
 
 def test_bad_input(robot):
