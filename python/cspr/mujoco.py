@@ -46,6 +46,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from . import Robot
+
 __all__ = [
     "DEFAULT_SOLREF",
     "DEFAULT_SOLIMP",
@@ -78,14 +80,15 @@ def robot_params(robot: Any) -> dict:
     """The robot description as a dict in the schema of ``Robot.to_json()``.
 
     ``robot`` is a ``cspr.Robot`` (anything with ``to_json()``), a JSON string
-    or a mapping with that schema.
+    or a mapping with that schema. Strings and mappings are validated by
+    ``cspr.Robot``, whose error names the bad field.
     """
     if hasattr(robot, "to_json"):
         return json.loads(robot.to_json())
     if isinstance(robot, str):
-        return json.loads(robot)
+        return json.loads(Robot.from_json_str(robot).to_json())
     if isinstance(robot, Mapping):
-        return dict(robot)
+        return json.loads(Robot.from_dict(dict(robot)).to_json())
     raise TypeError(f"robot: expected a cspr.Robot, a JSON string or a dict, got {type(robot).__name__}")
 
 

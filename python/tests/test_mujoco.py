@@ -243,6 +243,10 @@ def test_bad_input(robot):
         MujocoPlant(robot, FIG6_Q0, integrator="rk45")
     with pytest.raises(TypeError, match="robot"):
         model_xml(42)
+    params = json.loads(robot.to_json())
+    params["end_effector"]["mass"] = -1.0
+    with pytest.raises(ValueError, match="mass"):
+        model_xml(params)
 
 
 def test_too_stiff_settings_are_reported(robot):
