@@ -208,7 +208,27 @@ def settings_study(robot):
             run = compare(robot, FIG6_Q0, FIG6_TAU, 0.0, sample=sample, reference=ref, **opts)
         rows.append((name, run.errors(), run.wall_m, run.stop))
         print(f"  {name}: pos {rows[-1][1]['pos']:.2e} m, tension {rows[-1][1]['tension']:.2e} N")
-    return rows
+        if not opts:
+            default = run
+    # cspr's own step against MuJoCo's default run, at the same 1 ms samples.
+    steps = []
+    for h in (1e-3, 5e-4, 2e-4, 1e-4):
+        t, q_c, t_c, a_c, _stop = run_cspr(robot, FIG6_Q0, FIG6_TAU, 0.0, 1.0, sample, h=h)
+        n = min(len(t), len(default.t))
+        run = Run(
+            t[:n],
+            q_c[:n],
+            default.q_m[:n],
+            t_c[:n],
+            default.tension_m[:n],
+            default.roll_pitch[:n],
+            a_c[:n],
+            default.alpha_m[:n],
+            "",
+        )
+        own = np.abs(q_c[:n] - ref[1][:n])[:, :3].max()  # against cspr at 1e-4 s
+        steps.append((h, run.errors(), own))
+    return rows, steps
 
 
 def violation_check(robot, run_opts=None):
@@ -413,7 +433,7 @@ def main() -> None:
     split_pair = robot.cable_tensions(split_q, np.zeros(4), split_hold)
 
     print("settings ...")
-    study = settings_study(robot)
+    study, cspr_steps = settings_study(robot)
     print("constraint violation ...")
     viol = violation_check(robot)
     print("speed ...")
@@ -551,6 +571,16 @@ def main() -> None:
             f"| {name} | {fmt(e['pos'])} m | {fmt(e['yaw'])} rad | {fmt(e['tension'])} N | "
             f"{fmt(e['tension_late'])} N | {fmt(e['roll_pitch'])} rad | {wall:.2f} s | {stop} |"
         )
+    w("")
+    w("cspr's own step, against MuJoCo with the default settings, at the same 1 ms samples, and against")
+    w("cspr at 1e-4 s (its integration error):")
+    w("")
+    w("| cspr RK4 step | position vs MuJoCo | yaw vs MuJoCo | tension vs MuJoCo | position vs cspr at 1e-4 s |")
+    w("|---|---|---|---|---|")
+    for h, e, own in cspr_steps:
+        w(f"| {h:g} s | {fmt(e['pos'])} m | {fmt(e['yaw'])} rad | {fmt(e['tension'])} N | {fmt(own)} m |")
+    w("")
+    w("On this motion cspr's step error is far below the difference between the engines at any step here.")
     w("")
     w("- The position difference follows 1/k (the stretch above) and hardly depends on solimp or the step.")
     w("- The tension difference after the first step grows with k at a fixed step (the constraint's fast")
