@@ -128,7 +128,7 @@ def compare(robot, q0, tau, payload=0.0, duration=1.0, sample=H, reference=None,
     out = run_mujoco(robot, q0, tau, payload, len(t), sample, **opts)
     if out[0] is None:
         nan = np.full_like(q_c, np.nan)
-        return Run(t, q_c, nan, t_c, nan, nan[:, :2], a_c, nan, f"MuJoCo unstable: {out[1]}")
+        return Run(t, q_c, nan, t_c, nan, nan[:, :2], a_c, nan, out[1].split(" (")[0])
     q_m, t_m, rp, a_m, wall, plant = out
     if t_m.min() <= 0.0:
         stop += f"; MuJoCo: a pair went slack at t = {t[int(np.argmax(t_m.min(axis=1) <= 0))]:.4f} s"
@@ -242,33 +242,36 @@ def violation_check(robot, run_opts=None):
     return out
 
 
-def tick_speed(robot, ticks=2000):
-    """Wall time of one 1 kHz tick (1 ms of plant time under a held torque)."""
+def tick_speed(robot, ticks=500, repeats=5):
+    """Wall time of one 1 kHz tick (1 ms of plant time under a held torque):
+    the best of `repeats` runs of `ticks` ticks, the four plants interleaved
+    so that load from other processes hits them alike."""
     q0, tau = FIG6_Q0, robot.holding_torques(FIG6_Q0) + 0.01
-    per = int(round(1e-3 / H))
-    res = {}
+    per = round(1e-3 / H)
     plant = MujocoPlant(robot, q0)
-    t0 = time.perf_counter()
-    for _ in range(ticks):
-        plant.step(tau, per)
-    res["mujoco"] = (time.perf_counter() - t0) / ticks
     m, d = plant.model, plant.data
-    t0 = time.perf_counter()
-    for _ in range(ticks):
-        mujoco.mj_step(m, d, nstep=per)
-    res["mujoco_raw"] = (time.perf_counter() - t0) / ticks
-    q, qd = q0.copy(), np.zeros(4)
-    t0 = time.perf_counter()
-    for _ in range(ticks):
-        for _ in range(per):
-            q, qd = robot.rk4_step(q, qd, tau, H)
-    res["cspr"] = (time.perf_counter() - t0) / ticks
-    q, qd = q0.copy(), np.zeros(4)
-    t0 = time.perf_counter()
-    for _ in range(ticks):
-        q, qd = robot.rk4_step(q, qd, tau, 1e-3)
-    res["cspr_one_step"] = (time.perf_counter() - t0) / ticks
-    return res
+    state = {"q": q0.copy(), "qd": np.zeros(4)}
+
+    def cspr_steps(n, h):
+        q, qd = state["q"], state["qd"]
+        for _ in range(ticks):
+            for _ in range(n):
+                q, qd = robot.rk4_step(q, qd, tau, h)
+
+    runs = {
+        "mujoco": lambda: [plant.step(tau, per) for _ in range(ticks)],
+        "mujoco_raw": lambda: [mujoco.mj_step(m, d, nstep=per) for _ in range(ticks)],
+        "cspr": lambda: cspr_steps(per, H),
+        "cspr_one_step": lambda: cspr_steps(1, 1e-3),
+    }
+    best = dict.fromkeys(runs, np.inf)
+    for _ in range(repeats):
+        plant.reset(q0)
+        for name, fn in runs.items():
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], (time.perf_counter() - t0) / ticks)
+    return best
 
 
 # Closed loop driven from Python: MODEL.md section 3 with the full
@@ -520,8 +523,9 @@ def main() -> None:
     w(f"ends at {np.array2string(fig6.q_c[-1], precision=4)} (cspr); the smallest pair tension is")
     w(f"{fig6.tension_c.min():.3f} N (cspr), {fig6.tension_m.min():.3f} N (MuJoCo). The paper's agreement was 2e-4.")
     w("The largest tension difference is in the first milliseconds: the torques step at t = 0, the reduced")
-    w("model's tensions jump at once, and MuJoCo's soft constraints need about 1/sqrt(k) = 0.3 ms per e-fold")
-    w("to settle (the regularisation makes the first force about (1 - d) of the jump short).")
+    w("model's tensions jump at once, and MuJoCo's soft constraints need about 1/sqrt(k) = 0.3 ms per")
+    w("e-fold to settle (the regularisation makes the first force short of the jump by a fraction of order")
+    w("(1 - d), larger for smaller d: solimp 0.99 in the settings table).")
     w("")
     w("![Fig. 6 comparison](img/validation_fig6.png)")
     w("")
@@ -561,8 +565,9 @@ def main() -> None:
     w("")
     w("## Settings: solref, solimp, time step, integrator")
     w("")
-    w("The Fig. 6 run, sampled every 1 ms, against cspr at 1e-4 s (converged: halving cspr's step changes")
-    w("its position by far less than any entry here). `wall` is the MuJoCo run's wall time.")
+    w("The Fig. 6 run, sampled every 1 ms, against cspr at 1e-4 s (converged: see the cspr table below).")
+    w("The first sample is at 1 ms, after most of the first-step tension transient. `wall` is the MuJoCo")
+    w("run's wall time.")
     w("")
     w("| MuJoCo settings | position | yaw | tension (all) | tension (t > 0.01 s) | roll, pitch | wall | run |")
     w("|---|---|---|---|---|---|---|---|")
@@ -591,8 +596,9 @@ def main() -> None:
     w("")
     w("## Speed of one 1 kHz tick")
     w("")
-    w("One tick is 1 ms of plant time under a held torque, timed over 2000 ticks in this run, called from")
-    w("Python as a user's control loop would:")
+    w("One tick is 1 ms of plant time under a held torque, called from Python as a user's control loop")
+    w("would; best of 5 runs of 500 ticks in this run (the machine is shared, so the best is the least")
+    w("disturbed):")
     w("")
     w("| plant | per tick |")
     w("|---|---|")
@@ -602,13 +608,15 @@ def main() -> None:
     w(f"| MuJoCo, `mj_step(m, d, nstep=10)` directly | {speed['mujoco_raw'] * 1e6:.1f} us |")
     w("")
     w(f"Ratio MuJoCo / cspr at the same step (10 x 1e-4 s): {speed['mujoco'] / speed['cspr']:.1f}.")
-    w("The cspr figure is dominated by the Python call per step; the Rust tick itself is timed by the")
-    w("criterion benches (docs/performance.md).")
+    w("Both are driven from Python here. cspr's figure is mostly the cost of one Python call per RK4 step")
+    w("(compare the single 1e-3 s step); the Rust tick without Python calls is timed by the criterion")
+    w("benches in `benches/`. MuJoCo's is its own RK4 with a constraint solve at each of the 4 stages.")
     w("")
     w("## Closed loop")
     w("")
     dq = np.abs(loop_m["q"] - loop_c["q"])
     dT = np.abs(loop_m["tension"] - loop_c["tension"])
+    smooth = (loop_c["t"] > 0.0) & ~np.isclose(loop_c["t"], LOOP_PICK)
     ec = np.abs(loop_c["q"] - loop_ref)
     em = np.abs(loop_m["q"] - loop_ref)
     ticks = len(loop_c["t"])
@@ -624,6 +632,7 @@ def main() -> None:
     w(f"| max difference MuJoCo - cspr, position | {fmt(dq[:, :3].max())} m |")
     w(f"| max difference MuJoCo - cspr, yaw | {fmt(dq[:, 3].max())} rad |")
     w(f"| max difference MuJoCo - cspr, pair tension | {fmt(dT.max())} N |")
+    w(f"| the same, except at t = 0 and at the pick (torque jumps) | {fmt(dT[smooth].max())} N |")
     w(f"| max tracking error x, y, z: cspr / MuJoCo | {fmt(ec[:, :3].max())} / {fmt(em[:, :3].max())} m |")
     w(f"| max tracking error delta: cspr / MuJoCo | {fmt(ec[:, 3].max())} / {fmt(em[:, 3].max())} rad |")
     w(f"| min pair tension: cspr / MuJoCo | {loop_c['tension'].min():.3f} / {loop_m['tension'].min():.3f} N |")
