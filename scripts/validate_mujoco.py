@@ -168,7 +168,7 @@ def plot_run(run: Run, title: str, path: Path) -> None:
     for i in range(4):
         ax[2, 1].plot(run.t, run.tension_m[:, i] - run.tension_c[:, i], label=f"T{i + 1}")
     ax[2, 1].set_ylabel("MuJoCo - cspr, N")
-    ax[2, 1].set_yscale("symlog", linthresh=1e-6)
+    ax[2, 1].set_yscale("symlog", linthresh=1e-9)
     ax[2, 1].legend(fontsize=7)
     for a in ax[-1]:
         a.set_xlabel("t, s")
@@ -559,9 +559,10 @@ def main() -> None:
         w(f"| {k:.0e} | {fmt(meas[i])} m | {fmt(pred[i])} m |")
     w("")
     w("A stiffer constraint shrinks this stretch but, at a fixed time step, the constraint's own dynamics")
-    w("(rate sqrt(k) and b) is integrated less accurately and the tensions get noisier; beyond about")
-    w("b h = 2.8 RK4 is unstable. k = 1e7 at 1e-4 s keeps the position within 1e-6 m and the tension")
-    w("within 1e-4 N after the first step, hence the default.")
+    w("(rates up to b) is integrated less accurately and the tensions get noisier; RK4's stability interval")
+    w("on the negative real axis ends near b h = 2.79, and the row with b h = 4 in the table below blows up.")
+    w("k = 1e7 (b h = 0.63) at 1e-4 s keeps the position within 1e-6 m and the tension within 1e-4 N after")
+    w("the first step, hence the default.")
     w("")
     w("## Settings: solref, solimp, time step, integrator")
     w("")
@@ -635,12 +636,20 @@ def main() -> None:
     w(f"| the same, except at t = 0 and at the pick (torque jumps) | {fmt(dT[smooth].max())} N |")
     w(f"| max tracking error x, y, z: cspr / MuJoCo | {fmt(ec[:, :3].max())} / {fmt(em[:, :3].max())} m |")
     w(f"| max tracking error delta: cspr / MuJoCo | {fmt(ec[:, 3].max())} / {fmt(em[:, 3].max())} rad |")
-    w(f"| min pair tension: cspr / MuJoCo | {loop_c['tension'].min():.3f} / {loop_m['tension'].min():.3f} N |")
+    k_min, i_min = np.unravel_index(np.argmin(loop_c["tension"]), loop_c["tension"].shape)
+    w(
+        f"| min pair tension: cspr / MuJoCo | {loop_c['tension'].min():.3f} / {loop_m['tension'].min():.3f} N "
+        f"(pair {i_min + 1}, t = {loop_c['t'][k_min]:.3f} s) |"
+    )
     w(f"| MuJoCo roll, pitch | {fmt(np.abs(loop_m['roll_pitch']).max())} rad |")
     w(
         f"| wall time per tick incl. controller: cspr / MuJoCo | {loop_wall_c / ticks * 1e6:.0f} / "
         f"{loop_wall_m / ticks * 1e6:.0f} us |"
     )
+    w("")
+    w("The poses are object 4's pick and place poses of Table 3. Close to the frame corner one pair comes")
+    w("near slack (the minimum in the table); both plants agree on it. The tracking error is that of the")
+    w("zero-order hold: with this feedforward the controller is exact inverse dynamics.")
     w("")
     w("![Closed loop](img/validation_loop.png)")
     w("")
