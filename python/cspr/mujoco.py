@@ -60,10 +60,12 @@ __all__ = [
     "MujocoUnstableError",
 ]
 
-#: Default ``solref`` of the cable constraints: direct stiffness and damping
-#: (MuJoCo's negative form, 1/s^2 and 1/s). Stiff enough that the constraint
-#: violation stays far below 1e-9 m on the paper robot at 1e-4 s, damping
-#: chosen critical (b = 2 sqrt(k)); RK4 at 1e-4 s is stable with it.
+#: Default ``solref`` of the cable constraints: direct stiffness k = 1e7 1/s^2
+#: and critical damping b = 2 sqrt(k) 1/s (MuJoCo's negative form). A cable
+#: stretches by about its velocity-product term over k (4e-7 m at most in the
+#: paper's Fig. 6 motion); a stiffer k shrinks that but makes the tensions
+#: noisier at 1e-4 s, and RK4 blows up beyond b h of about 2.8
+#: (docs/validation.md measures both).
 DEFAULT_SOLREF: tuple[float, float] = (-1.0e7, -6324.555320336759)
 #: Default ``solimp`` of the cable constraints: impedance 0.9999 (MuJoCo's
 #: maximum) at every violation, so the regularisation is as small as allowed.
