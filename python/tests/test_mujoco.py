@@ -16,6 +16,7 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
+import cspr  # noqa: E402
 from cspr.mujoco import MujocoPlant, MujocoUnstableError, model_xml  # noqa: E402
 
 H = 1e-4
@@ -152,6 +153,32 @@ def test_gentle_step_agreement(robot, payload):
     t, qc, qm, _, tc, tm = run_both(robot, q0, tau, 0.5, payload)
     assert np.abs(qm - qc).max() < 2e-9  # measured 8.4e-10 m, 7.8e-10 rad over 1 s
     assert np.abs(tm[t > 0.01] - tc[t > 0.01]).max() < 2e-7  # measured 9.3e-8 N
+
+
+def test_any_robot_geometry(robot):
+    # Another frame and box, an I_z unrelated to the box, four different drums.
+    p = json.loads(robot.to_json())
+    big_w, big_l, big_h, w, l, h = 1.5, 1.0, 1.3, 0.12, 0.18, 0.16
+    p["frame"] = {"width": big_w, "length": big_l, "height": big_h}
+    p["end_effector"].update(width=w, length=l, height=h, mass=1.4, inertia_z=0.01)
+    corners = [(0.0, 0.0), (big_w, 0.0), (big_w, big_l), (0.0, big_l)]
+    for i, pair in enumerate(p["pairs"]):
+        x, y = corners[i]
+        dx, dy = (-w / 2, w / 2, w / 2, -w / 2)[i], (-l / 2, -l / 2, l / 2, l / 2)[i]
+        pair.update(exit_upper=[x, y, big_h], exit_lower=[x, y, big_h - h])
+        pair.update(attach_upper=[dx, dy, h / 2], attach_lower=[dx, dy, -h / 2])
+    for i, drum in enumerate(p["drums"]):
+        drum.update(inertia=2e-4 * (1 + 0.3 * i), friction=0.015 + 0.005 * i, radius=0.05 + 0.01 * i)
+    p["gravity"] = 9.80665
+    other = cspr.Robot.from_dict(p)
+    m = MujocoPlant(other, other.home).model
+    ee = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "end_effector")
+    assert m.body_inertia[ee, 2] == 0.01 and m.body_mass[ee] == 1.4
+    q0 = np.array([0.7, 0.45, 0.6, 0.05])
+    tau = other.holding_torques(q0) + np.array([0.01, -0.01, 0.02, -0.005])
+    t, qc, qm, _, tc, tm = run_both(other, q0, tau, 0.3)
+    assert np.abs(qm - qc).max() < 2e-9  # measured 6.8e-10
+    assert np.abs(tm[t > 0.01] - tc[t > 0.01]).max() < 2e-7  # measured 5e-8 N
 
 
 def test_set_payload_takes_effect(robot):
