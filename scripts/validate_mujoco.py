@@ -33,7 +33,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import cspr  # noqa: E402
-from cspr.mujoco import DEFAULT_SOLIMP, DEFAULT_SOLREF, MujocoPlant, MujocoUnstableError  # noqa: E402
+from cspr.mujoco import DEFAULT_SOLIMP, MujocoPlant, MujocoUnstableError, default_solref  # noqa: E402
 
 FIG6_Q0 = np.array([0.6, 0.6, 0.2, 0.0])
 FIG6_TAU = 0.4956 + 0.1 * np.arange(4)
@@ -179,6 +179,7 @@ def plot_run(run: Run, title: str, path: Path) -> None:
 
 
 # ----------------------------------------------------------------- studies
+K1E7 = default_solref(1e-4)  # k = 1e7, b = 2 sqrt(k): the default at 1e-4 s
 SETTINGS = [
     ("default: RK4, 1e-4 s, solref (-1e7, -6325), solimp 0.9999", {}),
     ("solref k = 1e6 (critical damping)", {"solref": (-1e6, -2e3)}),
@@ -191,9 +192,11 @@ SETTINGS = [
         "MuJoCo defaults: solref (0.02, 1), solimp (0.9, 0.95, ...)",
         {"solref": (0.02, 1.0), "solimp": (0.9, 0.95, 0.001, 0.5, 2.0)},
     ),
-    ("time step 5e-5 s", {"timestep": 5e-5}),
-    ("time step 2e-4 s", {"timestep": 2e-4}),
+    ("time step 5e-5 s, solref k = 1e7", {"timestep": 5e-5, "solref": K1E7}),
+    ("time step 2e-4 s, solref k = 1e7", {"timestep": 2e-4, "solref": K1E7}),
     ("time step 5e-5 s, solref k = 1e8", {"timestep": 5e-5, "solref": (-1e8, -2e4)}),
+    ("time step 1e-3 s, solref k = 1e7 (b h = 6.3)", {"timestep": 1e-3, "solref": K1E7}),
+    ("time step 1e-3 s, default solref for it (k = 1e5)", {"timestep": 1e-3}),
     ("integrator Euler (semi-implicit)", {"integrator": "Euler"}),
     ("integrator implicitfast", {"integrator": "implicitfast"}),
 ]
@@ -479,8 +482,9 @@ def main() -> None:
     w("  the constraint `(L - L0) - r alpha` pushes the end-effector along `+dL/dq`, a cable in tension")
     w("  pulls it along `-dL/dq`. At rest under the holding torques they equal cspr's static tensions (below).")
     w("")
-    w(f"Default settings: integrator RK4, time step 1e-4 s, cable constraints `solref = {DEFAULT_SOLREF}`")
-    w(f"(direct stiffness k = 1e7 1/s^2 and critical damping b = 2 sqrt(k)), `solimp = {DEFAULT_SOLIMP}`,")
+    w(f"Default settings: integrator RK4, time step 1e-4 s, cable constraints `solref = {default_solref(1e-4)}`")
+    w("(direct stiffness k = 1e7 1/s^2 and critical damping b = 2 sqrt(k); for another time step h,")
+    w(f"`default_solref(h)` scales k by (1e-4 / h)^2 to keep b h = 0.63), `solimp = {DEFAULT_SOLIMP}`,")
     w("Newton solver, tolerance 1e-12, up to 100 iterations, dense Jacobians (faster than sparse at this size),")
     w("contacts disabled.")
     w("")
@@ -594,6 +598,9 @@ def main() -> None:
     w("  tension transient by (1 - d).")
     w("- MuJoCo's default softness (solref 0.02 s) lets the cables stretch by millimetres.")
     w("- Euler and implicitfast are first order: their error is set by the step, not by the constraints.")
+    coarse = next(e for name, e, *_ in study if name.startswith("time step 1e-3 s, default"))
+    w("- At 1e-3 s (one MuJoCo step per 1 kHz tick) k = 1e7 is unstable and `default_solref` softens it")
+    w(f"  to 1e5: the difference grows to {fmt(coarse['pos'])} m. For validation, use 1e-4 s (10 steps per tick).")
     w("")
     w("## Speed of one 1 kHz tick")
     w("")

@@ -49,7 +49,7 @@ import numpy as np
 from . import Robot
 
 __all__ = [
-    "DEFAULT_SOLREF",
+    "default_solref",
     "DEFAULT_SOLIMP",
     "DEFAULT_TOLERANCE",
     "DEFAULT_ITERATIONS",
@@ -60,13 +60,22 @@ __all__ = [
     "MujocoUnstableError",
 ]
 
-#: Default ``solref`` of the cable constraints: direct stiffness k = 1e7 1/s^2
-#: and critical damping b = 2 sqrt(k) 1/s (MuJoCo's negative form). A cable
-#: stretches by about its velocity-product term over k (4e-7 m at most in the
-#: paper's Fig. 6 motion); a stiffer k shrinks that but makes the tensions
-#: noisier at 1e-4 s, and RK4 blows up beyond b h of about 2.8
-#: (docs/validation.md measures both).
-DEFAULT_SOLREF: tuple[float, float] = (-1.0e7, -6324.555320336759)
+
+def default_solref(timestep: float = 1e-4) -> tuple[float, float]:
+    """Default ``solref`` of the cable constraints for a time step (s): direct
+    stiffness k = 1e7 (1e-4 / timestep)^2 1/s^2 and critical damping
+    b = 2 sqrt(k) 1/s (MuJoCo's negative form), so that b * timestep = 0.63.
+
+    At 1e-4 s, k = 1e7: a cable stretches by about its velocity-product term
+    over k (4e-7 m at most in the paper's Fig. 6 motion); a stiffer k shrinks
+    that but makes the tensions noisier, and RK4 blows up beyond b h of about
+    2.8 (docs/validation.md measures both). A longer step gets a softer
+    constraint, so that it stays stable, and a stretch that grows as timestep^2.
+    """
+    k = 1e7 * (1e-4 / timestep) ** 2
+    return (-k, -2.0 * math.sqrt(k))
+
+
 #: Default ``solimp`` of the cable constraints: impedance 0.9999 (MuJoCo's
 #: maximum) at every violation, so the regularisation is as small as allowed.
 DEFAULT_SOLIMP: tuple[float, float, float, float, float] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
@@ -130,7 +139,7 @@ def model_xml(
     *,
     timestep: float = 1e-4,
     integrator: str = "RK4",
-    solref: Sequence[float] = DEFAULT_SOLREF,
+    solref: Sequence[float] | None = None,
     solimp: Sequence[float] = DEFAULT_SOLIMP,
     tolerance: float = DEFAULT_TOLERANCE,
     iterations: int = DEFAULT_ITERATIONS,
@@ -143,7 +152,7 @@ def model_xml(
     Args:
         timestep: MuJoCo time step, s. Default 1e-4.
         integrator: ``"RK4"`` (default), ``"Euler"``, ``"implicit"`` or ``"implicitfast"``.
-        solref: ``solref`` of the 8 cable constraints (default :data:`DEFAULT_SOLREF`).
+        solref: ``solref`` of the 8 cable constraints (default :func:`default_solref` of ``timestep``).
         solimp: ``solimp`` of the 8 cable constraints (default :data:`DEFAULT_SOLIMP`).
         tolerance: solver tolerance (default 1e-12).
         iterations: maximum solver iterations (default 100).
@@ -153,7 +162,7 @@ def model_xml(
         raise ValueError(f"timestep: expected a finite value > 0, got {timestep!r}")
     if integrator not in _INTEGRATORS:
         raise ValueError(f"integrator: expected one of {_INTEGRATORS}, got {integrator!r}")
-    solref = _check_vector("solref", solref, 2)
+    solref = _check_vector("solref", default_solref(timestep) if solref is None else solref, 2)
     solimp = _check_vector("solimp", solimp, 5)
     ee = p["end_effector"]
     w, l, h, m = ee["width"], ee["length"], ee["height"], ee["mass"]
@@ -413,13 +422,15 @@ class MujocoPlant:
         q = np.array([*self.data.qpos[a : a + 3], yaw])
         return q, np.array([roll, pitch])
 
-    def velocity(self) -> np.ndarray:
-        """[x', y', z', omega_z] of the EE (m/s, rad/s), omega_z the world-Z angular
-        rate (= delta' while roll = pitch = 0)."""
+    def pose_rate(self) -> np.ndarray:
+        """Q' = [x', y', z', delta'] of the EE (m/s, rad/s); delta' is the rate of
+        the Z-Y-X yaw, (w_y sin(roll) + w_z cos(roll)) / cos(pitch) with w the
+        body-frame angular velocity (= w_z while roll = pitch = 0)."""
         d, a, b = self.data, self._ee_qpos, self._ee_dof
-        omega = np.zeros(3)
-        mujoco.mju_rotVecQuat(omega, d.qvel[b + 3 : b + 6], d.qpos[a + 3 : a + 7])
-        return np.array([*d.qvel[b : b + 3], omega[2]])
+        roll, pitch, _ = _roll_pitch_yaw(d.qpos[a + 3 : a + 7])
+        w = d.qvel[b + 3 : b + 6]
+        yaw_rate = (w[1] * math.sin(roll) + w[2] * math.cos(roll)) / math.cos(pitch)
+        return np.array([*d.qvel[b : b + 3], yaw_rate])
 
     def drums(self) -> tuple[np.ndarray, np.ndarray]:
         """``(alpha, alpha_dot)``: drum angles (rad, > 0 pays out) and rates (rad/s)."""

@@ -24,16 +24,16 @@ FIG6_Q0 = np.array([0.6, 0.6, 0.2, 0.0])
 FIG6_TAU = 0.4956 + 0.1 * np.arange(4)
 
 
-def run_both(robot, q0, tau, duration, payload=0.0, plant=None):
-    """cspr RK4 and MuJoCo at the same step under a held torque; per-step arrays."""
-    plant = plant or MujocoPlant(robot, q0, payload=payload)
+def run_both(robot, q0, tau, duration, payload=0.0, plant=None, h=H):
+    """cspr RK4 and MuJoCo at the same step h under a held torque; per-step arrays."""
+    plant = plant or MujocoPlant(robot, q0, timestep=h, payload=payload)
     q, qd = np.asarray(q0, float), np.zeros(4)
     rows = []
-    for k in range(int(round(duration / H))):
-        q, qd = robot.rk4_step(q, qd, tau, H, payload)
+    for k in range(round(duration / h)):
+        q, qd = robot.rk4_step(q, qd, tau, h, payload)
         plant.step(tau, 1)
         qm, rp = plant.pose()
-        rows.append(((k + 1) * H, q, qm, rp, robot.cable_tensions(q, qd, tau, payload), plant.tensions()))
+        rows.append(((k + 1) * h, q, qm, rp, robot.cable_tensions(q, qd, tau, payload), plant.tensions()))
     t, qc, qm, rp, tc, tm = (np.array(x) for x in zip(*rows))
     return t, qc, qm, rp, tc, tm
 
@@ -71,7 +71,7 @@ def test_initial_state_matches_cspr_kinematics(robot):
     alpha, alpha_d = plant.drums()
     np.testing.assert_allclose(alpha, robot.motor_angles(q0), atol=1e-13)
     np.testing.assert_allclose(alpha_d, robot.motor_rates(q0, qd0), atol=1e-13)
-    np.testing.assert_allclose(plant.velocity(), qd0, atol=1e-15)
+    np.testing.assert_allclose(plant.pose_rate(), qd0, atol=1e-15)
     assert np.abs(plant.constraint_violation()).max() < 1e-15
 
 
@@ -124,7 +124,7 @@ def test_slack_is_reported_not_hidden(robot):
 
 
 def _reduced_state(robot, plant):
-    return plant.pose()[0], plant.velocity()
+    return plant.pose()[0], plant.pose_rate()
 
 
 def test_fig6_agreement(robot):
@@ -136,6 +136,14 @@ def test_fig6_agreement(robot):
     late = t > 0.01
     assert np.abs(tm[late] - tc[late]).max() < 2e-4  # measured 7.5e-5 N
     assert np.abs(tm - tc).max() < 1e-3  # measured 3.7e-4 N, the first steps after the torque step
+
+
+def test_default_solref_follows_the_time_step(robot):
+    # At 1e-3 s (one step per 1 kHz tick) k = 1e5 keeps RK4 stable; the
+    # stretch grows as 1/k: measured 4.4e-5 m in Fig. 6 (4.4e-7 m at 1e-4 s).
+    t, qc, qm, _, tc, tm = run_both(robot, FIG6_Q0, FIG6_TAU, 1.0, h=1e-3)
+    assert np.abs(qm[:, :3] - qc[:, :3]).max() < 1e-4
+    assert np.abs(tm[t > 0.01] - tc[t > 0.01]).max() < 3e-3  # measured 1.4e-3 N
 
 
 def test_position_difference_is_the_constraint_stretch(robot):
