@@ -369,17 +369,69 @@ def plot_loop(c, m, q_ref, path: Path) -> None:
     plt.close(fig)
 
 
+class StartTension:
+    """A plant object around MujocoPlant whose tensions() are those at the start
+    of the last step under its torque, the instant cspr's rigid plant logs."""
+
+    def __init__(self, plant: MujocoPlant) -> None:
+        self.plant, self.last = plant, None
+
+    def set_payload(self, kg: float) -> None:
+        self.plant.set_payload(kg)
+
+    def step(self, tau, n: int) -> None:
+        self.last = self.plant.tensions(tau)
+        self.plant.step(tau, n)
+
+    def tensions(self) -> np.ndarray:
+        return self.last
+
+    def pose(self):
+        return self.plant.pose()
+
+    def pose_rate(self) -> np.ndarray:
+        return self.plant.pose_rate()
+
+    def drums(self):
+        return self.plant.drums()
+
+
 def closed_loop(robot):
-    """The paper scenario on both plants, when cspr.simulate takes plant="mujoco"."""
+    """The paper scenario (Table 3, default planner and controller) on both
+    plants through cspr.simulate, 10 substeps of 1e-4 s per 1 ms tick; None
+    when this build of cspr has no simulate."""
     if not hasattr(cspr, "simulate"):
         return None
     scenario = cspr.Scenario.paper()
     out = {}
-    for plant in ("cspr", "mujoco"):
+    for name in ("cspr", "mujoco", "start"):
+        plant = name if name != "start" else StartTension(MujocoPlant(robot, out["cspr"][0].q_ref[0]))
         t0 = time.perf_counter()
-        res = cspr.simulate(robot, scenario, plant=plant)
-        out[plant] = (res, time.perf_counter() - t0)
+        res = cspr.simulate(robot, scenario, substeps=10, plant=plant)
+        out[name] = (res, time.perf_counter() - t0)
     return out
+
+
+def plot_scenario(rc, rm, path: Path) -> None:
+    fig, ax = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
+    for i, name in enumerate("xyz"):
+        ax[0].plot(rc.t, 1e3 * (rc.q[:, i] - rc.q_ref[:, i]), label=f"e_{name} cspr")
+        ax[0].plot(rm.t, 1e3 * (rm.q[:, i] - rm.q_ref[:, i]), "--", label=f"e_{name} MuJoCo")
+    ax[0].set_ylabel("tracking error, mm")
+    ax[0].legend(fontsize=7, ncol=3)
+    for i in range(4):
+        ax[1].plot(rc.t, rm.q[:, i] - rc.q[:, i], label="xyz"[i] if i < 3 else "delta (rad)")
+    ax[1].set_ylabel("MuJoCo - cspr, m")
+    ax[1].legend(fontsize=7)
+    for i in range(4):
+        ax[2].plot(rc.t, rm.tension[:, i] - rc.tension[:, i], label=f"T{i + 1}")
+    ax[2].set_ylabel("MuJoCo - cspr, N")
+    ax[2].set_xlabel("t, s")
+    ax[2].legend(fontsize=7)
+    fig.suptitle("Paper scenario (Table 3) on both plants")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 # ----------------------------------------------------------------- report
@@ -663,18 +715,50 @@ def main() -> None:
     w("### The paper scenario")
     w("")
     if loop is None:
-        w('Not run: this build has no `cspr.simulate` taking `plant="mujoco"` yet. `MujocoPlant` is ready to be')
-        w("driven from a Python loop: `step(tau, n)`, `drums()` for the encoders, `pose()`, `tensions()`,")
-        w("`set_payload(kg)` at pick and release.")
+        w('Not run: this build has no `cspr.simulate` (with `plant="mujoco"`) yet. `MujocoPlant` is ready to be')
+        w("driven from a Python loop: `step(tau, n)`, `drums()` for the encoders, `pose()`, `pose_rate()`,")
+        w("`tensions()`, `set_payload(kg)` at pick and release, or `run(controller, duration)`.")
     else:
-        (rc, tc), (rm, tm) = loop["cspr"], loop["mujoco"]
-        dq = np.abs(np.asarray(rm.q) - np.asarray(rc.q))
-        dT = np.abs(np.asarray(rm.tension) - np.asarray(rc.tension))
-        w("The paper scenario (Table 3) with the default controller on both plants:")
+        (rc, tc), (rm, tm), (rs, ts) = loop["cspr"], loop["mujoco"], loop["start"]
+        plot_scenario(rc, rs, img / "validation_scenario.png")
+        sc, sm, ss = (r.summary()["overall"] for r in (rc, rm, rs))
+        w("`cspr.simulate(robot, cspr.Scenario.paper(), substeps=10, plant=...)` with the default planner and")
+        w('controller, on cspr\'s plant, on `plant="mujoco"` (time step 1e-3 / 10 s) and on a plant object')
+        w("around `MujocoPlant` whose `tensions()` are taken at the start of each substep under its torque,")
+        w("the instant at which cspr's rigid plant logs them (`StartTension` in the script):")
         w("")
-        w(f"- max difference in position {fmt(dq[:, :3].max())} m, in yaw {fmt(dq[:, 3].max())} rad,")
-        w(f"  in pair tension {fmt(dT.max())} N;")
-        w(f"- wall time: cspr {tc:.2f} s, MuJoCo {tm:.2f} s.")
+        w('| quantity | cspr | `plant="mujoco"` | MuJoCo, tension at substep start |')
+        w("|---|---|---|---|")
+        dq_m, dq_s = np.abs(rm.q - rc.q), np.abs(rs.q - rc.q)
+        dt_m, dt_s = np.abs(rm.tension - rc.tension).max(axis=1), np.abs(rs.tension - rc.tension).max(axis=1)
+        w(f"| max position difference from cspr | | {fmt(dq_m[:, :3].max())} m | {fmt(dq_s[:, :3].max())} m |")
+        w(f"| max yaw difference from cspr | | {fmt(dq_m[:, 3].max())} rad | {fmt(dq_s[:, 3].max())} rad |")
+        w(f"| max tension difference from cspr | | {fmt(dt_m.max())} N | {fmt(dt_s.max())} N |")
+        w(f"| median tension difference | | {fmt(np.median(dt_m))} N | {fmt(np.median(dt_s))} N |")
+        for key, label, unit in (
+            ("max_error_3d", "max 3D tracking error", "m"),
+            ("max_error_delta", "max yaw error", "rad"),
+        ):
+            w(f"| {label} | {fmt(sc[key])} {unit} | {fmt(sm[key])} {unit} | {fmt(ss[key])} {unit} |")
+        w(f"| min pair tension | {sc['min_tension']:.4f} N | {sm['min_tension']:.4f} N | {ss['min_tension']:.4f} N |")
+        w(f"| slack time | {sc['slack_time']:.4f} s | {sm['slack_time']:.4f} s | {ss['slack_time']:.4f} s |")
+        n_c, n_m, n_s = (len(x["slack_intervals"]) for x in (sc, sm, ss))
+        w(f"| slack intervals | {n_c} | {n_m} | {n_s} |")
+        w(f"| wall time of the run | {tc:.2f} s | {tm:.2f} s | {ts:.2f} s |")
+        w("")
+        if dt_m.max() > 5.0 * dt_s.max():
+            w('With `plant="mujoco"` the log\'s tensions come from the end of each substep, one substep (1e-4 s)')
+            w("later than cspr's; in this fast scenario that makes the larger tension difference. Taken at")
+            w("the same instant, the tensions agree to the soft constraints' transient after each torque change.")
+        else:
+            w('`plant="mujoco"` logs the tensions at the same instant as cspr; they agree to the soft constraints\'')
+            w("transient after each torque change.")
+        w("")
+        w("Where the scenario drives a pair slack (a negative tension: neither model holds there), the plants")
+        w("report it at the same places; the number of intervals can differ where a tension grazes zero by")
+        w("less than the tension difference. The plot shows cspr against the MuJoCo plant object.")
+        w("")
+        w("![Paper scenario on both plants](img/validation_scenario.png)")
     w("")
     text = "\n".join(L)
     (args.out / "validation.md").write_text(text)

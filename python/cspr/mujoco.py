@@ -393,23 +393,23 @@ class MujocoPlant:
                     self.set_payload(kg)
             alpha, alpha_dot = self.drums()
             tau = _check_vector("controller output", controller(t, alpha, alpha_dot), 4)
-            self.data.ctrl[:] = tau
             q, rp = self.pose()
-            for key, value in zip(log, (t, q, rp, alpha, alpha_dot, tau, self.tensions(), self.payload)):
+            for key, value in zip(log, (t, q, rp, alpha, alpha_dot, tau, self.tensions(tau), self.payload)):
                 log[key].append(value)
             self.step(tau, int(round(per)))
         return {k: np.array(v) for k, v in log.items()}
 
     # --------------------------------------------------------------- read out
-    def _evaluate(self) -> mujoco.MjData:
-        """MuJoCo's forward dynamics at the current state and torques, on a
-        scratch copy: read-outs leave the simulation's own data untouched, so
-        reading does not change the trajectory."""
+    def _evaluate(self, tau: np.ndarray | None = None) -> mujoco.MjData:
+        """MuJoCo's forward dynamics at the current state under ``tau``
+        (default: the current torques), on a scratch copy: read-outs leave the
+        simulation's own data untouched, so reading does not change the
+        trajectory."""
         d, s = self.data, self._scratch
         s.time = d.time
         s.qpos[:] = d.qpos
         s.qvel[:] = d.qvel
-        s.ctrl[:] = d.ctrl
+        s.ctrl[:] = d.ctrl if tau is None else tau
         s.qacc_warmstart[:] = d.qacc_warmstart
         mujoco.mj_forward(self.model, s)
         return s
@@ -436,12 +436,12 @@ class MujocoPlant:
         """``(alpha, alpha_dot)``: drum angles (rad, > 0 pays out) and rates (rad/s)."""
         return self.data.qpos[self._drum_qpos].copy(), self.data.qvel[self._drum_dof].copy()
 
-    def cable_tensions(self) -> np.ndarray:
+    def cable_tensions(self, tau: Sequence[float] | None = None) -> np.ndarray:
         """Tension of each cable, N, shape (4, 2): [pair, (upper, lower)], at the
-        current state and torques. How a pair's tension splits between its two
+        current state under ``tau`` (as in :meth:`tensions`). How a pair's tension splits between its two
         cables is not fixed by rigid-body mechanics (the parallelogram is
         statically indeterminate); MuJoCo's regularisation chooses it."""
-        m, d = self.model, self._evaluate()
+        m, d = self.model, self._evaluate(None if tau is None else _check_vector("tau", tau, 4))
         force = np.zeros(m.neq)
         rows = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
         force[d.efc_id[: d.nefc][rows]] = d.efc_force[: d.nefc][rows]
@@ -484,8 +484,9 @@ class MujocoPlant:
                 out[i, j] = -u @ np.cross(omega, np.cross(omega, rho)) + (pd @ pd - (u @ pd) ** 2) / length
         return out
 
-    def tensions(self) -> np.ndarray:
-        """Pair tensions T_i = upper + lower, N, at the current state and
-        torques, from the constraint forces. Compare with cspr's
-        ``cable_tensions``; a value <= 0 means the pair is slack."""
-        return self.cable_tensions().sum(axis=1)
+    def tensions(self, tau: Sequence[float] | None = None) -> np.ndarray:
+        """Pair tensions T_i = upper + lower, N, at the current state under the
+        drum torques ``tau`` (N m; default: the torques of the last step), from
+        the constraint forces. Compare with cspr's ``cable_tensions``; a value
+        <= 0 means the pair is slack."""
+        return self.cable_tensions(tau).sum(axis=1)

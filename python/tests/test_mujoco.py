@@ -121,6 +121,13 @@ def test_slack_is_reported_not_hidden(robot):
     assert tension[0] < -2.0 and np.all(tension[1:] > 0.0)
     # Measured 4e-6 N after 2 ms (the first-step transient has settled).
     np.testing.assert_allclose(tension, robot.cable_tensions(*_reduced_state(robot, plant), tau), atol=2e-5)
+    # Under other torques at the same state (what the next step would start with); the
+    # state's constraint stretch belongs to the old torques (the first-step transient): measured 5.0e-4 N.
+    other = robot.holding_torques(q0)
+    np.testing.assert_allclose(
+        plant.tensions(other), robot.cable_tensions(*_reduced_state(robot, plant), other), atol=1e-3
+    )
+    np.testing.assert_array_equal(plant.tensions(), tension)  # evaluating under other torques changed nothing
 
 
 def _reduced_state(robot, plant):
