@@ -672,6 +672,14 @@ def main() -> None:
     w("(compare the single 1e-3 s step); the Rust tick without Python calls is timed by the criterion")
     w("benches in `benches/`. MuJoCo's is its own RK4 with a constraint solve at each of the 4 stages.")
     w("")
+    if loop is not None:
+        n = len(loop["cspr"][0].t)
+        per_c, per_m = loop["cspr"][1] / n, loop["mujoco"][1] / n
+        w(f"In the paper scenario below, run by `cspr.simulate` with 10 substeps ({n} ticks, controller and log")
+        w(f"included): {per_c * 1e6:.1f} us per tick on cspr's plant (Rust, no Python in the loop) and")
+        w(f'{per_m * 1e6:.0f} us on `plant="mujoco"` (a Python call per substep and a tension evaluation after')
+        w(f"each), a ratio of {per_m / per_c:.0f}.")
+        w("")
     w("## Closed loop")
     w("")
     dq = np.abs(loop_m["q"] - loop_c["q"])
