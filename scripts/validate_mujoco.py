@@ -675,8 +675,8 @@ def main() -> None:
     if loop is not None:
         n = len(loop["cspr"][0].t)
         per_c, per_m = loop["cspr"][1] / n, loop["mujoco"][1] / n
-        w(f"In the paper scenario below, run by `cspr.simulate` with 10 substeps ({n} ticks, controller and log")
-        w(f"included): {per_c * 1e6:.1f} us per tick on cspr's plant (Rust, no Python in the loop) and")
+        w(f"In the paper scenario below, run by `cspr.simulate` with 10 substeps ({n} ticks; planning, controller and")
+        w(f"log included): {per_c * 1e6:.1f} us per tick on cspr's plant (Rust, no Python in the loop) and")
         w(f'{per_m * 1e6:.0f} us on `plant="mujoco"` (a Python call per substep and a tension evaluation after')
         w(f"each), a ratio of {per_m / per_c:.0f}.")
         w("")
