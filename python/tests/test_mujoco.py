@@ -261,6 +261,30 @@ def test_closed_loop_run_matches_cspr(robot):
         MujocoPlant(robot, q0).run(control, 0.1, dt=1.5e-4)
 
 
+@pytest.mark.skipif(not hasattr(cspr, "track"), reason="this build of cspr has no closed-loop API")
+def test_track_on_both_plants(robot):
+    # cspr.track with plant="mujoco": the same log as on cspr's plant, to the
+    # agreement of the open-loop tests (tensions are left out: the two plants
+    # may log them at different instants of a substep, docs/validation.md).
+    t = np.arange(300) * 1e-3
+    s = np.clip(t / 0.25, 0.0, 1.0)
+    move = np.array([0.02, -0.015, 0.02, 0.05])
+    q_ref = np.array([0.6, 0.6, 0.5, 0.0]) + np.outer(10 * s**3 - 15 * s**4 + 6 * s**5, move)
+    qd_ref = np.outer((30 * s**2 - 60 * s**3 + 30 * s**4) / 0.25 * (t < 0.25), move)
+    qdd_ref = np.outer((60 * s - 180 * s**2 + 120 * s**3) / 0.25**2 * (t < 0.25), move)
+    controller = cspr.CascadePD.tuned(robot, feedforward="full", damping="error")
+    runs = [
+        cspr.track(robot, q_ref, qd_ref, qdd_ref, 0.1, controller, substeps=10, plant=plant)
+        for plant in ("cspr", "mujoco")
+    ]
+    dq = np.abs(runs[1].q - runs[0].q)
+    assert dq[:, :3].max() < 2e-8 and dq[:, 3].max() < 1e-7  # measured 9.5e-9 m, 4.1e-8 rad
+    assert np.abs(runs[1].alpha - runs[0].alpha).max() < 2e-8  # measured 6.6e-9 rad
+    assert np.abs(runs[1].tau - runs[0].tau).max() < 2e-6  # measured 8.3e-7 N m
+    assert runs[0].tension.min() > 1.0
+    assert runs[1].summary()["overall"]["slack_time"] == runs[0].summary()["overall"]["slack_time"] == 0.0
+
+
 def test_bad_input(robot):
     with pytest.raises(ValueError, match="q0"):
         MujocoPlant(robot, [0.6, 0.6, 0.6])
