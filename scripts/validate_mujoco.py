@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -459,6 +460,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent.parent / "docs")
     args = ap.parse_args()
+    args.out = args.out.resolve()
+    # MuJoCo writes its warnings (the unstable settings of the study) to MUJOCO_LOG.TXT in the
+    # working directory: run in a temporary one.
+    cwd = os.getcwd()
+    with tempfile.TemporaryDirectory() as tmp:
+        os.chdir(tmp)
+        try:
+            report(args)
+        finally:
+            os.chdir(cwd)
+
+
+def report(args) -> None:
     img = args.out / "img"
     img.mkdir(parents=True, exist_ok=True)
     robot = cspr.Robot.paper()
@@ -731,7 +745,7 @@ def main() -> None:
         plot_scenario(rc, rs, img / "validation_scenario.png")
         sc, sm, ss = (r.summary()["overall"] for r in (rc, rm, rs))
         w("`cspr.simulate(robot, cspr.Scenario.paper(), substeps=10, plant=...)` with the default planner and")
-        w('controller, on cspr\'s plant, on `plant="mujoco"` (time step 1e-3 / 10 s) and on a plant object')
+        w('controller, on cspr\'s plant, on `plant="mujoco"` (time step 1e-3 s / 10) and on a plant object')
         w("around `MujocoPlant` whose `tensions()` are taken at the start of each substep under its torque,")
         w("the instant at which cspr's rigid plant logs them (`StartTension` in the script):")
         w("")

@@ -309,8 +309,9 @@ def test_bad_input(robot):
         model_xml(params)
 
 
-def test_too_stiff_settings_are_reported(robot):
+def test_too_stiff_settings_are_reported(robot, tmp_path, monkeypatch):
     # b h = 4 is outside RK4's stability region: an error, not a silently reset state.
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT in the working directory
     plant = MujocoPlant(robot, FIG6_Q0, solref=(-1e8, -4e4))
     with pytest.raises(MujocoUnstableError, match="unstable"):
         plant.step(FIG6_TAU, 200)
