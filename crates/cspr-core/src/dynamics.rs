@@ -306,6 +306,7 @@ impl Robot {
     /// Inverse dynamics at pose `q` from its cable geometry `c`
     /// (`self.cables(q)`), so that a caller that needs the geometry for
     /// other terms computes it once.
+    #[inline]
     pub(crate) fn inverse_dynamics_from(
         &self,
         c: &Cables,
