@@ -370,33 +370,6 @@ def plot_loop(c, m, q_ref, path: Path) -> None:
     plt.close(fig)
 
 
-class StartTension:
-    """A plant object around MujocoPlant whose tensions() are those at the start
-    of the last step under its torque, the instant cspr's rigid plant logs."""
-
-    def __init__(self, plant: MujocoPlant) -> None:
-        self.plant, self.last = plant, None
-
-    def set_payload(self, kg: float) -> None:
-        self.plant.set_payload(kg)
-
-    def step(self, tau, n: int) -> None:
-        self.last = self.plant.tensions(tau)
-        self.plant.step(tau, n)
-
-    def tensions(self) -> np.ndarray:
-        return self.last
-
-    def pose(self):
-        return self.plant.pose()
-
-    def pose_rate(self) -> np.ndarray:
-        return self.plant.pose_rate()
-
-    def drums(self):
-        return self.plant.drums()
-
-
 def closed_loop(robot):
     """The paper scenario (Table 3, default planner and controller) on both
     plants through cspr.simulate, 10 substeps of 1e-4 s per 1 ms tick; None
@@ -405,10 +378,9 @@ def closed_loop(robot):
         return None
     scenario = cspr.Scenario.paper()
     out = {}
-    for name in ("cspr", "mujoco", "start"):
-        plant = name if name != "start" else StartTension(MujocoPlant(robot, out["cspr"][0].q_ref[0]))
+    for name in ("cspr", "mujoco"):
         t0 = time.perf_counter()
-        res = cspr.simulate(robot, scenario, substeps=10, plant=plant)
+        res = cspr.simulate(robot, scenario, substeps=10, plant=name)
         out[name] = (res, time.perf_counter() - t0)
     return out
 
@@ -699,8 +671,8 @@ def report(args) -> None:
         per_c, per_m = loop["cspr"][1] / n, loop["mujoco"][1] / n
         w(f"In the paper scenario below, run by `cspr.simulate` with 10 substeps ({n} ticks; planning, controller and")
         w(f"log included): {per_c * 1e6:.1f} us per tick on cspr's plant (Rust, no Python in the loop) and")
-        w(f'{per_m * 1e6:.0f} us on `plant="mujoco"` (a Python call per substep and a tension evaluation after')
-        w(f"each), a ratio of {per_m / per_c:.0f}.")
+        w(f'{per_m * 1e6:.0f} us on `plant="mujoco"` (per substep a tension evaluation and a Python `step`')
+        w(f"call), a ratio of {per_m / per_c:.0f}.")
         w("")
     w("## Closed loop")
     w("")
@@ -749,44 +721,53 @@ def report(args) -> None:
         w("driven from a Python loop: `step(tau, n)`, `drums()` for the encoders, `pose()`, `pose_rate()`,")
         w("`tensions()`, `set_payload(kg)` at pick and release, or `run(controller, duration)`.")
     else:
-        (rc, tc), (rm, tm), (rs, ts) = loop["cspr"], loop["mujoco"], loop["start"]
-        plot_scenario(rc, rs, img / "validation_scenario.png")
-        sc, sm, ss = (r.summary()["overall"] for r in (rc, rm, rs))
+        (rc, tc), (rm, tm) = loop["cspr"], loop["mujoco"]
+        plot_scenario(rc, rm, img / "validation_scenario.png")
+        sc, sm = (r.summary()["overall"] for r in (rc, rm))
         w("`cspr.simulate(robot, cspr.Scenario.paper(), substeps=10, plant=...)` with the default planner and")
-        w('controller, on cspr\'s plant, on `plant="mujoco"` (time step 1e-3 s / 10) and on a plant object')
-        w("around `MujocoPlant` whose `tensions()` are taken at the start of each substep under its torque,")
-        w("the instant at which cspr's rigid plant logs them (`StartTension` in the script):")
+        w('controller, on cspr\'s plant and on `plant="mujoco"` (time step 1e-3 s / 10). Both log the pair')
+        w("tensions at the start of each substep under the held torque: cspr's rigid plant from the first RK4")
+        w("stage, the MuJoCo plant by `MujocoPlant.tensions(tau)` before each `step(tau, 1)` (the plant object")
+        w("protocol). A tension difference is therefore a difference of the models, not of the sampling instant.")
         w("")
-        w('| quantity | cspr | `plant="mujoco"` | MuJoCo, tension at substep start |')
-        w("|---|---|---|---|")
-        dq_m, dq_s = np.abs(rm.q - rc.q), np.abs(rs.q - rc.q)
-        dt_m, dt_s = np.abs(rm.tension - rc.tension).max(axis=1), np.abs(rs.tension - rc.tension).max(axis=1)
-        w(f"| max position difference from cspr | | {fmt(dq_m[:, :3].max())} m | {fmt(dq_s[:, :3].max())} m |")
-        w(f"| max yaw difference from cspr | | {fmt(dq_m[:, 3].max())} rad | {fmt(dq_s[:, 3].max())} rad |")
-        w(f"| max tension difference from cspr | | {fmt(dt_m.max())} N | {fmt(dt_s.max())} N |")
-        w(f"| median tension difference | | {fmt(np.median(dt_m))} N | {fmt(np.median(dt_s))} N |")
+        w('| quantity | cspr | `plant="mujoco"` |')
+        w("|---|---|---|")
+        dq_m = np.abs(rm.q - rc.q)
+        dt_m = np.abs(rm.tension - rc.tension).max(axis=1)
+        w(f"| max position difference from cspr | | {fmt(dq_m[:, :3].max())} m |")
+        w(f"| max yaw difference from cspr | | {fmt(dq_m[:, 3].max())} rad |")
+        w(f"| max tension difference from cspr | | {fmt(dt_m.max())} N |")
+        w(f"| median tension difference | | {fmt(np.median(dt_m))} N |")
         for key, label, unit in (
             ("max_error_3d", "max 3D tracking error", "m"),
             ("max_error_delta", "max yaw error", "rad"),
         ):
-            w(f"| {label} | {fmt(sc[key])} {unit} | {fmt(sm[key])} {unit} | {fmt(ss[key])} {unit} |")
-        w(f"| min pair tension | {sc['min_tension']:.4f} N | {sm['min_tension']:.4f} N | {ss['min_tension']:.4f} N |")
-        w(f"| slack time | {sc['slack_time']:.4f} s | {sm['slack_time']:.4f} s | {ss['slack_time']:.4f} s |")
-        n_c, n_m, n_s = (len(x["slack_intervals"]) for x in (sc, sm, ss))
-        w(f"| slack intervals | {n_c} | {n_m} | {n_s} |")
-        w(f"| wall time of the run | {tc:.2f} s | {tm:.2f} s | {ts:.2f} s |")
+            w(f"| {label} | {fmt(sc[key])} {unit} | {fmt(sm[key])} {unit} |")
+        w(f"| min pair tension | {sc['min_tension']:.4f} N | {sm['min_tension']:.4f} N |")
+        w(f"| slack time | {sc['slack_time']:.4f} s | {sm['slack_time']:.4f} s |")
+        n_c, n_m = (len(x["slack_intervals"]) for x in (sc, sm))
+        w(f"| slack intervals | {n_c} | {n_m} |")
+        same_pairs = n_c == n_m and all(
+            a["pair"] == b["pair"] for a, b in zip(sc["slack_intervals"], sm["slack_intervals"])
+        )
+        if same_pairs:
+            d_edge = max(
+                max(abs(a["start"] - b["start"]), abs(a["end"] - b["end"]))
+                for a, b in zip(sc["slack_intervals"], sm["slack_intervals"])
+            )
+            w(f"| max shift of a slack interval's start or end | | {fmt(d_edge)} s |")
+        w(f"| wall time of the run | {tc:.2f} s | {tm:.2f} s |")
         w("")
-        if dt_m.max() > 5.0 * dt_s.max():
-            w('With `plant="mujoco"` the log\'s tensions come from the end of each substep, one substep (1e-4 s)')
-            w("later than cspr's; in this fast scenario that makes the larger tension difference. Taken at")
-            w("the same instant, the tensions agree to the soft constraints' transient after each torque change.")
-        else:
-            w('`plant="mujoco"` logs the tensions at the same instant as cspr; they agree to the soft constraints\'')
-            w("transient after each torque change.")
+        w("The tensions agree to the soft constraints' transient after each torque change.")
         w("")
         w("Where the scenario drives a pair slack (a negative tension: neither model holds there), the plants")
-        w("report it at the same places; the number of intervals can differ where a tension grazes zero by")
-        w("less than the tension difference. The plot shows cspr against the MuJoCo plant object.")
+        if same_pairs and d_edge == 0.0:
+            w("report the same slack intervals: the same pairs, starting and ending at the same substeps.")
+        elif same_pairs:
+            w("report the same slack intervals, pair by pair, shifted by at most the time in the table.")
+        else:
+            w("do not report the same slack intervals (the counts or pairs differ): a tension that grazes zero by")
+            w("less than the tension difference is slack on one plant only.")
         w("")
         w("![Paper scenario on both plants](img/validation_scenario.png)")
     w("")

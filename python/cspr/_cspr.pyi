@@ -416,16 +416,18 @@ class Scenario:
 class PlantObject(Protocol):
     """What a plant object passed as plant= must provide. Per control step
     the loop calls set_payload(kg) when the payload changes, then per
-    substep step(tau, 1) (tau (4,), N m) and tensions() (the pair tensions
-    of that step, N); it reads pose() and drums() at the control instants.
-    pose_rate() -> (4,) is optional: without it Q' is solved from the drum
-    rates, A^T Q' = -r alpha'."""
+    substep, with tau the held torques ((4,), N m), tensions(tau) (the pair
+    tensions at the current state under tau, N: those of the substep's
+    start, as the rigid plant logs them) and then step(tau, 1); it reads
+    pose() and drums() at the control instants. pose_rate() -> (4,) is
+    optional: without it Q' is solved from the drum rates,
+    A^T Q' = -r alpha'."""
 
     def set_payload(self, kg: float) -> None: ...
     def step(self, tau: _F64, n: int) -> None: ...
     def pose(self) -> Tuple[_Array, _Array]: ...
     def drums(self) -> Tuple[_Array, _Array]: ...
-    def tensions(self) -> _Array: ...
+    def tensions(self, tau: _F64) -> _Array: ...
 
 _Plant = Union[str, PlantObject]
 

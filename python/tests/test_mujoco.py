@@ -264,8 +264,8 @@ def test_closed_loop_run_matches_cspr(robot):
 @pytest.mark.skipif(not hasattr(cspr, "track"), reason="this build of cspr has no closed-loop API")
 def test_track_on_both_plants(robot):
     # cspr.track with plant="mujoco": the same log as on cspr's plant, to the
-    # agreement of the open-loop tests (tensions are left out: the two plants
-    # may log them at different instants of a substep, docs/validation.md).
+    # agreement of the open-loop tests. Both plants log the tensions at each
+    # substep's start under the held torque.
     t = np.arange(300) * 1e-3
     s = np.clip(t / 0.25, 0.0, 1.0)
     move = np.array([0.02, -0.015, 0.02, 0.05])
@@ -281,6 +281,9 @@ def test_track_on_both_plants(robot):
     assert dq[:, :3].max() < 2e-8 and dq[:, 3].max() < 1e-7  # measured 9.5e-9 m, 4.1e-8 rad
     assert np.abs(runs[1].alpha - runs[0].alpha).max() < 2e-8  # measured 6.6e-9 rad
     assert np.abs(runs[1].tau - runs[0].tau).max() < 2e-6  # measured 8.3e-7 N m
+    dT = np.abs(runs[1].tension - runs[0].tension)
+    # The first step holds the soft constraints' transient after the torque jump from rest.
+    assert dT.max() < 5e-4 and dT[1:].max() < 3e-5  # measured 2.3e-4 N (t = 0), 1.4e-5 N after
     assert runs[0].tension.min() > 1.0
     assert runs[1].summary()["overall"]["slack_time"] == runs[0].summary()["overall"]["slack_time"] == 0.0
 

@@ -150,7 +150,7 @@ class RigidObjectPlant:
     def __init__(self, robot, q0, timestep, with_rate=True):
         self.robot, self.h = robot, timestep
         self.q, self.qd = np.array(q0, float), np.zeros(4)
-        self.mass, self.last, self.payloads = 0.0, None, []
+        self.mass, self.payloads = 0.0, []
         if with_rate:
             self.pose_rate = lambda: self.qd
 
@@ -160,7 +160,6 @@ class RigidObjectPlant:
 
     def step(self, tau, n):
         for _ in range(n):
-            self.last = self.robot.cable_tensions(self.q, self.qd, tau, self.mass)
             self.q, self.qd = self.robot.rk4_step(self.q, self.qd, tau, self.h, self.mass)
 
     def pose(self):
@@ -169,8 +168,8 @@ class RigidObjectPlant:
     def drums(self):
         return self.robot.motor_angles(self.q), self.robot.motor_rates(self.q, self.qd)
 
-    def tensions(self):
-        return self.last
+    def tensions(self, tau):
+        return self.robot.cable_tensions(self.q, self.qd, tau, self.mass)
 
 
 @pytest.mark.parametrize("with_rate", [True, False])
@@ -181,14 +180,18 @@ def test_object_plant_gives_the_same_log(robot, with_rate):
     rigid = cspr.track(robot, q, qd, qdd, 0.15, c, substeps=2)
     twin = RigidObjectPlant(cspr.Robot.paper(), q[0], 5e-4, with_rate)
     other = cspr.track(robot, q, qd, qdd, 0.15, c, substeps=2, plant=twin)
-    # With pose_rate the state is the object's own; without, Q' is solved from the drum rates.
-    tol = 0.0 if with_rate else 1e-12
+    # Bit for bit, tensions included: the object reports them at each substep's
+    # start under the held torque, as the rigid plant does. With pose_rate the
+    # logged Q' is the object's own; without, it is solved from the drum rates
+    # (the only row that is not exact, measured 1.8e-15).
     for name in ("t", "payload") + ROWS4:
+        tol = 1e-14 if name == "qd" and not with_rate else 0.0
         assert_allclose(getattr(other, name), getattr(rigid, name), rtol=tol, atol=tol, err_msg=name)
     assert twin.payloads == [0.15]
     a, b = other.summary(), rigid.summary()
     assert a["overall"]["steps"] == b["overall"]["steps"]
-    assert_allclose(a["overall"]["max_error_3d"], b["overall"]["max_error_3d"], rtol=1e-9)
+    assert a["overall"]["max_error_3d"] == b["overall"]["max_error_3d"]
+    assert a["overall"]["min_tension"] == b["overall"]["min_tension"]
 
 
 def test_object_plant_errors(robot):
@@ -203,7 +206,7 @@ def test_object_plant_errors(robot):
         cspr.track(robot, q, qd, qdd, 0.0, None, plant=Failing(robot, q[0], 1e-3))
 
     class BadShape(RigidObjectPlant):
-        def tensions(self):
+        def tensions(self, tau):
             return np.zeros(3)
 
     with pytest.raises(cspr.InvalidInputError, match="tensions"):

@@ -87,8 +87,10 @@ impl<'py> PlantArg<'py> {
 /// A Python plant object driven through its methods (with the GIL held):
 ///
 /// - `set_payload(kg)` when the carried payload changes;
-/// - `step(tau, 1)` once per substep, with `tau` a (4,) array (N m), then
-///   `tensions()` -> (4,) pair tensions of that substep (N);
+/// - per substep, with `tau` the held (4,) torques (N m): first
+///   `tensions(tau)` -> (4,) pair tensions at the current state under `tau`
+///   (N), then `step(tau, 1)`; the tensions are those of the substep's
+///   start, the instant [`RigidPlant`](cspr_core::sim::RigidPlant) observes;
 /// - `pose()` -> `(q (4,), roll_pitch (2,))` and `drums()` ->
 ///   `(alpha (4,), alpha_dot (4,))` at the control instants;
 /// - `pose_rate()` -> (4,), if the object has it; otherwise `Q'` is solved
@@ -189,9 +191,14 @@ impl Plant for ObjectPlant<'_, '_> {
                 self.payload = Some(payload.mass);
             }
             for j in 0..substeps {
-                let t = PyArray1::from_slice(py, tau.as_slice());
-                self.obj.call_method1("step", (t, 1))?;
-                let tension = pose("plant.tensions()", &self.obj.call_method0("tensions")?)?;
+                // A fresh array per call: a method that writes into its
+                // argument cannot change the torque the other one gets.
+                let t = || PyArray1::from_slice(py, tau.as_slice());
+                let tension = pose(
+                    "plant.tensions(tau)",
+                    &self.obj.call_method1("tensions", (t(),))?,
+                )?;
+                self.obj.call_method1("step", (t(), 1))?;
                 observe(j, &tension);
             }
             Ok(())
@@ -503,8 +510,10 @@ fn controller_or(
 /// - plant: "cspr" (rigid model, run without the GIL), "mujoco"
 ///   (cspr.mujoco.MujocoPlant(robot, q0, timestep=dt / substeps), with
 ///   qd0= when given), or an object with set_payload(kg), step(tau, n),
-///   pose(), drums(), tensions(): per substep the loop calls step(tau, 1)
-///   then tensions(), the pair tensions the object reports for that step.
+///   pose(), drums(), tensions(tau): per substep the loop calls
+///   tensions(tau), the pair tensions (N) at the current state under the
+///   held torques tau (N m), then step(tau, 1), so the log holds the
+///   tensions at each substep's start, as on the rigid plant.
 #[pyfunction]
 #[pyo3(signature = (
     robot, scenario, controller = None, dt = DEFAULT_DT, substeps = None, on_slack = "flag",
