@@ -21,7 +21,7 @@ def main() -> None:
     root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/criterion")
     baseline = sys.argv[2] if len(sys.argv) > 2 else "new"
     rows = []
-    for bench in sorted(root.glob(f"*/{baseline}/benchmark.json")):
+    for bench in sorted(root.glob(f"**/{baseline}/benchmark.json")):
         name = json.loads(bench.read_text())["full_id"]
         est = json.loads((bench.parent / "estimates.json").read_text())["median"]
         ci = est["confidence_interval"]
