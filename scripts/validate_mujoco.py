@@ -572,6 +572,13 @@ def report(args) -> None:
     w(f"The end-effector rises to z = {fig6.q_c[k_top, 2]:.3f} m at t = {fig6.t[k_top]:.3f} s and")
     w(f"ends at {np.array2string(fig6.q_c[-1], precision=4)} (cspr); the smallest pair tension is")
     w(f"{fig6.tension_c.min():.3f} N (cspr), {fig6.tension_m.min():.3f} N (MuJoCo). The paper's agreement was 2e-4.")
+    above = np.nonzero(fig6.q_c[:, 2] + robot.ee_height / 2 > robot.frame_height)[0]
+    if above.size:
+        w(f"The run stops only at the frame box for the end-effector centre; from t = {fig6.t[above[0]]:.3f} s")
+        w("the upper attachments are above the frame exits (z + h/2 > H), a pose a real robot could not")
+        w("reach (its end-effector would meet the pulleys). Both models describe the same rigid-cable")
+        w("mechanics there, so the comparison holds over the whole run, but it is a model check, not a")
+        w("prediction of the real robot after that time.")
     w("The largest tension difference is in the first milliseconds: the torques step at t = 0, the reduced")
     w("model's tensions jump at once, and MuJoCo's soft constraints need about 1/sqrt(k) = 0.3 ms per")
     w("e-fold to settle (the regularisation makes the first force short of the jump by a fraction of order")
