@@ -1,0 +1,299 @@
+//! The feasibility report of a plan: static tensions at the waypoints and
+//! the lowest reference tension per segment.
+
+use std::fmt;
+
+use nalgebra::Vector4;
+
+use crate::dynamics::Payload;
+use crate::error::Result;
+use crate::robot::Robot;
+
+use super::Plan;
+
+impl Plan {
+    /// Static tensions at every waypoint and the lowest reference tension
+    /// of every segment (inverse dynamics at the segment's check times).
+    ///
+    /// The payload at a waypoint is the one held there at rest: the heavier
+    /// of the payloads of the segments that arrive and leave (an object is
+    /// held from the start of its segment to its end).
+    pub fn feasibility(&self, robot: &Robot) -> Result<Feasibility> {
+        let n = self.segments.len();
+        let mut waypoints = Vec::with_capacity(n + 1);
+        for (i, q) in self.waypoints().into_iter().enumerate() {
+            let adjacent = [i.checked_sub(1), (i < n).then_some(i)];
+            let payload = adjacent
+                .iter()
+                .flatten()
+                .map(|&k| self.segments[k].payload)
+                .fold(Payload::NONE, |m, p| if p.mass > m.mass { p } else { m });
+            let (_, tension) = robot.inverse_dynamics_with_tension(
+                &q,
+                &Vector4::zeros(),
+                &Vector4::zeros(),
+                payload,
+            )?;
+            waypoints.push(WaypointReport {
+                index: i,
+                name: self.names[i].clone(),
+                q,
+                payload,
+                tension,
+            });
+        }
+        let mut segments = Vec::with_capacity(n);
+        for (k, s) in self.segments.iter().enumerate() {
+            let (t, pair, min_tension) = s.min_tension(robot)?;
+            let (t_az, min_az) = s.min_az();
+            segments.push(SegmentReport {
+                index: k,
+                from: self.names[k].clone(),
+                to: self.names[k + 1].clone(),
+                duration: s.duration,
+                payload: s.payload,
+                min_tension,
+                min_pair: pair,
+                min_time: self.starts[k] + t,
+                min_az,
+                min_az_time: self.starts[k] + t_az,
+            });
+        }
+        Ok(Feasibility {
+            waypoints,
+            segments,
+        })
+    }
+}
+
+/// Static tensions at one waypoint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaypointReport {
+    /// Waypoint index.
+    pub index: usize,
+    /// Waypoint name.
+    pub name: String,
+    /// Pose, m and rad.
+    pub q: Vector4<f64>,
+    /// Payload held there.
+    pub payload: Payload,
+    /// Static pair tensions, N.
+    pub tension: Vector4<f64>,
+}
+
+impl WaypointReport {
+    /// `true` when every pair tension is > 0.
+    pub fn feasible(&self) -> bool {
+        self.tension.iter().all(|&t| t > 0.0)
+    }
+}
+
+/// The lowest reference tension and Z acceleration of one segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentReport {
+    /// Segment index.
+    pub index: usize,
+    /// Name of the start waypoint.
+    pub from: String,
+    /// Name of the end waypoint.
+    pub to: String,
+    /// Duration, s.
+    pub duration: f64,
+    /// Payload carried.
+    pub payload: Payload,
+    /// Lowest pair tension of the reference motion, N.
+    pub min_tension: f64,
+    /// Pair (0-based) where it occurs.
+    pub min_pair: usize,
+    /// Plan time where it occurs, s.
+    pub min_time: f64,
+    /// Lowest reference Z acceleration, m/s^2.
+    pub min_az: f64,
+    /// Plan time where it occurs, s.
+    pub min_az_time: f64,
+}
+
+/// Feasibility of a plan: static tensions at the waypoints and the lowest
+/// reference tension per segment. Printed by its `Display`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Feasibility {
+    /// One per waypoint.
+    pub waypoints: Vec<WaypointReport>,
+    /// One per segment.
+    pub segments: Vec<SegmentReport>,
+}
+
+impl Feasibility {
+    /// `true` when every waypoint tension and every segment's lowest
+    /// reference tension is > 0.
+    pub fn feasible(&self) -> bool {
+        self.waypoints.iter().all(WaypointReport::feasible)
+            && self.segments.iter().all(|s| s.min_tension > 0.0)
+    }
+
+    /// The waypoints with a pair tension <= 0.
+    pub fn infeasible_waypoints(&self) -> impl Iterator<Item = &WaypointReport> {
+        self.waypoints.iter().filter(|w| !w.feasible())
+    }
+}
+
+impl fmt::Display for Feasibility {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "Feasibility (pairs numbered 1-4, tensions in N)")?;
+        writeln!(f, "Waypoints, static, with the payload held there:")?;
+        writeln!(
+            f,
+            "  {:>2} {:<6} {:>7} {:>7} {:>7} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}  ok",
+            "#",
+            "name",
+            "x [m]",
+            "y [m]",
+            "z [m]",
+            "delta[deg]",
+            "load[kg]",
+            "T1",
+            "T2",
+            "T3",
+            "T4"
+        )?;
+        for w in &self.waypoints {
+            let t = &w.tension;
+            writeln!(
+                f,
+                "  {:>2} {:<6} {:>7.3} {:>7.3} {:>7.3} {:>9.2} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}  {}",
+                w.index,
+                w.name,
+                w.q.x,
+                w.q.y,
+                w.q.z,
+                w.q.w.to_degrees(),
+                w.payload.mass,
+                t[0],
+                t[1],
+                t[2],
+                t[3],
+                if w.feasible() { "yes" } else { "NO" }
+            )?;
+        }
+        writeln!(f, "Segments, reference motion by inverse dynamics:")?;
+        writeln!(
+            f,
+            "  {:>2} {:<14} {:>8} {:>8} {:>9} {:>4} {:>8} {:>12} {:>8}",
+            "#",
+            "move",
+            "T [s]",
+            "load[kg]",
+            "min T [N]",
+            "pair",
+            "at t [s]",
+            "min az[m/s2]",
+            "at t [s]"
+        )?;
+        for s in &self.segments {
+            writeln!(
+                f,
+                "  {:>2} {:<14} {:>8.3} {:>8.3} {:>9.3} {:>4} {:>8.3} {:>12.3} {:>8.3}",
+                s.index,
+                format!("{} -> {}", s.from, s.to),
+                s.duration,
+                s.payload.mass,
+                s.min_tension,
+                s.min_pair + 1,
+                s.min_time,
+                s.min_az,
+                s.min_az_time
+            )?;
+        }
+        if self.feasible() {
+            write!(f, "Feasible: every tension is positive.")
+        } else {
+            write!(f, "INFEASIBLE:")?;
+            for w in self.infeasible_waypoints() {
+                let t = &w.tension;
+                write!(
+                    f,
+                    "\n  waypoint {} ({}) tensions [{:.4}, {:.4}, {:.4}, {:.4}] N",
+                    w.index, w.name, t[0], t[1], t[2], t[3]
+                )?;
+            }
+            for s in self.segments.iter().filter(|s| s.min_tension <= 0.0) {
+                write!(
+                    f,
+                    "\n  segment {} ({} -> {}): pair {} reaches {:.4} N at t = {:.3} s",
+                    s.index,
+                    s.from,
+                    s.to,
+                    s.min_pair + 1,
+                    s.min_tension,
+                    s.min_time
+                )?;
+            }
+            Ok(())
+        }
+    }
+}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::testing::*;
+
+    #[test]
+    fn feasibility_reports_static_and_reference_tensions() {
+        let robot = Robot::paper();
+        // The tension rule makes every segment feasible (the az rule alone
+        // does not, see docs/trajectory.md).
+        let o = PlannerOptions {
+            rule: DurationRule::Tension,
+            tension_min: 0.1,
+            ..opts()
+        };
+        let w = [
+            v(0.6, 0.6, 0.6, 0.0),
+            v(0.5, 0.45, 0.35, 0.05),
+            v(0.7, 0.6, 0.4, 0.0),
+        ];
+        let segs = vec![
+            Segment::plan(&robot, &w[0], &w[1], Payload::NONE, &o).unwrap(),
+            Segment::plan(&robot, &w[1], &w[2], Payload::point(0.25), &o).unwrap(),
+        ];
+        let plan = Plan::new(segs, None).unwrap();
+        let rep = plan.feasibility(&robot).unwrap();
+        assert_eq!(rep.waypoints.len(), 3);
+        for (wr, p) in rep.waypoints.iter().zip([0.0, 0.25, 0.25]) {
+            assert_eq!(wr.payload.mass, p);
+            // Statics through the holding torques: T = tau / r.
+            let tau = robot.holding_torques(&wr.q, wr.payload).unwrap();
+            assert!((tau.component_div(&robot.drum_radius()) - wr.tension).amax() < 1e-12);
+        }
+        assert!(rep.feasible(), "{rep}");
+        for s in &rep.segments {
+            let seg = &plan.segments()[s.index];
+            let r = plan.sample(s.min_time);
+            let (_, t) = robot
+                .inverse_dynamics_with_tension(&r.q, &r.qd, &r.qdd, seg.payload())
+                .unwrap();
+            assert!((t[s.min_pair] - s.min_tension).abs() < 1e-6, "{s:?}");
+        }
+        let text = rep.to_string();
+        assert!(text.contains("Feasible") && text.contains("w1"), "{text}");
+        // A waypoint with a slack pair is named with its tensions.
+        let bad = v(0.16, 0.86, 0.25, (-9f64).to_radians());
+        let plan = Plan::new(
+            vec![Segment::plan(&robot, &w[0], &bad, Payload::NONE, &opts()).unwrap()],
+            None,
+        )
+        .unwrap();
+        let rep = plan.feasibility(&robot).unwrap();
+        assert!(!rep.feasible());
+        let names: Vec<_> = rep
+            .infeasible_waypoints()
+            .map(|w| w.name.as_str())
+            .collect();
+        assert_eq!(names, ["w1"]);
+        let text = rep.to_string();
+        assert!(
+            text.contains("INFEASIBLE") && text.contains("waypoint 1 (w1) tensions ["),
+            "{text}"
+        );
+    }
+}
