@@ -12,14 +12,14 @@ into docs/img/ (``--no-images`` skips them).
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import re
 import sys
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
+
+import docblocks
 
 import cspr
 from cspr import plots
@@ -437,36 +437,17 @@ def build(images: bool) -> Dict[str, str]:
     return blocks
 
 
-def fill(text: str, blocks: Dict[str, str]) -> str:
-    for name, body in blocks.items():
-        pat = re.compile(
-            rf"(<!-- generated:{re.escape(name)} -->\n)(?:.*?\n)?(<!-- /generated:{re.escape(name)} -->)",
-            re.S,
-        )
-        if not pat.search(text):
-            raise SystemExit(f"docs/paper.md has no block `generated:{name}`")
-        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
-    return text
-
-
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="fail if docs/paper.md is out of date")
-    ap.add_argument("--no-images", action="store_true", help="do not draw docs/img/*.png")
-    args = ap.parse_args(argv)
-    with open(DOC, encoding="utf-8") as f:
-        old = f.read()
-    new = fill(old, build(images=not (args.no_images or args.check)))
-    if args.check:
-        if new != old:
-            print(
-                "docs/paper.md is out of date: run python scripts/paper_table.py", file=sys.stderr
-            )
-            return 1
-        return 0
-    with open(DOC, "w", encoding="utf-8") as f:
-        f.write(new)
-    return 0
+    def options(ap):
+        ap.add_argument("--no-images", action="store_true", help="do not draw docs/img/*.png")
+
+    return docblocks.main(
+        "docs/paper.md",
+        lambda args: build(images=not (args.no_images or args.check)),
+        __doc__,
+        argv,
+        add_arguments=options,
+    )
 
 
 if __name__ == "__main__":

@@ -11,10 +11,18 @@ PY=.venv/bin/python
 
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
-cargo nextest run --workspace --exclude cspr-py --no-fail-fast
+if cargo nextest --version >/dev/null 2>&1; then
+  cargo nextest run --workspace --exclude cspr-py --no-fail-fast
+else
+  echo "scripts/test.sh: cargo-nextest is not installed; running cargo test instead" \
+    "(cargo install cargo-nextest --locked for nextest)" >&2
+  cargo test --workspace --exclude cspr-py --no-fail-fast --quiet --lib --bins --tests
+fi
 cargo test --workspace --exclude cspr-py --doc --quiet
 cargo bench --no-run --quiet
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 "$PY" -m pytest python/tests -q
+
+# Every docs script, in --check mode: the generated blocks of its page are up to date.
 "$PY" scripts/paper_table.py --check

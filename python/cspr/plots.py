@@ -162,16 +162,17 @@ def fig12_tensions(fig, run: Mapping[str, np.ndarray], slack: Sequence[Mapping] 
 
 def save_figures(
     run: Mapping[str, np.ndarray],
-    out_dir: "os.PathLike[str] | str",
+    out: "os.PathLike[str] | str | Callable[..., None]",
     slack: Sequence[Mapping] = (),
     waypoints: Optional[np.ndarray] = None,
     figures: Sequence[int] = tuple(FIGURES),
     dpi: int = 110,
-    on_write: Optional[Callable[[str], None]] = None,
 ) -> List[str]:
-    """Draws the paper's Figs 7-12 of `run` into `out_dir` as PNG files
-    (names in :data:`FIGURES`) and returns their paths. `on_write(path)` is
-    called before each file is written."""
+    """Draws the paper's Figs 7-12 of `run` as PNG files (names in
+    :data:`FIGURES`) and returns their paths. `out` is a folder, or a
+    function ``out(name, figure, dpi=...)`` that saves each figure itself
+    (``cspr simulate`` writes through its output folder this way); the
+    names are then returned."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -190,9 +191,11 @@ def save_figures(
         FigureCanvasAgg(fig)
         draw[n](fig)
         fig.tight_layout()
-        path = os.path.join(os.fspath(out_dir), FIGURES[n])
-        if on_write is not None:
-            on_write(path)
-        fig.savefig(path, dpi=dpi)
-        paths.append(path)
+        if callable(out):
+            out(FIGURES[n], fig, dpi=dpi)
+            paths.append(FIGURES[n])
+        else:
+            path = os.path.join(os.fspath(out), FIGURES[n])
+            fig.savefig(path, dpi=dpi)
+            paths.append(path)
     return paths

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 import cspr
-from cspr import cli, plots
+from cspr import cli, logfile, outdir, plots
+from cspr.commands import progress
 
 
 @pytest.fixture(scope="module")
@@ -286,7 +287,7 @@ class FakeTerminal(io.StringIO):
 
 
 def test_progress_on_a_terminal(tmp_path, monkeypatch):
-    monkeypatch.setattr(cli, "PROGRESS_AFTER", 0.0)
+    monkeypatch.setattr(progress, "PROGRESS_AFTER", 0.0)
     err, out = FakeTerminal(), io.StringIO()
     args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]
     assert cli.main(args, stdout=out, stderr=err) == 0
@@ -330,3 +331,240 @@ def test_robot_file(tmp_path, capsys):
     assert cli.main(["robot", "--robot", str(bad)]) == 1
     err = capsys.readouterr().err
     assert "radius" in err and "Traceback" not in err
+
+
+# ---------------------------------------------------------------- output folder safety
+
+FAST = ["--no-plots", "--quiet", "--format", "csv"]
+
+
+def write_manifest(folder, files, partial=()):
+    folder.mkdir(exist_ok=True)
+    (folder / cli.MANIFEST).write_text(
+        json.dumps({"written_by": "cspr", "files": files, "partial": list(partial)})
+    )
+
+
+@pytest.fixture
+def victim(tmp_path):
+    """A user's file beside the output folder, and its digest."""
+    path = tmp_path / "victim.txt"
+    path.write_text("the user's work")
+    return path, outdir.digest(str(path))
+
+
+def assert_untouched(victim):
+    path, d = victim
+    assert path.read_text() == "the user's work" and outdir.digest(str(path)) == d
+
+
+@pytest.mark.parametrize(
+    "entry",
+    [
+        "../victim.txt",
+        "sub/../../victim.txt",
+        "..",
+        "a/b",
+        "a\\b",
+        "c:victim.txt",
+        ".cspr-manifest.json",
+        "ABS",
+    ],
+)
+@pytest.mark.parametrize("force", [False, True])
+def test_manifest_entry_outside_the_folder_is_refused(tmp_path, capsys, victim, entry, force):
+    out = tmp_path / "out"
+    name = str(victim[0]) if entry == "ABS" else entry
+    for key in ("files", "partial"):
+        files = {name: victim[1]} if key == "files" else {}
+        write_manifest(out, files, partial=[name] if key == "partial" else [])
+        code = cli.main(["simulate", "--out", str(out), *FAST] + (["--force"] if force else []))
+        assert code == 1
+        err = capsys.readouterr().err
+        assert repr(name) in err and "not a file name inside the folder" in err
+        assert "Traceback" not in err
+        assert_untouched(victim)
+        assert sorted(os.listdir(out)) == [cli.MANIFEST]
+
+
+def test_symlink_in_the_folder_is_replaced_never_written_through(tmp_path, capsys, victim):
+    out = tmp_path / "out"
+    out.mkdir()
+    os.symlink(victim[0], out / "log.csv")
+    # Listed in the manifest with the target's digest, it is still not cspr's.
+    write_manifest(out, {"log.csv": victim[1]})
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    assert "log.csv" in capsys.readouterr().err
+    assert_untouched(victim)
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+    assert_untouched(victim)
+    assert not os.path.islink(out / "log.csv") and (out / "log.csv").stat().st_size > 1000
+
+
+def test_symlinked_manifest_is_replaced_not_written_through(tmp_path, capsys, victim):
+    out = tmp_path / "out"
+    out.mkdir()
+    os.symlink(victim[0], out / cli.MANIFEST)
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    assert cli.MANIFEST in capsys.readouterr().err
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+    assert_untouched(victim)
+    assert not os.path.islink(out / cli.MANIFEST)
+    assert sorted(json.loads((out / cli.MANIFEST).read_text())["files"]) == [
+        "log.csv",
+        "summary.json",
+    ]
+
+
+def test_stale_entry_that_became_a_symlink_is_not_removed(tmp_path, victim):
+    out = tmp_path / "out"
+    assert (
+        cli.main(["simulate", "--out", str(out), "--quiet", "--format", "both", "--no-plots"]) == 0
+    )
+    manifest = json.loads((out / cli.MANIFEST).read_text())
+    (out / "log.npz").unlink()
+    os.symlink(victim[0], out / "log.npz")
+    manifest["files"]["log.npz"] = victim[1]
+    (out / cli.MANIFEST).write_text(json.dumps(manifest))
+    # The next run does not write log.npz: the stale entry is a symlink, so it
+    # is foreign (refused), and with --force left alone, not removed.
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+    assert os.path.islink(out / "log.npz")
+    assert_untouched(victim)
+    assert "log.npz" not in json.loads((out / cli.MANIFEST).read_text())["files"]
+
+
+def no_partial_files(out):
+    return [n for n in os.listdir(out) if n.endswith(".part") or n.endswith(".tmp")] == []
+
+
+def test_write_interrupted_keeps_the_old_file_and_a_valid_folder(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "npz"]
+    assert cli.main(args) == 0
+    before = (out / "log.npz").read_bytes()
+
+    def interrupted(f, run):
+        f.write(b"PK\x03\x04 half an npz")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(logfile, "write_npz", interrupted)
+    assert cli.main(args) == 130
+    assert (out / "log.npz").read_bytes() == before
+    assert no_partial_files(out)
+    monkeypatch.undo()
+    assert cli.main(args) == 0
+
+
+def test_interrupted_between_rename_and_manifest_update(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]
+    assert cli.main(args) == 0
+    real = os.replace
+
+    def replace_then_interrupt(src, dst):
+        real(src, dst)
+        if os.path.basename(dst) == "summary.json":
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(outdir.os, "replace", replace_then_interrupt)
+    assert cli.main([*args, "--dt", "2e-3"]) == 130
+    monkeypatch.undo()
+    # summary.json is the new one, listed with both digests: the next run accepts it.
+    entry = json.loads((out / cli.MANIFEST).read_text())["files"]["summary.json"]
+    assert isinstance(entry, list) and len(entry) == 2
+    assert cli.main(args) == 0
+    assert no_partial_files(out)
+
+
+def test_killed_run_leaves_a_folder_the_next_run_accepts(tmp_path):
+    """A run killed in the middle of a write (no clean-up at all) leaves its
+    temporary file listed in the manifest; the next run removes it."""
+    out = tmp_path / "out"
+    d = outdir.OutputDir(str(out))
+    with d.open("summary.json", "w") as f:
+        f.write("{}")
+    writing = d.open("log.csv", "w")
+    writing.__enter__().write("t [s]\n0.0\n")  # and the process dies here
+    left = [n for n in os.listdir(out) if n.endswith(".part")]
+    assert len(left) == 1
+    assert left == json.loads((out / cli.MANIFEST).read_text())["partial"]
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 0
+    assert no_partial_files(out)
+    assert sorted(os.listdir(out)) == sorted([cli.MANIFEST, "log.csv", "summary.json"])
+
+
+def test_user_file_named_like_a_temporary_file_is_foreign(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 0
+    (out / ".log.csv.0123abcd.part").write_text("mine")
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    assert ".log.csv.0123abcd.part" in capsys.readouterr().err
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+    assert (out / ".log.csv.0123abcd.part").read_text() == "mine"
+
+
+def test_unreadable_manifest_is_not_trusted(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 0
+    (out / cli.MANIFEST).write_text('{"files": ')
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    err = capsys.readouterr().err
+    assert "unreadable" in err and "log.csv" in err
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+
+
+# ---------------------------------------------------------------- Ctrl-C
+
+
+def _sigint_run(tmp_path, wait_for):
+    """Runs `cspr simulate` in a child process, sends it SIGINT once
+    `wait_for(out, stdout_so_far)` holds, and returns (exit code, out)."""
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "cspr.cli", "simulate", "--out", str(out), "--format", "both"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not wait_for(out) and child.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            child.kill()
+    return child.returncode, out, err
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child is POSIX")
+@pytest.mark.parametrize(
+    "when",
+    ["writing the log", "writing the plots"],
+)
+def test_ctrl_c_exits_130_and_leaves_a_consistent_folder(tmp_path, when):
+    def ready(out):
+        if not (out / cli.MANIFEST).exists():
+            return False
+        if when == "writing the log":
+            return True
+        return any(n.endswith(".png") for n in os.listdir(out))
+
+    code, out, err = _sigint_run(tmp_path, ready)
+    assert code == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    outdir.OutputDir(str(out))  # accepted as it is, without --force
+    assert cli.main(["simulate", "--out", str(out), "--quiet"]) == 0
+    assert no_partial_files(out)
+
+
+def test_outdir_examples():
+    import doctest
+
+    assert doctest.testmod(outdir).failed == 0
