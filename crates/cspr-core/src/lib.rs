@@ -1,9 +1,20 @@
 //! cspr-core: the physics of cable-suspended parallel robots.
 //!
 //! The first robot is the 4-DOF, 8-cable, 4-motor pick-and-place robot of
-//! Castillo-Garcia et al. (2018). Modules, one concept each:
-//! [`robot`] (the immutable model), [`kinematics`], [`dynamics`],
-//! [`integrate`] (RK4 and the [`State`]).
+//! Castillo-Garcia et al. (2018). Its equations, conventions and the
+//! paper's errata are in `docs/model.md`. Modules, one concept each:
+//!
+//! - [`robot`]: the immutable model (frame, end-effector, cable pairs, drums);
+//! - [`kinematics`]: cable geometry, motor angles, structure matrix, forward kinematics;
+//! - [`dynamics`]: rigid-cable forward and inverse dynamics, statics, tensions;
+//! - [`integrate`]: RK4 and the [`State`];
+//! - [`reference`](mod@reference): the reference a controller tracks;
+//! - [`trajectory`]: pick-and-place paths, time laws, durations, plans;
+//! - [`scenario`]: pick-and-place scenarios and their files;
+//! - [`control`]: feedforward + cascade PD, its tuning and its loop;
+//! - [`sim`]: closed-loop simulation over a plant, its log and summary;
+//! - [`batch`]: many runs in parallel;
+//! - [`error`]: the error type.
 //!
 //! Units are SI throughout; poses are `q = [x, y, z, delta]` in m and rad.
 #![warn(missing_docs)]
