@@ -29,6 +29,7 @@ __all__ = [
     "simulate_batch",
     "track",
     "tune_cascade_pd",
+    "option_schema",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -546,3 +547,8 @@ def simulate_batch(
     where a run failed. A bad run dict raises before anything runs, naming
     runs[i] and the key. Ctrl-C stops after the runs under way and raises
     KeyboardInterrupt saying how many runs finished."""
+
+def option_schema() -> Dict[str, Dict[str, Dict[str, Any]]]:
+    """The option sets and their fields, from the core's schema: group ->
+    field -> {"type": "float" | "int" | "bool" | "str", "choices": list or
+    None, "nullable", "default", "doc"} (and "minimum" for integers)."""

@@ -58,7 +58,7 @@ def test_given_gains_and_options(robot):
 def test_bad_controller_options(robot):
     with pytest.raises(cspr.InvalidInputError, match="'paper', 'full'") as e:
         cspr.CascadePD(50.0, 0.2, feedforward="exact")
-    assert e.value.field == "feedforward"
+    assert e.value.field == "controller.feedforward"
     with pytest.raises(cspr.InvalidInputError, match="'measured', 'error'"):
         cspr.CascadePD(50.0, 0.2, damping="rate")
     with pytest.raises(cspr.InvalidInputError, match="'known', 'nominal'"):
@@ -76,7 +76,7 @@ def test_bad_controller_options(robot):
     assert e.value.field == "kp"
     with pytest.raises(TypeError, match="'gain'"):
         cspr.CascadePD.tuned(robot, gain=3.0)
-    with pytest.raises(TypeError, match="cspr.Robot"):
+    with pytest.raises(TypeError, match="Robot.*\n.*model"):
         cspr.CascadePD.tuned(robot, model="paper")
     with pytest.raises(cspr.InvalidInputError) as e:
         cspr.tune_cascade_pd(robot, phase_margin_deg=95.0)

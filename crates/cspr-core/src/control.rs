@@ -9,6 +9,7 @@
 //!   hold on a [`Reference`].
 
 use nalgebra::Vector4;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::InverseDynamics;
@@ -20,7 +21,7 @@ use crate::reference::{RefSample, Reference};
 use crate::robot::Robot;
 
 /// Which feedforward term the controller adds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Feedforward {
     /// The paper's Xi (eq 19): end-effector inertia and gravity,
@@ -32,7 +33,7 @@ pub enum Feedforward {
 }
 
 /// Where the derivative action acts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Damping {
     /// On the measured drum rate, `+ Kd alpha'` (the paper's cascade PD).
@@ -43,7 +44,7 @@ pub enum Damping {
 }
 
 /// The controller's model of the moving mass.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum MassModel {
     /// Uses the true payload of the reference at each time.
@@ -57,7 +58,7 @@ pub enum MassModel {
 ///
 /// Gains are either given (`kp`, `kd`, both) or tuned by eq (26) from
 /// `crossover` and `phase_margin_deg`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerConfig {
     /// Proportional gain Kp for every motor, N m/rad. Default: none (tuned).
@@ -87,6 +88,43 @@ impl Default for ControllerConfig {
             damping: Damping::Measured,
             mass: MassModel::Known,
         }
+    }
+}
+
+impl ControllerConfig {
+    /// Checks the options: `kp` finite and > 0 and `kd` finite and >= 0
+    /// when given, both or neither given, `crossover` finite and > 0,
+    /// `phase_margin_deg` in (0, 90).
+    ///
+    /// ```
+    /// use cspr_core::ControllerConfig;
+    /// assert!(ControllerConfig::default().validate().is_ok());
+    /// let bad = ControllerConfig { kp: Some(50.0), ..Default::default() };
+    /// assert!(bad.validate().is_err());
+    /// ```
+    pub fn validate(&self) -> Result<()> {
+        match (self.kp, self.kd) {
+            (Some(kp), Some(kd)) => {
+                check_positive("kp", kp)?;
+                check_non_negative("kd", kd)?;
+            }
+            (None, None) => {}
+            (kp, _) => return Err(Error::invalid(
+                if kp.is_some() { "kd" } else { "kp" },
+                "none",
+                "give both kp and kd, or neither to tune them from crossover and phase_margin_deg",
+            )),
+        }
+        check_positive("crossover", self.crossover)?;
+        check_finite("phase_margin_deg", self.phase_margin_deg)?;
+        if !(self.phase_margin_deg > 0.0 && self.phase_margin_deg < 90.0) {
+            return Err(Error::invalid(
+                "phase_margin_deg",
+                self.phase_margin_deg,
+                "must lie in (0, 90) degrees",
+            ));
+        }
+        Ok(())
     }
 }
 

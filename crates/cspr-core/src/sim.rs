@@ -24,6 +24,7 @@
 //! drive any other plant with the same controller, log and summary.
 
 use nalgebra::{SVector, Vector4};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{CascadePd, ControlLoop, ControlOutput};
@@ -41,7 +42,7 @@ pub const DEFAULT_DT: f64 = 1e-3;
 pub const DEFAULT_SUBSTEPS: usize = 1;
 
 /// What a run does when a pair goes slack.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum OnSlack {
     /// Go on, recording every slack interval.
@@ -51,8 +52,10 @@ pub enum OnSlack {
     Stop,
 }
 
-/// Options of [`simulate`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Options of [`simulate`]. The serde form (the options a user sets by
+/// name) leaves out `initial` and `keep_log`, which the caller sets.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
     /// Control period, s. Default [`DEFAULT_DT`] (1e-3).
     pub dt: f64,
@@ -64,8 +67,10 @@ pub struct SimOptions {
     pub tension_min: f64,
     /// Initial plant state (m, rad, m/s, rad/s). Default `None`: at rest on
     /// the first reference pose.
+    #[serde(skip)]
     pub initial: Option<State>,
     /// Whether to keep the per-step [`Log`]. Default `true`.
+    #[serde(skip)]
     pub keep_log: bool,
 }
 

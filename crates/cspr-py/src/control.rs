@@ -5,14 +5,15 @@
 use cspr_core::control::{CascadePd, Gains};
 use cspr_core::error::{check_non_negative, check_positive};
 use cspr_core::nalgebra::Vector4;
-use cspr_core::{Damping, Error, Feedforward, MassModel, Robot};
+use cspr_core::{ControllerConfig, Damping, Error, Feedforward, MassModel, Robot};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple};
 
 use crate::convert::{to_numpy, vec4, Check};
 use crate::errors::{invalid_input, to_py};
 use crate::robot::PyRobot;
+use crate::schema;
 
 /// Any Python object (an argument or a result).
 pub type Obj<'py> = Bound<'py, PyAny>;
@@ -176,37 +177,40 @@ impl PyCascadePd {
     }
 }
 
-/// The `feedforward`, `damping`, `mass` and `model` options.
-struct Modes {
-    feedforward: Feedforward,
-    damping: Damping,
-    mass: MassModel,
-    model: Option<Robot>,
+/// The modes `feedforward`, `damping` and `mass` by name, parsed through
+/// the controller's schema ([`ControllerConfig`]); `function` names the
+/// caller in errors.
+fn modes(
+    function: &str,
+    feedforward: &str,
+    damping: &str,
+    mass: &str,
+) -> PyResult<ControllerConfig> {
+    Python::attach(|py| {
+        let items = [
+            ("feedforward", feedforward),
+            ("damping", damping),
+            ("mass", mass),
+        ]
+        .map(|(k, v)| (k.to_string(), PyString::new(py, v).into_any()));
+        schema::apply(function, &ControllerConfig::default(), items)
+    })
 }
 
-impl Modes {
-    fn parse(
-        feedforward: &str,
-        damping: &str,
-        mass: &str,
+impl PyCascadePd {
+    /// The controller with `gains` (checked), the modes of `config` and `model`.
+    fn with(
+        gains: Gains,
+        config: ControllerConfig,
         model: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<Self> {
-        Ok(Modes {
-            feedforward: choice("feedforward", feedforward, &FEEDFORWARD)?,
-            damping: choice("damping", damping, &DAMPING)?,
-            mass: choice("mass", mass, &MASS)?,
-            model: model.map(|m| m.robot().clone()),
-        })
-    }
-
-    fn with(self, gains: Gains) -> PyResult<PyCascadePd> {
         gains.validate().map_err(to_py)?;
         Ok(PyCascadePd {
             gains,
-            feedforward: self.feedforward,
-            damping: self.damping,
-            mass: self.mass,
-            model: self.model,
+            feedforward: config.feedforward,
+            damping: config.damping,
+            mass: config.mass,
+            model: model.map(|m| m.robot().clone()),
         })
     }
 }
@@ -229,44 +233,36 @@ impl PyCascadePd {
             kp: gain("kp", kp, check_positive)?,
             kd: gain("kd", kd, check_non_negative)?,
         };
-        Modes::parse(feedforward, damping, mass, model)?.with(gains)
+        Self::with(
+            gains,
+            modes("CascadePD", feedforward, damping, mass)?,
+            model,
+        )
     }
 
-    /// A controller with the gains of eq (26) on each motor of `robot`;
-    /// `options`: feedforward, damping, mass, model (as the constructor).
+    /// A controller with the gains of eq (26) on each motor of `robot`, and
+    /// the modes and model as the constructor's.
     #[staticmethod]
-    #[pyo3(signature = (robot, crossover = 260.0, phase_margin_deg = 72.0, **options))]
+    #[pyo3(signature = (
+        robot, crossover = 260.0, phase_margin_deg = 72.0, *, feedforward = "paper",
+        damping = "measured", mass = "known", model = None
+    ))]
+    #[allow(clippy::too_many_arguments)]
     fn tuned(
         robot: PyRef<'_, PyRobot>,
         crossover: f64,
         phase_margin_deg: f64,
-        options: Option<&Bound<'_, PyDict>>,
+        feedforward: &str,
+        damping: &str,
+        mass: &str,
+        model: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<Self> {
-        let (mut ff, mut damping, mut mass) =
-            ("paper".to_string(), "measured".into(), "known".into());
-        let mut model = None;
-        for (key, value) in keywords(
-            "CascadePD.tuned",
-            options,
-            &["feedforward", "damping", "mass", "model"],
-        )? {
-            match key.as_str() {
-                "feedforward" => ff = str_option("feedforward", &value)?,
-                "damping" => damping = str_option("damping", &value)?,
-                "mass" => mass = str_option("mass", &value)?,
-                _ if value.is_none() => {}
-                _ => {
-                    model = Some(value.extract::<PyRef<'_, PyRobot>>().map_err(|_| {
-                        PyTypeError::new_err(format!(
-                            "model must be a cspr.Robot or None, got {}",
-                            repr(&value)
-                        ))
-                    })?)
-                }
-            }
-        }
         let gains = Gains::tuned(robot.robot(), crossover, phase_margin_deg).map_err(to_py)?;
-        Modes::parse(&ff, &damping, &mass, model)?.with(gains)
+        Self::with(
+            gains,
+            modes("CascadePD.tuned", feedforward, damping, mass)?,
+            model,
+        )
     }
 
     /// Proportional gains Kp, N m/rad, (4,).

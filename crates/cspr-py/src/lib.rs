@@ -8,7 +8,8 @@
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
 //! - [`scenario`], `cspr.Scenario`;
 //! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`;
-//! - [`batch`], `cspr.simulate_batch`.
+//! - [`batch`], `cspr.simulate_batch`;
+//! - [`schema`], keyword options through the core's serde schema, `cspr._cspr.option_schema`.
 
 pub mod batch;
 pub mod control;
@@ -16,6 +17,7 @@ pub mod convert;
 pub mod errors;
 pub mod robot;
 pub mod scenario;
+pub mod schema;
 pub mod sim;
 pub mod trajectory;
 
@@ -38,5 +40,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::track, m)?)?;
     m.add_class::<sim::PySimResult>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
     Ok(())
 }
