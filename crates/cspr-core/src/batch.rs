@@ -399,9 +399,16 @@ pub fn simulate_batch(
 ) -> Result<Vec<Outcome>> {
     let threads = match threads {
         Some(0) => return Err(Error::invalid("threads", 0, "must be >= 1")),
-        Some(n) => n,
+        Some(n) => {
+            crate::error::check_at_most("threads", n, crate::limits::MAX_THREADS, "threads")?
+        }
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    // The logs of a batch share one log limit; each run is interrupted
+    // when the batch is cancelled.
+    let logged = runs.iter().filter(|r| r.options.keep_log).count().max(1);
+    let log_share = crate::limits::MAX_LOG_BYTES / logged;
+    let cancelled = || control.is_cancelled();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|i| format!("cspr-batch-{i}"))
@@ -433,7 +440,9 @@ pub fn simulate_batch(
                     return None;
                 }
                 let shared = slot.map(|k| plans[k].get_or_init(|| scenarios[k].plan(robot)));
-                let out = run.simulate_with(robot, shared);
+                let out = crate::interrupt::with_hook(&cancelled, || {
+                    crate::limits::with_log_limit(log_share, || run.simulate_with(robot, shared))
+                });
                 control.finished.fetch_add(1, Ordering::Relaxed);
                 Some(out)
             })

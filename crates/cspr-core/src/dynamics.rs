@@ -14,7 +14,7 @@ use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_all_finite, check_non_negative, Error, Result};
-use crate::kinematics::{structure_dot_tr_mul_from, structure_from, Cables};
+use crate::kinematics::{check_rcond, structure_dot_tr_mul_from, structure_from, Cables};
 use crate::robot::Robot;
 
 /// An object carried by the end-effector: a point mass at the EE centre
@@ -240,6 +240,7 @@ impl Robot {
         payload: Payload,
     ) -> Result<Accel> {
         let c = self.cables(q);
+        self.check_cable_lengths(q, &c)?;
         let inv_r = self.radius.map(|r| 1.0 / r);
         // B = A / r (columns scaled), B' = A' / r.
         let b = scale_columns(structure_from(&c), &inv_r);
@@ -315,7 +316,9 @@ impl Robot {
         qdd: &Vector4<f64>,
         payload: Payload,
     ) -> Result<InverseDynamics> {
+        self.check_cable_lengths(q, c)?;
         let a = structure_from(c);
+        check_rcond("structure matrix", q, &a)?;
         let wrench = self.mass_diagonal(payload).component_mul(qdd) - self.gravity_wrench(payload);
         let tension = solve4(&a, &wrench).ok_or(Error::Singular {
             what: "structure matrix",
@@ -394,6 +397,41 @@ mod tests {
 
     fn r() -> Robot {
         Robot::paper()
+    }
+
+    #[test]
+    fn singular_poses_are_errors_not_huge_torques() {
+        let robot = r();
+        let z = Vector4::zeros();
+        // Every cable horizontal (z = H - h/2), at several x, y, delta.
+        for q in [
+            Vector4::new(0.6, 0.6, 1.1, 0.0),
+            Vector4::new(0.3, 0.9, 1.1, 0.2),
+            Vector4::new(0.8, 0.25, 1.1 - 1e-12, -0.1),
+        ] {
+            for e in [
+                robot.holding_torques(&q, Payload::point(0.3)).unwrap_err(),
+                robot
+                    .inverse_dynamics(&q, &z, &z, Payload::NONE)
+                    .unwrap_err(),
+            ] {
+                assert!(matches!(e, Error::IllConditioned { .. }), "{q:?}: {e}");
+            }
+        }
+        // A zero-length cable: pair 0's attachment on its exit.
+        let q = Vector4::new(0.05, 0.1, 1.1, 0.0);
+        let tau = Vector4::repeat(0.3);
+        for e in [
+            robot
+                .forward_dynamics(&q, &z, &tau, Payload::NONE)
+                .unwrap_err(),
+            robot
+                .cable_tensions(&q, &z, &tau, Payload::NONE)
+                .unwrap_err(),
+            robot.holding_torques(&q, Payload::NONE).unwrap_err(),
+        ] {
+            assert!(matches!(e, Error::ZeroLengthCable { pair: 0, .. }), "{e}");
+        }
     }
 
     #[test]

@@ -139,6 +139,82 @@ pub enum Error {
         /// The parser's message (names the key).
         message: String,
     },
+    /// The work or memory a call asks for is above a documented limit
+    /// (`docs/robustness.md`), so it is refused before anything is
+    /// allocated or run.
+    #[error(
+        "`{field}` = {value} asks for {size:.4e} {unit}, above the limit of {limit:.4e} {unit}"
+    )]
+    TooLarge {
+        /// The argument or option that sets the size, e.g. `dt` or `threads`.
+        field: String,
+        /// Its value, as text.
+        value: String,
+        /// The size asked for, in `unit`.
+        size: f64,
+        /// The limit, in `unit`.
+        limit: f64,
+        /// What is counted, e.g. `"bytes of log"` or `"control steps"`.
+        unit: &'static str,
+    },
+    /// A matrix is too ill-conditioned at this pose for its solution to
+    /// mean anything: its reciprocal condition number (1-norm) is below
+    /// the threshold ([`crate::limits::MIN_RCOND`]), e.g. every cable
+    /// horizontal, or a cable of (nearly) zero length.
+    #[error(
+        "ill-conditioned {what} at pose q = {q:?}: reciprocal condition number {rcond:.3e} \
+         below the threshold {threshold:.1e}"
+    )]
+    IllConditioned {
+        /// Which matrix or quantity.
+        what: &'static str,
+        /// The pose [x, y, z, delta], m and rad.
+        q: [f64; 4],
+        /// Reciprocal condition number found (0 for a zero-length cable).
+        rcond: f64,
+        /// The threshold it is compared with.
+        threshold: f64,
+    },
+    /// A cable is (nearly) zero length at this pose: its direction, and
+    /// with it the structure matrix, is not defined.
+    #[error(
+        "pair {pair}: cable length {length:.3e} m at pose q = {q:?} is below the shortest \
+         allowed, {min:.1e} m (singular geometry)"
+    )]
+    ZeroLengthCable {
+        /// Pair index, 0-based.
+        pair: usize,
+        /// Its length, m.
+        length: f64,
+        /// The shortest allowed ([`crate::limits::MIN_CABLE_LENGTH`]), m.
+        min: f64,
+        /// The pose [x, y, z, delta], m and rad.
+        q: [f64; 4],
+    },
+    /// The plant left the frame box during a run.
+    #[error(
+        "the plant left the frame [0, {width}] x [0, {length}] x [0, {height}] m at t = {time} s, \
+         pose q = {q:?}"
+    )]
+    LeftFrame {
+        /// Control instant at which the pose was outside, s.
+        time: f64,
+        /// The pose [x, y, z, delta] there.
+        q: [f64; 4],
+        /// Frame width W, m.
+        width: f64,
+        /// Frame length L, m.
+        length: f64,
+        /// Frame height H, m.
+        height: f64,
+    },
+    /// The computation was interrupted through [`crate::interrupt`] (for
+    /// example Ctrl-C in Python).
+    #[error("{what} interrupted")]
+    Interrupted {
+        /// What was interrupted, e.g. `simulate`.
+        what: &'static str,
+    },
 }
 
 impl Error {
@@ -204,4 +280,20 @@ pub fn check_all_finite(field: &str, values: &[f64]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Checks that a count `value` named `field` is at most `limit`; the error
+/// is [`Error::TooLarge`] counting `unit`.
+pub fn check_at_most(field: &str, value: usize, limit: usize, unit: &'static str) -> Result<usize> {
+    if value <= limit {
+        Ok(value)
+    } else {
+        Err(Error::TooLarge {
+            field: field.to_string(),
+            value: value.to_string(),
+            size: value as f64,
+            limit: limit as f64,
+            unit,
+        })
+    }
 }

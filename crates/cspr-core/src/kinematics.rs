@@ -8,7 +8,8 @@
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
-use crate::error::{check_all_finite, Error, Result};
+use crate::error::{check_all_finite, check_at_most, check_positive, Error, Result};
+use crate::limits::{MAX_FK_ITERATIONS, MIN_CABLE_LENGTH, MIN_RCOND};
 use crate::robot::Robot;
 
 /// Cable geometry of the four pairs at one pose.
@@ -46,7 +47,77 @@ impl Default for FkOptions {
     }
 }
 
+impl FkOptions {
+    /// Checks the options: `tolerance`, `max_step_position` and
+    /// `max_step_yaw` finite and > 0, `max_iterations` in
+    /// `1..=`[`MAX_FK_ITERATIONS`].
+    pub fn validate(&self) -> Result<()> {
+        check_positive("tol", self.tolerance)?;
+        check_positive("max_step_position", self.max_step_position)?;
+        check_positive("max_step_yaw", self.max_step_yaw)?;
+        if self.max_iterations == 0 {
+            return Err(Error::invalid("max_iter", 0, "must be >= 1"));
+        }
+        check_at_most(
+            "max_iter",
+            self.max_iterations,
+            MAX_FK_ITERATIONS,
+            "iterations",
+        )?;
+        Ok(())
+    }
+}
+
+/// Reciprocal condition number of `a` in the 1-norm,
+/// `1 / (|a|_1 |a^-1|_1)`: 1 for an orthogonal matrix, 0 for a singular
+/// one (or one with a non-finite entry).
+pub fn rcond(a: &Matrix4<f64>) -> f64 {
+    let norm1 = |m: &Matrix4<f64>| {
+        m.column_iter()
+            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    match a.try_inverse() {
+        Some(inv) => {
+            let r = 1.0 / (norm1(a) * norm1(&inv));
+            if r.is_finite() {
+                r
+            } else {
+                0.0
+            }
+        }
+        None => 0.0,
+    }
+}
+
 impl Robot {
+    /// [`Error::ZeroLengthCable`] when a cable of pose `q` is shorter than
+    /// [`MIN_CABLE_LENGTH`] (its direction, and with it the structure
+    /// matrix and its rate, is then not defined).
+    #[inline]
+    pub fn check_cable_lengths(&self, q: &Vector4<f64>, c: &Cables) -> Result<()> {
+        let (pair, length) = (c.length.imin(), c.length.min());
+        if length < MIN_CABLE_LENGTH {
+            return Err(Error::ZeroLengthCable {
+                pair,
+                length,
+                min: MIN_CABLE_LENGTH,
+                q: (*q).into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Checks that the structure matrix at pose `q` can be solved:
+    /// every cable at least [`MIN_CABLE_LENGTH`] long and the reciprocal
+    /// condition number [`rcond`] of A(q) at least [`MIN_RCOND`]
+    /// ([`Error::IllConditioned`] otherwise, e.g. all cables horizontal).
+    pub fn check_conditioning(&self, q: &Vector4<f64>) -> Result<()> {
+        let c = self.cables(q);
+        self.check_cable_lengths(q, &c)?;
+        check_rcond("structure matrix", q, &structure_from(&c))
+    }
+
     /// Unit vectors, lengths and levers of the four pairs at pose `q`.
     ///
     /// Always inlined: it is the first part of every dynamics evaluation,
@@ -150,10 +221,12 @@ impl Robot {
         if let Some(g) = guess {
             check_all_finite("guess", g.as_slice())?;
         }
+        opts.validate()?;
         let target = self.home_lengths + self.radius.component_mul(alpha);
         let mut q = guess.copied().unwrap_or(self.home);
         let mut residual = f64::INFINITY;
-        for _ in 0..opts.max_iterations {
+        for k in 0..opts.max_iterations {
+            crate::interrupt::poll(k, "forward_kinematics")?;
             let c = self.cables(&q);
             let r = c.length - target;
             residual = r.amax();
@@ -180,6 +253,22 @@ impl Robot {
             residual,
             tolerance: opts.tolerance,
             q: q.into(),
+        })
+    }
+}
+
+/// [`Error::IllConditioned`] naming `what` when [`rcond`] of `a` is below
+/// [`MIN_RCOND`].
+pub(crate) fn check_rcond(what: &'static str, q: &Vector4<f64>, a: &Matrix4<f64>) -> Result<()> {
+    let r = rcond(a);
+    if r >= MIN_RCOND {
+        Ok(())
+    } else {
+        Err(Error::IllConditioned {
+            what,
+            q: (*q).into(),
+            rcond: r,
+            threshold: MIN_RCOND,
         })
     }
 }
@@ -356,6 +445,80 @@ mod tests {
             r.forward_kinematics(&bad, None, &FkOptions::default()),
             Err(Error::NonFinite { ref field, .. }) if field == "alpha[2]"
         ));
+    }
+
+    proptest! {
+        #[test]
+        fn workspace_poses_are_well_conditioned(q in workspace_pose()) {
+            let r = Robot::paper();
+            prop_assert!(rcond(&r.structure_matrix(&q)) > 1e3 * MIN_RCOND);
+            prop_assert!(r.check_conditioning(&q).is_ok());
+        }
+
+        #[test]
+        fn near_horizontal_cables_are_singular(x in 0.2..1.0f64, y in 0.2..1.0f64,
+                                                 d in -0.3..0.3f64, dz in -1e-10..1e-10f64) {
+            // Upper exits at H, upper attachments at +h/2: every cable is
+            // horizontal at z = H - h/2 (1.1 m), whatever x, y and delta.
+            let r = Robot::paper();
+            let q = Vector4::new(x, y, 1.1 + dz, d);
+            let e = r.check_conditioning(&q).unwrap_err();
+            prop_assert!(matches!(e, Error::IllConditioned { rcond, .. } if rcond < MIN_RCOND), "{e}");
+        }
+    }
+
+    #[test]
+    fn zero_length_cable_is_singular() {
+        // Pair 0's upper attachment on its exit (0, 0, 1.2): p = exit - b.
+        let r = Robot::paper();
+        for eps in [0.0, 1e-12, 1e-9] {
+            let q = Vector4::new(0.05 + eps, 0.1, 1.1, 0.0);
+            assert!(matches!(
+                r.check_conditioning(&q),
+                Err(Error::ZeroLengthCable { pair: 0, .. })
+            ));
+        }
+        assert!(rcond(&Matrix4::identity()) == 1.0);
+        assert!(rcond(&Matrix4::zeros()) == 0.0);
+        assert!(rcond(&Matrix4::repeat(f64::NAN)) == 0.0);
+    }
+
+    #[test]
+    fn fk_options_are_bounded() {
+        let r = Robot::paper();
+        let alpha = Vector4::zeros();
+        for (max_iterations, tolerance) in [(0, 1e-12), (MAX_FK_ITERATIONS + 1, 1e-12), (10, 0.0)] {
+            let opts = FkOptions {
+                max_iterations,
+                tolerance,
+                ..Default::default()
+            };
+            let e = r.forward_kinematics(&alpha, None, &opts).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    Error::TooLarge { .. }
+                        | Error::InvalidArgument { .. }
+                        | Error::NonPositive { .. }
+                ),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn fk_is_interrupted() {
+        let r = Robot::paper();
+        let stop = || true;
+        let e = crate::interrupt::with_hook(&stop, || {
+            r.forward_kinematics(&Vector4::zeros(), None, &FkOptions::default())
+        });
+        assert_eq!(
+            e,
+            Err(Error::Interrupted {
+                what: "forward_kinematics"
+            })
+        );
     }
 
     #[test]

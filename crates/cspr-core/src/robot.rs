@@ -333,10 +333,7 @@ impl Robot {
             }
         }
         let f = &self.params.frame;
-        let inside = (0.0..=f.width).contains(&q.x)
-            && (0.0..=f.length).contains(&q.y)
-            && (0.0..=f.height).contains(&q.z);
-        if inside {
+        if self.inside(q) {
             Ok(())
         } else {
             Err(Error::OutsideFrame {
@@ -347,6 +344,33 @@ impl Robot {
                 height: f.height,
             })
         }
+    }
+
+    /// Whether the position of `q` lies inside the frame box (boundary
+    /// included; `false` for NaN).
+    #[inline]
+    pub fn inside(&self, q: &Vector4<f64>) -> bool {
+        let f = &self.params.frame;
+        (0.0..=f.width).contains(&q.x)
+            && (0.0..=f.length).contains(&q.y)
+            && (0.0..=f.height).contains(&q.z)
+    }
+
+    /// [`Error::LeftFrame`] at time `t` (s) when the plant pose `q` is not
+    /// inside the frame box (or not finite).
+    #[inline]
+    pub fn check_inside(&self, t: f64, q: &Vector4<f64>) -> Result<()> {
+        if self.inside(q) && q.w.is_finite() {
+            return Ok(());
+        }
+        let f = &self.params.frame;
+        Err(Error::LeftFrame {
+            time: t,
+            q: (*q).into(),
+            width: f.width,
+            length: f.length,
+            height: f.height,
+        })
     }
 
     /// Parses a robot from TOML text and validates it.

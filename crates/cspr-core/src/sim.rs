@@ -90,6 +90,12 @@ impl SimOptions {
         if self.substeps == 0 {
             return Err(Error::invalid("substeps", 0, "must be >= 1"));
         }
+        crate::error::check_at_most(
+            "substeps",
+            self.substeps,
+            crate::limits::MAX_SUBSTEPS,
+            "substeps per control period",
+        )?;
         check_non_negative("tension_min", self.tension_min)?;
         if let Some(x) = &self.initial {
             check_all_finite("initial.q", x.q.as_slice())?;
@@ -135,6 +141,9 @@ pub struct Log {
 }
 
 impl Log {
+    /// Bytes of one row: 38 floats and a segment index.
+    pub const ROW_BYTES: usize = 38 * 8 + std::mem::size_of::<usize>();
+
     fn with_capacity(rows: usize) -> Self {
         let v = || Vec::with_capacity(4 * rows);
         Log {
@@ -611,9 +620,11 @@ impl SlackTracker {
 /// Number of control steps [`simulate`] runs on a reference of `duration`
 /// (s): one per control instant `k dt` in `[0, duration]`, so a
 /// [`crate::SampledReference`] of `n` samples at `dt` gives `n` rows.
-pub fn step_count(duration: f64, dt: f64) -> usize {
-    // The tolerance (a millionth of a step) absorbs the rounding of duration / dt.
-    (duration / dt + 1e-6).floor() as usize + 1
+///
+/// Errors: [`Error::TooLarge`] above [`crate::limits::MAX_STEPS`] steps
+/// (see [`crate::limits::sample_count`]).
+pub fn step_count(duration: f64, dt: f64) -> Result<usize> {
+    crate::limits::sample_count(duration, dt)
 }
 
 /// Simulates `controller` tracking `reference` on `plant` in closed loop.
@@ -674,7 +685,10 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     options.validate()?;
     let duration = check_non_negative("reference.duration", reference.duration())?;
     let (dt, substeps) = (options.dt, options.substeps);
-    let steps = step_count(duration, dt);
+    let steps = step_count(duration, dt)?;
+    if options.keep_log {
+        crate::limits::check_log("dt", dt, steps, Log::ROW_BYTES)?;
+    }
     let mut x = plant.state()?;
     let mut control = ControlLoop::new(controller, reference, dt)?;
     let mut log = options.keep_log.then(|| Log::with_capacity(steps));
@@ -684,6 +698,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     let stride = steps.div_ceil(100);
     let mut t = 0.0;
     for k in 0..steps {
+        crate::interrupt::poll(k, "simulate")?;
         t = k as f64 * dt;
         let mut bad_segment = None;
         let out = tick_plant(plant, &mut control, t, dt, substeps, |ts, tension, seg| {
@@ -710,6 +725,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         }
         x = out.next;
         t = (k + 1) as f64 * dt;
+        controller.model().check_inside(t, &x.q)?;
         if let Some(p) = progress.as_mut() {
             if (k + 1) % stride == 0 && k + 1 < steps {
                 p((k + 1) as f64 / steps as f64);
@@ -1184,7 +1200,7 @@ mod tests {
     fn step_count_survives_rounding() {
         // (k * 0.7 ms) / 0.7 ms rounds below k for k = 100000002.
         for k in [0usize, 1, 1000, 100_000_002, 100_000_009] {
-            assert_eq!(step_count(k as f64 * 7e-4, 7e-4), k + 1);
+            assert_eq!(step_count(k as f64 * 7e-4, 7e-4).unwrap(), k + 1);
         }
     }
 

@@ -302,7 +302,7 @@ impl PyPlan {
     /// (N, 4), payload (N,, kg) and segment (N,, int).
     fn sample<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
         let dt = cspr_core::error::check_positive("dt", dt).map_err(to_py)?;
-        let n = step_count(self.inner.duration(), dt);
+        let n = step_count(self.inner.duration(), dt).map_err(to_py)?;
         let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
         let samples: Vec<RefSample> = t.iter().map(|&t| self.inner.sample(t)).collect();
         let d = PyDict::new(py);
