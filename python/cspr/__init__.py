@@ -25,5 +25,6 @@ cspr.plan_pick_place (one segment), Scenario.plan (a Plan, with
 from . import _cspr
 from ._cspr import *  # noqa: F401,F403  (Robot and the exception classes)
 from ._cspr import __version__
+from .batch import simulate_batch  # noqa: E402,F811  (client= dispatches to cspr.dask)
 
 __all__ = list(_cspr.__all__)

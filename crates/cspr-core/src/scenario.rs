@@ -13,7 +13,7 @@
 use std::ops::Range;
 
 use nalgebra::Vector4;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use toml::de::{DeTable, DeValue};
 
 use crate::control::ControllerConfig;
@@ -23,7 +23,7 @@ use crate::robot::{line_at, read_text, toml_error, Robot};
 use crate::trajectory::{Plan, PlannerOptions, Segment};
 
 /// A named pose.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Waypoint {
     /// Name, e.g. `Q0` or `1a`.
     pub name: String,
@@ -42,7 +42,7 @@ impl Waypoint {
 }
 
 /// One move of a scenario: a planned segment from `from` to `to` carrying `payload`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Move {
     /// Start waypoint (the previous move's `to`).
     pub from: Waypoint,
@@ -67,7 +67,7 @@ pub struct Object {
 }
 
 /// A pick-and-place scenario.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Scenario {
     /// Where the end-effector starts, at rest.
     pub start: Waypoint,

@@ -185,7 +185,7 @@ impl Log {
 }
 
 /// A time interval during which one pair was slack.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SlackInterval {
     /// Pair index, 0-based.
     pub pair: usize,
@@ -201,7 +201,7 @@ pub struct SlackInterval {
 }
 
 /// Where a run stopped on slack ([`OnSlack::Stop`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SlackStop {
     /// Time of the first slack substep start, s.
     pub time: f64,
@@ -217,7 +217,7 @@ pub struct SlackStop {
 ///
 /// Tracking errors are `Q - Q*` at the control instants; tensions are the
 /// substep-start evaluations.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SegmentSummary {
     /// Control steps run in the segment.
     pub steps: usize,
@@ -246,7 +246,7 @@ pub struct SegmentSummary {
 }
 
 /// Summary of a run: per segment and overall.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// The whole run.
     pub overall: SegmentSummary,

@@ -8,12 +8,14 @@
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
 //! - [`scenario`], `cspr.Scenario`;
 //! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`;
-//! - [`batch`], `cspr.simulate_batch`.
+//! - [`batch`], `cspr.simulate_batch`;
+//! - [`pickle`], pickling of Scenario, CascadePD and SimResult.
 
 pub mod batch;
 pub mod control;
 pub mod convert;
 pub mod errors;
+pub mod pickle;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

@@ -29,6 +29,12 @@ impl PyScenario {
     }
 }
 
+impl From<Scenario> for PyScenario {
+    fn from(inner: Scenario) -> Self {
+        PyScenario { inner }
+    }
+}
+
 #[pymethods]
 impl PyScenario {
     /// Table 3 of the paper: from Q0 = (0.6, 0.6, 0.6, 0) through five

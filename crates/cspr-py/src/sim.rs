@@ -640,3 +640,63 @@ pub fn track<'py>(
     let c = controller_or(controller, robot, &ControllerConfig::default())?;
     run.run(py, robot, &reference, &c, q0, qd0)
 }
+
+/// The parts of a [`PySimResult`], for pickling (`crate::pickle`): the
+/// twelve log arrays in field order, the final time, the final state and
+/// the summary.
+pub(crate) struct SimResultParts {
+    pub arrays: [Py<PyAny>; 12],
+    pub final_time: f64,
+    pub final_state: State,
+    pub summary: Summary,
+}
+
+impl PySimResult {
+    /// Its parts (the arrays shared, not copied).
+    pub(crate) fn parts(&self, py: Python<'_>) -> SimResultParts {
+        let a = [
+            &self.t,
+            &self.q,
+            &self.qd,
+            &self.q_ref,
+            &self.alpha,
+            &self.alpha_ref,
+            &self.tau,
+            &self.tau_ff,
+            &self.tau_fb,
+            &self.tension,
+            &self.payload,
+            &self.segment,
+        ];
+        SimResultParts {
+            arrays: a.map(|x| x.clone_ref(py)),
+            final_time: self.final_time,
+            final_state: self.final_state,
+            summary: self.summary.clone(),
+        }
+    }
+
+    /// A result from its parts; `rows` is the length of the time array.
+    pub(crate) fn from_parts(p: SimResultParts, rows: usize) -> Self {
+        let [t, q, qd, q_ref, alpha, alpha_ref, tau, tau_ff, tau_fb, tension, payload, segment] =
+            p.arrays;
+        PySimResult {
+            t,
+            q,
+            qd,
+            q_ref,
+            alpha,
+            alpha_ref,
+            tau,
+            tau_ff,
+            tau_fb,
+            tension,
+            payload,
+            segment,
+            final_time: p.final_time,
+            rows,
+            final_state: p.final_state,
+            summary: p.summary,
+        }
+    }
+}
