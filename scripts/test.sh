@@ -8,6 +8,7 @@ python3 -m venv .venv
 PY=.venv/bin/python
 "$PY" -m pip install --quiet --upgrade pip
 "$PY" -m pip install --quiet ".[test,mujoco]"
+"$PY" -m pip install --quiet ".[dask]"
 
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
