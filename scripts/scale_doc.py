@@ -1,0 +1,222 @@
+#!/usr/bin/env python3
+"""Measures batch throughput against Dask workers and runs the 100 000-run
+example of docs/scale.md, then writes the page's generated blocks.
+
+    python scripts/scale_doc.py             # measure, save docs/data/scale.json, rewrite docs/scale.md
+    python scripts/scale_doc.py --render    # rewrite docs/scale.md from docs/data/scale.json
+    python scripts/scale_doc.py --check     # exit 1 if docs/scale.md does not show docs/data/scale.json
+
+Timings change from run to run, so the measurements are kept in
+docs/data/scale.json and the page is rendered from them: ``--check`` tests
+that the page shows what was measured, without measuring again. Needs
+``pip install cspr[dask]``. ``--example-runs`` and ``--runs`` shrink the
+measurements for a quick try (the page then says so).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import sys
+import time
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+import cspr
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DOC = os.path.join(ROOT, "docs", "scale.md")
+DATA = os.path.join(ROOT, "docs", "data", "scale.json")
+NOMINAL = [0.150, 0.200, 0.100, 0.250, 0.050]  # Table 3 payloads, kg
+
+#: The 100 000-run example: one object moved by about 0.1 m, 2 s of motion.
+SHORT = """
+start = { name = "Q0", x = 0.6, y = 0.6, z = 0.5, delta_deg = 0.0 }
+[[objects]]
+mass = 0.2
+pick = { x = 0.55, y = 0.6, z = 0.45, delta_deg = 3.0 }
+place = { x = 0.65, y = 0.62, z = 0.47, delta_deg = -3.0 }
+[planner]
+h0 = 0.02
+h1 = 0.02
+b0 = 0.02
+b1 = 0.02
+b2 = 0.02
+"""
+
+
+def paper_runs(n: int, seed: int = 2018) -> List[dict]:
+    """n runs of the paper scenario with random payloads."""
+    rng = np.random.default_rng(seed)
+    payloads = rng.uniform(0.5, 1.5, size=(n, len(NOMINAL))) * np.array(NOMINAL)
+    return [{"payloads": p.tolist()} for p in payloads]
+
+
+def example_runs(n: int, seed: int = 100_000) -> List[dict]:
+    """The example's runs: payload 0 to 1 kg, controller model errors."""
+    scenario = cspr.Scenario.from_toml_str(SHORT)
+    rng = np.random.default_rng(seed)
+    m = rng.uniform(0.0, 1.0, n)
+    e = rng.uniform(-0.2, 0.2, (n, 2))
+    return [
+        {"scenario": scenario, "payloads": [float(mi)],
+         "model_error": {"mass": float(a), "inertia": float(b)}}
+        for mi, (a, b) in zip(m, e)
+    ]
+
+
+def timed(f):
+    load = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    out = f()
+    wall = time.perf_counter() - t0
+    return {"wall": wall, "load": load, "failed": int((out["error"] != "").sum())}, out
+
+
+def measure(runs_n: int, example_n: int) -> dict:
+    from distributed import Client, LocalCluster
+
+    robot = cspr.Robot.paper()
+    runs = paper_runs(runs_n)
+    rows = []
+    for threads in (1, 2):
+        cspr.simulate_batch(robot, runs[:4], threads=threads, progress=False)
+        r, _ = timed(lambda: cspr.simulate_batch(robot, runs, threads=threads, progress=False))
+        rows.append(dict(r, how="local", workers=threads))
+    example = None
+    for workers in (1, 2):
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster, Client(cluster) as client:
+            cspr.simulate_batch(robot, runs[:4], client=client, progress=False)  # warm the workers
+            r, out = timed(lambda: cspr.simulate_batch(robot, runs, client=client, progress=False))
+            local = cspr.simulate_batch(robot, runs, progress=False)
+            r["identical"] = all(out[k].tobytes() == local[k].tobytes() for k in local)
+            rows.append(dict(r, how="dask", workers=workers))
+            if workers == 2:
+                ex = example_runs(example_n)
+                r, out = timed(lambda: cspr.simulate_batch(robot, ex, client=client,
+                                                           progress=False))
+                e3 = out["max_error_3d"][out["error"] == ""]
+                m = np.array([x["payloads"][0] for x in ex])
+                worst = int(np.nanargmax(out["max_error_3d"]))
+                example = dict(
+                    r, runs=example_n, steps=int(out["steps"].sum()),
+                    quantiles_mm=(1e3 * np.quantile(e3, [0.0, 0.05, 0.5, 0.95, 1.0])).tolist(),
+                    slack_runs=int((out["slack_intervals"] > 0).sum()),
+                    min_tension=float(np.nanmin(out["min_tension"])),
+                    worst=worst, worst_payload=float(m[worst]),
+                    worst_error=ex[worst]["model_error"],
+                    corr_payload=float(np.corrcoef(m, out["max_error_3d"])[0, 1]),
+                )
+    return {
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "cpu": cpu_name(), "cpus": os.cpu_count(), "machine": platform.machine(),
+        "runs": runs_n, "rows": rows, "example": example,
+        "simd": getattr(cspr, "simd", lambda: "baseline")(),
+    }
+
+
+def cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
+
+
+def render(d: dict) -> Dict[str, str]:
+    rows = d["rows"]
+    base = next(r for r in rows if r["how"] == "local" and r["workers"] == 1)
+    body = []
+    for r in rows:
+        rate = d["runs"] / r["wall"]
+        how = (f"local, `threads={r['workers']}`" if r["how"] == "local"
+               else f"Dask, {r['workers']} worker process{'es' if r['workers'] > 1 else ''}")
+        same = "" if r["how"] == "local" else ("yes" if r["identical"] else "**no**")
+        body.append([how, f"{r['wall']:.2f} s", f"{rate:.0f}", f"{base['wall'] / r['wall']:.2f}x",
+                     f"{r['load']:.1f}", same])
+    blocks = {
+        "machine": (
+            f"Measured {d['date']} on {d['machine']}, {d['cpus']} logical CPUs "
+            f"({d['cpu']}), SIMD level `{d['simd']}`; `python scripts/scale_doc.py`."
+        ),
+        "throughput": (
+            f"{d['runs']} runs of the paper scenario (Table 3 with random payloads, "
+            "default substeps), wall time of one `cspr.simulate_batch` call after a "
+            "warm-up; Dask: `LocalCluster(n_workers=W, threads_per_worker=1, "
+            "processes=True)`, default chunks.\n\n"
+            + table(["how", "wall time", "runs/s", "vs 1 thread", "load average before",
+                     "same bits as local"], body)
+        ),
+    }
+    ex = d["example"]
+    q = " | ".join(f"{v:.3f}" for v in ex["quantiles_mm"])
+    blocks["example"] = (
+        f"- {ex['runs']} runs, {ex['steps'] / 1e6:.1f} M control steps, on the two-worker "
+        f"cluster above: {ex['wall']:.1f} s wall time, {ex['runs'] / ex['wall']:.0f} runs/s "
+        f"(load average {ex['load']:.1f} before the run); failed runs: {ex['failed']}.\n"
+        f"- max 3D tracking error, mm (min | 5 % | median | 95 % | max): {q}.\n"
+        f"- runs with a slack interval: {ex['slack_runs']}; lowest pair tension "
+        f"{ex['min_tension']:.2f} N.\n"
+        f"- correlation of the max 3D error with the payload: {ex['corr_payload']:.3f}; the "
+        f"worst run (#{ex['worst']}) carries {ex['worst_payload']:.3f} kg with model errors "
+        f"mass {ex['worst_error']['mass']:+.3f}, inertia {ex['worst_error']['inertia']:+.3f}."
+    )
+    return blocks
+
+
+def fill(text: str, blocks: Dict[str, str]) -> str:
+    for name, body in blocks.items():
+        pat = re.compile(
+            rf"(<!-- generated:{re.escape(name)} -->\n)(?:.*?\n)?(<!-- /generated:{re.escape(name)} -->)",
+            re.S,
+        )
+        if not pat.search(text):
+            raise SystemExit(f"docs/scale.md has no block `generated:{name}`")
+        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
+    return text
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="fail if docs/scale.md is out of date")
+    ap.add_argument("--render", action="store_true", help="render from docs/data/scale.json")
+    ap.add_argument("--runs", type=int, default=200, help="runs of the throughput table")
+    ap.add_argument("--example-runs", type=int, default=100_000, help="runs of the example")
+    args = ap.parse_args(argv)
+    if args.check or args.render:
+        with open(DATA, encoding="utf-8") as f:
+            data = json.load(f)
+    else:
+        data = measure(args.runs, args.example_runs)
+        with open(DATA, "w", encoding="utf-8") as f:
+            json.dump(data, f, indent=1)
+            f.write("\n")
+    with open(DOC, encoding="utf-8") as f:
+        old = f.read()
+    new = fill(old, render(data))
+    if args.check:
+        if new != old:
+            print("docs/scale.md is out of date: run python scripts/scale_doc.py --render",
+                  file=sys.stderr)
+            return 1
+        return 0
+    with open(DOC, "w", encoding="utf-8") as f:
+        f.write(new)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
