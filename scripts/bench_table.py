@@ -1,12 +1,30 @@
 #!/usr/bin/env python3
-"""Print the criterion medians of the last `cargo bench` run as a Markdown table.
+"""Writes the criterion medians of the last `cargo bench` run into the generated blocks of docs/performance.md.
 
-Usage: scripts/bench_table.py [CRITERION_DIR] [BASELINE]
-CRITERION_DIR defaults to target/criterion; BASELINE to "new" (the last run).
+Usage: python3 scripts/bench_table.py [CRITERION_DIR] [--baseline NAME] [--print] [--check]
+
+CRITERION_DIR defaults to target/criterion, the baseline to "new" (the last
+run). Each block of :data:`BLOCKS` lists the benches whose name starts with
+one of its prefixes. ``--print`` prints every bench found instead.
+``--check`` compares the blocks with the criterion results on this machine;
+where those lack a bench of a block (no ``cargo bench`` run here, as on a
+fresh clone) the check is skipped with that reason.
 """
+
+from __future__ import annotations
+
 import json
+import os
 import pathlib
 import sys
+from typing import Dict, List, Tuple
+
+import docblocks
+
+#: Generated block of docs/performance.md -> bench name prefixes it shows.
+BLOCKS: Dict[str, Tuple[str, ...]] = {
+    "bench-closed-loop": ("batch/", "scenario/"),
+}
 
 
 def fmt(ns: float) -> str:
@@ -17,20 +35,48 @@ def fmt(ns: float) -> str:
     return f"{ns:.3g} ns"
 
 
-def main() -> None:
-    root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/criterion")
-    baseline = sys.argv[2] if len(sys.argv) > 2 else "new"
+def results(root: pathlib.Path, baseline: str) -> List[Tuple[str, float, float, float]]:
+    """(name, median, CI low, CI high) of each bench under `root`, ns."""
     rows = []
     for bench in sorted(root.glob(f"**/{baseline}/benchmark.json")):
         name = json.loads(bench.read_text())["full_id"]
         est = json.loads((bench.parent / "estimates.json").read_text())["median"]
         ci = est["confidence_interval"]
         rows.append((name, est["point_estimate"], ci["lower_bound"], ci["upper_bound"]))
-    print("| bench | median | 95% CI of the median |")
-    print("|---|---|---|")
-    for name, med, lo, hi in rows:
-        print(f"| `{name}` | {fmt(med)} | {fmt(lo)} .. {fmt(hi)} |")
+    return sorted(rows)
+
+
+def table(rows) -> str:
+    lines = ["| bench | median | 95% CI of the median |", "|---|---|---|"]
+    lines += [f"| `{name}` | {fmt(med)} | {fmt(lo)} .. {fmt(hi)} |" for name, med, lo, hi in rows]
+    return "\n".join(lines)
+
+
+def options(ap) -> None:
+    ap.add_argument("criterion", nargs="?", default="target/criterion", help="criterion folder")
+    ap.add_argument("--baseline", default="new", help='criterion baseline (default "new")')
+    ap.add_argument("--print", action="store_true", help="print every bench, change nothing")
+
+
+def build(args) -> Dict[str, str]:
+    root = pathlib.Path(args.criterion)
+    if not root.is_absolute():
+        root = pathlib.Path(docblocks.ROOT) / root
+    rows = results(root, args.baseline)
+    if args.print:
+        print(table(rows))
+        raise SystemExit(0)
+    blocks = {}
+    for name, prefixes in BLOCKS.items():
+        mine = [r for r in rows if r[0].startswith(prefixes)]
+        if not mine:
+            raise docblocks.Skip(
+                f"no criterion results for {', '.join(prefixes)} in {os.path.relpath(root)} "
+                "(run cargo bench first)"
+            )
+        blocks[name] = table(mine)
+    return blocks
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(docblocks.main("docs/performance.md", build, __doc__, add_arguments=options))

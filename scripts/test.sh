@@ -26,3 +26,5 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 # Every docs script, in --check mode: the generated blocks of its page are up to date.
 "$PY" scripts/paper_table.py --check
+"$PY" scripts/bench_table.py --check
+"$PY" scripts/validate_mujoco.py --check

@@ -13,13 +13,20 @@ Writes docs/validation.md and docs/img/validation_*.png:
 - the time of one 1 kHz tick on each plant, in the same run;
 - the paper's closed-loop scenario on both plants, when ``cspr.simulate`` exists.
 
-Usage: python scripts/validate_mujoco.py [--out DIR]   (DIR defaults to docs/)
+Usage: python scripts/validate_mujoco.py [--check]
+
+docs/validation.md is made of generated blocks (scripts/docblocks.py): the
+script rewrites them and the images, or with ``--check`` recomputes them and
+fails if a block differs. The blocks of this machine's timings (wall times,
+speed) are rewritten but not compared; where the installed MuJoCo is not the
+version the page was made with, the check is skipped with that reason.
 """
 
 from __future__ import annotations
 
-import argparse
 import os
+import re
+import sys
 import platform
 import tempfile
 import time
@@ -32,6 +39,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+
+import docblocks  # noqa: E402
 
 import cspr  # noqa: E402
 from cspr.mujoco import DEFAULT_SOLIMP, MujocoPlant, MujocoUnstableError, default_solref  # noqa: E402
@@ -428,24 +437,63 @@ def machine() -> str:
     )
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent.parent / "docs")
-    args = ap.parse_args()
-    args.out = args.out.resolve()
-    # MuJoCo writes its warnings (the unstable settings of the study) to MUJOCO_LOG.TXT in the
-    # working directory: run in a temporary one.
-    cwd = os.getcwd()
-    with tempfile.TemporaryDirectory() as tmp:
-        os.chdir(tmp)
-        try:
-            report(args)
-        finally:
-            os.chdir(cwd)
+PAGE = "docs/validation.md"
 
 
-def report(args) -> None:
-    img = args.out / "img"
+class Page:
+    """The page's lines, block by block (`w` appends to the current block)."""
+
+    def __init__(self):
+        self.blocks = {}
+        self.measured = set()
+        self.lines = None
+
+    def block(self, name: str, measured: bool = False) -> None:
+        """Starts block `name`; a `measured` one holds this machine's timings."""
+        self.lines = self.blocks.setdefault(name, [])
+        if measured:
+            self.measured.add(name)
+
+    def __call__(self, line: str) -> None:
+        self.lines.append(line)
+
+    def texts(self) -> dict:
+        return {k: "\n".join(v).strip("\n") for k, v in self.blocks.items()}
+
+
+def page_mujoco_version() -> str:
+    with open(os.path.join(docblocks.ROOT, PAGE), encoding="utf-8") as f:
+        m = re.search(r"MuJoCo ([0-9][\w.]*)", docblocks.block(f.read(), "validation-machine") or "")
+    return m.group(1) if m else ""
+
+
+def main() -> int:
+    measured = set()
+
+    def build(args) -> dict:
+        if args.check and page_mujoco_version() != mujoco.__version__:
+            raise docblocks.Skip(
+                f"{PAGE} was made with MuJoCo {page_mujoco_version() or '?'}, "
+                f"this is MuJoCo {mujoco.__version__}"
+            )
+        # MuJoCo writes its warnings (the unstable settings of the study) to MUJOCO_LOG.TXT in
+        # the working directory: run in a temporary one. --check draws its images there too.
+        cwd = os.getcwd()
+        with tempfile.TemporaryDirectory() as tmp:
+            os.chdir(tmp)
+            try:
+                img = Path(tmp) if args.check else Path(docblocks.ROOT) / "docs" / "img"
+                page = report(img)
+            finally:
+                os.chdir(cwd)
+        measured.update(page.measured)
+        return page.texts()
+
+    return docblocks.main(PAGE, build, __doc__, unchecked=measured)
+
+
+def report(img: Path) -> Page:
+    """Runs every comparison, draws the images into `img` and returns the page."""
     img.mkdir(parents=True, exist_ok=True)
     robot = cspr.Robot.paper()
 
@@ -494,18 +542,17 @@ def report(args) -> None:
     plot_loop(loop_c, loop_m, loop_ref, img / "validation_loop.png")
     loop = closed_loop(robot)
 
-    L = []
-    w = L.append
-    w("# Validation against MuJoCo")
-    w("")
+    w = Page()
+    w.block("validation-intro")
     w("The paper checked its Simulink model against a multibody model in MSC-ADAMS (Fig. 6, agreement")
     w("within 2e-4). cspr is checked the same way against MuJoCo, an independent multibody engine, through")
     w("`cspr.mujoco`. Every number and figure on this page is written by `scripts/validate_mujoco.py`")
     w("(`pip install .[mujoco]` then `python scripts/validate_mujoco.py`); the pytest file")
     w("`python/tests/test_mujoco.py` asserts the same agreement.")
     w("")
+    w.block("validation-machine", measured=True)
     w(f"Machine of this run: {machine()}.")
-    w("")
+    w.block("validation-model")
     w("## The MuJoCo model")
     w("")
     w("`cspr.mujoco.model_xml(robot)` builds MJCF from the robot description alone (no reduced equations):")
@@ -534,6 +581,7 @@ def report(args) -> None:
     w("Newton solver, tolerance 1e-12, up to 100 iterations, dense Jacobians (faster than sparse at this size),")
     w("contacts disabled.")
     w("")
+    w.block("validation-statics")
     w("## Statics and tension sign")
     w("")
     w(f"At (0.6, 0.6, 0.2, 0) under cspr's holding torques ({hold[0]:.6f} N m each), after 1 s the MuJoCo")
@@ -554,6 +602,7 @@ def report(args) -> None:
     w("`MujocoPlant.cable_tensions()` is no evidence about single cables going slack. Pair 2 at that pose")
     w("holds almost nothing, which both models report alike.")
     w("")
+    w.block("validation-fig6")
     w("## Fig. 6: step torques from (0.6, 0.6, 0.2, 0)")
     w("")
     w("tau_i = 0.4956 + 0.1 (i - 1) N m, from rest. cspr: `robot.rk4_step` at 1e-4 s; MuJoCo: default settings;")
@@ -586,6 +635,7 @@ def report(args) -> None:
     w("")
     w("![Fig. 6 comparison](img/validation_fig6.png)")
     w("")
+    w.block("validation-steps")
     w("## Gentle step around the holding torque")
     w("")
     w(f"From rest at {STEP_Q0.tolist()}, tau = holding torque + {STEP_DTAU.tolist()} N m, for 1 s; every 1e-4 s.")
@@ -601,6 +651,7 @@ def report(args) -> None:
     for payload, *_ in steps:
         w(f"![Gentle step, payload {payload:g} kg](img/validation_step_{int(payload * 1000)}g.png)")
         w("")
+    w.block("validation-stretch")
     w("## Where the difference comes from: the stretch of soft constraints")
     w("")
     w("MuJoCo imposes an equality constraint through a reference acceleration on `J qacc`,")
@@ -621,20 +672,24 @@ def report(args) -> None:
     w("k = 1e7 (b h = 0.63) at 1e-4 s keeps the position within 1e-6 m and the tension within 1e-4 N after")
     w("the first step, hence the default.")
     w("")
+    w.block("validation-settings")
     w("## Settings: solref, solimp, time step, integrator")
     w("")
     w("The Fig. 6 run, sampled every 1 ms, against cspr at 1e-4 s (converged: see the cspr table below).")
-    w("The first sample is at 1 ms, after most of the first-step tension transient. `wall` is the MuJoCo")
-    w("run's wall time.")
+    w("The first sample is at 1 ms, after most of the first-step tension transient; the wall time of each")
+    w("MuJoCo run follows the table.")
     w("")
-    w("| MuJoCo settings | position | yaw | tension (all) | tension (t > 0.01 s) | roll, pitch | wall | run |")
-    w("|---|---|---|---|---|---|---|---|")
-    for name, e, wall, stop in study:
+    w("| MuJoCo settings | position | yaw | tension (all) | tension (t > 0.01 s) | roll, pitch | run |")
+    w("|---|---|---|---|---|---|---|")
+    for name, e, _wall, stop in study:
         w(
             f"| {name} | {fmt(e['pos'])} m | {fmt(e['yaw'])} rad | {fmt(e['tension'])} N | "
-            f"{fmt(e['tension_late'])} N | {fmt(e['roll_pitch'])} rad | {wall:.2f} s | {stop} |"
+            f"{fmt(e['tension_late'])} N | {fmt(e['roll_pitch'])} rad | {stop} |"
         )
-    w("")
+    w.block("validation-settings-wall", measured=True)
+    w("Wall time of each MuJoCo run of the table, in this run: "
+      + "; ".join(f"{name}: {wall:.2f} s" for name, _e, wall, _stop in study) + ".")
+    w.block("validation-settings-steps")
     w("cspr's own step, against MuJoCo with the default settings, at the same 1 ms samples, and against")
     w("cspr at 1e-4 s (its integration error):")
     w("")
@@ -655,6 +710,7 @@ def report(args) -> None:
     w("- At 1e-3 s (one MuJoCo step per 1 kHz tick) k = 1e7 is unstable and `default_solref` softens it")
     w(f"  to 1e5: the difference grows to {fmt(coarse['pos'])} m. For validation, use 1e-4 s (10 steps per tick).")
     w("")
+    w.block("validation-speed", measured=True)
     w("## Speed of one 1 kHz tick")
     w("")
     w("One tick is 1 ms of plant time under a held torque, called from Python as a user's control loop")
@@ -681,6 +737,7 @@ def report(args) -> None:
         w(f'{per_m * 1e6:.0f} us on `plant="mujoco"` (per substep a tension evaluation and a Python `step`')
         w(f"call), a ratio of {per_m / per_c:.0f}.")
         w("")
+    w.block("validation-loop")
     w("## Closed loop")
     w("")
     dq = np.abs(loop_m["q"] - loop_c["q"])
@@ -710,17 +767,19 @@ def report(args) -> None:
         f"(pair {i_min + 1}, t = {loop_c['t'][k_min]:.3f} s) |"
     )
     w(f"| MuJoCo roll, pitch | {fmt(np.abs(loop_m['roll_pitch']).max())} rad |")
+    w.block("validation-loop-wall", measured=True)
     w(
-        f"| wall time per tick incl. controller: cspr / MuJoCo | {loop_wall_c / ticks * 1e6:.0f} / "
-        f"{loop_wall_m / ticks * 1e6:.0f} us |"
+        f"Wall time per tick of this loop, controller included, in this run: cspr "
+        f"{loop_wall_c / ticks * 1e6:.0f} us, MuJoCo {loop_wall_m / ticks * 1e6:.0f} us."
     )
-    w("")
+    w.block("validation-loop-notes")
     w("The poses are object 4's pick and place poses of Table 3. Close to the frame corner one pair comes")
     w("near slack (the minimum in the table); both plants agree on it. The tracking error is that of the")
     w("zero-order hold: with this feedforward the controller is exact inverse dynamics.")
     w("")
     w("![Closed loop](img/validation_loop.png)")
     w("")
+    w.block("validation-scenario")
     w("### The paper scenario")
     w("")
     if loop is None:
@@ -763,8 +822,9 @@ def report(args) -> None:
                 for a, b in zip(sc["slack_intervals"], sm["slack_intervals"])
             )
             w(f"| max shift of a slack interval's start or end | | {fmt(d_edge)} s |")
-        w(f"| wall time of the run | {tc:.2f} s | {tm:.2f} s |")
-        w("")
+        w.block("validation-scenario-wall", measured=True)
+        w(f"Wall time of the two runs, in this run: cspr {tc:.2f} s, MuJoCo {tm:.2f} s.")
+        w.block("validation-scenario-notes")
         w("The tensions agree to the soft constraints' transient after each torque change.")
         w("")
         w("Where the scenario drives a pair slack (a negative tension: neither model holds there), the plants")
@@ -777,11 +837,8 @@ def report(args) -> None:
             w("less than the tension difference is slack on one plant only.")
         w("")
         w("![Paper scenario on both plants](img/validation_scenario.png)")
-    w("")
-    text = "\n".join(L)
-    (args.out / "validation.md").write_text(text)
-    print(text)
+    return w
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
