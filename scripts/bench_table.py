@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes the criterion medians of the last `cargo bench` run into the generated blocks of docs/performance.md.
+"""Writes the criterion medians of `cargo bench` into the blocks of docs/performance.md.
 
 Usage: python3 scripts/bench_table.py [CRITERION_DIR] [--baseline NAME] [--print] [--check]
 

@@ -27,10 +27,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def _pattern(name: str) -> "re.Pattern[str]":
-    return re.compile(
-        rf"(<!-- generated:{re.escape(name)} -->\n)(?:.*?\n)?(<!-- /generated:{re.escape(name)} -->)",
-        re.S,
-    )
+    n = re.escape(name)
+    return re.compile(rf"(<!-- generated:{n} -->\n)(?:.*?\n)?(<!-- /generated:{n} -->)", re.S)
 
 
 def names(text: str) -> list:

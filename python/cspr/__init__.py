@@ -27,3 +27,7 @@ from ._cspr import *  # noqa: F401,F403  (Robot and the exception classes)
 from ._cspr import __version__
 
 __all__ = list(_cspr.__all__)
+
+from .replay import replay  # noqa: E402  (the 3D replay; needs the viz extra)
+
+__all__ += ["replay"]

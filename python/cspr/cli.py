@@ -3,7 +3,8 @@
 ``cspr simulate`` runs a pick-and-place scenario in closed loop (the paper's
 Table 3 by default), prints the plan's feasibility report and the tracking
 summary, and writes the log and the plots of the paper's Figs 7-12 into an
-output folder. ``cspr plan`` prints the plan and its feasibility only;
+output folder, with the 3D replay (replay.html). ``cspr plan`` prints the plan and its
+feasibility only; ``cspr replay`` writes the replay of an existing output folder;
 ``cspr robot`` prints a robot description as TOML.
 
 Exit codes: 0 success, 1 a cspr error (bad scenario file, infeasible plan,
@@ -30,7 +31,7 @@ from .outdir import MANIFEST, OutputDirError
 __all__ = ["COMMANDS", "MANIFEST", "main"]
 
 #: The subcommand modules of :mod:`cspr.commands`, in the order of ``cspr --help``.
-COMMANDS = ("simulate", "plan", "robot")
+COMMANDS = ("simulate", "plan", "robot", "replay")
 
 
 def parser() -> argparse.ArgumentParser:

@@ -11,7 +11,7 @@ unit(s).
 from __future__ import annotations
 
 import json
-from typing import IO, Any, Dict, List, Mapping
+from typing import IO, Any, Dict, List, Mapping, Optional
 
 import numpy as np
 
@@ -89,16 +89,29 @@ def write_csv(f: IO[str], run: Mapping[str, np.ndarray]) -> None:
         f.write(",".join(map(repr, row)) + "\n")
 
 
-def write_npz(f: IO[bytes], run: Mapping[str, np.ndarray]) -> None:
-    """Writes the log as NPZ to the binary file `f`."""
+#: Arrays of an NPZ log that are not per step: the robot (JSON text) and
+#: the plan's waypoints (n, 4) with their names (n,).
+EXTRAS = ("robot", "waypoints", "waypoint_names")
+
+
+def write_npz(
+    f: IO[bytes], run: Mapping[str, np.ndarray], extra: Optional[Mapping[str, Any]] = None
+) -> None:
+    """Writes the log as NPZ to the binary file `f`, with the arrays of
+    `extra` (keys of :data:`EXTRAS`) beside it."""
     units: Dict[str, Any] = {}
     for key, _names, u in _columns(run):
         units[key] = list(u) if isinstance(u, tuple) else u
-    np.savez(f, **{k: np.asarray(run[k]) for k in units}, units=json.dumps(units))
+    more = {k: np.asarray(v) for k, v in (extra or {}).items() if v is not None}
+    unknown = sorted(set(more) - set(EXTRAS))
+    if unknown:
+        raise ValueError(f"extra: unknown keys {unknown}; known: {list(EXTRAS)}")
+    np.savez(f, **{k: np.asarray(run[k]) for k in units}, **more, units=json.dumps(units))
 
 
 def read_npz(path: str) -> Dict[str, np.ndarray]:
-    """The run written by :func:`write_npz`, as a dict of arrays."""
+    """The log written by :func:`write_npz`, as a dict of arrays (the
+    extras included, ``units`` left out)."""
     with np.load(path, allow_pickle=False) as z:
         return {k: np.asarray(z[k]) for k in z.files if k != "units"}
 

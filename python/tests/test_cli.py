@@ -12,6 +12,7 @@ import pytest
 
 import cspr
 from cspr import cli, logfile, outdir, plots
+from cspr.replay import have_plotly
 from cspr.commands import progress
 
 
@@ -20,7 +21,7 @@ def paper_run(tmp_path_factory):
     """`cspr simulate --no-plots` on the paper scenario, and the same run
     through the Python API."""
     out = tmp_path_factory.mktemp("cli") / "out"
-    code = cli.main(["simulate", "--out", str(out), "--no-plots", "--quiet"])
+    code = cli.main(["simulate", "--out", str(out), "--no-plots", "--no-replay", "--quiet"])
     robot = cspr.Robot.paper()
     result = cspr.simulate(robot, cspr.Scenario.paper())
     return code, out, result
@@ -109,13 +110,36 @@ def test_npz_matches_csv(paper_run):
 def test_rerun_into_own_folder_is_allowed(paper_run):
     _, out, _ = paper_run
     assert (
-        cli.main(["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]) == 0
+        cli.main(
+            [
+                "simulate",
+                "--out",
+                str(out),
+                "--no-plots",
+                "--no-replay",
+                "--quiet",
+                "--format",
+                "csv",
+            ]
+        )
+        == 0
     )
 
 
 def test_prints_feasibility_and_summary(tmp_path, capsys):
     assert (
-        cli.main(["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]) == 0
+        cli.main(
+            [
+                "simulate",
+                "--out",
+                str(tmp_path / "o"),
+                "--no-plots",
+                "--no-replay",
+                "--format",
+                "npz",
+            ]
+        )
+        == 0
     )
     text = capsys.readouterr().out
     assert "Feasibility" in text
@@ -144,14 +168,16 @@ def test_plots_are_written(tmp_path):
         img = matplotlib.image.imread(str(path))
         # Not a blank canvas: a good share of the pixels are drawn.
         assert (img[..., :3] < 0.9).any(axis=-1).mean() > 0.01, name
+    # The replay beside them, where plotly is installed (test_replay.py tests it).
+    assert (out / "replay.html").exists() == have_plotly()
 
 
 def test_rerun_removes_stale_own_files(tmp_path, capsys):
     out = tmp_path / "o"
     args = ["simulate", "--out", str(out), "--quiet"]
-    assert cli.main([*args, "--no-plots", "--format", "both"]) == 0
+    assert cli.main([*args, "--no-plots", "--no-replay", "--format", "both"]) == 0
     assert (out / "log.npz").exists()
-    assert cli.main([*args, "--no-plots", "--format", "csv"]) == 0
+    assert cli.main([*args, "--no-plots", "--no-replay", "--format", "csv"]) == 0
     assert sorted(os.listdir(out)) == sorted([cli.MANIFEST, "log.csv", "summary.json"])
     with open(out / cli.MANIFEST, encoding="utf-8") as f:
         assert sorted(json.load(f)["files"]) == ["log.csv", "summary.json"]
@@ -161,7 +187,16 @@ def test_refuses_folder_with_foreign_files(tmp_path, capsys):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "notes.txt").write_text("my notes")
-    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]
+    args = [
+        "simulate",
+        "--out",
+        str(out),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "csv",
+    ]
     assert cli.main(args) == 1
     err = capsys.readouterr().err
     assert "notes.txt" in err and "--force" in err and "Traceback" not in err
@@ -173,7 +208,16 @@ def test_refuses_folder_with_foreign_files(tmp_path, capsys):
 
 def test_refuses_cspr_file_changed_by_user(tmp_path, capsys):
     out = tmp_path / "o"
-    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]
+    args = [
+        "simulate",
+        "--out",
+        str(out),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "csv",
+    ]
     assert cli.main(args) == 0
     (out / "summary.json").write_text("{}")
     assert cli.main(args) == 1
@@ -241,14 +285,14 @@ def test_missing_scenario_file(tmp_path, capsys):
 
 def test_scenario_file_equals_builtin(tmp_path):
     path = os.path.join(os.path.dirname(__file__), "..", "..", "scenarios", "paper.toml")
-    args = ["--no-plots", "--quiet", "--format", "csv"]
+    args = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
     assert cli.main(["simulate", "--out", str(tmp_path / "a"), *args]) == 0
     assert cli.main(["simulate", "--scenario", path, "--out", str(tmp_path / "b"), *args]) == 0
     assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
 
 
 def test_controller_options_change_the_run(tmp_path):
-    base = ["simulate", "--no-plots", "--quiet", "--format", "csv"]
+    base = ["simulate", "--no-plots", "--no-replay", "--quiet", "--format", "csv"]
     assert cli.main([*base, "--out", str(tmp_path / "a"), "--kp", "40.46", "--kd", "0.1537"]) == 0
     robot = cspr.Robot.paper()
     expect = cspr.simulate(robot, cspr.Scenario.paper(), controller=cspr.CascadePD(40.46, 0.1537))
@@ -289,7 +333,15 @@ class FakeTerminal(io.StringIO):
 def test_progress_on_a_terminal(tmp_path, monkeypatch):
     monkeypatch.setattr(progress, "PROGRESS_AFTER", 0.0)
     err, out = FakeTerminal(), io.StringIO()
-    args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]
+    args = [
+        "simulate",
+        "--out",
+        str(tmp_path / "o"),
+        "--no-plots",
+        "--no-replay",
+        "--format",
+        "npz",
+    ]
     assert cli.main(args, stdout=out, stderr=err) == 0
     shown = err.getvalue()
     assert "\rsimulating" in shown and "100.0 %" in shown
@@ -300,7 +352,15 @@ def test_progress_on_a_terminal(tmp_path, monkeypatch):
 
 
 def test_stop_on_slack(tmp_path, capsys):
-    args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]
+    args = [
+        "simulate",
+        "--out",
+        str(tmp_path / "o"),
+        "--no-plots",
+        "--no-replay",
+        "--format",
+        "npz",
+    ]
     assert cli.main([*args, "--on-slack", "stop"]) == 0
     text = capsys.readouterr().out
     stopped = json.loads((tmp_path / "o" / "summary.json").read_text())["stopped"]
@@ -311,7 +371,16 @@ def test_stop_on_slack(tmp_path, capsys):
 
 
 def test_planner_options_reach_the_plan(tmp_path):
-    args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--quiet", "--format", "npz"]
+    args = [
+        "simulate",
+        "--out",
+        str(tmp_path / "o"),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "npz",
+    ]
     assert cli.main([*args, "--time-law", "quintic"]) == 0
     robot = cspr.Robot.paper()
     plan = cspr.Scenario.paper().plan(robot, time_law="quintic")
@@ -322,7 +391,7 @@ def test_planner_options_reach_the_plan(tmp_path):
 def test_robot_file(tmp_path, capsys):
     path = tmp_path / "robot.json"
     cspr.Robot.paper().to_file(str(path))
-    args = ["--no-plots", "--quiet", "--format", "csv"]
+    args = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
     assert cli.main(["simulate", "--out", str(tmp_path / "a"), *args]) == 0
     assert cli.main(["simulate", "--robot", str(path), "--out", str(tmp_path / "b"), *args]) == 0
     assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
@@ -335,7 +404,7 @@ def test_robot_file(tmp_path, capsys):
 
 # ---------------------------------------------------------------- output folder safety
 
-FAST = ["--no-plots", "--quiet", "--format", "csv"]
+FAST = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
 
 
 def write_manifest(folder, files, partial=()):
@@ -419,7 +488,19 @@ def test_symlinked_manifest_is_replaced_not_written_through(tmp_path, capsys, vi
 def test_stale_entry_that_became_a_symlink_is_not_removed(tmp_path, victim):
     out = tmp_path / "out"
     assert (
-        cli.main(["simulate", "--out", str(out), "--quiet", "--format", "both", "--no-plots"]) == 0
+        cli.main(
+            [
+                "simulate",
+                "--out",
+                str(out),
+                "--quiet",
+                "--format",
+                "both",
+                "--no-plots",
+                "--no-replay",
+            ]
+        )
+        == 0
     )
     manifest = json.loads((out / cli.MANIFEST).read_text())
     (out / "log.npz").unlink()
@@ -441,11 +522,20 @@ def no_partial_files(out):
 
 def test_write_interrupted_keeps_the_old_file_and_a_valid_folder(tmp_path, monkeypatch):
     out = tmp_path / "out"
-    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "npz"]
+    args = [
+        "simulate",
+        "--out",
+        str(out),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "npz",
+    ]
     assert cli.main(args) == 0
     before = (out / "log.npz").read_bytes()
 
-    def interrupted(f, run):
+    def interrupted(f, run, extra=None):
         f.write(b"PK\x03\x04 half an npz")
         raise KeyboardInterrupt
 
@@ -459,7 +549,16 @@ def test_write_interrupted_keeps_the_old_file_and_a_valid_folder(tmp_path, monke
 
 def test_interrupted_between_rename_and_manifest_update(tmp_path, monkeypatch):
     out = tmp_path / "out"
-    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]
+    args = [
+        "simulate",
+        "--out",
+        str(out),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "csv",
+    ]
     assert cli.main(args) == 0
     real = os.replace
 
@@ -546,7 +645,7 @@ def _sigint_run(tmp_path, wait_for):
 @pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child is POSIX")
 @pytest.mark.parametrize(
     "when",
-    ["writing the log", "writing the plots"],
+    ["writing the log", "writing the plots", "writing the replay"],
 )
 def test_ctrl_c_exits_130_and_leaves_a_consistent_folder(tmp_path, when):
     def ready(out):
@@ -554,7 +653,9 @@ def test_ctrl_c_exits_130_and_leaves_a_consistent_folder(tmp_path, when):
             return False
         if when == "writing the log":
             return True
-        return any(n.endswith(".png") for n in os.listdir(out))
+        if when == "writing the plots":
+            return any(n.endswith(".png") for n in os.listdir(out))
+        return "fig12_tensions.png" in os.listdir(out)
 
     code, out, err = _sigint_run(tmp_path, ready)
     assert code == 130, err

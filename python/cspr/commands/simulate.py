@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from typing import Any, Dict, List, TextIO
 
 import cspr
@@ -33,6 +32,9 @@ from .common import (
 )
 from .controller import add_controller_options, check_controller_options, controller
 from .summary import summary_table, waypoint_names, waypoints
+
+#: File name of the 3D replay in the output folder.
+REPLAY = "replay.html"
 
 #: Options passed on to ``cspr.simulate`` as keywords.
 SIMULATION = (
@@ -91,6 +93,11 @@ def register(sub) -> None:
     outp = p.add_argument_group("output")
     outp.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
     outp.add_argument(
+        "--no-replay",
+        action="store_true",
+        help="do not write replay.html, the 3D replay (needs plotly: pip install 'cspr[viz]')",
+    )
+    outp.add_argument(
         "--format", choices=("csv", "npz", "both"), default="both", help="log format (default both)"
     )
     outp.add_argument("--quiet", action="store_true", help="print nothing but errors")
@@ -106,16 +113,25 @@ def simulation_options(args: argparse.Namespace) -> Dict[str, Any]:
     return kwargs
 
 
-def write_outputs(out: OutputDir, args: argparse.Namespace, run_log, summary, plan) -> List[str]:
-    """Writes the log, the summary and the plots; returns the names written."""
+def write_outputs(
+    out: OutputDir, args: argparse.Namespace, robot, run_log, summary, plan, note
+) -> List[str]:
+    """Writes the log, the summary, the plots and the replay; returns the
+    names written. `note(text)` tells what was not written and why."""
     names = []
     if args.format in ("csv", "both"):
         with out.open("log.csv", "w") as f:
             logfile.write_csv(f, run_log)
         names.append("log.csv")
     if args.format in ("npz", "both"):
+        wp = waypoints(plan)
+        extra = {
+            "robot": robot.to_json(),
+            "waypoints": wp,
+            "waypoint_names": waypoint_names(plan) if wp is not None else None,
+        }
         with out.open("log.npz") as f:
-            logfile.write_npz(f, run_log)
+            logfile.write_npz(f, run_log, extra)
         names.append("log.npz")
     with out.open("summary.json", "w") as f:
         json.dump(summary, f, indent=1)
@@ -134,6 +150,16 @@ def write_outputs(out: OutputDir, args: argparse.Namespace, run_log, summary, pl
             slack=summary["overall"]["slack_intervals"],
             waypoints=waypoints(plan),
         )
+    if not args.no_replay:
+        from ..replay import PLOTLY_HINT, have_plotly, html
+
+        if have_plotly():
+            text = html(robot, run_log, plan=plan, summary=summary)
+            with out.open(REPLAY, "w") as f:
+                f.write(text)
+            names.append(REPLAY)
+        else:
+            note(f"No {REPLAY}: {PLOTLY_HINT}")
     return names
 
 
@@ -161,7 +187,8 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     summary = result.summary()
     say(summary_table(summary, waypoint_names(plan)))
 
-    written = write_outputs(out, args, logfile.run_arrays(result, plan, args.dt), summary, plan)
+    run_log = logfile.run_arrays(result, plan, args.dt)
+    written = write_outputs(out, args, robot, run_log, summary, plan, say)
     removed = out.finish()
     say("")
     say(f"Wrote {len(written)} files to {out.path}: " + ", ".join(written))

@@ -1,0 +1,624 @@
+"""An interactive 3D replay of a run, as one self-contained HTML file.
+
+:func:`replay` writes a plotly figure with plotly.js embedded (no server, no
+network: it opens offline and can be sent as an e-mail attachment). The 3D
+view shows the frame and the eight cable exits, the eight cables coloured
+by tension (slack ones dashed in magenta), the end-effector box in its pose
+(with roll and pitch when the run has them), the reference and travelled
+paths and the named waypoints; a time slider with play/pause drives it, and
+a tension-against-time panel beside it has a cursor at the frame's time.
+
+Frames are taken every ``1/fps`` s of run time (:func:`frames`), so that
+the file's size depends on the run's duration, not on its control rate.
+
+What a frame shows:
+
+- the pose is the log's row nearest the frame time;
+- with ``cable_tension`` (N, 4, 2) in the run (a plant with per-cable
+  tensions, upper then lower cable of each pair) each cable is coloured by
+  its own tension and is slack where it is <= 0; otherwise both cables of a
+  pair show the pair tension (``tension`` (N, 4)), slack where it is at or
+  below the run's slack threshold, as the summary counts it;
+- a cable is drawn slack if it was slack at any control step within half a
+  frame period of the frame time, so that a slack interval shorter than a
+  frame still shows.
+
+plotly is an optional dependency (``pip install cspr[viz]``); everything
+but writing the HTML works without it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+from dataclasses import dataclass
+from typing import IO, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+#: How to get plotly, in one line.
+PLOTLY_HINT = "the 3D replay needs plotly: pip install 'cspr[viz]' (or pip install plotly)"
+#: Colour of a slack cable (and its dash style).
+SLACK_COLOR = "#ff00ff"
+SLACK_DASH = "longdash"
+#: Colour scale of cable tension (plotly's name), from 0 N to the run's maximum.
+TENSION_SCALE = "Viridis"
+#: Line colours of the four pairs in the tension panel.
+PAIR_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
+#: Cable order in a frame: cable 2 i is pair i's upper cable, 2 i + 1 its lower one.
+CABLE_NAMES = tuple(f"cable {i + 1}{c}" for i in range(4) for c in ("u", "l"))
+
+
+def have_plotly() -> bool:
+    """True if plotly can be imported."""
+    try:
+        import plotly  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def rotation(q: np.ndarray, roll_pitch: Optional[np.ndarray] = None) -> np.ndarray:
+    """(N, 3, 3) rotations R = R_z(delta) R_y(pitch) R_x(roll) of the poses
+    q (N, 4); roll = pitch = 0 without `roll_pitch` (N, 2)."""
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    n = len(q)
+    rp = np.zeros((n, 2)) if roll_pitch is None else np.atleast_2d(np.asarray(roll_pitch, float))
+    cz, sz = np.cos(q[:, 3]), np.sin(q[:, 3])
+    cy, sy = np.cos(rp[:, 1]), np.sin(rp[:, 1])
+    cx, sx = np.cos(rp[:, 0]), np.sin(rp[:, 0])
+    r = np.empty((n, 3, 3))
+    r[:, 0, 0] = cz * cy
+    r[:, 0, 1] = cz * sy * sx - sz * cx
+    r[:, 0, 2] = cz * sy * cx + sz * sx
+    r[:, 1, 0] = sz * cy
+    r[:, 1, 1] = sz * sy * sx + cz * cx
+    r[:, 1, 2] = sz * sy * cx - cz * sx
+    r[:, 2, 0] = -sy
+    r[:, 2, 1] = cy * sx
+    r[:, 2, 2] = cy * cx
+    return r
+
+
+def exits_and_attachments(robot) -> Tuple[np.ndarray, np.ndarray]:
+    """(8, 3) cable exits in the world frame and (8, 3) attachments in the
+    end-effector frame, m, in :data:`CABLE_NAMES` order."""
+    ex, at = [], []
+    for p in robot.pairs:
+        ex += [p["exit_upper"], p["exit_lower"]]
+        at += [p["attach_upper"], p["attach_lower"]]
+    return np.asarray(ex, dtype=float), np.asarray(at, dtype=float)
+
+
+def _corners(centre, size) -> np.ndarray:
+    """(8, 3) corners of the axis-aligned box of `size` around `centre`,
+    x fastest, then y, then z."""
+    h = np.asarray(size, dtype=float) / 2
+    signs = np.array([[sx, sy, sz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)])
+    return np.asarray(centre, dtype=float) + signs * h
+
+
+def box_corners(robot) -> np.ndarray:
+    """(8, 3) corners of the end-effector box in its own frame, m (width
+    along x, length along y, height along z)."""
+    return _corners((0, 0, 0), (robot.ee_width, robot.ee_length, robot.ee_height))
+
+
+@dataclass
+class Frames:
+    """The frames of a replay, one per 1/fps s of the run.
+
+    Arrays: ``t`` (F,) frame times, s; ``index`` (F,) log row shown;
+    ``q`` (F, 4); ``roll_pitch`` (F, 2), rad; ``exits`` (8, 3) and
+    ``attachments`` (F, 8, 3), the two ends of each cable, m (world);
+    ``box`` (F, 8, 3) the box corners, m; ``tension`` (F, 8) the tension
+    each cable shows, N; ``slack`` (F, 8) bool; ``per_cable``: True if the
+    tensions are per cable, False if pair tensions."""
+
+    fps: float
+    t: np.ndarray
+    index: np.ndarray
+    q: np.ndarray
+    roll_pitch: np.ndarray
+    exits: np.ndarray
+    attachments: np.ndarray
+    box: np.ndarray
+    tension: np.ndarray
+    slack: np.ndarray
+    per_cable: bool
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def log_slack(run: Mapping[str, np.ndarray], tension_min: float = 0.0) -> np.ndarray:
+    """(N, 8) bool: cable c slack at log row k. Per cable (``cable_tension``
+    <= 0) where the run has cable tensions, else by pair (``tension`` <=
+    max(tension_min, 0)), the rule of the summary's slack intervals."""
+    if "cable_tension" in run:
+        return np.asarray(run["cable_tension"], dtype=float).reshape(-1, 8) <= 0.0
+    pair = np.asarray(run["tension"], dtype=float) <= max(float(tension_min), 0.0)
+    return np.repeat(pair, 2, axis=1)
+
+
+def frames(
+    robot, run: Mapping[str, np.ndarray], fps: float = 30, tension_min: float = 0.0
+) -> Frames:
+    """The replay's frames of `run` (arrays ``t``, ``q``, ``tension``, and
+    ``roll_pitch``, ``cable_tension`` where the plant has them) at `fps`
+    frames per second of run time: frame j is at ``t[0] + j / fps``."""
+    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 1000):
+        raise ValueError(f"fps must be a number in (0, 1000], got {fps!r}")
+    t = np.asarray(run["t"], dtype=float)
+    if t.ndim != 1 or len(t) == 0:
+        raise ValueError(f"run['t'] must be a non-empty (N,) array, got shape {t.shape}")
+    q_all = np.asarray(run["q"], dtype=float)
+    n_frames = int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
+    ft = t[0] + np.arange(n_frames) / fps
+    # The log row nearest each frame time.
+    k = np.clip(np.searchsorted(t, ft), 1, len(t) - 1) if len(t) > 1 else np.zeros(n_frames, int)
+    if len(t) > 1:
+        k = np.where(np.abs(t[k - 1] - ft) <= np.abs(t[k] - ft), k - 1, k)
+    q = q_all[k]
+    rp = run.get("roll_pitch")
+    rp = np.zeros((n_frames, 2)) if rp is None else np.asarray(rp, dtype=float)[k]
+    rot = rotation(q, rp)
+    exits, attach = exits_and_attachments(robot)
+    world = q[:, None, :3] + np.einsum("fij,cj->fci", rot, attach)
+    box = q[:, None, :3] + np.einsum("fij,cj->fci", rot, box_corners(robot))
+    per_cable = "cable_tension" in run
+    if per_cable:
+        tension = np.asarray(run["cable_tension"], dtype=float).reshape(-1, 8)[k]
+    else:
+        tension = np.repeat(np.asarray(run["tension"], dtype=float)[k], 2, axis=1)
+    # Slack anywhere within half a frame period of the frame time.
+    slack_rows = log_slack(run, tension_min)
+    lo = np.searchsorted(t, ft - 0.5 / fps, side="left")
+    hi = np.searchsorted(t, ft + 0.5 / fps, side="left")
+    hi = np.maximum(hi, lo + 1)
+    csum = np.vstack([np.zeros((1, 8), int), np.cumsum(slack_rows, axis=0)])
+    slack = (csum[np.minimum(hi, len(t))] - csum[lo]) > 0
+    return Frames(float(fps), ft, k, q, rp, exits, world, box, tension, slack, per_cable)
+
+
+# ---------------------------------------------------------------- figure
+
+_BOX_EDGES = [
+    (0, 1),
+    (2, 3),
+    (4, 5),
+    (6, 7),
+    (0, 2),
+    (1, 3),
+    (4, 6),
+    (5, 7),
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 7),
+]
+# Two triangles per face of the box, corners as box_corners orders them.
+_BOX_TRIANGLES = (
+    (0, 1, 3), (0, 3, 2), (4, 5, 7), (4, 7, 6), (0, 1, 5), (0, 5, 4),
+    (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 3, 7), (1, 7, 5),
+)  # fmt: skip
+
+
+#: Decimals of the coordinates in a figure, m.
+DIGITS = 5
+#: Sampling period of the reference and travelled paths drawn, s.
+PATH_STEP = 0.005
+
+
+def _round(a: np.ndarray) -> np.ndarray:
+    return np.round(np.asarray(a, dtype=float), DIGITS)
+
+
+def _untyped(d: dict) -> dict:
+    return {k: v for k, v in d.items() if k != "type"}
+
+
+def _path(t: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """`rows` every :data:`PATH_STEP` s (and the last one), float32, for
+    drawing."""
+    step = max(1, int(round(PATH_STEP / (t[1] - t[0])))) if len(t) > 1 else 1
+    keep = (
+        np.r_[np.arange(0, len(t), step), len(t) - 1]
+        if (len(t) - 1) % step
+        else np.arange(0, len(t), step)
+    )
+    return rows[keep].astype(np.float32)
+
+
+def _edges(points: np.ndarray, edges) -> Tuple[list, list, list]:
+    """x, y, z of line segments between `points`, None-separated."""
+    xs, ys, zs = [], [], []
+    for a, b in edges:
+        for c, out in zip(range(3), (xs, ys, zs)):
+            out += [float(points[a, c]), float(points[b, c]), None]
+    return xs, ys, zs
+
+
+def _frame_box(robot) -> np.ndarray:
+    size = np.array([robot.frame_width, robot.frame_length, robot.frame_height])
+    return _corners(size / 2, size)
+
+
+def cable_colors(fr: Frames, tmax: float) -> list:
+    """Colour of each cable in each frame (F lists of 8 hex strings): slack
+    ones :data:`SLACK_COLOR`, the others on :data:`TENSION_SCALE` from 0 to
+    `tmax` N."""
+    from plotly.colors import sample_colorscale
+
+    u = np.clip(fr.tension / tmax, 0.0, 1.0) if tmax > 0 else np.zeros_like(fr.tension)
+    # One sampling call for every value; rgb(...) strings.
+    flat = sample_colorscale(TENSION_SCALE, [float(v) for v in u.ravel()])
+    out = np.array(flat, dtype=object).reshape(u.shape)
+    out[fr.slack] = SLACK_COLOR
+    return out.tolist()
+
+
+def figure_dict(
+    robot,
+    run: Mapping[str, np.ndarray],
+    fps: float = 30,
+    *,
+    waypoints: Optional[Tuple[Sequence[str], np.ndarray]] = None,
+    slack_intervals: Sequence[Mapping] = (),
+    tension_min: float = 0.0,
+    title: Optional[str] = None,
+):
+    """The replay as a plotly figure dict, frames included (see
+    :func:`replay`); :func:`figure` makes a ``plotly.graph_objects.Figure``
+    of it. Coordinates in the figure are rounded to :data:`DIGITS`
+    decimals (10 um), the 3D paths drawn every :data:`PATH_STEP` s."""
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    fr = frames(robot, run, fps, tension_min)
+    t = np.asarray(run["t"], dtype=float)
+    pair_tension = np.asarray(run["tension"], dtype=float)
+    shown = np.asarray(run["cable_tension"], float).reshape(-1, 8) if fr.per_cable else pair_tension
+    tmax = float(np.max(shown)) if np.max(shown) > 0 else 1.0
+    colors = cable_colors(fr, tmax)
+
+    fig = make_subplots(
+        rows=1,
+        cols=2,
+        column_widths=[0.62, 0.38],
+        specs=[[{"type": "scene"}, {"type": "xy"}]],
+        horizontal_spacing=0.06,
+    )
+    scene = dict(row=1, col=1)
+    corners = _frame_box(robot)
+    xs, ys, zs = _edges(corners, _BOX_EDGES)
+    fig.add_trace(
+        go.Scatter3d(x=xs, y=ys, z=zs, mode="lines", line=dict(color="#888888", width=2),
+                     name="frame", hoverinfo="skip"),
+        **scene,
+    )  # fmt: skip
+    fig.add_trace(
+        go.Scatter3d(
+            x=fr.exits[:, 0], y=fr.exits[:, 1], z=fr.exits[:, 2], mode="markers",
+            marker=dict(size=3, color="#333333"), name="cable exits", text=list(CABLE_NAMES),
+            hovertemplate="%{text} exit<extra></extra>",
+        ),
+        **scene,
+    )  # fmt: skip
+    if "q_ref" in run:
+        r = _path(t, np.asarray(run["q_ref"], dtype=float))
+        fig.add_trace(
+            go.Scatter3d(x=r[:, 0], y=r[:, 1], z=r[:, 2], mode="lines", name="reference path",
+                         line=dict(color="#000000", width=2, dash="dash"), hoverinfo="skip"),
+            **scene,
+        )  # fmt: skip
+    q = _path(t, np.asarray(run["q"], dtype=float))
+    fig.add_trace(
+        go.Scatter3d(x=q[:, 0], y=q[:, 1], z=q[:, 2], mode="lines", name="travelled path",
+                     line=dict(color="#c0392b", width=2), hoverinfo="skip"),
+        **scene,
+    )  # fmt: skip
+    if waypoints is not None:
+        names, poses = waypoints
+        poses = np.asarray(poses, dtype=float)
+        fig.add_trace(
+            go.Scatter3d(
+                x=poses[:, 0], y=poses[:, 1], z=poses[:, 2], mode="markers+text",
+                text=list(names), textposition="top center", name="waypoints",
+                marker=dict(size=3, color="#000000"), textfont=dict(size=10),
+            ),
+            **scene,
+        )  # fmt: skip
+
+    def cable(j: int, c: int) -> dict:
+        a, b = _round(fr.exits[c]), _round(fr.attachments[j, c])
+        return dict(
+            type="scatter3d",
+            x=[a[0], b[0]],
+            y=[a[1], b[1]],
+            z=[a[2], b[2]],
+            line=dict(
+                color=colors[j][c],
+                width=6,
+                dash=SLACK_DASH if fr.slack[j, c] else "solid",
+            ),
+            hovertext=f"{CABLE_NAMES[c]}: {fr.tension[j, c]:.3f} N"
+            + (" (slack)" if fr.slack[j, c] else ""),
+        )
+
+    def box_mesh(j: int) -> dict:
+        b = _round(fr.box[j])
+        return dict(type="mesh3d", x=b[:, 0].tolist(), y=b[:, 1].tolist(), z=b[:, 2].tolist())
+
+    def box_lines(j: int) -> dict:
+        xs, ys, zs = _edges(_round(fr.box[j]), _BOX_EDGES)
+        return dict(type="scatter3d", x=xs, y=ys, z=zs)
+
+    first_dynamic = len(fig.data)
+    for c in range(8):
+        fig.add_trace(
+            go.Scatter3d(mode="lines", name=CABLE_NAMES[c], hoverinfo="text", showlegend=False,
+                         **_untyped(cable(0, c))),
+            **scene,
+        )  # fmt: skip
+    i, j, k = (list(v) for v in zip(*_BOX_TRIANGLES))
+    fig.add_trace(
+        go.Mesh3d(i=i, j=j, k=k, color="#5d6d7e", opacity=0.55, name="end-effector",
+                  hoverinfo="skip", flatshading=True, **_untyped(box_mesh(0))),
+        **scene,
+    )  # fmt: skip
+    fig.add_trace(
+        go.Scatter3d(mode="lines", line=dict(color="#1b2631", width=3), showlegend=False,
+                     hoverinfo="skip", name="end-effector edges", **_untyped(box_lines(0))),
+        **scene,
+    )  # fmt: skip
+    # The colour bar of the tension scale (a marker-less trace).
+    fig.add_trace(
+        go.Scatter3d(
+            x=[None], y=[None], z=[None], mode="markers", showlegend=False, hoverinfo="skip",
+            marker=dict(
+                color=[0.0, tmax], cmin=0.0, cmax=tmax, colorscale=TENSION_SCALE, size=0.1,
+                colorbar=dict(title=dict(text="cable T [N]" if fr.per_cable else "pair T [N]"),
+                              x=0.56, y=0.55, len=0.6, thickness=12),
+            ),
+        ),
+        **scene,
+    )  # fmt: skip
+
+    panel = dict(row=1, col=2)
+    if fr.per_cable:
+        series = [(f"T{CABLE_NAMES[c][6:]}", shown[:, c], PAIR_COLORS[c // 2]) for c in range(8)]
+    else:
+        series = [(f"T{i + 1}", pair_tension[:, i], PAIR_COLORS[i]) for i in range(4)]
+    for name, y, color in series:
+        fig.add_trace(
+            go.Scatter(x=t.astype(np.float32), y=y.astype(np.float32), mode="lines", name=name,
+                       line=dict(color=color, width=1)),
+            **panel,
+        )  # fmt: skip
+    lo, hi = float(np.min(shown)), float(np.max(shown))
+    pad = 0.05 * (hi - lo) if hi > lo else 1.0
+    y_range = [lo - pad, hi + pad]
+    for iv in slack_intervals:
+        fig.add_vrect(
+            x0=iv["start"], x1=max(iv["end"], iv["start"]), fillcolor=PAIR_COLORS[iv["pair"] % 4],
+            opacity=0.18, line_width=0, **panel,
+        )  # fmt: skip
+    fig.add_hline(y=0.0, line=dict(color="#000000", width=1), **panel)
+
+    def cursor(j: int) -> dict:
+        return dict(type="scatter", x=[float(fr.t[j])] * 2, y=y_range)
+
+    fig.add_trace(
+        go.Scatter(mode="lines", line=dict(color="#000000", width=2), name="now",
+                   showlegend=False, hoverinfo="skip", **_untyped(cursor(0))),
+        **panel,
+    )  # fmt: skip
+    cursor_index = len(fig.data) - 1
+    dynamic = list(range(first_dynamic, first_dynamic + 10)) + [cursor_index]
+
+    def frame_data(j: int) -> list:
+        return [cable(j, c) for c in range(8)] + [box_mesh(j), box_lines(j), cursor(j)]
+
+    names = [f"{ft:.3f}" for ft in fr.t]
+    period_ms = 1000.0 / fr.fps
+    fig.update_layout(
+        title=dict(text=title or "cspr replay", x=0.02),
+        annotations=[
+            dict(text="cables coloured by tension; magenta dashed: slack", showarrow=False,
+                 xref="paper", yref="paper", x=0.3, y=1.0, xanchor="center", yanchor="bottom",
+                 font=dict(size=12, color="#333333"))
+        ] + list(fig.layout.annotations or ()),
+        height=720,
+        margin=dict(l=10, r=10, t=50, b=10),
+        legend=dict(x=0.02, y=0.98, bgcolor="rgba(255,255,255,0.6)"),
+        scene=dict(
+            xaxis=dict(title="x [m]", range=[-0.05, robot.frame_width + 0.05]),
+            yaxis=dict(title="y [m]", range=[-0.05, robot.frame_length + 0.05]),
+            zaxis=dict(title="z [m]", range=[0.0, robot.frame_height + 0.05]),
+            aspectmode="manual",
+            aspectratio=dict(x=1.0, y=robot.frame_length / robot.frame_width,
+                             z=robot.frame_height / robot.frame_width),
+            camera=dict(eye=dict(x=1.6, y=-1.5, z=0.9)),
+        ),
+        xaxis=dict(title="t [s]", range=[float(t[0]), float(t[-1])]),
+        yaxis=dict(title="cable tension [N]" if fr.per_cable else "pair tension [N]",
+                   range=y_range),
+        updatemenus=[
+            dict(
+                type="buttons", direction="left", x=0.02, y=0.02, xanchor="left", yanchor="bottom",
+                showactive=False,
+                buttons=[
+                    dict(label="Play", method="animate",
+                         args=[None, {"frame": {"duration": period_ms, "redraw": True},
+                                      "transition": {"duration": 0}, "fromcurrent": True,
+                                      "mode": "immediate"}]),
+                    dict(label="Pause", method="animate",
+                         args=[[None], {"frame": {"duration": 0, "redraw": False},
+                                        "transition": {"duration": 0}, "mode": "immediate"}]),
+                ],
+            )
+        ],
+        sliders=[
+            dict(
+                active=0, x=0.12, y=0.0, len=0.5, yanchor="bottom",
+                currentvalue=dict(prefix="t = ", suffix=" s"),
+                transition={"duration": 0},
+                steps=[
+                    dict(method="animate", label=names[j],
+                         args=[[names[j]], {"frame": {"duration": 0, "redraw": True},
+                                            "transition": {"duration": 0}, "mode": "immediate"}])
+                    for j in range(len(fr))
+                ],
+            )
+        ],
+    )  # fmt: skip
+    out = fig.to_dict()
+    out["frames"] = [
+        dict(name=names[j], data=frame_data(j), traces=dynamic) for j in range(len(fr))
+    ]
+    return out
+
+
+def figure(robot, run: Mapping[str, np.ndarray], fps: float = 30, **kwargs):
+    """The replay as a ``plotly.graph_objects.Figure`` (keywords of
+    :func:`figure_dict`)."""
+    import plotly.graph_objects as go
+
+    return go.Figure(figure_dict(robot, run, fps, **kwargs))
+
+
+# ---------------------------------------------------------------- file
+
+Dest = Union[str, "os.PathLike[str]", IO[str]]
+
+
+def _waypoints_of(plan) -> Optional[Tuple[Sequence[str], np.ndarray]]:
+    if plan is None:
+        return None
+    if isinstance(plan, tuple):
+        return plan
+    names, poses = getattr(plan, "names", None), getattr(plan, "waypoints", None)
+    names = names() if callable(names) else names
+    poses = poses() if callable(poses) else poses
+    return None if names is None or poses is None else (list(names), np.asarray(poses, float))
+
+
+def html(robot, result, fps: float = 30, *, plan=None, summary: Optional[Mapping] = None) -> str:
+    """The replay HTML of `result` (see :func:`replay`), as a string."""
+    from . import logfile
+
+    run = result if isinstance(result, Mapping) else logfile.run_arrays(result)
+    if summary is None and hasattr(result, "summary"):
+        summary = result.summary()
+    summary = summary or {}
+    intervals = (summary.get("overall") or {}).get("slack_intervals", [])
+    tension_min = summary.get("tension_min") or 0.0
+    n = len(intervals)
+    title = f"cspr replay: {float(run['t'][-1] - run['t'][0]):.2f} s, {n} slack interval" + (
+        "" if n == 1 else "s"
+    )
+    fig = figure_dict(
+        robot,
+        run,
+        fps,
+        waypoints=_waypoints_of(plan),
+        slack_intervals=intervals,
+        tension_min=tension_min,
+        title=title,
+    )
+    import plotly.io as pio
+
+    return pio.to_html(
+        fig,
+        validate=False,
+        include_plotlyjs=True,
+        full_html=True,
+        auto_play=False,
+        config={"displaylogo": False, "responsive": True},
+        post_script=JUMP_SCRIPT,
+    )
+
+
+#: Script of the page: ``replay.html#t=1.5`` opens at the frame nearest
+#: t = 1.5 s (a link to a moment of the run).
+JUMP_SCRIPT = """
+(function () {
+  var gd = document.getElementById('{plot_id}');
+  function jump() {
+    var m = /[#&]t=([-+0-9.eE]+)/.exec(window.location.hash);
+    if (!m) { return; }
+    var t = parseFloat(m[1]), best = null, gap = Infinity;
+    (gd._transitionData._frames || []).forEach(function (f) {
+      var d = Math.abs(parseFloat(f.name) - t);
+      if (d < gap) { gap = d; best = f.name; }
+    });
+    if (best !== null) {
+      Plotly.animate(gd, [best], {mode: 'immediate', frame: {duration: 0, redraw: true},
+                                  transition: {duration: 0}});
+    }
+  }
+  jump();
+  window.addEventListener('hashchange', jump);
+})();
+"""
+
+
+def replay(
+    robot,
+    result,
+    path: Dest,
+    fps: float = 30,
+    *,
+    plan=None,
+    summary: Optional[Mapping] = None,
+    overwrite: bool = False,
+) -> None:
+    """Writes the 3D replay of `result` to `path`: one self-contained HTML
+    file (plotly.js embedded; opens offline).
+
+    `result` is a ``cspr.SimResult`` or a mapping of its arrays (a log read
+    back by ``cspr.logfile.read_npz``: ``t``, ``q``, ``tension``, ``q_ref``,
+    optionally ``roll_pitch`` (N, 2) and ``cable_tension`` (N, 4, 2)).
+    `plan` (a Plan or Scenario, or ``(names, poses)``) gives the named
+    waypoints; `summary` (default ``result.summary()``) the slack
+    intervals and threshold. One frame per ``1/fps`` s of the run.
+
+    `path` is a file name or an open text file. An existing file is not
+    replaced unless `overwrite` (``FileExistsError``); the file is written
+    to a temporary name in the same folder, then renamed.
+
+    Needs plotly (``pip install cspr[viz]``); raises ImportError with
+    :data:`PLOTLY_HINT` without it.
+    """
+    if not have_plotly():
+        raise ImportError(PLOTLY_HINT)
+    text = html(robot, result, fps, plan=plan, summary=summary)
+    if hasattr(path, "write"):
+        path.write(text)
+        return
+    path = os.fspath(path)
+    if os.path.lexists(path) and not overwrite:
+        raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
+    tmp = f"{path}.{os.getpid()}.part"
+    try:
+        with open(tmp, "x", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+__all__ = [
+    "replay",
+    "frames",
+    "figure",
+    "figure_dict",
+    "html",
+    "Frames",
+    "PLOTLY_HINT",
+    "have_plotly",
+]
