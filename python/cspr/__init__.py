@@ -28,3 +28,7 @@ from ._cspr import __version__
 from .batch import simulate_batch  # noqa: E402,F811  (client= dispatches to cspr.dask)
 
 __all__ = list(_cspr.__all__)
+
+from .replay import replay  # noqa: E402  (the 3D replay; needs the viz extra)
+
+__all__ += ["replay"]
