@@ -157,7 +157,15 @@ def test_variations_take_effect(robot, short):
         ({"payloads": "heavy"}, "payloads", cspr.InvalidInputError),
         ({"payloads": [0.1, 0.1, 0.1, 0.1, -0.1]}, r"payloads\[4\]", cspr.InvalidInputError),
         ({"model_error": {"mass": -1.5}}, "model_error.mass", cspr.InvalidInputError),
-        ({"model_error": {"J": 0.1}}, "model_error.J", cspr.InvalidInputError),
+        ({"model_error": {"J": 0.1}}, "'J'.*model_error", TypeError),
+        ({"model_error": {"mass": "0.1"}}, r"model_error\.mass", TypeError),
+        ({"model_error": {"mass": float("inf")}}, r"model_error\.mass", cspr.InvalidInputError),
+        ({"dt": "0.001"}, r"simulation\.dt", TypeError),
+        ({"substeps": 2.0}, r"simulation\.substeps", TypeError),
+        ({"slack_threshold": True}, r"simulation\.slack_threshold", TypeError),
+        ({"kp": "50"}, r"controller\.kp", TypeError),
+        ({"controller": {"damping": "viscous"}}, r"controller\.damping", cspr.InvalidInputError),
+        ({"controller": {"gain": 1.0}}, "'gain'", TypeError),
         ({"kp": 50.0}, "kd", cspr.InvalidInputError),
         ({"phase_margin_deg": 95.0}, "phase_margin_deg", cspr.InvalidInputError),
         ({"damping": "viscous"}, "damping", cspr.InvalidInputError),
@@ -203,12 +211,13 @@ def test_plan_and_planner_options(robot, short):
 
 def test_progress(robot, short, capsys):
     seen = []
-    cspr.simulate_batch(robot, [{"scenario": short}] * 3, progress=lambda d, n: seen.append((d, n)))
-    assert seen[-1] == (3, 3)
-    assert all(n == 3 and 0 <= d <= 3 for d, n in seen)
+    # One callback signature with simulate and track: the fraction done.
+    cspr.simulate_batch(robot, [{"scenario": short}] * 3, progress=seen.append)
+    assert seen[-1] == 1.0
+    assert all(0.0 <= f <= 1.0 for f in seen) and seen == sorted(seen)
     cspr.simulate_batch(robot, [{"scenario": short}] * 2)
     err = capsys.readouterr().err
-    assert "simulate_batch: 2/2 runs" in err and err.endswith("\n")
+    assert "simulate_batch: 100.0 %" in err and err.endswith("\n")
     cspr.simulate_batch(robot, [{"scenario": short}], progress=False)
     assert capsys.readouterr().err == ""
 

@@ -40,7 +40,9 @@ def test_paper_scenario_log_and_summary(paper_run):
     assert_allclose(r.alpha, robot.motor_angles(r.q), atol=1e-12)
     assert_allclose(r.alpha_ref, robot.motor_angles(r.q_ref), atol=1e-12)
     s = r.summary()
-    assert set(s) == {"overall", "segments", "stopped", "dt", "substeps", "tension_min"}
+    assert set(s) == {
+        "overall", "segments", "stopped", "dt", "substeps", "slack_threshold", "tension_min"
+    }
     assert len(s["segments"]) == 11 and s["stopped"] is None and r.stopped is None
     keys = {
         "steps", "duration", "max_error_x", "max_error_y", "max_error_z", "max_error_delta",
@@ -77,9 +79,14 @@ def test_slack_stop_and_threshold(paper_run):
     # The run is the same up to the stop.
     assert_allclose(stop.q, full.q[: len(stop)], rtol=0, atol=0)
     # A higher slack threshold flags more time.
-    strict = cspr.simulate(robot, s, tension_min=1.0)
+    strict = cspr.simulate(robot, s, slack_threshold=1.0)
     assert strict.summary()["overall"]["slack_time"] > full.summary()["overall"]["slack_time"]
-    assert strict.summary()["tension_min"] == 1.0
+    assert strict.summary()["slack_threshold"] == strict.summary()["tension_min"] == 1.0
+    # tension_min is the planner's bound (rule "tension"), not the threshold.
+    # The paper's path has a pose where a static pair tension is below 1 N.
+    with pytest.raises(cspr.InvalidInputError) as e:
+        cspr.simulate(robot, s, rule="tension", tension_min=1.0)
+    assert e.value.field == "planner.tension_min"
 
 
 def test_plan_and_controller_arguments(paper_run):
@@ -235,13 +242,14 @@ def test_bad_run_options(robot):
     s = cspr.Scenario.paper()
     with pytest.raises(cspr.InvalidInputError, match="'flag', 'stop'") as e:
         cspr.simulate(robot, s, on_slack="ignore")
-    assert e.value.field == "on_slack"
+    assert e.value.field == "simulation.on_slack"
     for kw, field in [
-        ({"dt": 0.0}, "dt"),
-        ({"dt": float("nan")}, "dt"),
-        ({"substeps": 0}, "substeps"),
-        ({"substeps": -3}, "substeps"),
-        ({"tension_min": -1.0}, "tension_min"),
+        ({"dt": 0.0}, "simulation.dt"),
+        ({"dt": float("nan")}, "simulation.dt"),
+        ({"substeps": 0}, "simulation.substeps"),
+        ({"substeps": -3}, "simulation.substeps"),
+        ({"slack_threshold": -1.0}, "simulation.slack_threshold"),
+        ({"tension_min": float("nan")}, "planner.tension_min"),
         ({"h0": -1.0}, "planner.h0"),
         ({"rule": "slow"}, "planner.rule"),
     ]:
@@ -311,7 +319,7 @@ def test_text_progress(robot, capsys):
     q, qd, qdd = segment_reference(robot, 1e-3)
     cspr.track(robot, q, qd, qdd, 0.0, None, progress=True)
     err = capsys.readouterr().err
-    assert err.endswith("100.0 %\n") and "simulating:" in err
+    assert err.endswith("100.0 %\n") and "track:" in err
     cspr.track(robot, q, qd, qdd, 0.0, None, progress=False)
     assert capsys.readouterr().err == ""
 

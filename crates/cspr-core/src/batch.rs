@@ -38,6 +38,9 @@ use std::sync::{Arc, OnceLock};
 use nalgebra::Vector4;
 use rayon::prelude::*;
 
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
 use crate::control::{CascadePd, ControllerConfig};
 use crate::error::{check_all_finite, check_finite, check_non_negative, Error, Result};
 use crate::integrate::State;
@@ -50,7 +53,8 @@ use crate::trajectory::{DurationRule, Plan, Segment};
 /// Relative errors of the controller's robot model: each parameter of the
 /// controller's model is the plant's times `1 + error`. The plant keeps the
 /// true values. Gains tuned by eq (26) are tuned on the controller's model.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
 pub struct ModelError {
     /// End-effector mass error (> -1), dimensionless. Default 0. With mass
     /// model `known` the payload itself is known exactly.
@@ -69,14 +73,11 @@ impl ModelError {
         friction: 0.0,
     };
 
-    /// The controller's model: `robot` with the scaled parameters.
+    /// The scales `1 + error` of the mass, the inertia and the friction.
     ///
     /// Errors: a non-finite error, a mass or inertia error <= -1, or a
     /// friction error < -1, named `model_error.<field>`.
-    pub fn apply(&self, robot: &Robot) -> Result<Robot> {
-        if *self == ModelError::NONE {
-            return Ok(robot.clone());
-        }
+    fn scales(&self) -> Result<(f64, f64, f64)> {
         let scale = |field: &str, e: f64, allow_zero: bool| -> Result<f64> {
             let s = 1.0 + check_finite(field, e)?;
             if s > 0.0 || (allow_zero && s == 0.0) {
@@ -90,9 +91,26 @@ impl ModelError {
                 ))
             }
         };
-        let m = scale("model_error.mass", self.mass, false)?;
-        let j = scale("model_error.inertia", self.inertia, false)?;
-        let nu = scale("model_error.friction", self.friction, true)?;
+        Ok((
+            scale("model_error.mass", self.mass, false)?,
+            scale("model_error.inertia", self.inertia, false)?,
+            scale("model_error.friction", self.friction, true)?,
+        ))
+    }
+
+    /// Checks the errors (as [`ModelError::apply`] does).
+    pub fn validate(&self) -> Result<()> {
+        self.scales().map(|_| ())
+    }
+
+    /// The controller's model: `robot` with the scaled parameters.
+    ///
+    /// Errors: those of [`ModelError::validate`].
+    pub fn apply(&self, robot: &Robot) -> Result<Robot> {
+        if *self == ModelError::NONE {
+            return Ok(robot.clone());
+        }
+        let (m, j, nu) = self.scales()?;
         let mut p = robot.params().clone();
         p.end_effector.mass *= m;
         for d in p.drums.iter_mut() {

@@ -505,6 +505,45 @@ mod tests {
     use crate::Payload;
     use nalgebra::{Complex, Matrix4};
 
+    #[test]
+    fn config_checks_name_the_field() {
+        let field = |c: ControllerConfig| match c.validate().unwrap_err() {
+            Error::NonFinite { field, .. }
+            | Error::NonPositive { field, .. }
+            | Error::Negative { field, .. }
+            | Error::InvalidArgument { field, .. } => field,
+            e => panic!("{e}"),
+        };
+        let d = ControllerConfig::default();
+        assert_eq!(field(ControllerConfig { kd: Some(0.1), ..d }), "kp");
+        let both = |kp, kd| ControllerConfig {
+            kp: Some(kp),
+            kd: Some(kd),
+            ..d
+        };
+        assert_eq!(field(both(0.0, 0.1)), "kp");
+        assert_eq!(field(both(50.0, -0.1)), "kd");
+        assert_eq!(field(both(f64::NAN, 0.1)), "kp");
+        assert_eq!(
+            field(ControllerConfig {
+                crossover: f64::INFINITY,
+                ..d
+            }),
+            "crossover"
+        );
+        assert_eq!(
+            field(ControllerConfig {
+                phase_margin_deg: 90.0,
+                ..d
+            }),
+            "phase_margin_deg"
+        );
+        assert!(both(50.0, 0.0).validate().is_ok());
+        // Every config that validates builds a controller (gains by eq (26)
+        // or given) on the paper robot.
+        assert!(CascadePd::new(&Robot::paper(), &d).is_ok());
+    }
+
     /// Open loop (24) of one motor, H(s) = A Kp / (s (s + B + A Kd)).
     fn open_loop(j: f64, nu: f64, kp: f64, kd: f64, w: f64) -> Complex<f64> {
         let (a, b) = (1.0 / j, nu / j);

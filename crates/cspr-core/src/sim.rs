@@ -12,7 +12,7 @@
 //!
 //! Pair tensions are evaluated at the start of every substep (the first
 //! stage of each RK4 step, so at no extra cost). A pair whose tension is at
-//! or below [`SimOptions::tension_min`] is slack: the rigid model no longer
+//! or below [`SimOptions::slack_threshold`] is slack: the rigid model no longer
 //! holds there, and the run either records it and goes on
 //! ([`OnSlack::Flag`]) or stops ([`OnSlack::Stop`]).
 //!
@@ -64,7 +64,7 @@ pub struct SimOptions {
     /// Slack handling. Default [`OnSlack::Flag`].
     pub on_slack: OnSlack,
     /// A pair is slack when its tension is at or below this, N (>= 0). Default 0.
-    pub tension_min: f64,
+    pub slack_threshold: f64,
     /// Initial plant state (m, rad, m/s, rad/s). Default `None`: at rest on
     /// the first reference pose.
     #[serde(skip)]
@@ -80,7 +80,7 @@ impl Default for SimOptions {
             dt: DEFAULT_DT,
             substeps: DEFAULT_SUBSTEPS,
             on_slack: OnSlack::Flag,
-            tension_min: 0.0,
+            slack_threshold: 0.0,
             initial: None,
             keep_log: true,
         }
@@ -89,13 +89,13 @@ impl Default for SimOptions {
 
 impl SimOptions {
     /// Checks the options: `dt` finite and > 0, `substeps` >= 1,
-    /// `tension_min` finite and >= 0, a finite initial state.
+    /// `slack_threshold` finite and >= 0, a finite initial state.
     pub fn validate(&self) -> Result<()> {
         check_positive("dt", self.dt)?;
         if self.substeps == 0 {
             return Err(Error::invalid("substeps", 0, "must be >= 1"));
         }
-        check_non_negative("tension_min", self.tension_min)?;
+        check_non_negative("slack_threshold", self.slack_threshold)?;
         if let Some(x) = &self.initial {
             check_all_finite("initial.q", x.q.as_slice())?;
             check_all_finite("initial.qd", x.qd.as_slice())?;
@@ -180,7 +180,7 @@ impl Log {
             (&mut self.tau, &c.tau),
             (&mut self.tau_ff, &c.tau_ff),
             (&mut self.tau_fb, &c.tau_fb),
-            (&mut self.tension, &tick.tension_min),
+            (&mut self.tension, &tick.min_tension),
         ] {
             dst.extend_from_slice(src.as_slice());
         }
@@ -264,7 +264,7 @@ pub struct Summary {
     /// RK4 substeps per control period.
     pub substeps: usize,
     /// Slack threshold, N.
-    pub tension_min: f64,
+    pub slack_threshold: f64,
 }
 
 /// What [`simulate`] returns.
@@ -289,8 +289,8 @@ pub struct Tick {
     pub alpha: Vector4<f64>,
     /// Plant state at the end of the period.
     pub next: State,
-    /// Per pair, the lowest tension over the substep starts, N.
-    pub tension_min: Vector4<f64>,
+    /// Per pair, the lowest tension observed over the substep starts, N.
+    pub min_tension: Vector4<f64>,
 }
 
 /// A plant the closed loop drives: anything that reports its pose and its
@@ -451,7 +451,7 @@ where
     let out = *control.update(t, &alpha, &alpha_d)?;
     let h = dt / substeps as f64;
     let segment = out.reference.segment;
-    let mut tension_min = Vector4::repeat(f64::INFINITY);
+    let mut min_tension = Vector4::repeat(f64::INFINITY);
     plant.advance(
         &out.tau,
         out.reference.payload,
@@ -459,7 +459,7 @@ where
         substeps,
         |j, tension| {
             observe(t + j as f64 * h, tension, segment);
-            tension_min = tension_min.inf(tension);
+            min_tension = min_tension.inf(tension);
         },
     )?;
     let next = plant.state()?;
@@ -473,7 +473,7 @@ where
         control: out,
         alpha,
         next,
-        tension_min,
+        min_tension,
     })
 }
 
@@ -685,7 +685,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     let mut log = options.keep_log.then(|| Log::with_capacity(steps));
     let n_seg = reference.segments().max(1);
     let mut acc = vec![Acc::default(); n_seg];
-    let mut slack = SlackTracker::new(options.tension_min);
+    let mut slack = SlackTracker::new(options.slack_threshold);
     let stride = steps.div_ceil(100);
     let mut t = 0.0;
     for k in 0..steps {
@@ -752,7 +752,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         },
         dt,
         substeps,
-        tension_min: options.tension_min,
+        slack_threshold: options.slack_threshold,
     };
     Ok(SimResult {
         summary,
@@ -973,7 +973,7 @@ mod tests {
         });
         let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
         let o = SimOptions {
-            tension_min: 5.0,
+            slack_threshold: 5.0,
             substeps: 3,
             ..opts(1e-3)
         };
@@ -1055,6 +1055,33 @@ mod tests {
     }
 
     #[test]
+    fn options_serde_form_names_the_user_options_only() {
+        // Missing keys take the defaults; the fields the caller sets
+        // (initial state, log) are not part of the serde form.
+        let o: SimOptions = serde_json::from_str(r#"{"dt": 0.002, "on_slack": "stop"}"#).unwrap();
+        assert_eq!(
+            o,
+            SimOptions {
+                dt: 0.002,
+                on_slack: OnSlack::Stop,
+                ..SimOptions::default()
+            }
+        );
+        assert!(o.keep_log && o.initial.is_none());
+        let json = serde_json::to_value(SimOptions::default()).unwrap();
+        let mut keys: Vec<&String> = json.as_object().unwrap().keys().collect();
+        keys.sort();
+        assert_eq!(keys, ["dt", "on_slack", "slack_threshold", "substeps"]);
+        for bad in [
+            r#"{"keep_log": false}"#,
+            r#"{"tension_min": 1.0}"#,
+            r#"{"on_slack": "Stop"}"#,
+        ] {
+            assert!(serde_json::from_str::<SimOptions>(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
     fn bad_options_are_named() {
         let robot = Robot::paper();
         let wave = Wave::demo(Payload::NONE);
@@ -1078,17 +1105,17 @@ mod tests {
         ));
         assert!(matches!(
             run(SimOptions {
-                tension_min: -1.0,
+                slack_threshold: -1.0,
                 ..o
             }),
             Error::Negative { .. }
         ));
         assert_eq!(
             field(run(SimOptions {
-                tension_min: f64::NAN,
+                slack_threshold: f64::NAN,
                 ..o
             })),
-            "tension_min"
+            "slack_threshold"
         );
         let mut x = State::at_rest(CENTRE);
         x.qd[3] = f64::INFINITY;

@@ -13,49 +13,32 @@ use std::time::{Duration, Instant};
 
 use cspr_core::batch::{simulate_batch as run_batch, BatchControl, ControllerSpec, Outcome};
 use cspr_core::control::CascadePd;
-use cspr_core::sim::{SimOptions, DEFAULT_DT, DEFAULT_SUBSTEPS};
+use cspr_core::sim::SimOptions;
 use cspr_core::{ControllerConfig, ModelError, Reference, Robot, Run, Scenario, Source};
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBool, PyDict, PyList};
 
-use crate::control::{
-    choice, float_option, pose, repr, str_option, Obj, PyCascadePd, DAMPING, FEEDFORWARD, MASS,
-};
+use crate::control::{pose, repr, ControllerArg, Obj};
 use crate::errors::{invalid_input, to_py};
+use crate::progress::Progress;
 use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
-use crate::sim::{PySimResult, ON_SLACK};
+use crate::schema;
+use crate::sim::PySimResult;
 use crate::trajectory::{with_planner_options, PyPlan, PLANNER_OPTIONS};
 
-/// Run keys besides the planner options and the controller options.
-const RUN_KEYS: [&str; 8] = [
+/// Run keys besides the option sets' fields (simulation, controller and
+/// planner options).
+const RUN_KEYS: [&str; 5] = [
     "scenario",
     "controller",
-    "dt",
-    "substeps",
-    "on_slack",
     "payloads",
     "model_error",
     "q0_offset",
 ];
-
-/// Controller option keys: `cspr.CascadePD`'s options, exclusive with
-/// `controller`.
-const CONTROLLER_KEYS: [&str; 7] = [
-    "kp",
-    "kd",
-    "crossover",
-    "phase_margin_deg",
-    "feedforward",
-    "damping",
-    "mass",
-];
-
-/// Keys of `model_error`.
-const MODEL_ERROR_KEYS: [&str; 3] = ["mass", "inertia", "friction"];
 
 /// `err` with its message prefixed by `runs[i]: `, of the same class, with
 /// the same `field` and with `row = i`.
@@ -73,17 +56,39 @@ fn in_run(py: Python<'_>, i: usize, err: PyErr) -> PyErr {
     build().unwrap_or(err)
 }
 
+/// Where a run key goes.
+#[derive(Clone, Copy, PartialEq)]
+enum Group {
+    Run,
+    Simulation,
+    Controller,
+    Planner,
+}
+
+/// The group of `key`, or None for an unknown key.
+fn group_of(key: &str) -> PyResult<Option<Group>> {
+    Ok(if RUN_KEYS.contains(&key) {
+        Some(Group::Run)
+    } else if schema::names::<SimOptions>()?.contains(&key) {
+        Some(Group::Simulation)
+    } else if schema::names::<ControllerConfig>()?.contains(&key) {
+        Some(Group::Controller)
+    } else if PLANNER_OPTIONS.contains(&key) {
+        Some(Group::Planner)
+    } else {
+        None
+    })
+}
+
 /// Every allowed run key, for messages.
-fn allowed_keys() -> String {
-    let mut keys: Vec<&str> = RUN_KEYS
-        .iter()
-        .chain(&CONTROLLER_KEYS)
-        .chain(&PLANNER_OPTIONS)
-        .copied()
-        .collect();
+fn allowed_keys() -> PyResult<String> {
+    let mut keys: Vec<&str> = RUN_KEYS.to_vec();
+    keys.extend(schema::names::<SimOptions>()?);
+    keys.extend(schema::names::<ControllerConfig>()?);
+    keys.extend(PLANNER_OPTIONS);
     keys.sort_unstable();
     keys.dedup();
-    keys.join(", ")
+    Ok(keys.join(", "))
 }
 
 /// Turns run dicts into core runs, sharing scenarios, plans and
@@ -134,40 +139,36 @@ impl<'r> RunParser<'r> {
                 repr(ob)
             ))
         })?;
-        // Split the keys; a key set to None counts as absent.
+        // Split the keys by group; a key set to None counts as absent.
         let planner = PyDict::new(py);
+        let (mut sim, mut ctrl) = (Vec::new(), Vec::new());
         let mut keys: HashMap<String, Obj<'py>> = HashMap::new();
         for (k, v) in dict.iter() {
             let key: String = k.extract().map_err(|_| {
                 PyTypeError::new_err(format!("run keys must be strings, got {}", repr(&k)))
             })?;
-            let known = RUN_KEYS.contains(&key.as_str())
-                || CONTROLLER_KEYS.contains(&key.as_str())
-                || PLANNER_OPTIONS.contains(&key.as_str());
-            if !known {
+            let Some(group) = group_of(&key)? else {
                 return Err(PyTypeError::new_err(format!(
                     "unknown key '{key}' (allowed: {})",
-                    allowed_keys()
+                    allowed_keys()?
                 )));
-            }
+            };
             if v.is_none() {
                 continue;
             }
-            // tension_min is both the slack threshold and a planner option.
-            if PLANNER_OPTIONS.contains(&key.as_str()) {
-                planner.set_item(&key, &v)?;
-            }
-            if !PLANNER_OPTIONS.contains(&key.as_str()) || key == "tension_min" {
-                keys.insert(key, v);
+            match group {
+                Group::Run => {
+                    keys.insert(key, v);
+                }
+                Group::Simulation => sim.push((key, v)),
+                Group::Controller => ctrl.push((key, v)),
+                Group::Planner => planner.set_item(&key, &v)?,
             }
         }
-        let tension_min = keys
-            .get("tension_min")
-            .map(|v| float_option("tension_min", v))
-            .transpose()?;
-        let options = self.options(&keys, tension_min)?;
+        let mut options = schema::apply("simulate_batch", &SimOptions::default(), sim)?;
+        options.keep_log = self.keep_log;
         let (source, config) = self.source(keys.get("scenario"), &planner)?;
-        let controller = self.controller(&keys, config)?;
+        let controller = self.controller(py, keys.get("controller"), ctrl, config)?;
         let payloads = keys
             .get("payloads")
             .map(|v| {
@@ -182,11 +183,22 @@ impl<'r> RunParser<'r> {
                 })
             })
             .transpose()?;
-        let model_error = keys
-            .get("model_error")
-            .map(model_error)
-            .transpose()?
-            .unwrap_or(ModelError::NONE);
+        let model_error = match keys.get("model_error") {
+            None => ModelError::NONE,
+            Some(v) => {
+                let d = v.cast::<PyDict>().map_err(|_| {
+                    invalid_input(
+                        "model_error",
+                        format!(
+                            "`model_error` must be a dict of relative errors ({}), got {}",
+                            schema::names::<ModelError>().unwrap_or_default().join(", "),
+                            repr(v)
+                        ),
+                    )
+                })?;
+                schema::parse("simulate_batch", &ModelError::NONE, Some(d))?
+            }
+        };
         let q0_offset = keys
             .get("q0_offset")
             .map(|v| pose("q0_offset", v))
@@ -202,39 +214,6 @@ impl<'r> RunParser<'r> {
         };
         run.validate(self.robot).map_err(to_py)?;
         Ok(run)
-    }
-
-    /// dt, substeps, on_slack, tension_min; the log on request.
-    fn options(
-        &self,
-        keys: &HashMap<String, Obj<'_>>,
-        tension_min: Option<f64>,
-    ) -> PyResult<SimOptions> {
-        let substeps = match keys.get("substeps") {
-            None => DEFAULT_SUBSTEPS,
-            Some(v) => v.extract::<usize>().map_err(|_| {
-                invalid_input(
-                    "substeps",
-                    format!("`substeps` must be an integer >= 1, got {}", repr(v)),
-                )
-            })?,
-        };
-        let on_slack = match keys.get("on_slack") {
-            None => Default::default(),
-            Some(v) => choice("on_slack", &str_option("on_slack", v)?, &ON_SLACK)?,
-        };
-        Ok(SimOptions {
-            dt: keys
-                .get("dt")
-                .map(|v| float_option("dt", v))
-                .transpose()?
-                .unwrap_or(DEFAULT_DT),
-            substeps,
-            on_slack,
-            tension_min: tension_min.unwrap_or(0.0),
-            initial: None,
-            keep_log: self.keep_log,
-        })
     }
 
     /// The source and the base controller options (the scenario's, or the
@@ -285,169 +264,55 @@ impl<'r> RunParser<'r> {
         Ok((Source::Scenario(Arc::clone(scenario)), config))
     }
 
-    /// `controller` (a CascadePD), or the controller option keys over
+    /// `controller` (as in simulate(): a CascadePD, a dict of controller
+    /// options or None), or the controller option keys `options` over
     /// `base`, or the scenario's options.
-    fn controller(
+    fn controller<'py>(
         &mut self,
-        keys: &HashMap<String, Obj<'_>>,
+        py: Python<'py>,
+        controller: Option<&Obj<'py>>,
+        options: Vec<(String, Obj<'py>)>,
         base: ControllerConfig,
     ) -> PyResult<ControllerSpec> {
-        let options: Vec<&str> = CONTROLLER_KEYS
-            .iter()
-            .copied()
-            .filter(|k| keys.contains_key(*k))
-            .collect();
-        if let Some(ob) = keys.get("controller") {
-            if !options.is_empty() {
-                return Err(invalid_input(
-                    "controller",
-                    format!(
-                        "give either `controller` or the controller options, not both (got {})",
-                        options.join(", ")
-                    ),
-                ));
+        let Some(ob) = controller else {
+            if options.is_empty() {
+                return Ok(ControllerSpec::Scenario);
             }
-            let c = ob.extract::<PyRef<'_, PyCascadePd>>().map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "controller must be a cspr.CascadePD or None, got {}",
-                    repr(ob)
-                ))
-            })?;
-            let id = self.hold(ob);
-            let c = match self.controllers.get(&id) {
-                Some(c) => Arc::clone(c),
-                None => {
-                    let c = Arc::new(c.build(self.robot)?);
-                    self.controllers.insert(id, Arc::clone(&c));
-                    c
-                }
-            };
-            return Ok(ControllerSpec::Given(c));
-        }
-        if options.is_empty() {
-            return Ok(ControllerSpec::Scenario);
-        }
-        let mut config = base;
-        for key in options {
-            let v = &keys[key];
-            match key {
-                "kp" => config.kp = Some(float_option("kp", v)?),
-                "kd" => config.kd = Some(float_option("kd", v)?),
-                "crossover" => config.crossover = float_option("crossover", v)?,
-                "phase_margin_deg" => {
-                    config.phase_margin_deg = float_option("phase_margin_deg", v)?
-                }
-                "feedforward" => {
-                    config.feedforward =
-                        choice("feedforward", &str_option("feedforward", v)?, &FEEDFORWARD)?
-                }
-                "damping" => {
-                    config.damping = choice("damping", &str_option("damping", v)?, &DAMPING)?
-                }
-                _ => config.mass = choice("mass", &str_option("mass", v)?, &MASS)?,
-            }
-        }
-        Ok(ControllerSpec::Config(config))
-    }
-}
-
-/// `model_error`: a dict of relative errors `mass`, `inertia`, `friction`.
-fn model_error(ob: &Obj<'_>) -> PyResult<ModelError> {
-    let dict = ob.cast::<PyDict>().map_err(|_| {
-        invalid_input(
-            "model_error",
-            format!(
-                "`model_error` must be a dict with the relative errors {}, got {}",
-                MODEL_ERROR_KEYS.join(", "),
-                repr(ob)
-            ),
-        )
-    })?;
-    let mut e = ModelError::NONE;
-    for (k, v) in dict.iter() {
-        let key: String = k.extract().unwrap_or_else(|_| repr(&k));
-        let field = format!("model_error.{key}");
-        let slot = match key.as_str() {
-            "mass" => &mut e.mass,
-            "inertia" => &mut e.inertia,
-            "friction" => &mut e.friction,
-            _ => {
-                return Err(invalid_input(
-                    &field,
-                    format!(
-                        "unknown key '{field}' (allowed in model_error: {})",
-                        MODEL_ERROR_KEYS.join(", ")
-                    ),
-                ))
-            }
+            return schema::apply("simulate_batch", &base, options).map(ControllerSpec::Config);
         };
-        *slot = float_option(&field, &v)?;
+        if !options.is_empty() {
+            let names: Vec<&str> = options.iter().map(|(k, _)| k.as_str()).collect();
+            return Err(invalid_input(
+                "controller",
+                format!(
+                    "give either `controller` or the controller options, not both (got {})",
+                    names.join(", ")
+                ),
+            ));
+        }
+        match ControllerArg::parse("simulate_batch", Some(ob), &base)? {
+            ControllerArg::Config(c) => Ok(ControllerSpec::Config(c)),
+            ControllerArg::Object(c) => {
+                let id = self.hold(ob);
+                if let Some(c) = self.controllers.get(&id) {
+                    return Ok(ControllerSpec::Given(Arc::clone(c)));
+                }
+                let c = Arc::new(c.bind(py).get().build(self.robot)?);
+                self.controllers.insert(id, Arc::clone(&c));
+                Ok(ControllerSpec::Given(c))
+            }
+        }
     }
-    Ok(e)
 }
 
-/// The `progress` argument: a flag or a callable.
+/// The `progress` argument as given: a flag or anything else (checked by
+/// [`Progress::parse`]); a type so that its default can be `True`.
 #[derive(FromPyObject)]
 pub enum ProgressArg {
     /// True: a line on stderr; False: nothing.
     Flag(bool),
-    /// A callable taking (finished, total).
-    Call(Py<PyAny>),
-}
-
-/// How progress is shown.
-enum Progress<'py> {
-    Quiet,
-    /// A line on sys.stderr, rewritten in place.
-    Stderr,
-    /// A callable taking (finished, total).
-    Call(Obj<'py>),
-}
-
-impl<'py> Progress<'py> {
-    fn parse(py: Python<'py>, arg: Option<ProgressArg>) -> PyResult<Self> {
-        match arg {
-            None | Some(ProgressArg::Flag(false)) => Ok(Progress::Quiet),
-            Some(ProgressArg::Flag(true)) => Ok(Progress::Stderr),
-            Some(ProgressArg::Call(f)) => {
-                let f = f.into_bound(py);
-                if f.is_callable() {
-                    Ok(Progress::Call(f))
-                } else {
-                    Err(PyTypeError::new_err(format!(
-                        "progress must be True, False, None or a callable taking (finished, total), got {}",
-                        repr(&f)
-                    )))
-                }
-            }
-        }
-    }
-
-    fn report(
-        &self,
-        py: Python<'py>,
-        done: usize,
-        total: usize,
-        start: Instant,
-        end: bool,
-    ) -> PyResult<()> {
-        match self {
-            Progress::Quiet => Ok(()),
-            Progress::Call(f) => f.call1((done, total)).map(|_| ()),
-            Progress::Stderr => {
-                let s = start.elapsed().as_secs_f64();
-                let line = format!(
-                    "\rsimulate_batch: {done}/{total} runs, {:.1} s, {:.0} runs/s{}",
-                    s,
-                    done as f64 / s.max(1e-9),
-                    if end { "\n" } else { "" }
-                );
-                let err = py.import("sys")?.getattr("stderr")?;
-                err.call_method1("write", (line,))?;
-                err.call_method0("flush").map(|_| ())
-            }
-        }
-    }
+    /// A callable taking the fraction done.
+    Other(Py<PyAny>),
 }
 
 /// Runs `runs` on a pool of `threads` workers while this thread, between
@@ -459,11 +324,10 @@ fn run_all(
     robot: &Robot,
     runs: &[Run],
     threads: Option<usize>,
-    progress: &Progress<'_>,
+    progress: &Progress,
 ) -> PyResult<Vec<Outcome>> {
     let control = BatchControl::default();
     let total = runs.len();
-    let start = Instant::now();
     let (outcomes, stop) = std::thread::scope(|s| {
         let worker = s.spawn(|| run_batch(robot, runs, threads, &control));
         let mut stop: Option<PyErr> = None;
@@ -477,7 +341,7 @@ fn run_all(
                 py.check_signals()?;
                 if shown.elapsed() >= Duration::from_millis(250) {
                     shown = Instant::now();
-                    progress.report(py, control.finished(), total, start, false)?;
+                    progress.report(py, control.finished() as f64 / total.max(1) as f64)?;
                 }
                 Ok(())
             };
@@ -500,7 +364,7 @@ fn run_all(
         }
         Some(e) => Err(e),
         None => {
-            progress.report(py, done, total, start, true)?;
+            progress.report(py, 1.0)?;
             Ok(outcomes)
         }
     }
@@ -642,7 +506,13 @@ pub fn simulate_batch<'py>(
                 })?,
         ),
     };
-    let progress = Progress::parse(py, progress)?;
+    let progress = match progress {
+        None => Progress::Quiet,
+        Some(ProgressArg::Flag(f)) => {
+            Progress::parse("simulate_batch", Some(PyBool::new(py, f).as_any()))?
+        }
+        Some(ProgressArg::Other(f)) => Progress::parse("simulate_batch", Some(f.bind(py)))?,
+    };
     let robot = robot.robot();
     let mut parser = RunParser::new(robot, logs);
     let mut core = Vec::new();

@@ -317,3 +317,41 @@ impl PyCascadePd {
         )
     }
 }
+
+/// The `controller` argument of `simulate`, `track` and `simulate_batch`.
+pub enum ControllerArg {
+    /// A `cspr.CascadePD` object.
+    Object(Py<PyCascadePd>),
+    /// Controller options: the base (the scenario's, or the defaults)
+    /// overlaid with a dict of options (`kp`, `kd`, `crossover`, ...).
+    Config(ControllerConfig),
+}
+
+impl ControllerArg {
+    /// `ob` (a CascadePD, a dict of controller options or None) over the
+    /// base options `base`; `function` names the caller in errors.
+    pub fn parse(function: &str, ob: Option<&Obj<'_>>, base: &ControllerConfig) -> PyResult<Self> {
+        let Some(ob) = ob.filter(|o| !o.is_none()) else {
+            return Ok(ControllerArg::Config(*base));
+        };
+        if let Ok(c) = ob.cast::<PyCascadePd>() {
+            return Ok(ControllerArg::Object(c.clone().unbind()));
+        }
+        if let Ok(d) = ob.cast::<PyDict>() {
+            return schema::parse(function, base, Some(d)).map(ControllerArg::Config);
+        }
+        Err(PyTypeError::new_err(format!(
+            "{function}(): controller must be a cspr.CascadePD, a dict of controller options ({}) or None, got {}",
+            schema::names::<ControllerConfig>()?.join(", "),
+            repr(ob)
+        )))
+    }
+
+    /// The core controller on `robot` (the object's own model, if it has one).
+    pub fn build(&self, py: Python<'_>, robot: &Robot) -> PyResult<CascadePd> {
+        match self {
+            ControllerArg::Object(c) => c.bind(py).get().build(robot),
+            ControllerArg::Config(config) => CascadePd::new(robot, config).map_err(to_py),
+        }
+    }
+}

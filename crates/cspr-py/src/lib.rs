@@ -15,6 +15,7 @@ pub mod batch;
 pub mod control;
 pub mod convert;
 pub mod errors;
+pub mod progress;
 pub mod robot;
 pub mod scenario;
 pub mod schema;

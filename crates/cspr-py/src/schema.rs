@@ -385,7 +385,8 @@ pub fn apply<'py, T: OptionSet>(
         let Some(field) = fields.iter().find(|f| f.name == key) else {
             let valid: Vec<&str> = fields.iter().map(|f| f.name.as_str()).collect();
             return Err(PyTypeError::new_err(format!(
-                "{function}() got an unexpected keyword argument '{key}' (valid: {})",
+                "{function}() got an unexpected keyword argument '{key}' (valid {} options: {})",
+                T::GROUP,
                 valid.join(", ")
             )));
         };
@@ -514,4 +515,11 @@ pub fn option_schema(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         d.set_item(*group, schema(py)?)?;
     }
     Ok(d)
+}
+
+impl OptionSet for cspr_core::ModelError {
+    const GROUP: &'static str = "model_error";
+    fn check(&self) -> cspr_core::Result<()> {
+        self.validate()
+    }
 }

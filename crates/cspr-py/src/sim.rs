@@ -7,7 +7,7 @@ use std::cell::RefCell;
 use cspr_core::control::CascadePd;
 use cspr_core::error::check_non_negative;
 use cspr_core::nalgebra::Vector4;
-use cspr_core::sim::{self, Plant, SimOptions, SimResult, Summary, DEFAULT_DT, DEFAULT_SUBSTEPS};
+use cspr_core::sim::{self, Plant, SimOptions, SimResult, Summary};
 use cspr_core::{
     ControllerConfig, Error, OnSlack, Payload, RefSample, Reference, Robot, SampledReference, State,
 };
@@ -15,13 +15,15 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyString, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple};
 
-use crate::control::{choice, pose, repr, Obj, PyCascadePd};
+use crate::control::{choice, pose, repr, ControllerArg, Obj};
 use crate::convert::{common_rows, scalar, to_numpy, vec4};
 use crate::errors::{invalid_input, to_py};
+use crate::progress::Progress;
 use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
+use crate::schema;
 use crate::trajectory::{with_planner_options, PyPlan};
 
 /// Slack handling by name.
@@ -299,9 +301,12 @@ impl PySimResult {
     /// The summary as a dict: overall and segments (steps, duration,
     /// max_error_x/y/z/delta, max_error_3d, min_tension, max_tension,
     /// slack_time, min_ref_accel_z, slack_intervals: pair, start, end,
-    /// min_tension, segment), stopped, dt, substeps, tension_min.
+    /// min_tension, segment), stopped, dt, substeps, slack_threshold (N;
+    /// also under its former name tension_min).
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
-        to_python(py, &self.summary)
+        let d = to_python(py, &self.summary)?;
+        d.set_item("tension_min", self.summary.slack_threshold)?;
+        Ok(d)
     }
 
     /// Where the run stopped on slack (time, pair, tension, segment), or
@@ -342,60 +347,27 @@ impl PySimResult {
 /// The run options of `simulate` and `track`.
 struct RunArgs<'py> {
     options: SimOptions,
-    progress: Option<Py<PyAny>>,
+    progress: Progress,
     plant: PlantArg<'py>,
 }
 
+/// The simulation option keywords of `simulate` and `track`, each `None`
+/// when not given.
+type SimKeywords<'a, 'py> = [(&'static str, Option<&'a Obj<'py>>); 4];
+
 impl<'py> RunArgs<'py> {
     fn parse(
-        dt: f64,
-        substeps: Option<i64>,
-        on_slack: &str,
-        tension_min: f64,
-        progress: Option<Obj<'py>>,
+        function: &str,
+        options: SimKeywords<'_, 'py>,
+        progress: Option<&Obj<'py>>,
         plant: Option<Obj<'py>>,
     ) -> PyResult<Self> {
-        let substeps = match substeps {
-            None => DEFAULT_SUBSTEPS,
-            Some(n) => usize::try_from(n).map_err(|_| {
-                to_py(Error::InvalidArgument {
-                    field: "substeps".into(),
-                    value: n.to_string(),
-                    reason: "must be an integer >= 1".into(),
-                })
-            })?,
-        };
-        let options = SimOptions {
-            dt,
-            substeps,
-            on_slack: choice("on_slack", on_slack, &ON_SLACK)?,
-            tension_min,
-            initial: None,
-            keep_log: true,
-        };
-        options.validate().map_err(to_py)?;
-        let progress = match progress.filter(|p| !p.is_none()) {
-            Some(p) if p.is_instance_of::<PyBool>() => match p.is_truthy()? {
-                true => Some(
-                    p.py()
-                        .import("cspr.sim")?
-                        .getattr("text_progress")?
-                        .unbind(),
-                ),
-                false => None,
-            },
-            Some(p) if p.is_callable() => Some(p.unbind()),
-            Some(p) => {
-                return Err(PyTypeError::new_err(format!(
-                    "progress must be a callable taking the fraction done, True or None, got {}",
-                    repr(&p)
-                )))
-            }
-            None => None,
-        };
+        let items = options
+            .into_iter()
+            .filter_map(|(k, v)| v.map(|v| (k.to_string(), v.clone())));
         Ok(RunArgs {
-            options,
-            progress,
+            options: schema::apply(function, &SimOptions::default(), items)?,
+            progress: Progress::parse(function, progress)?,
             plant: PlantArg::parse(plant)?,
         })
     }
@@ -419,17 +391,14 @@ impl<'py> RunArgs<'py> {
         let mut failed: Option<PyErr> = None;
         let callback = self.progress;
         let mut report = |f: f64| {
-            if let Some(cb) = &callback {
-                Python::attach(|py| {
-                    if let Err(e) = cb.call1(py, (f,)) {
-                        failed.get_or_insert(e);
-                    }
-                });
-            }
+            Python::attach(|py| {
+                if let Err(e) = callback.report(py, f) {
+                    failed.get_or_insert(e);
+                }
+            });
         };
-        let progress = callback
-            .is_some()
-            .then_some(&mut report as &mut (dyn FnMut(f64) + Send));
+        let progress =
+            (!callback.is_quiet()).then_some(&mut report as &mut (dyn FnMut(f64) + Send));
         let obj = match self.plant {
             PlantArg::Rigid => {
                 options.initial = Some(x0);
@@ -480,33 +449,24 @@ impl<'py> RunArgs<'py> {
     }
 }
 
-/// The controller argument, or the default built from `config` on `robot`.
-fn controller_or(
-    controller: Option<PyRef<'_, PyCascadePd>>,
-    robot: &Robot,
-    config: &ControllerConfig,
-) -> PyResult<CascadePd> {
-    match controller {
-        Some(c) => c.build(robot),
-        None => CascadePd::new(robot, config).map_err(to_py),
-    }
-}
-
 /// Simulates `scenario` in closed loop on `robot` (the plant, with the
 /// true payloads) and returns a SimResult.
 ///
 /// - scenario: a Scenario (planned here with its planner options, overridden
-///   by `planner_options`: h0, h1, b0, b1, b2, time_law, rule, az_min,
-///   grid, samples, max_duration) or a Plan.
-/// - controller: a CascadePD; None builds the scenario's controller options
-///   on `robot`.
+///   by `tension_min` and `planner_options`: h0, h1, b0, b1, b2, time_law,
+///   rule, az_min, grid, samples, max_duration) or a Plan.
+/// - controller: a CascadePD, a dict of controller options over the
+///   scenario's (kp, kd, crossover, phase_margin_deg, feedforward, damping,
+///   mass), or None: the scenario's controller options on `robot` (the
+///   defaults for a Plan).
 /// - dt: control period, s; substeps: RK4 steps per period (None: the
 ///   default of the convergence study).
 /// - on_slack: "flag" (record every slack interval and go on) or "stop".
-/// - tension_min: a pair at or below it is slack, N (default 0); also the
-///   planner's bound for rule="tension" when given.
-/// - progress: a callable taking the fraction done (about every 1 %), or
-///   True for a line on stderr (cspr.sim.text_progress).
+/// - slack_threshold: a pair at or below it is slack, N (default 0).
+/// - tension_min: the planner's lower tension bound for rule="tension", N
+///   (a planner option; None: the scenario's).
+/// - progress: a callable taking the fraction done (about every 1 %, last
+///   1.0), or True for a line on stderr (cspr.sim.text_progress).
 /// - plant: "cspr" (rigid model, run without the GIL), "mujoco"
 ///   (cspr.mujoco.MujocoPlant(robot, q0, timestep=dt / substeps), with
 ///   qd0= when given), or an object with set_payload(kg), step(tau, n),
@@ -516,39 +476,55 @@ fn controller_or(
 ///   tensions at each substep's start, as on the rigid plant.
 #[pyfunction]
 #[pyo3(signature = (
-    robot, scenario, controller = None, dt = DEFAULT_DT, substeps = None, on_slack = "flag",
-    tension_min = None, progress = None, plant = None, **planner_options
-), text_signature = "(robot, scenario, controller=None, dt=1e-3, substeps=None, on_slack='flag', tension_min=None, progress=None, plant='cspr', **planner_options)")]
+    robot, scenario, controller = None, dt = None, substeps = None, on_slack = None,
+    slack_threshold = None, tension_min = None, progress = None, plant = None, **planner_options
+), text_signature = "(robot, scenario, controller=None, dt=0.001, substeps=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', **planner_options)")]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
     robot: PyRef<'_, PyRobot>,
     scenario: &Obj<'py>,
-    controller: Option<PyRef<'_, PyCascadePd>>,
-    dt: f64,
-    substeps: Option<i64>,
-    on_slack: &str,
-    tension_min: Option<f64>,
+    controller: Option<Obj<'py>>,
+    dt: Option<Obj<'py>>,
+    substeps: Option<Obj<'py>>,
+    on_slack: Option<Obj<'py>>,
+    slack_threshold: Option<Obj<'py>>,
+    tension_min: Option<Obj<'py>>,
     progress: Option<Obj<'py>>,
     plant: Option<Obj<'py>>,
     planner_options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<PySimResult> {
     let run = RunArgs::parse(
-        dt,
-        substeps,
-        on_slack,
-        tension_min.unwrap_or(0.0),
-        progress,
+        "simulate",
+        [
+            ("dt", dt.as_ref()),
+            ("substeps", substeps.as_ref()),
+            ("on_slack", on_slack.as_ref()),
+            ("slack_threshold", slack_threshold.as_ref()),
+        ],
+        progress.as_ref(),
         plant,
     )?;
+    let planner = PyDict::new(py);
+    if let Some(d) = planner_options {
+        planner.update(d.as_mapping())?;
+    }
+    if let Some(t) = tension_min.filter(|t| !t.is_none()) {
+        planner.set_item("tension_min", t)?;
+    }
     let robot = robot.robot();
     if let Ok(plan) = scenario.cast::<PyPlan>() {
-        if planner_options.is_some_and(|d| !d.is_empty()) {
+        if !planner.is_empty() {
             return Err(PyTypeError::new_err(
                 "simulate() got planner options with a Plan: they apply to a Scenario only",
             ));
         }
-        let c = controller_or(controller, robot, &ControllerConfig::default())?;
+        let c = ControllerArg::parse(
+            "simulate",
+            controller.as_ref(),
+            &ControllerConfig::default(),
+        )?
+        .build(py, robot)?;
         return run.run(py, robot, plan.get().plan(), &c, None, None);
     }
     let Ok(s) = scenario.cast::<PyScenario>() else {
@@ -558,11 +534,9 @@ pub fn simulate<'py>(
         )));
     };
     let mut s = s.get().scenario().clone();
-    s.planner = with_planner_options("simulate", s.planner, planner_options)?;
-    if let Some(t) = tension_min {
-        s.planner.tension_min = t;
-    }
-    let c = controller_or(controller, robot, &s.controller)?;
+    s.planner = with_planner_options("simulate", s.planner, Some(&planner))?;
+    let c =
+        ControllerArg::parse("simulate", controller.as_ref(), &s.controller)?.build(py, robot)?;
     let plan = py.detach(|| s.plan(robot)).map_err(to_py)?;
     run.run(py, robot, &plan, &c, None, None)
 }
@@ -571,17 +545,19 @@ pub fn simulate<'py>(
 /// `q_ref`, `qd_ref`, `qdd_ref` (N, 4; m, rad and their rates) and
 /// `payload` (kg, a float or (N,)), optionally `segment` (N,) ints
 /// (non-decreasing segment indices for the summary), with `controller`
-/// (None: eq (26) gains, paper feedforward, measured damping, known mass).
-/// Row k of the reference is held over [k dt, (k + 1) dt).
+/// (a CascadePD, a dict of controller options, or None: the default
+/// options: eq (26) gains, paper feedforward, measured damping, known
+/// mass). Row k of the reference is held over [k dt, (k + 1) dt).
 ///
 /// The plant starts at `q0` (default: the first reference pose) with rate
-/// `qd0` (default: at rest). Other options as in simulate().
+/// `qd0` (default: at rest). `tension_min` is the former name of
+/// `slack_threshold` (it warns). Other options as in simulate().
 #[pyfunction]
 #[pyo3(signature = (
-    robot, q_ref, qd_ref, qdd_ref, payload, controller, dt = DEFAULT_DT, substeps = None,
-    q0 = None, qd0 = None, on_slack = "flag", tension_min = 0.0, progress = None, plant = None,
-    segment = None
-), text_signature = "(robot, q_ref, qd_ref, qdd_ref, payload, controller, dt=1e-3, substeps=None, q0=None, qd0=None, on_slack='flag', tension_min=0.0, progress=None, plant='cspr', segment=None)")]
+    robot, q_ref, qd_ref, qdd_ref, payload, controller = None, dt = None, substeps = None,
+    q0 = None, qd0 = None, on_slack = None, slack_threshold = None, tension_min = None,
+    progress = None, plant = None, segment = None
+), text_signature = "(robot, q_ref, qd_ref, qdd_ref, payload, controller=None, dt=0.001, substeps=None, q0=None, qd0=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', segment=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn track<'py>(
     py: Python<'py>,
@@ -590,18 +566,48 @@ pub fn track<'py>(
     qd_ref: &Obj<'py>,
     qdd_ref: &Obj<'py>,
     payload: &Obj<'py>,
-    controller: Option<PyRef<'_, PyCascadePd>>,
-    dt: f64,
-    substeps: Option<i64>,
+    controller: Option<Obj<'py>>,
+    dt: Option<Obj<'py>>,
+    substeps: Option<Obj<'py>>,
     q0: Option<Obj<'py>>,
     qd0: Option<Obj<'py>>,
-    on_slack: &str,
-    tension_min: f64,
+    on_slack: Option<Obj<'py>>,
+    slack_threshold: Option<Obj<'py>>,
+    tension_min: Option<Obj<'py>>,
     progress: Option<Obj<'py>>,
     plant: Option<Obj<'py>>,
     segment: Option<Vec<usize>>,
 ) -> PyResult<PySimResult> {
-    let run = RunArgs::parse(dt, substeps, on_slack, tension_min, progress, plant)?;
+    let tension_min = tension_min.filter(|t| !t.is_none());
+    let threshold = match (slack_threshold.filter(|t| !t.is_none()), tension_min) {
+        (Some(_), Some(_)) => {
+            return Err(PyTypeError::new_err(
+                "track() got both slack_threshold and its former name tension_min",
+            ))
+        }
+        (Some(t), None) => Some(t),
+        (None, Some(t)) => {
+            PyErr::warn(
+                py,
+                &py.get_type::<pyo3::exceptions::PyDeprecationWarning>(),
+                c"track(tension_min=...) is now slack_threshold=...",
+                1,
+            )?;
+            Some(t)
+        }
+        (None, None) => None,
+    };
+    let run = RunArgs::parse(
+        "track",
+        [
+            ("dt", dt.as_ref()),
+            ("substeps", substeps.as_ref()),
+            ("on_slack", on_slack.as_ref()),
+            ("slack_threshold", threshold.as_ref()),
+        ],
+        progress.as_ref(),
+        plant,
+    )?;
     let (q, qd, qdd) = (
         vec4("q_ref", q_ref)?,
         vec4("qd_ref", qd_ref)?,
@@ -629,7 +635,7 @@ pub fn track<'py>(
             segment: segment.as_ref().map_or(0, |s| s[k]),
         })
         .collect();
-    let reference = SampledReference::new(dt, samples).map_err(to_py)?;
+    let reference = SampledReference::new(run.options.dt, samples).map_err(to_py)?;
     let opt_pose = |name: &'static str, ob: Option<Obj<'py>>| -> PyResult<Option<Vector4<f64>>> {
         ob.filter(|o| !o.is_none())
             .map(|o| pose(name, &o))
@@ -637,6 +643,7 @@ pub fn track<'py>(
     };
     let (q0, qd0) = (opt_pose("q0", q0)?, opt_pose("qd0", qd0)?);
     let robot = robot.robot();
-    let c = controller_or(controller, robot, &ControllerConfig::default())?;
+    let c = ControllerArg::parse("track", controller.as_ref(), &ControllerConfig::default())?
+        .build(py, robot)?;
     run.run(py, robot, &reference, &c, q0, qd0)
 }
