@@ -17,6 +17,7 @@ pub mod control;
 pub mod convert;
 pub mod errors;
 pub mod pickle;
+pub mod progress;
 pub mod robot;
 pub mod scenario;
 pub mod schema;
