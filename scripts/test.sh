@@ -7,7 +7,19 @@ cd "$(dirname "$0")/.."
 python3 -m venv .venv
 PY=.venv/bin/python
 "$PY" -m pip install --quiet --upgrade pip
-"$PY" -m pip install --quiet ".[test,mujoco]"
+"$PY" -m pip install --quiet ".[test,mujoco,viz]"
+
+# Chromium, for the browser tests of the 3D replay (python/tests/test_replay.py),
+# from Debian's packages; without it those tests skip and say why.
+if ! command -v chromium >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } ||
+      echo "scripts/test.sh: apt-get could not install chromium: the replay's browser tests will skip" >&2
+  else
+    echo "scripts/test.sh: no chromium, and not root with apt-get to install it:" \
+      "the replay's browser tests will skip" >&2
+  fi
+fi
 
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
@@ -28,3 +40,4 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/paper_table.py --check
 "$PY" scripts/bench_table.py --check
 "$PY" scripts/validate_mujoco.py --check
+"$PY" scripts/replay_screenshot.py --check
