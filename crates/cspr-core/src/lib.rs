@@ -15,10 +15,12 @@ pub mod error;
 pub mod integrate;
 pub mod kinematics;
 pub mod reference;
+pub mod repair;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
 pub mod trajectory;
+pub mod workspace;
 
 pub use batch::{simulate_batch, BatchControl, ControllerSpec, ModelError, Outcome, Run, Source};
 pub use control::{
