@@ -16,11 +16,11 @@ use nalgebra::Vector4;
 use serde::Deserialize;
 use toml::de::{DeTable, DeValue};
 
-use crate::control::ControllerConfig;
+use crate::control::{CascadePd, ControllerConfig};
 use crate::dynamics::Payload;
 use crate::error::{check_finite, check_non_negative, Error, Result};
 use crate::robot::{line_at, read_text, toml_error, Robot};
-use crate::trajectory::{Plan, PlannerOptions, Segment};
+use crate::trajectory::{DurationRule, Plan, PlannerOptions, Segment};
 
 /// A named pose.
 #[derive(Debug, Clone, PartialEq)]
@@ -180,12 +180,35 @@ impl Scenario {
     /// Plans every move with [`Segment::plan`] and the scenario's planner
     /// options. Errors name the move and waypoint, e.g. `moves[2].to (2a)`.
     pub fn plan(&self, robot: &Robot) -> Result<Plan> {
+        self.plan_with(robot, None)
+    }
+
+    /// [`Scenario::plan`] with the controller that rule `taut` verifies in
+    /// closed loop (default: the scenario's controller on `robot`); rule
+    /// `taut` then checks the whole plan ([`crate::trajectory::taut::verify_plan`]).
+    pub fn plan_with(&self, robot: &Robot, controller: Option<&CascadePd>) -> Result<Plan> {
         self.validate()?;
+        let own;
+        let controller = match controller {
+            Some(c) => c,
+            None if self.planner.rule == DurationRule::Taut => {
+                own = CascadePd::new(robot, &self.controller)?;
+                &own
+            }
+            None => &Self::unused_controller(robot)?,
+        };
         robot.check_pose(&format!("start ({})", self.start.name), &self.start.q)?;
         let mut segments = Vec::with_capacity(self.moves.len());
         for (k, m) in self.moves.iter().enumerate() {
             robot.check_pose(&format!("moves[{k}].to ({})", m.to.name), &m.to.q)?;
-            let seg = Segment::plan(robot, &m.from.q, &m.to.q, m.payload, &self.planner);
+            let seg = Segment::plan_with(
+                robot,
+                &m.from.q,
+                &m.to.q,
+                m.payload,
+                &self.planner,
+                Some(controller),
+            );
             // Name the move in the planner's refusals (duration bound, tension).
             segments.push(seg.map_err(|e| match e {
                 Error::InvalidArgument {
@@ -204,7 +227,16 @@ impl Scenario {
             .chain(self.moves.iter().map(|m| &m.to))
             .map(|w| w.name.clone())
             .collect();
-        Plan::new(segments, Some(names))
+        let plan = Plan::new(segments, Some(names))?;
+        if self.planner.rule == DurationRule::Taut {
+            return crate::trajectory::taut::verify_plan(robot, plan, &self.planner, controller);
+        }
+        Ok(plan)
+    }
+
+    /// A controller for rules that do not simulate (never run).
+    fn unused_controller(robot: &Robot) -> Result<CascadePd> {
+        CascadePd::new(robot, &ControllerConfig::default())
     }
 
     /// Parses a scenario from TOML (format in `docs/trajectory.md`). A bad

@@ -41,10 +41,12 @@
 //! and [`feasibility`] (the report of static and reference tensions).
 
 pub mod feasibility;
+pub mod optimal;
 pub mod options;
 pub mod path;
 pub mod plan;
 pub mod segment;
+pub mod taut;
 pub mod time_law;
 
 use nalgebra::Vector4;

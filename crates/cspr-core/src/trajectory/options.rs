@@ -18,6 +18,16 @@ pub enum DurationRule {
     /// The shortest time for which every pair tension of the planned
     /// motion (inverse dynamics with the payload) stays `>= tension_min`.
     Tension,
+    /// The time-optimal time law along the path (TOPP-RA): every reference
+    /// pair tension stays in `[tension_min, tension_max]` (and every drum
+    /// torque within `torque_max`) at the `samples + 1` grid points of `s`.
+    /// `time_law` is not used.
+    Optimal,
+    /// The shortest plan whose closed-loop tensions, simulated with the
+    /// given controller on the rigid plant, stay above `tension_min`: the
+    /// optimal law with a tension floor and a smoothing window chosen per
+    /// segment (see `trajectory::taut`).
+    Taut,
 }
 
 /// Options of the pick-and-place planner.
@@ -54,9 +64,34 @@ pub struct PlannerOptions {
     /// times of the segment (the same fractions `t / T` for every
     /// candidate), and so is the feasibility report. Default 1000.
     pub samples: usize,
-    /// Longest duration tried, s; planning fails beyond. Default 60.
+    /// Longest duration tried, s; planning fails beyond. Default 60, at
+    /// most [`MAX_DURATION`].
     pub max_duration: f64,
+    /// Highest pair tension allowed by rules `optimal` and `taut`, N.
+    /// Default [`DEFAULT_TENSION_MAX`]. Rules `optimal` and `taut` need it
+    /// or `torque_max`: with neither, stopping at the end of a downward
+    /// move takes no time (an unbounded upward pull), and the optimum
+    /// depends on the grid.
+    pub tension_max: Option<f64>,
+    /// Highest drum torque magnitude `|tau_i|` allowed by rules `optimal`
+    /// and `taut`, N m, with the drum inertia and friction terms included.
+    /// Default none (unbounded).
+    pub torque_max: Option<f64>,
 }
+
+/// Default `tension_max` of the time-optimal rules, N (the paper gives
+/// none; about twice the highest static tension of its scenario).
+pub const DEFAULT_TENSION_MAX: f64 = 20.0;
+
+/// Smallest `grid`, s: below it the duration count `max_duration / grid`
+/// loses integer precision and the search its bound.
+pub const MIN_GRID: f64 = 1e-9;
+
+/// Largest `samples`: each candidate duration is checked at `samples + 1` times.
+pub const MAX_SAMPLES: usize = 100_000;
+
+/// Largest `max_duration`, s (one day).
+pub const MAX_DURATION: f64 = 86_400.0;
 
 impl Default for PlannerOptions {
     fn default() -> Self {
@@ -73,6 +108,8 @@ impl Default for PlannerOptions {
             grid: 1e-3,
             samples: 1000,
             max_duration: 60.0,
+            tension_max: Some(DEFAULT_TENSION_MAX),
+            torque_max: None,
         }
     }
 }
@@ -93,15 +130,50 @@ impl PlannerOptions {
             ));
         }
         check_finite("planner.tension_min", self.tension_min)?;
-        check_positive("planner.grid", self.grid)?;
-        if self.samples < 2 {
+        if let Some(t) = self.tension_max {
+            if check_finite("planner.tension_max", t)? < self.tension_min {
+                return Err(Error::invalid(
+                    "planner.tension_min",
+                    self.tension_min,
+                    format!("must be <= planner.tension_max = {t}"),
+                ));
+            }
+        }
+        if let Some(t) = self.torque_max {
+            check_positive("planner.torque_max", t)?;
+        }
+        if matches!(self.rule, DurationRule::Optimal | DurationRule::Taut)
+            && self.tension_max.is_none()
+            && self.torque_max.is_none()
+        {
+            return Err(Error::invalid(
+                "planner.tension_max",
+                "None",
+                "rules `optimal` and `taut` need tension_max or torque_max: without an upper bound a downward move stops in no time",
+            ));
+        }
+        if check_positive("planner.grid", self.grid)? < MIN_GRID {
+            return Err(Error::invalid(
+                "planner.grid",
+                self.grid,
+                format!("must be >= {MIN_GRID} s"),
+            ));
+        }
+        if !(2..=MAX_SAMPLES).contains(&self.samples) {
             return Err(Error::invalid(
                 "planner.samples",
                 self.samples,
-                "must be >= 2",
+                format!("must be in [2, {MAX_SAMPLES}]"),
             ));
         }
-        if check_positive("planner.max_duration", self.max_duration)? < self.grid {
+        if check_positive("planner.max_duration", self.max_duration)? > MAX_DURATION {
+            return Err(Error::invalid(
+                "planner.max_duration",
+                self.max_duration,
+                format!("must be <= {MAX_DURATION} s"),
+            ));
+        }
+        if self.max_duration < self.grid {
             return Err(Error::invalid(
                 "planner.max_duration",
                 self.max_duration,
@@ -122,5 +194,70 @@ mod tests {
         assert_eq!(o.az_min, -0.8 * 9.81);
         assert!(toml::from_str::<PlannerOptions>("h3 = 0.1").is_err());
         assert!(toml::from_str::<PlannerOptions>("time_law = \"linear\"").is_err());
+        let o: PlannerOptions =
+            toml::from_str("rule = \"optimal\"\ntension_max = 20.0\ntorque_max = 2.0").unwrap();
+        assert_eq!(
+            (o.rule, o.tension_max, o.torque_max),
+            (DurationRule::Optimal, Some(20.0), Some(2.0))
+        );
+        // One schema: JSON round trip.
+        let back: PlannerOptions =
+            serde_json::from_str(&serde_json::to_string(&o).unwrap()).unwrap();
+        assert_eq!(back, o);
+    }
+
+    #[test]
+    fn work_bounds_are_documented_errors() {
+        let o = PlannerOptions::default();
+        for (bad, name) in [
+            (PlannerOptions { grid: 1e-200, ..o }, "planner.grid"),
+            (PlannerOptions { grid: 1e-20, ..o }, "planner.grid"),
+            (
+                PlannerOptions {
+                    samples: MAX_SAMPLES + 1,
+                    ..o
+                },
+                "planner.samples",
+            ),
+            (
+                PlannerOptions {
+                    max_duration: 1e9,
+                    ..o
+                },
+                "planner.max_duration",
+            ),
+            (
+                PlannerOptions {
+                    tension_min: 2.0,
+                    tension_max: Some(1.0),
+                    ..o
+                },
+                "planner.tension_min",
+            ),
+            (
+                PlannerOptions {
+                    tension_max: Some(f64::NAN),
+                    ..o
+                },
+                "planner.tension_max",
+            ),
+            (
+                PlannerOptions {
+                    torque_max: Some(0.0),
+                    ..o
+                },
+                "planner.torque_max",
+            ),
+        ] {
+            let e = bad.validate().unwrap_err().to_string();
+            assert!(e.contains(name), "{e}");
+        }
+        PlannerOptions {
+            grid: MIN_GRID,
+            samples: MAX_SAMPLES,
+            ..o
+        }
+        .validate()
+        .unwrap();
     }
 }

@@ -17,6 +17,8 @@ pub struct Plan {
     pub(super) starts: Vec<f64>,
     pub(super) names: Vec<String>,
     duration: f64,
+    /// The whole plan's closed-loop minimum tension, when rule `taut` verified it.
+    pub(super) verified_min: Option<f64>,
 }
 
 impl Plan {
@@ -66,7 +68,15 @@ impl Plan {
             starts,
             names,
             duration: t,
+            verified_min: None,
         })
+    }
+
+    /// The lowest closed-loop pair tension of the whole plan (N), as rule
+    /// `taut` verified it (default simulation options, rigid plant, the
+    /// planning controller); `None` for other rules.
+    pub fn verified_min_tension(&self) -> Option<f64> {
+        self.verified_min
     }
 
     /// The segments.

@@ -1,12 +1,17 @@
 //! One planned segment: a path, a time law, a duration and a payload.
 
+use std::sync::Arc;
+
 use nalgebra::Vector4;
 
+use crate::control::CascadePd;
 use crate::dynamics::Payload;
 use crate::error::{check_positive, Error, Result};
 use crate::reference::RefSample;
 use crate::robot::Robot;
 
+use super::optimal::{optimal_profile, OptimalBounds, Profile};
+use super::taut::TautChoice;
 use super::{DurationRule, Path, PlannerOptions, TimeLaw};
 
 /// One planned pick-and-place segment: a path, a time law and a duration.
@@ -17,6 +22,12 @@ pub struct Segment {
     pub(super) duration: f64,
     pub(super) payload: Payload,
     pub(super) samples: usize,
+    /// The time law of rules `optimal` and `taut` (then `law` is unused).
+    pub(super) profile: Option<Arc<Profile>>,
+    /// The rule that chose the duration.
+    pub(super) rule: DurationRule,
+    /// What rule `taut` chose and verified.
+    pub(super) taut: Option<TautChoice>,
 }
 
 impl Segment {
@@ -49,6 +60,20 @@ impl Segment {
         payload: Payload,
         opts: &PlannerOptions,
     ) -> Result<Segment> {
+        Segment::plan_with(robot, a, b, payload, opts, None)
+    }
+
+    /// [`Segment::plan`] with the controller that rule `taut` verifies in
+    /// closed loop (default: [`CascadePd::new`] of the default
+    /// [`crate::ControllerConfig`] on `robot`). The other rules ignore it.
+    pub fn plan_with(
+        robot: &Robot,
+        a: &Vector4<f64>,
+        b: &Vector4<f64>,
+        payload: Payload,
+        opts: &PlannerOptions,
+        controller: Option<&CascadePd>,
+    ) -> Result<Segment> {
         robot.check_pose("a", a)?;
         robot.check_pose("b", b)?;
         payload.validate()?;
@@ -60,7 +85,37 @@ impl Segment {
             duration: opts.max_duration,
             payload,
             samples: opts.samples,
+            profile: None,
+            rule: opts.rule,
+            taut: None,
         };
+        match opts.rule {
+            DurationRule::Optimal => {
+                let floor = |_: usize, _: &Vector4<f64>| Vector4::repeat(opts.tension_min);
+                let prof = optimal_profile(
+                    robot,
+                    &seg.path,
+                    payload,
+                    opts.samples,
+                    &OptimalBounds::of(opts, &floor),
+                )?;
+                return seg.with_profile(prof, opts);
+            }
+            DurationRule::Taut => {
+                let own;
+                let c = match controller {
+                    Some(c) => c,
+                    None => {
+                        own = CascadePd::new(robot, &crate::ControllerConfig::default())?;
+                        &own
+                    }
+                };
+                let (prof, choice) = super::taut::taut_profile(robot, &seg, opts, c)?;
+                seg.taut = Some(choice);
+                return seg.with_profile(prof, opts);
+            }
+            DurationRule::Az | DurationRule::Tension => {}
+        }
         if opts.rule == DurationRule::Tension {
             seg.check_static_tension(robot, opts.tension_min)?;
         }
@@ -72,8 +127,8 @@ impl Segment {
         let mut passes = |n: u64| -> Result<bool> {
             seg.duration = n as f64 * opts.grid;
             Ok(match opts.rule {
-                DurationRule::Az => seg.min_az().1 >= opts.az_min,
                 DurationRule::Tension => seg.min_tension(robot)?.2 >= opts.tension_min,
+                _ => seg.min_az().1 >= opts.az_min,
             })
         };
         let too_long = || {
@@ -83,8 +138,8 @@ impl Segment {
                 format!(
                     "no duration up to it keeps the bound of rule `{}` on the segment from {:?} to {:?}",
                     match opts.rule {
-                        DurationRule::Az => format!("az: az >= {} m/s^2", opts.az_min),
                         DurationRule::Tension => format!("tension: T >= {} N", opts.tension_min),
+                        _ => format!("az: az >= {} m/s^2", opts.az_min),
                     },
                     <[f64; 4]>::from(*a),
                     <[f64; 4]>::from(*b)
@@ -96,7 +151,7 @@ impl Segment {
             // T = 1 s, so the bound holds from T* = sqrt(min g / az_min) on.
             // The grid point at or above T* is the answer up to round-off;
             // stepping from it checks that and keeps the grid-shortest result.
-            DurationRule::Az => {
+            DurationRule::Az | DurationRule::Optimal | DurationRule::Taut => {
                 let guess = if g_min < 0.0 {
                     ((g_min / opts.az_min).sqrt() / opts.grid).ceil() as u64
                 } else {
@@ -145,6 +200,56 @@ impl Segment {
         Ok(seg)
     }
 
+    /// This segment timed by `profile`, refused beyond `opts.max_duration`.
+    pub(super) fn with_profile(
+        mut self,
+        profile: Profile,
+        opts: &PlannerOptions,
+    ) -> Result<Segment> {
+        if profile.duration() > opts.max_duration {
+            return Err(Error::invalid(
+                "planner.max_duration",
+                opts.max_duration,
+                format!(
+                    "rule `{:?}` needs {:.3} s on the segment from {:?} to {:?}",
+                    opts.rule,
+                    profile.duration(),
+                    <[f64; 4]>::from(self.path.a),
+                    <[f64; 4]>::from(self.path.b)
+                ),
+            ));
+        }
+        self.duration = profile.duration();
+        self.profile = Some(Arc::new(profile));
+        Ok(self)
+    }
+
+    /// The rule that chose the duration.
+    pub fn rule(&self) -> DurationRule {
+        self.rule
+    }
+
+    /// The time law of rules `optimal` and `taut`.
+    pub fn profile(&self) -> Option<&Profile> {
+        self.profile.as_deref()
+    }
+
+    /// What rule `taut` chose: floor cap, smoothing window and the verified
+    /// closed-loop minimum tension of the segment alone, from rest.
+    pub fn taut_choice(&self) -> Option<&TautChoice> {
+        self.taut.as_ref()
+    }
+
+    /// The geometric path at `s` (m, clamped to `[0, S]`): `(Q, dQ/ds, d2Q/ds2)`.
+    pub fn path_at(&self, s: f64) -> super::PathPoint {
+        self.path.eval(s)
+    }
+
+    /// Path length S, m.
+    pub fn length(&self) -> f64 {
+        self.path.length
+    }
+
     /// A segment on `path` with a given duration (s), for callers that
     /// choose the time themselves. The feasibility report samples it at
     /// `samples + 1` times.
@@ -166,6 +271,9 @@ impl Segment {
             duration,
             payload,
             samples,
+            profile: None,
+            rule: DurationRule::Az,
+            taut: None,
         })
     }
 
@@ -190,9 +298,9 @@ impl Segment {
     }
 
     /// Reference at time `t` (s) from the start of the segment, with
-    /// analytic derivatives. Before 0 and after `T` the end pose is held at
-    /// rest; on `[0, T]` the formula holds, so at `t = T` with the cubic law
-    /// `qdd` is the limit from inside.
+    /// analytic derivatives. Before 0 the start pose `a` is held at rest,
+    /// after `T` the end pose `b`; on `[0, T]` the formula holds, so at
+    /// `t = T` with the cubic law `qdd` is the limit from inside.
     #[inline]
     pub fn sample(&self, t: f64) -> RefSample {
         let rest = |q| RefSample {
@@ -207,10 +315,18 @@ impl Segment {
             return rest(self.path.b);
         }
         let big_s = self.path.length;
-        let [sig, sig_d, sig_dd] = self.law.eval(t / self.duration);
-        let sd = big_s * sig_d / self.duration;
-        let sdd = big_s * sig_dd / (self.duration * self.duration);
-        let p = self.path.eval(big_s * sig);
+        let [s, sd, sdd] = match &self.profile {
+            Some(prof) => prof.eval(t),
+            None => {
+                let [sig, sig_d, sig_dd] = self.law.eval(t / self.duration);
+                [
+                    big_s * sig,
+                    big_s * sig_d / self.duration,
+                    big_s * sig_dd / (self.duration * self.duration),
+                ]
+            }
+        };
+        let p = self.path.eval(s);
         RefSample {
             q: p.q,
             qd: p.dq * sd,
