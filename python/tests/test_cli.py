@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 import cspr
-from cspr import cli, plots
+from cspr import cli, logfile, outdir, plots
+from cspr.replay import have_plotly
+from cspr.commands import progress
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +21,7 @@ def paper_run(tmp_path_factory):
     """`cspr simulate --no-plots` on the paper scenario, and the same run
     through the Python API."""
     out = tmp_path_factory.mktemp("cli") / "out"
-    code = cli.main(["simulate", "--out", str(out), "--no-plots", "--quiet"])
+    code = cli.main(["simulate", "--out", str(out), "--no-plots", "--no-replay", "--quiet"])
     robot = cspr.Robot.paper()
     result = cspr.simulate(robot, cspr.Scenario.paper())
     return code, out, result
@@ -108,13 +110,36 @@ def test_npz_matches_csv(paper_run):
 def test_rerun_into_own_folder_is_allowed(paper_run):
     _, out, _ = paper_run
     assert (
-        cli.main(["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]) == 0
+        cli.main(
+            [
+                "simulate",
+                "--out",
+                str(out),
+                "--no-plots",
+                "--no-replay",
+                "--quiet",
+                "--format",
+                "csv",
+            ]
+        )
+        == 0
     )
 
 
 def test_prints_feasibility_and_summary(tmp_path, capsys):
     assert (
-        cli.main(["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]) == 0
+        cli.main(
+            [
+                "simulate",
+                "--out",
+                str(tmp_path / "o"),
+                "--no-plots",
+                "--no-replay",
+                "--format",
+                "npz",
+            ]
+        )
+        == 0
     )
     text = capsys.readouterr().out
     assert "Feasibility" in text
@@ -143,14 +168,16 @@ def test_plots_are_written(tmp_path):
         img = matplotlib.image.imread(str(path))
         # Not a blank canvas: a good share of the pixels are drawn.
         assert (img[..., :3] < 0.9).any(axis=-1).mean() > 0.01, name
+    # The replay beside them, where plotly is installed (test_replay.py tests it).
+    assert (out / "replay.html").exists() == have_plotly()
 
 
 def test_rerun_removes_stale_own_files(tmp_path, capsys):
     out = tmp_path / "o"
     args = ["simulate", "--out", str(out), "--quiet"]
-    assert cli.main([*args, "--no-plots", "--format", "both"]) == 0
+    assert cli.main([*args, "--no-plots", "--no-replay", "--format", "both"]) == 0
     assert (out / "log.npz").exists()
-    assert cli.main([*args, "--no-plots", "--format", "csv"]) == 0
+    assert cli.main([*args, "--no-plots", "--no-replay", "--format", "csv"]) == 0
     assert sorted(os.listdir(out)) == sorted([cli.MANIFEST, "log.csv", "summary.json"])
     with open(out / cli.MANIFEST, encoding="utf-8") as f:
         assert sorted(json.load(f)["files"]) == ["log.csv", "summary.json"]
@@ -160,7 +187,16 @@ def test_refuses_folder_with_foreign_files(tmp_path, capsys):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "notes.txt").write_text("my notes")
-    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]
+    args = [
+        "simulate",
+        "--out",
+        str(out),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "csv",
+    ]
     assert cli.main(args) == 1
     err = capsys.readouterr().err
     assert "notes.txt" in err and "--force" in err and "Traceback" not in err
@@ -172,7 +208,16 @@ def test_refuses_folder_with_foreign_files(tmp_path, capsys):
 
 def test_refuses_cspr_file_changed_by_user(tmp_path, capsys):
     out = tmp_path / "o"
-    args = ["simulate", "--out", str(out), "--no-plots", "--quiet", "--format", "csv"]
+    args = [
+        "simulate",
+        "--out",
+        str(out),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "csv",
+    ]
     assert cli.main(args) == 0
     (out / "summary.json").write_text("{}")
     assert cli.main(args) == 1
@@ -240,14 +285,14 @@ def test_missing_scenario_file(tmp_path, capsys):
 
 def test_scenario_file_equals_builtin(tmp_path):
     path = os.path.join(os.path.dirname(__file__), "..", "..", "scenarios", "paper.toml")
-    args = ["--no-plots", "--quiet", "--format", "csv"]
+    args = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
     assert cli.main(["simulate", "--out", str(tmp_path / "a"), *args]) == 0
     assert cli.main(["simulate", "--scenario", path, "--out", str(tmp_path / "b"), *args]) == 0
     assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
 
 
 def test_controller_options_change_the_run(tmp_path):
-    base = ["simulate", "--no-plots", "--quiet", "--format", "csv"]
+    base = ["simulate", "--no-plots", "--no-replay", "--quiet", "--format", "csv"]
     assert cli.main([*base, "--out", str(tmp_path / "a"), "--kp", "40.46", "--kd", "0.1537"]) == 0
     robot = cspr.Robot.paper()
     expect = cspr.simulate(robot, cspr.Scenario.paper(), controller=cspr.CascadePD(40.46, 0.1537))
@@ -286,9 +331,17 @@ class FakeTerminal(io.StringIO):
 
 
 def test_progress_on_a_terminal(tmp_path, monkeypatch):
-    monkeypatch.setattr(cli, "PROGRESS_AFTER", 0.0)
+    monkeypatch.setattr(progress, "PROGRESS_AFTER", 0.0)
     err, out = FakeTerminal(), io.StringIO()
-    args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]
+    args = [
+        "simulate",
+        "--out",
+        str(tmp_path / "o"),
+        "--no-plots",
+        "--no-replay",
+        "--format",
+        "npz",
+    ]
     assert cli.main(args, stdout=out, stderr=err) == 0
     shown = err.getvalue()
     assert "\rsimulating" in shown and "100.0 %" in shown
@@ -299,7 +352,15 @@ def test_progress_on_a_terminal(tmp_path, monkeypatch):
 
 
 def test_stop_on_slack(tmp_path, capsys):
-    args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--format", "npz"]
+    args = [
+        "simulate",
+        "--out",
+        str(tmp_path / "o"),
+        "--no-plots",
+        "--no-replay",
+        "--format",
+        "npz",
+    ]
     assert cli.main([*args, "--on-slack", "stop"]) == 0
     text = capsys.readouterr().out
     stopped = json.loads((tmp_path / "o" / "summary.json").read_text())["stopped"]
@@ -310,7 +371,16 @@ def test_stop_on_slack(tmp_path, capsys):
 
 
 def test_planner_options_reach_the_plan(tmp_path):
-    args = ["simulate", "--out", str(tmp_path / "o"), "--no-plots", "--quiet", "--format", "npz"]
+    args = [
+        "simulate",
+        "--out",
+        str(tmp_path / "o"),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "npz",
+    ]
     assert cli.main([*args, "--time-law", "quintic"]) == 0
     robot = cspr.Robot.paper()
     plan = cspr.Scenario.paper().plan(robot, time_law="quintic")
@@ -321,7 +391,7 @@ def test_planner_options_reach_the_plan(tmp_path):
 def test_robot_file(tmp_path, capsys):
     path = tmp_path / "robot.json"
     cspr.Robot.paper().to_file(str(path))
-    args = ["--no-plots", "--quiet", "--format", "csv"]
+    args = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
     assert cli.main(["simulate", "--out", str(tmp_path / "a"), *args]) == 0
     assert cli.main(["simulate", "--robot", str(path), "--out", str(tmp_path / "b"), *args]) == 0
     assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
@@ -330,3 +400,272 @@ def test_robot_file(tmp_path, capsys):
     assert cli.main(["robot", "--robot", str(bad)]) == 1
     err = capsys.readouterr().err
     assert "radius" in err and "Traceback" not in err
+
+
+# ---------------------------------------------------------------- output folder safety
+
+FAST = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
+
+
+def write_manifest(folder, files, partial=()):
+    folder.mkdir(exist_ok=True)
+    (folder / cli.MANIFEST).write_text(
+        json.dumps({"written_by": "cspr", "files": files, "partial": list(partial)})
+    )
+
+
+@pytest.fixture
+def victim(tmp_path):
+    """A user's file beside the output folder, and its digest."""
+    path = tmp_path / "victim.txt"
+    path.write_text("the user's work")
+    return path, outdir.digest(str(path))
+
+
+def assert_untouched(victim):
+    path, d = victim
+    assert path.read_text() == "the user's work" and outdir.digest(str(path)) == d
+
+
+@pytest.mark.parametrize(
+    "entry",
+    [
+        "../victim.txt",
+        "sub/../../victim.txt",
+        "..",
+        "a/b",
+        "a\\b",
+        "c:victim.txt",
+        ".cspr-manifest.json",
+        "ABS",
+    ],
+)
+@pytest.mark.parametrize("force", [False, True])
+def test_manifest_entry_outside_the_folder_is_refused(tmp_path, capsys, victim, entry, force):
+    out = tmp_path / "out"
+    name = str(victim[0]) if entry == "ABS" else entry
+    for key in ("files", "partial"):
+        files = {name: victim[1]} if key == "files" else {}
+        write_manifest(out, files, partial=[name] if key == "partial" else [])
+        code = cli.main(["simulate", "--out", str(out), *FAST] + (["--force"] if force else []))
+        assert code == 1
+        err = capsys.readouterr().err
+        assert repr(name) in err and "not a file name inside the folder" in err
+        assert "Traceback" not in err
+        assert_untouched(victim)
+        assert sorted(os.listdir(out)) == [cli.MANIFEST]
+
+
+def test_symlink_in_the_folder_is_replaced_never_written_through(tmp_path, capsys, victim):
+    out = tmp_path / "out"
+    out.mkdir()
+    os.symlink(victim[0], out / "log.csv")
+    # Listed in the manifest with the target's digest, it is still not cspr's.
+    write_manifest(out, {"log.csv": victim[1]})
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    assert "log.csv" in capsys.readouterr().err
+    assert_untouched(victim)
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+    assert_untouched(victim)
+    assert not os.path.islink(out / "log.csv") and (out / "log.csv").stat().st_size > 1000
+
+
+def test_symlinked_manifest_is_replaced_not_written_through(tmp_path, capsys, victim):
+    out = tmp_path / "out"
+    out.mkdir()
+    os.symlink(victim[0], out / cli.MANIFEST)
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    assert cli.MANIFEST in capsys.readouterr().err
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+    assert_untouched(victim)
+    assert not os.path.islink(out / cli.MANIFEST)
+    assert sorted(json.loads((out / cli.MANIFEST).read_text())["files"]) == [
+        "log.csv",
+        "summary.json",
+    ]
+
+
+def test_stale_entry_that_became_a_symlink_is_not_removed(tmp_path, victim):
+    out = tmp_path / "out"
+    assert (
+        cli.main(
+            [
+                "simulate",
+                "--out",
+                str(out),
+                "--quiet",
+                "--format",
+                "both",
+                "--no-plots",
+                "--no-replay",
+            ]
+        )
+        == 0
+    )
+    manifest = json.loads((out / cli.MANIFEST).read_text())
+    (out / "log.npz").unlink()
+    os.symlink(victim[0], out / "log.npz")
+    manifest["files"]["log.npz"] = victim[1]
+    (out / cli.MANIFEST).write_text(json.dumps(manifest))
+    # The next run does not write log.npz: the stale entry is a symlink, so it
+    # is foreign (refused), and with --force left alone, not removed.
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+    assert os.path.islink(out / "log.npz")
+    assert_untouched(victim)
+    assert "log.npz" not in json.loads((out / cli.MANIFEST).read_text())["files"]
+
+
+def no_partial_files(out):
+    return [n for n in os.listdir(out) if n.endswith(".part") or n.endswith(".tmp")] == []
+
+
+def test_write_interrupted_keeps_the_old_file_and_a_valid_folder(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    args = [
+        "simulate",
+        "--out",
+        str(out),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "npz",
+    ]
+    assert cli.main(args) == 0
+    before = (out / "log.npz").read_bytes()
+
+    def interrupted(f, run, extra=None):
+        f.write(b"PK\x03\x04 half an npz")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(logfile, "write_npz", interrupted)
+    assert cli.main(args) == 130
+    assert (out / "log.npz").read_bytes() == before
+    assert no_partial_files(out)
+    monkeypatch.undo()
+    assert cli.main(args) == 0
+
+
+def test_interrupted_between_rename_and_manifest_update(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    args = [
+        "simulate",
+        "--out",
+        str(out),
+        "--no-plots",
+        "--no-replay",
+        "--quiet",
+        "--format",
+        "csv",
+    ]
+    assert cli.main(args) == 0
+    real = os.replace
+
+    def replace_then_interrupt(src, dst):
+        real(src, dst)
+        if os.path.basename(dst) == "summary.json":
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(outdir.os, "replace", replace_then_interrupt)
+    assert cli.main([*args, "--dt", "2e-3"]) == 130
+    monkeypatch.undo()
+    # summary.json is the new one, listed with both digests: the next run accepts it.
+    entry = json.loads((out / cli.MANIFEST).read_text())["files"]["summary.json"]
+    assert isinstance(entry, list) and len(entry) == 2
+    assert cli.main(args) == 0
+    assert no_partial_files(out)
+
+
+def test_killed_run_leaves_a_folder_the_next_run_accepts(tmp_path):
+    """A run killed in the middle of a write (no clean-up at all) leaves its
+    temporary file listed in the manifest; the next run removes it."""
+    out = tmp_path / "out"
+    d = outdir.OutputDir(str(out))
+    with d.open("summary.json", "w") as f:
+        f.write("{}")
+    writing = d.open("log.csv", "w")
+    writing.__enter__().write("t [s]\n0.0\n")  # and the process dies here
+    left = [n for n in os.listdir(out) if n.endswith(".part")]
+    assert len(left) == 1
+    assert left == json.loads((out / cli.MANIFEST).read_text())["partial"]
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 0
+    assert no_partial_files(out)
+    assert sorted(os.listdir(out)) == sorted([cli.MANIFEST, "log.csv", "summary.json"])
+
+
+def test_user_file_named_like_a_temporary_file_is_foreign(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 0
+    (out / ".log.csv.0123abcd.part").write_text("mine")
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    assert ".log.csv.0123abcd.part" in capsys.readouterr().err
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+    assert (out / ".log.csv.0123abcd.part").read_text() == "mine"
+
+
+def test_unreadable_manifest_is_not_trusted(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 0
+    (out / cli.MANIFEST).write_text('{"files": ')
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 1
+    err = capsys.readouterr().err
+    assert "unreadable" in err and "log.csv" in err
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--force"]) == 0
+
+
+# ---------------------------------------------------------------- Ctrl-C
+
+
+def _sigint_run(tmp_path, wait_for):
+    """Runs `cspr simulate` in a child process, sends it SIGINT once
+    `wait_for(out, stdout_so_far)` holds, and returns (exit code, out)."""
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "cspr.cli", "simulate", "--out", str(out), "--format", "both"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not wait_for(out) and child.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            child.kill()
+    return child.returncode, out, err
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child is POSIX")
+@pytest.mark.parametrize(
+    "when",
+    ["writing the log", "writing the plots", "writing the replay"],
+)
+def test_ctrl_c_exits_130_and_leaves_a_consistent_folder(tmp_path, when):
+    def ready(out):
+        if not (out / cli.MANIFEST).exists():
+            return False
+        if when == "writing the log":
+            return True
+        if when == "writing the plots":
+            return any(n.endswith(".png") for n in os.listdir(out))
+        return "fig12_tensions.png" in os.listdir(out)
+
+    code, out, err = _sigint_run(tmp_path, ready)
+    assert code == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    outdir.OutputDir(str(out))  # accepted as it is, without --force
+    assert cli.main(["simulate", "--out", str(out), "--quiet"]) == 0
+    assert no_partial_files(out)
+
+
+def test_outdir_examples():
+    import doctest
+
+    assert doctest.testmod(outdir).failed == 0

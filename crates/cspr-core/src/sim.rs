@@ -24,6 +24,7 @@
 //! drive any other plant with the same controller, log and summary.
 
 use nalgebra::{SVector, Vector4};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{CascadePd, ControlLoop, ControlOutput};
@@ -41,7 +42,7 @@ pub const DEFAULT_DT: f64 = 1e-3;
 pub const DEFAULT_SUBSTEPS: usize = 1;
 
 /// What a run does when a pair goes slack.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum OnSlack {
     /// Go on, recording every slack interval.
@@ -51,8 +52,10 @@ pub enum OnSlack {
     Stop,
 }
 
-/// Options of [`simulate`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Options of [`simulate`]. The serde form (the options a user sets by
+/// name) leaves out `initial` and `keep_log`, which the caller sets.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
     /// Control period, s. Default [`DEFAULT_DT`] (1e-3).
     pub dt: f64,
@@ -64,8 +67,10 @@ pub struct SimOptions {
     pub tension_min: f64,
     /// Initial plant state (m, rad, m/s, rad/s). Default `None`: at rest on
     /// the first reference pose.
+    #[serde(skip)]
     pub initial: Option<State>,
     /// Whether to keep the per-step [`Log`]. Default `true`.
+    #[serde(skip)]
     pub keep_log: bool,
 }
 
@@ -90,6 +95,12 @@ impl SimOptions {
         if self.substeps == 0 {
             return Err(Error::invalid("substeps", 0, "must be >= 1"));
         }
+        crate::error::check_at_most(
+            "substeps",
+            self.substeps,
+            crate::limits::MAX_SUBSTEPS,
+            "substeps per control period",
+        )?;
         check_non_negative("tension_min", self.tension_min)?;
         if let Some(x) = &self.initial {
             check_all_finite("initial.q", x.q.as_slice())?;
@@ -135,6 +146,9 @@ pub struct Log {
 }
 
 impl Log {
+    /// Bytes of one row: 38 floats and a segment index.
+    pub const ROW_BYTES: usize = 38 * 8 + std::mem::size_of::<usize>();
+
     fn with_capacity(rows: usize) -> Self {
         let v = || Vec::with_capacity(4 * rows);
         Log {
@@ -185,7 +199,7 @@ impl Log {
 }
 
 /// A time interval during which one pair was slack.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SlackInterval {
     /// Pair index, 0-based.
     pub pair: usize,
@@ -201,7 +215,7 @@ pub struct SlackInterval {
 }
 
 /// Where a run stopped on slack ([`OnSlack::Stop`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SlackStop {
     /// Time of the first slack substep start, s.
     pub time: f64,
@@ -217,7 +231,7 @@ pub struct SlackStop {
 ///
 /// Tracking errors are `Q - Q*` at the control instants; tensions are the
 /// substep-start evaluations.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SegmentSummary {
     /// Control steps run in the segment.
     pub steps: usize,
@@ -246,7 +260,7 @@ pub struct SegmentSummary {
 }
 
 /// Summary of a run: per segment and overall.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// The whole run.
     pub overall: SegmentSummary,
@@ -611,9 +625,11 @@ impl SlackTracker {
 /// Number of control steps [`simulate`] runs on a reference of `duration`
 /// (s): one per control instant `k dt` in `[0, duration]`, so a
 /// [`crate::SampledReference`] of `n` samples at `dt` gives `n` rows.
-pub fn step_count(duration: f64, dt: f64) -> usize {
-    // The tolerance (a millionth of a step) absorbs the rounding of duration / dt.
-    (duration / dt + 1e-6).floor() as usize + 1
+///
+/// Errors: [`Error::TooLarge`] above [`crate::limits::MAX_STEPS`] steps
+/// (see [`crate::limits::sample_count`]).
+pub fn step_count(duration: f64, dt: f64) -> Result<usize> {
+    crate::limits::sample_count(duration, dt)
 }
 
 /// Simulates `controller` tracking `reference` on `plant` in closed loop.
@@ -674,7 +690,10 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     options.validate()?;
     let duration = check_non_negative("reference.duration", reference.duration())?;
     let (dt, substeps) = (options.dt, options.substeps);
-    let steps = step_count(duration, dt);
+    let steps = step_count(duration, dt)?;
+    if options.keep_log {
+        crate::limits::check_log("dt", dt, steps, Log::ROW_BYTES)?;
+    }
     let mut x = plant.state()?;
     let mut control = ControlLoop::new(controller, reference, dt)?;
     let mut log = options.keep_log.then(|| Log::with_capacity(steps));
@@ -684,6 +703,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     let stride = steps.div_ceil(100);
     let mut t = 0.0;
     for k in 0..steps {
+        crate::interrupt::poll(k, "simulate")?;
         t = k as f64 * dt;
         let mut bad_segment = None;
         let out = tick_plant(plant, &mut control, t, dt, substeps, |ts, tension, seg| {
@@ -710,6 +730,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         }
         x = out.next;
         t = (k + 1) as f64 * dt;
+        controller.model().check_inside(t, &x.q)?;
         if let Some(p) = progress.as_mut() {
             if (k + 1) % stride == 0 && k + 1 < steps {
                 p((k + 1) as f64 / steps as f64);
@@ -1184,7 +1205,7 @@ mod tests {
     fn step_count_survives_rounding() {
         // (k * 0.7 ms) / 0.7 ms rounds below k for k = 100000002.
         for k in [0usize, 1, 1000, 100_000_002, 100_000_009] {
-            assert_eq!(step_count(k as f64 * 7e-4, 7e-4), k + 1);
+            assert_eq!(step_count(k as f64 * 7e-4, 7e-4).unwrap(), k + 1);
         }
     }
 
