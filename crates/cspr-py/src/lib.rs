@@ -10,11 +10,13 @@
 //! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`;
 //! - [`batch`], `cspr.simulate_batch`;
 //! - [`schema`], keyword options through the core's serde schema, `cspr._cspr.option_schema`.
+//! - [`pickle`], pickling of Scenario, CascadePD and SimResult.
 
 pub mod batch;
 pub mod control;
 pub mod convert;
 pub mod errors;
+pub mod pickle;
 pub mod progress;
 pub mod robot;
 pub mod scenario;
