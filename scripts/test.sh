@@ -8,6 +8,7 @@ python3 -m venv .venv
 PY=.venv/bin/python
 "$PY" -m pip install --quiet --upgrade pip
 "$PY" -m pip install --quiet ".[test,mujoco,viz]"
+"$PY" -m pip install --quiet ".[dask]"
 
 # Chromium, for the browser tests of the 3D replay (python/tests/test_replay.py),
 # from Debian's packages; without it those tests skip and say why.
@@ -41,3 +42,4 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/bench_table.py --check
 "$PY" scripts/validate_mujoco.py --check
 "$PY" scripts/replay_screenshot.py --check
+"$PY" scripts/scale_doc.py --check
