@@ -43,3 +43,4 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/validate_mujoco.py --check
 "$PY" scripts/replay_screenshot.py --check
 "$PY" scripts/scale_doc.py --check
+"$PY" examples/monte_carlo.py --check
