@@ -41,3 +41,5 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/bench_table.py --check
 "$PY" scripts/validate_mujoco.py --check
 "$PY" scripts/replay_screenshot.py --check
+"$PY" scripts/scale_doc.py --check
+"$PY" examples/monte_carlo.py --check
