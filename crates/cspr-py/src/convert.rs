@@ -85,7 +85,7 @@ fn shape_text(shape: &[usize]) -> String {
 /// Parses `ob` as one value of `width` numbers (`width = 0`: a scalar) or a
 /// batch of them, checking every number with `check`; a failing number is
 /// named `name[i]`, `name[k, i]` or `name[k]`.
-fn parse<'py>(
+pub(crate) fn parse<'py>(
     name: &'static str,
     ob: &Bound<'py, PyAny>,
     width: usize,

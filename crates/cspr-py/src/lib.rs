@@ -22,6 +22,7 @@ pub mod scenario;
 pub mod schema;
 pub mod sim;
 pub mod trajectory;
+pub mod workspace;
 
 use pyo3::prelude::*;
 
@@ -43,5 +44,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PySimResult>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     Ok(())
 }

@@ -64,17 +64,23 @@ impl PyScenario {
 
     /// Plans every move on `robot` with the scenario's planner options,
     /// overridden by `planner_options` (as in plan_pick_place).
-    #[pyo3(signature = (robot, **planner_options))]
+    /// `controller`: the CascadePD that rule taut verifies in closed loop
+    /// (None: the scenario's controller options on `robot`).
+    #[pyo3(signature = (robot, controller = None, **planner_options))]
     fn plan(
         &self,
         py: Python<'_>,
         robot: PyRef<'_, PyRobot>,
+        controller: Option<PyRef<'_, crate::control::PyCascadePd>>,
         planner_options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyPlan> {
         let mut s = self.inner.clone();
         s.planner = with_planner_options("Scenario.plan", s.planner, planner_options)?;
         let robot = robot.robot();
-        py.detach(|| s.plan(robot)).map(PyPlan::from).map_err(to_py)
+        let c = controller.map(|c| c.build(robot)).transpose()?;
+        py.detach(|| s.plan_with(robot, c.as_ref()))
+            .map(PyPlan::from)
+            .map_err(to_py)
     }
 
     /// Waypoint names: the start and the end of every move.

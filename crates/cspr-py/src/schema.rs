@@ -502,6 +502,10 @@ type SchemaFn = for<'py> fn(Python<'py>) -> PyResult<Bound<'py, PyDict>>;
 const GROUPS: &[(&str, SchemaFn)] = &[
     (ControllerConfig::GROUP, schema_dict::<ControllerConfig>),
     (SimOptions::GROUP, schema_dict::<SimOptions>),
+    (
+        cspr_core::PlannerOptions::GROUP,
+        schema_dict::<cspr_core::PlannerOptions>,
+    ),
 ];
 
 /// The option sets and their fields, from the core's schema: a dict group

@@ -563,7 +563,7 @@ pub fn simulate<'py>(
         s.planner.tension_min = t;
     }
     let c = controller_or(controller, robot, &s.controller)?;
-    let plan = py.detach(|| s.plan(robot)).map_err(to_py)?;
+    let plan = py.detach(|| s.plan_with(robot, Some(&c))).map_err(to_py)?;
     run.run(py, robot, &plan, &c, None, None)
 }
 

@@ -3,27 +3,21 @@
 
 use cspr_core::error::check_finite;
 use cspr_core::nalgebra::Vector4;
-use cspr_core::sim::step_count;
-use cspr_core::trajectory::{DurationRule, Feasibility, Plan, PlannerOptions, Segment, TimeLaw};
+use cspr_core::trajectory::{Feasibility, Plan, PlannerOptions, Segment};
 use cspr_core::{Payload, RefSample, Reference};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
-use crate::control::{choice, float_option, keywords, name_of, pose, str_option, Obj};
+use crate::control::{pose, Obj, PyCascadePd};
 use crate::convert::{scalar, to_numpy, Rows};
-use crate::errors::{invalid_input, to_py};
+use crate::errors::to_py;
 use crate::robot::PyRobot;
+use crate::schema::{self, OptionSet};
 
-/// Time laws by name.
-pub const TIME_LAW: [(&str, TimeLaw); 2] =
-    [("cubic", TimeLaw::Cubic), ("quintic", TimeLaw::Quintic)];
-/// Duration rules by name.
-pub const RULE: [(&str, DurationRule); 2] =
-    [("az", DurationRule::Az), ("tension", DurationRule::Tension)];
-
-/// The planner option names.
-pub const PLANNER_OPTIONS: [&str; 12] = [
+/// The planner option names, in the schema's order ([`PlannerOptions`];
+/// a test checks that the two agree).
+pub const PLANNER_OPTIONS: [&str; 14] = [
     "h0",
     "h1",
     "b0",
@@ -36,76 +30,40 @@ pub const PLANNER_OPTIONS: [&str; 12] = [
     "grid",
     "samples",
     "max_duration",
+    "tension_max",
+    "torque_max",
 ];
 
-/// `base` with the keyword options of `kwargs` applied and checked
-/// ([`PlannerOptions::validate`], fields `planner.<name>`). Unknown
-/// keywords raise TypeError.
+impl OptionSet for PlannerOptions {
+    const GROUP: &'static str = "planner";
+    fn check(&self) -> cspr_core::Result<()> {
+        self.validate()
+    }
+}
+
+/// `base` with the keyword options of `kwargs` applied and checked through
+/// the planner's schema ([`schema::parse`]; fields `planner.<name>`).
+/// Unknown keywords raise TypeError.
 pub fn with_planner_options(
     function: &str,
     base: PlannerOptions,
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PlannerOptions> {
-    let mut o = base;
-    for (key, value) in keywords(function, kwargs, &PLANNER_OPTIONS)? {
-        set_planner_option(&mut o, &key, &value)?;
-    }
-    o.validate().map_err(to_py)?;
-    Ok(o)
+    schema::parse(function, &base, kwargs)
 }
 
-/// Sets one planner option by name (one of [`PLANNER_OPTIONS`]).
-pub fn set_planner_option(o: &mut PlannerOptions, key: &str, value: &Obj<'_>) -> PyResult<()> {
-    let field = format!("planner.{key}");
-    let f = || float_option(&field, value);
-    match key {
-        "h0" => o.h0 = f()?,
-        "h1" => o.h1 = f()?,
-        "b0" => o.b0 = f()?,
-        "b1" => o.b1 = f()?,
-        "b2" => o.b2 = f()?,
-        "az_min" => o.az_min = f()?,
-        "tension_min" => o.tension_min = f()?,
-        "grid" => o.grid = f()?,
-        "max_duration" => o.max_duration = f()?,
-        "time_law" => o.time_law = choice(&field, &str_option(&field, value)?, &TIME_LAW)?,
-        "rule" => o.rule = choice(&field, &str_option(&field, value)?, &RULE)?,
-        _ => {
-            // "samples"
-            o.samples = value.extract::<usize>().map_err(|_| {
-                invalid_input(
-                    &field,
-                    format!(
-                        "`{field}` must be an integer >= 2, got {}",
-                        crate::control::repr(value)
-                    ),
-                )
-            })?
-        }
-    }
-    Ok(())
-}
-
-/// The options as a dict (lengths m, accelerations m/s^2, tensions N, times s).
+/// The options as a dict (lengths m, accelerations m/s^2, tensions N,
+/// torques N m, times s).
 pub fn planner_dict<'py>(py: Python<'py>, o: &PlannerOptions) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (k, v) in [
-        ("h0", o.h0),
-        ("h1", o.h1),
-        ("b0", o.b0),
-        ("b1", o.b1),
-        ("b2", o.b2),
-        ("az_min", o.az_min),
-        ("tension_min", o.tension_min),
-        ("grid", o.grid),
-        ("max_duration", o.max_duration),
-    ] {
-        d.set_item(k, v)?;
+    schema::to_dict(py, o)
+}
+
+/// The serde name of a choice (`"cubic"`, `"taut"`).
+fn serde_name<T: serde::Serialize>(v: T) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        _ => String::new(),
     }
-    d.set_item("time_law", name_of(o.time_law, &TIME_LAW))?;
-    d.set_item("rule", name_of(o.rule, &RULE))?;
-    d.set_item("samples", o.samples)?;
-    Ok(d)
 }
 
 /// `(q, qd, qdd)` of `samples` as numpy arrays, (4,) each for a single
@@ -148,10 +106,53 @@ impl PySegment {
         self.inner.payload().mass
     }
 
-    /// "cubic" or "quintic".
+    /// "cubic" or "quintic" (the law of rules az and tension; rules
+    /// optimal and taut time the path by their own profile).
     #[getter]
-    fn time_law(&self) -> &'static str {
-        name_of(self.inner.time_law(), &TIME_LAW)
+    fn time_law(&self) -> String {
+        serde_name(self.inner.time_law())
+    }
+
+    /// The rule that chose the duration: "az", "tension", "optimal" or "taut".
+    #[getter]
+    fn rule(&self) -> String {
+        serde_name(self.inner.rule())
+    }
+
+    /// What rule taut chose, as a dict: floor_cap (N), window (s),
+    /// closed_loop_min (N, the segment alone from rest), optimal_duration
+    /// (s); None for other rules.
+    #[getter]
+    fn taut<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(c) = self.inner.taut_choice() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("floor_cap", c.floor_cap)?;
+        d.set_item("window", c.window)?;
+        d.set_item("closed_loop_min", c.closed_loop_min)?;
+        d.set_item("optimal_duration", c.optimal_duration)?;
+        Ok(Some(d))
+    }
+
+    /// The geometric path at path variable s (m, in [0, length]; clamped):
+    /// (Q, dQ/ds, d2Q/ds2), (4,) each for a float, (N, 4) each for an array
+    /// of N values. This is the path that every rule times.
+    fn path<'py>(&self, py: Python<'py>, s: &Obj<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let s = scalar("s", s, check_finite)?;
+        let rows = s.shape().1;
+        let pts: Vec<RefSample> = (0..rows.unwrap_or(1))
+            .map(|k| {
+                let p = self.inner.path_at(s.at(k));
+                RefSample {
+                    q: p.q,
+                    qd: p.dq,
+                    qdd: p.ddq,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        sample_tuple(py, rows, &pts)
     }
 
     /// Start pose a, (4,).
@@ -183,8 +184,14 @@ impl PySegment {
     }
 
     /// The reference at time t (s from the segment start): (q, qd, qdd),
-    /// (4,) each for a float, (N, 4) each for an array of N times. Outside
-    /// [0, T] the end pose is held at rest.
+    /// (4,) each for a float, (N, 4) each for an array of N times. Before 0
+    /// the start pose is held at rest, after the duration the end pose.
+    /// (Plan.sample_every(dt) samples a whole plan on a time step instead.)
+    fn at<'py>(&self, py: Python<'py>, t: &Obj<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        self.sample(py, t)
+    }
+
+    /// The old name of Segment.at(t), kept working.
     fn sample<'py>(&self, py: Python<'py>, t: &Obj<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let t = scalar("t", t, check_finite)?;
         let rows = t.shape().1;
@@ -196,27 +203,45 @@ impl PySegment {
 
     fn __repr__(&self) -> String {
         format!(
-            "Segment(start={:?}, end={:?}, duration={} s, payload={} kg, time_law='{}')",
+            "Segment(start={:?}, end={:?}, duration={} s, payload={} kg, rule='{}', time_law='{}')",
             self.inner.path().start().as_slice(),
             self.inner.path().end().as_slice(),
             self.inner.duration(),
             self.inner.payload().mass,
+            self.rule(),
             self.time_law()
         )
     }
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn option_names_are_the_schemas() {
+        assert_eq!(
+            schema::names::<PlannerOptions>().unwrap(),
+            PLANNER_OPTIONS.to_vec()
+        );
+    }
+}
+
 /// Plans one pick-and-place segment from pose `qa` to `qb` carrying
 /// `payload` (kg). `planner_options`: h0, h1, b0, b1, b2 (m),
-/// time_law="cubic"|"quintic", rule="az"|"tension", az_min (m/s^2),
-/// tension_min (N), grid (s), samples, max_duration (s).
+/// time_law="cubic"|"quintic", rule="az"|"tension"|"optimal"|"taut",
+/// az_min (m/s^2), tension_min (N), grid (s), samples, max_duration (s),
+/// tension_max (N), torque_max (N m). `controller`: the CascadePD that
+/// rule taut verifies in closed loop (None: the default controller).
 #[pyfunction]
-#[pyo3(signature = (robot, qa, qb, payload = 0.0, **planner_options))]
+#[pyo3(signature = (robot, qa, qb, payload = 0.0, controller = None, **planner_options))]
 pub fn plan_pick_place(
+    py: Python<'_>,
     robot: PyRef<'_, PyRobot>,
     qa: &Obj<'_>,
     qb: &Obj<'_>,
     payload: f64,
+    controller: Option<PyRef<'_, PyCascadePd>>,
     planner_options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PySegment> {
     let (a, b) = (pose("qa", qa)?, pose("qb", qb)?);
@@ -225,7 +250,10 @@ pub fn plan_pick_place(
         PlannerOptions::default(),
         planner_options,
     )?;
-    let inner = cspr_core::plan_pick_place(robot.robot(), &a, &b, Payload::point(payload), &o)
+    let robot = robot.robot();
+    let c = controller.map(|c| c.build(robot)).transpose()?;
+    let inner = py
+        .detach(|| Segment::plan_with(robot, &a, &b, Payload::point(payload), &o, c.as_ref()))
         .map_err(to_py)?;
     Ok(PySegment { inner })
 }
@@ -299,12 +327,13 @@ impl PyPlan {
 
     /// The reference sampled every `dt` s from 0 to the end (as a closed
     /// loop at period dt sees it): a dict of arrays t (N,), q, qd, qdd
-    /// (N, 4), payload (N,, kg) and segment (N,, int).
-    fn sample<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
-        let dt = cspr_core::error::check_positive("dt", dt).map_err(to_py)?;
-        let n = step_count(self.inner.duration(), dt).map_err(to_py)?;
+    /// (N, 4), payload (N,, kg) and segment (N,, int). The size is checked
+    /// against the log limit before anything is allocated (TooLargeError).
+    /// (Segment.at(t) samples one segment at given times instead.)
+    fn sample_every<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
+        let samples = self.inner.sample_every(dt).map_err(to_py)?;
+        let n = samples.len();
         let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
-        let samples: Vec<RefSample> = t.iter().map(|&t| self.inner.sample(t)).collect();
         let d = PyDict::new(py);
         let (q, qd, qdd) = sample_tuple(py, Some(n), &samples)?.extract::<(Obj, Obj, Obj)>()?;
         d.set_item("t", t.into_pyarray(py))?;
@@ -318,11 +347,47 @@ impl PyPlan {
         Ok(d)
     }
 
+    /// The old name of Plan.sample_every(dt), kept working.
+    fn sample<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
+        self.sample_every(py, dt)
+    }
+
+    /// The whole plan's closed-loop minimum pair tension (N) as rule taut
+    /// verified it (rigid plant, dt = 1e-3 s, the planning controller);
+    /// None for other rules.
+    #[getter]
+    fn verified_min_tension(&self) -> Option<f64> {
+        self.inner.verified_min_tension()
+    }
+
     /// The feasibility report on `robot`: static tensions at every
-    /// waypoint, lowest reference tension per segment.
-    fn feasibility(&self, robot: PyRef<'_, PyRobot>) -> PyResult<PyFeasibility> {
+    /// waypoint, lowest reference tension per segment. With `rules=True`,
+    /// also each segment's duration under rules az, tension, optimal and
+    /// (with `controller`, a CascadePD) taut, planned with the options
+    /// `planner_options` (default: the planner's defaults).
+    #[pyo3(signature = (robot, rules = false, controller = None, **planner_options))]
+    fn feasibility(
+        &self,
+        py: Python<'_>,
+        robot: PyRef<'_, PyRobot>,
+        rules: bool,
+        controller: Option<PyRef<'_, PyCascadePd>>,
+        planner_options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<PyFeasibility> {
+        let robot = robot.robot();
+        let inner = if rules {
+            let o = with_planner_options(
+                "Plan.feasibility",
+                PlannerOptions::default(),
+                planner_options,
+            )?;
+            let c = controller.map(|c| c.build(robot)).transpose()?;
+            py.detach(|| self.inner.feasibility_with_rules(robot, &o, c.as_ref()))
+        } else {
+            self.inner.feasibility(robot)
+        };
         Ok(PyFeasibility {
-            inner: self.inner.feasibility(robot.robot()).map_err(to_py)?,
+            inner: inner.map_err(to_py)?,
         })
     }
 
@@ -395,6 +460,17 @@ impl PyFeasibility {
             s.append(e)?;
         }
         d.set_item("segments", s)?;
+        let r = PyList::empty(py);
+        for x in &self.inner.rule_durations {
+            let e = PyDict::new(py);
+            e.set_item("az", x.az)?;
+            e.set_item("tension", x.tension)?;
+            e.set_item("optimal", x.optimal)?;
+            e.set_item("taut", x.taut)?;
+            r.append(e)?;
+        }
+        d.set_item("rule_durations", r)?;
+        d.set_item("verified_min_tension", self.inner.verified_min_tension)?;
         Ok(d)
     }
 

@@ -9,7 +9,8 @@ use crate::dynamics::Payload;
 use crate::error::Result;
 use crate::robot::Robot;
 
-use super::Plan;
+use super::{DurationRule, Plan, PlannerOptions, Segment};
+use crate::control::CascadePd;
 
 impl Plan {
     /// Static tensions at every waypoint and the lowest reference tension
@@ -62,7 +63,36 @@ impl Plan {
         Ok(Feasibility {
             waypoints,
             segments,
+            rule_durations: Vec::new(),
+            verified_min_tension: self.verified_min,
         })
+    }
+
+    /// [`Plan::feasibility`] plus each segment's duration under rules `az`,
+    /// `tension`, `optimal` and (with `controller`) `taut`, each planned
+    /// with `opts` on the segment's start, end and payload.
+    pub fn feasibility_with_rules(
+        &self,
+        robot: &Robot,
+        opts: &PlannerOptions,
+        controller: Option<&CascadePd>,
+    ) -> Result<Feasibility> {
+        let mut rep = self.feasibility(robot)?;
+        for s in &self.segments {
+            let with = |rule: DurationRule| {
+                let o = PlannerOptions { rule, ..*opts };
+                Segment::plan_with(robot, &s.path.a, &s.path.b, s.payload, &o, controller)
+                    .ok()
+                    .map(|seg| seg.duration)
+            };
+            rep.rule_durations.push(RuleDurations {
+                az: with(DurationRule::Az),
+                tension: with(DurationRule::Tension),
+                optimal: with(DurationRule::Optimal),
+                taut: controller.and_then(|_| with(DurationRule::Taut)),
+            });
+        }
+        Ok(rep)
     }
 }
 
@@ -121,6 +151,25 @@ pub struct Feasibility {
     pub waypoints: Vec<WaypointReport>,
     /// One per segment.
     pub segments: Vec<SegmentReport>,
+    /// Per segment, its duration under each rule, when asked for
+    /// ([`Plan::feasibility_with_rules`]); empty otherwise.
+    pub rule_durations: Vec<RuleDurations>,
+    /// The plan's closed-loop minimum tension verified by rule `taut`, N.
+    pub verified_min_tension: Option<f64>,
+}
+
+/// The duration of one segment under each rule, s (`None`: the rule
+/// refuses the segment, e.g. a static tension below `tension_min`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RuleDurations {
+    /// Rule `az`.
+    pub az: Option<f64>,
+    /// Rule `tension`.
+    pub tension: Option<f64>,
+    /// Rule `optimal`.
+    pub optimal: Option<f64>,
+    /// Rule `taut` (only with a controller).
+    pub taut: Option<f64>,
 }
 
 impl Feasibility {
@@ -202,6 +251,48 @@ impl fmt::Display for Feasibility {
                 s.min_time,
                 s.min_az,
                 s.min_az_time
+            )?;
+        }
+        if !self.rule_durations.is_empty() {
+            let f3 = |v: Option<f64>| v.map_or("-".to_string(), |d| format!("{d:.3}"));
+            writeln!(
+                f,
+                "Segment durations by rule, s (-: the rule refuses the segment):"
+            )?;
+            writeln!(
+                f,
+                "  {:>2} {:<14} {:>8} {:>8} {:>8} {:>8}",
+                "#", "move", "az", "tension", "optimal", "taut"
+            )?;
+            for (s, d) in self.segments.iter().zip(&self.rule_durations) {
+                writeln!(
+                    f,
+                    "  {:>2} {:<14} {:>8} {:>8} {:>8} {:>8}",
+                    s.index,
+                    format!("{} -> {}", s.from, s.to),
+                    f3(d.az),
+                    f3(d.tension),
+                    f3(d.optimal),
+                    f3(d.taut)
+                )?;
+            }
+            let total = |g: fn(&RuleDurations) -> Option<f64>| {
+                f3(self.rule_durations.iter().map(g).sum::<Option<f64>>())
+            };
+            writeln!(
+                f,
+                "     {:<14} {:>8} {:>8} {:>8} {:>8}",
+                "total",
+                total(|d| d.az),
+                total(|d| d.tension),
+                total(|d| d.optimal),
+                total(|d| d.taut)
+            )?;
+        }
+        if let Some(m) = self.verified_min_tension {
+            writeln!(
+                f,
+                "Verified closed-loop minimum tension (rule taut): {m:.4} N"
             )?;
         }
         if self.feasible() {

@@ -55,7 +55,7 @@ use crate::dynamics::Payload;
 use crate::error::Result;
 use crate::robot::Robot;
 
-pub use feasibility::{Feasibility, SegmentReport, WaypointReport};
+pub use feasibility::{Feasibility, RuleDurations, SegmentReport, WaypointReport};
 pub use options::{DurationRule, PlannerOptions};
 pub use path::{Corner, Path, PathPoint};
 pub use plan::Plan;

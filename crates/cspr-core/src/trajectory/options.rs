@@ -1,6 +1,7 @@
 //! The options of the pick-and-place planner: one schema (serde) for
 //! files, Python keywords and the CLI.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, check_non_negative, check_positive, Error, Result};
@@ -8,7 +9,7 @@ use crate::error::{check_finite, check_non_negative, check_positive, Error, Resu
 use super::TimeLaw;
 
 /// How a segment's duration is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum DurationRule {
     /// The paper's: the shortest time for which the reference Z
@@ -37,7 +38,7 @@ pub enum DurationRule {
 /// assert_eq!(o.h0, 0.05);
 /// assert_eq!(o.b1, 0.1);
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerOptions {
     /// Minimum vertical rise above `a` before the first blend, m. Default 0.1.

@@ -2,7 +2,7 @@
 
 use nalgebra::Vector4;
 
-use crate::error::{Error, Result};
+use crate::error::{check_positive, Error, Result};
 use crate::reference::{RefSample, Reference};
 
 use super::Segment;
@@ -70,6 +70,19 @@ impl Plan {
             duration: t,
             verified_min: None,
         })
+    }
+
+    /// The reference sampled every `dt` s from 0 to the end, as a closed
+    /// loop at period `dt` sees it ([`crate::sim::step_count`] samples).
+    ///
+    /// Errors: `dt` not finite and > 0, too many samples, or more bytes
+    /// than the log limit ([`crate::limits::check_log`]), checked before
+    /// anything is allocated.
+    pub fn sample_every(&self, dt: f64) -> Result<Vec<RefSample>> {
+        check_positive("dt", dt)?;
+        let n = crate::sim::step_count(self.duration, dt)?;
+        crate::limits::check_log("dt", dt, n, std::mem::size_of::<RefSample>())?;
+        Ok((0..n).map(|k| self.sample(k as f64 * dt)).collect())
     }
 
     /// The lowest closed-loop pair tension of the whole plan (N), as rule
@@ -163,6 +176,16 @@ mod tests {
         // Segments that do not join are rejected.
         assert!(Plan::new(vec![s1.clone(), s0.clone()], None).is_err());
         assert!(Plan::new(vec![], None).is_err());
+        // Sampling every dt: the closed loop's instants, bounded before allocating.
+        let every = plan.sample_every(1e-3).unwrap();
+        assert_eq!(
+            every.len(),
+            crate::sim::step_count(plan.duration(), 1e-3).unwrap()
+        );
+        assert_eq!(every[7], plan.sample(7e-3));
+        for dt in [1e-12, 1e-300, 0.0, -1.0, f64::NAN] {
+            assert!(plan.sample_every(dt).is_err(), "{dt}");
+        }
         assert!(Plan::new(vec![s0], Some(vec!["a".into()])).is_err());
     }
 }

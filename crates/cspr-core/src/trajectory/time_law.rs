@@ -1,10 +1,11 @@
 //! The time law `sigma(tau)` of a segment.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// The time law `sigma(tau)` that maps normalised time `tau = t / T` to the
 /// normalised path variable `s / S`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum TimeLaw {
     /// The paper's cubic Bezier with control values `(0, 0, 1, 1)`:
