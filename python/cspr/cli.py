@@ -31,7 +31,7 @@ from .outdir import MANIFEST, OutputDirError
 __all__ = ["COMMANDS", "MANIFEST", "main"]
 
 #: The subcommand modules of :mod:`cspr.commands`, in the order of ``cspr --help``.
-COMMANDS = ("simulate", "plan", "robot", "replay")
+COMMANDS = ("simulate", "plan", "robot", "replay", "workspace")
 
 
 def parser() -> argparse.ArgumentParser:

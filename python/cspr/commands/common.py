@@ -82,14 +82,21 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def planner_choices(name: str) -> Sequence[str]:
+    """The choices of planner option `name`, from the core's schema."""
+    return tuple(cspr.option_schema()["planner"][name]["choices"])
+
+
 #: Options of the planner (keywords of ``Scenario.plan``).
 PLANNER = (
-    option("--time-law", "time_law", choices=("cubic", "quintic"), help="time law s(t)"),
+    option("--time-law", "time_law", choices=planner_choices("time_law"), help="time law s(t)"),
     option(
         "--rule",
         "rule",
-        choices=("az", "tension"),
-        help="duration rule: reference z'' >= az-min (paper) or planned tensions >= tension-min",
+        choices=planner_choices("rule"),
+        help="duration rule: reference z'' >= az-min (paper), planned tensions >= tension-min, "
+        "time-optimal under the tension bounds (optimal), or the shortest plan whose "
+        "closed-loop tensions stay above tension-min (taut, docs/planning.md)",
     ),
     option(
         "--az-min",
@@ -103,8 +110,22 @@ PLANNER = (
         "tension_min",
         type=finite_float,
         metavar="T",
-        help="bound of rule tension, N (default 0); with simulate also the slack threshold "
-        "(a pair at or below max(T, 0) is slack)",
+        help="bound of rules tension, optimal and taut, N (default 0); with simulate also the "
+        "slack threshold (a pair at or below max(T, 0) is slack)",
+    ),
+    option(
+        "--tension-max",
+        "tension_max",
+        type=positive_float,
+        metavar="T",
+        help="upper tension bound of rules optimal and taut, N (default 20)",
+    ),
+    option(
+        "--torque-max",
+        "torque_max",
+        type=positive_float,
+        metavar="TAU",
+        help="drum torque bound of rules optimal and taut, N m (default none)",
     ),
 )
 

@@ -7,6 +7,8 @@ from typing import TextIO
 
 from .common import add_model_options, add_planner_options, load_robot, load_scenario
 from .common import planner_options
+from .controller import add_controller_options, check_controller_options, controller
+from .repair import add_repair_option, feasibility_report, repaired
 
 
 def register(sub) -> None:
@@ -17,13 +19,20 @@ def register(sub) -> None:
         "feasibility report and segment durations.",
     )
     add_model_options(p)
+    add_repair_option(p)
+    add_controller_options(p)
     add_planner_options(p)
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    check_controller_options(args)
     robot = load_robot(args.robot)
-    plan = load_scenario(args.scenario).plan(robot, **planner_options(args))
-    print(str(plan.feasibility(robot)), file=stdout)
-    print(f"\nTotal duration {plan.duration:.3f} s", file=stdout)
+    say = lambda *a: print(*a, file=stdout)  # noqa: E731
+    scenario = repaired(args, robot, load_scenario(args.scenario), say)
+    ctl = controller(args, robot, scenario)
+    options = planner_options(args)
+    plan = scenario.plan(robot, controller=ctl, **options)
+    say(feasibility_report(plan, robot, scenario, ctl, options))
+    say(f"\nTotal duration {plan.duration:.3f} s")
     return 0

@@ -31,6 +31,7 @@ from .common import (
     positive_int,
 )
 from .controller import add_controller_options, check_controller_options, controller
+from .repair import add_repair_option, feasibility_report, repaired
 from .summary import summary_table, waypoint_names, waypoints
 
 #: File name of the 3D replay in the output folder.
@@ -87,6 +88,7 @@ def register(sub) -> None:
         help="write into DIR even if it holds files cspr did not write (those with an "
         "output's name are replaced, the others left alone)",
     )
+    add_repair_option(p)
     add_controller_options(p)
     add_planner_options(p)
     add_options(p.add_argument_group("simulation"), SIMULATION)
@@ -167,12 +169,13 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=stdout))
     check_controller_options(args)
     robot = load_robot(args.robot)
-    scenario = load_scenario(args.scenario)
+    scenario = repaired(args, robot, load_scenario(args.scenario), say)
     ctl = controller(args, robot, scenario)
     out = OutputDir(args.out, args.force)
 
-    plan = scenario.plan(robot, **planner_options(args))
-    say(str(plan.feasibility(robot)))
+    options = planner_options(args)
+    plan = scenario.plan(robot, controller=ctl, **options)
+    say(feasibility_report(plan, robot, scenario, ctl, options))
     say("")
     progress = _progress.Progress(stderr, "simulating") if not args.quiet else None
     try:

@@ -1,0 +1,89 @@
+"""``cspr workspace``: heat maps of the static workspace (yaw-range width
+on x-y slices), with a scenario's waypoints marked and checked."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import TextIO
+
+import numpy as np
+
+import cspr
+
+from ..outdir import OutputDir
+from .common import finite_float, load_robot, load_scenario, positive_int
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "workspace",
+        help="heat maps of the yaw range where every static tension is within bounds",
+        description="Evaluates the static workspace of the robot (cspr.workspace) on x-y "
+        "slices at the given heights and writes one heat map of the feasible yaw-range "
+        "width per slice, with the scenario's waypoints marked; prints each waypoint's "
+        "yaw ranges.",
+    )
+    p.add_argument("--robot", metavar="FILE", help="robot .toml or .json (default: the paper's)")
+    p.add_argument(
+        "--scenario",
+        metavar="FILE",
+        help="scenario whose waypoints are marked and checked (default: the paper's Table 3)",
+    )
+    p.add_argument(
+        "--z", type=finite_float, nargs="+", default=[0.25], help="slice heights, m (default 0.25)"
+    )
+    p.add_argument("--payload", type=finite_float, default=0.0, help="payload held, kg")
+    p.add_argument(
+        "--tension-min", type=finite_float, default=0.0, help="lowest static tension, N"
+    )
+    p.add_argument(
+        "--tension-max", type=float, default=math.inf, help="highest static tension, N"
+    )
+    p.add_argument("--n", type=positive_int, default=41, help="grid points per axis")
+    p.add_argument("--out", default="out_workspace", metavar="DIR", help="output folder")
+    p.add_argument("--force", action="store_true", help="as in cspr simulate")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    robot = load_robot(args.robot)
+    scenario = load_scenario(args.scenario)
+    out = OutputDir(args.out, args.force)
+    bounds = dict(
+        payload=args.payload, tension_min=args.tension_min, tension_max=args.tension_max
+    )
+    wp = np.asarray(scenario.waypoints)
+    names = scenario.names
+    print(
+        f"Waypoints: feasible yaw ranges, deg (payload {args.payload} kg, "
+        f"tensions in [{args.tension_min}, {args.tension_max}] N)",
+        file=stdout,
+    )
+    ranges = robot.yaw_range(wp[:, :3], **bounds)
+    for name, q, r in zip(names, wp, ranges):
+        inside = any(lo <= q[3] <= hi for lo, hi in r)
+        text = ", ".join(f"[{math.degrees(lo):.2f}, {math.degrees(hi):.2f}]" for lo, hi in r)
+        print(
+            f"  {name:<4} delta {math.degrees(q[3]):6.2f}: {text or 'none'}"
+            f"{'' if inside else '  NOT FEASIBLE'}",
+            file=stdout,
+        )
+    from ..workspace_plot import workspace_map
+
+    width, height = robot.frame_width, robot.frame_length
+    margin = 0.02
+    x = np.linspace(margin, width - margin, args.n)
+    y = np.linspace(margin, height - margin, args.n)
+    written = []
+    for z in args.z:
+        w = cspr.workspace(robot, x, y, z, **bounds)
+        fig = workspace_map(w, wp, names, title=f"z = {z} m, payload {args.payload} kg")
+        name = f"workspace_z{z:.3f}.png"
+        with out.open(name) as f:
+            fig.savefig(f, format="png", dpi=110)
+        written.append(name)
+        print(f"z = {z} m: feasible fraction {w['feasible_fraction']:.3f}", file=stdout)
+    out.finish()
+    print(f"Wrote {', '.join(written)} to {out.path}", file=stdout)
+    return 0

@@ -1,0 +1,44 @@
+"""Heat maps of the static workspace (``cspr.workspace``) with waypoints."""
+
+from __future__ import annotations
+
+from typing import Mapping, Optional, Sequence
+
+import numpy as np
+
+
+def workspace_map(
+    w: Mapping[str, np.ndarray],
+    waypoints: Optional[np.ndarray] = None,
+    names: Optional[Sequence[str]] = None,
+    title: str = "",
+):
+    """A matplotlib figure (on an Agg canvas) of the feasible yaw-range
+    width (deg) on the x-y slice of `w` (its first z), with the limit of
+    the region where yaw 0 is feasible (white) and each waypoint (a red
+    cross, labelled)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.0, 5.0))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    width = np.degrees(np.asarray(w["yaw_width"])[:, :, 0]).T
+    x, y = np.asarray(w["x"]), np.asarray(w["y"])
+    im = ax.pcolormesh(x, y, width, shading="auto", cmap="viridis")
+    fig.colorbar(im, ax=ax, label="feasible yaw-range width [deg]")
+    zero = np.asarray(w["feasible_at_zero"])[:, :, 0].T
+    ax.contour(x, y, zero.astype(float), levels=[0.5], colors="white", linewidths=1.0)
+    if waypoints is not None:
+        wp = np.asarray(waypoints)
+        ax.plot(wp[:, 0], wp[:, 1], "r+", markersize=10, mew=2)
+        for k, q in enumerate(wp):
+            label = names[k] if names is not None else str(k)
+            ax.annotate(label, (q[0], q[1]), textcoords="offset points", xytext=(4, 4),
+                        color="red", fontsize=8)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal")
+    ax.set_title(title + " (white line: limit of yaw 0)")
+    fig.tight_layout()
+    return fig
