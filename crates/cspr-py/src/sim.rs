@@ -537,7 +537,7 @@ pub fn simulate<'py>(
     s.planner = with_planner_options("simulate", s.planner, Some(&planner))?;
     let c =
         ControllerArg::parse("simulate", controller.as_ref(), &s.controller)?.build(py, robot)?;
-    let plan = py.detach(|| s.plan(robot)).map_err(to_py)?;
+    let plan = py.detach(|| s.plan_with(robot, Some(&c))).map_err(to_py)?;
     run.run(py, robot, &plan, &c, None, None)
 }
 
