@@ -141,3 +141,32 @@ fn controller_step_and_tick_do_not_allocate() {
         });
     }
 }
+
+#[test]
+fn elastic_step_and_tick_do_not_allocate() {
+    use cspr::control::{CascadePd, ControlLoop};
+    use cspr::{ControllerConfig, ElasticPlant, RefSample, SampledReference};
+    let (robot, x, tau, payload) = setup();
+    let mut plant = ElasticPlant::new(&robot, &x.q, payload, true).unwrap();
+    assert_no_alloc("ElasticPlant::step", 1000, || {
+        plant.step(&tau, 1e-4).unwrap()
+    });
+    let pd = CascadePd::new(&robot, &ControllerConfig::default()).unwrap();
+    let r = RefSample {
+        q: x.q,
+        qd: Vector4::zeros(),
+        qdd: Vector4::zeros(),
+        payload,
+        segment: 0,
+    };
+    let reference = SampledReference::new(1e-3, vec![r]).unwrap();
+    let mut control = ControlLoop::new(&pd, &reference, 1e-3).unwrap();
+    let mut plant = ElasticPlant::new(&robot, &x.q, payload, true).unwrap();
+    let mut t = 0.0;
+    assert_no_alloc("sim::tick_plant on ElasticPlant", 200, || {
+        let out =
+            cspr::sim::tick_plant(&mut plant, &mut control, t, 1e-3, 10, |_, _, _| {}).unwrap();
+        t += 1e-3;
+        out
+    });
+}

@@ -139,6 +139,72 @@ pub enum Error {
         /// The parser's message (names the key).
         message: String,
     },
+    /// A quaternion of a state is not of unit length.
+    #[error("`{field}` must be a unit quaternion (within {tolerance:e}), got norm {norm}")]
+    NonUnitQuaternion {
+        /// Which state entry.
+        field: String,
+        /// Its norm.
+        norm: f64,
+        /// Allowed |norm - 1|.
+        tolerance: f64,
+    },
+    /// An integration step too long for the stiffest mode of the elastic plant.
+    #[error(
+        "`{field}` = {timestep:e} s is unstable for the elastic plant: its highest natural frequency \
+         (end-effector and drum-cable modes) is {highest_frequency:.1} Hz, so RK4 needs a step below \
+         {stable_below:.3e} s (e.g. {suggested:.1e} s)"
+    )]
+    TimestepTooLarge {
+        /// Which option, e.g. `timestep`.
+        field: String,
+        /// The step given, s.
+        timestep: f64,
+        /// Highest natural frequency, Hz.
+        highest_frequency: f64,
+        /// The RK4 stability limit 2 sqrt(2) / omega_max, s.
+        stable_below: f64,
+        /// A step with a margin of two, s.
+        suggested: f64,
+    },
+    /// A cable attachment of the elastic plant left the frame box.
+    #[error(
+        "at t = {time} s cable {cable} (pair {pair} {side}) attachment {point:?} m left the frame \
+         [0, {width}] x [0, {length}] x [0, {height}] m"
+    )]
+    LeftFrame {
+        /// Simulated time, s.
+        time: f64,
+        /// Cable index 0..8 (pair 0 upper, pair 0 lower, ...).
+        cable: usize,
+        /// Pair index, 0-based.
+        pair: usize,
+        /// `"upper"` or `"lower"`.
+        side: &'static str,
+        /// The attachment point, world frame, m.
+        point: [f64; 3],
+        /// Frame width W, m.
+        width: f64,
+        /// Frame length L, m.
+        length: f64,
+        /// Frame height H, m.
+        height: f64,
+    },
+    /// Newton found no elastic equilibrium at a pose.
+    #[error(
+        "no elastic equilibrium at pose {q:?} with payload {payload} kg: net wrench residual \
+         {residual:.3e} after {iterations} iterations"
+    )]
+    NoEquilibrium {
+        /// The rigid pose [x, y, z, delta].
+        q: [f64; 4],
+        /// Payload, kg.
+        payload: f64,
+        /// |net force, net moment| at the last iterate, N and N m.
+        residual: f64,
+        /// Iterations done.
+        iterations: usize,
+    },
 }
 
 impl Error {

@@ -11,6 +11,7 @@
 pub mod batch;
 pub mod control;
 pub mod dynamics;
+pub mod elastic;
 pub mod error;
 pub mod integrate;
 pub mod kinematics;
@@ -26,6 +27,7 @@ pub use control::{
     Gains, MassModel,
 };
 pub use dynamics::{min_tension, slack_mask, Accel, Payload};
+pub use elastic::{CableElasticity, ElasticEquilibrium, ElasticPlant};
 pub use error::{Error, Result};
 pub use integrate::{rk4_step, State};
 pub use kinematics::{Cables, FkOptions};

@@ -83,6 +83,10 @@ pub struct RobotParams {
     pub drums: [Drum; 4],
     /// g, gravity, m/s^2 (acts along -Z). Paper: 9.81.
     pub gravity: f64,
+    /// Elasticity of the eight cables (the `[cables]` table), used by the
+    /// elastic plant. Default `None`: [`crate::elastic::CableElasticity::default`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cables: Option<crate::elastic::CableElasticity>,
 }
 
 impl RobotParams {
@@ -121,6 +125,7 @@ impl RobotParams {
             pairs,
             drums: [drum; 4],
             gravity: 9.81,
+            cables: None,
         }
     }
 }
@@ -427,6 +432,9 @@ fn validate_numbers(p: &RobotParams) -> Result<()> {
     ];
     for (field, v) in positive {
         check_positive(field, v)?;
+    }
+    if let Some(c) = &p.cables {
+        c.validate()?;
     }
     for (i, d) in p.drums.iter().enumerate() {
         check_positive(&format!("drums[{i}].inertia"), d.inertia)?;

@@ -315,6 +315,16 @@ pub trait Plant {
         substeps: usize,
         observe: F,
     ) -> Result<()>;
+    /// Per-cable tensions now: pair `i`, `[upper, lower]`, N. Default
+    /// `None`: the plant knows pair tensions only (the rigid model).
+    fn cable_tensions(&self) -> Result<Option<[[f64; 2]; 4]>> {
+        Ok(None)
+    }
+    /// Roll and pitch of the end-effector now, rad. Default `None`: the
+    /// plant holds them at zero (the rigid model).
+    fn roll_pitch(&self) -> Result<Option<[f64; 2]>> {
+        Ok(None)
+    }
 }
 
 /// MODEL.md's rigid-cable dynamics of `robot` with the true mass, integrated

@@ -1,0 +1,110 @@
+//! The end-effector as a rigid body: unit quaternion (w, x, y, z) of the
+//! rotation R (EE to world), its rate, the Z-Y-X angles, the body inertia.
+
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector4};
+
+use crate::dynamics::Payload;
+use crate::robot::Robot;
+
+/// R of the quaternion `q` = (w, x, y, z), normalised first (the stages of
+/// an RK4 step carry a quaternion that is unit only to O(h^5)).
+#[inline]
+pub fn rotation(q: &Vector4<f64>) -> Matrix3<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+/// The quaternion (w, x, y, z) of a rotation matrix.
+pub fn quaternion(r: &Matrix3<f64>) -> Vector4<f64> {
+    let u = UnitQuaternion::from_matrix(r);
+    let q = u.quaternion();
+    let v = Vector4::new(q.w, q.i, q.j, q.k);
+    // One sign convention: w >= 0.
+    if v[0] < 0.0 {
+        -v
+    } else {
+        v
+    }
+}
+
+/// q' = 1/2 [0, omega] (x) q, omega in world axes (Hamilton product).
+#[inline]
+pub fn quaternion_rate(q: &Vector4<f64>, omega: &Vector3<f64>) -> Vector4<f64> {
+    let v = Vector3::new(q[1], q[2], q[3]);
+    let w = -omega.dot(&v);
+    let xyz = omega * q[0] + omega.cross(&v);
+    Vector4::new(w, xyz.x, xyz.y, xyz.z) * 0.5
+}
+
+/// exp([theta]x): the rotation by the vector `theta` (rad).
+pub fn exp_rotation(theta: &Vector3<f64>) -> Matrix3<f64> {
+    UnitQuaternion::from_scaled_axis(*theta)
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+/// R_z(yaw).
+pub fn rotation_z(yaw: f64) -> Matrix3<f64> {
+    exp_rotation(&Vector3::new(0.0, 0.0, yaw))
+}
+
+/// (roll, pitch, yaw) with R = R_z(yaw) R_y(pitch) R_x(roll), rad.
+#[inline]
+pub fn roll_pitch_yaw(r: &Matrix3<f64>) -> Vector3<f64> {
+    let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+    let roll = r[(2, 1)].atan2(r[(2, 2)]);
+    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+    Vector3::new(roll, pitch, yaw)
+}
+
+/// d(yaw)/dt for the world angular velocity `omega` at rotation `r`.
+#[inline]
+pub fn yaw_rate(r: &Matrix3<f64>, omega: &Vector3<f64>) -> f64 {
+    // omega = yaw' e_z + pitch' R_z e_y + roll' R_z R_y e_x; in the R_z frame
+    // c = R_z^T omega: c1 = roll' cos(pitch), c3 = yaw' - roll' sin(pitch).
+    let rpy = roll_pitch_yaw(r);
+    let (s, c) = rpy.z.sin_cos();
+    let c1 = c * omega.x + s * omega.y;
+    omega.z + c1 * rpy.y.tan()
+}
+
+/// Diagonal of the body inertia I_b (EE frame, about the box centre) with
+/// the payload: box values about x and y (MODEL: m_e (l^2 + h^2) / 12,
+/// m_e (w^2 + h^2) / 12), I_z of the robot plus the payload's, kg m^2.
+pub fn body_inertia(robot: &Robot, payload: Payload) -> Vector3<f64> {
+    let ee = &robot.params().end_effector;
+    let (w, l, h, m) = (ee.width, ee.length, ee.height, ee.mass);
+    Vector3::new(
+        m * (l * l + h * h) / 12.0,
+        m * (w * w + h * h) / 12.0,
+        ee.inertia_z + payload.inertia_z,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angles_round_trip_and_yaw_rate_by_differences() {
+        let (roll, pitch, yaw) = (0.1, -0.2, 0.7);
+        let r = exp_rotation(&Vector3::new(0.0, 0.0, yaw))
+            * exp_rotation(&Vector3::new(0.0, pitch, 0.0))
+            * exp_rotation(&Vector3::new(roll, 0.0, 0.0));
+        let a = roll_pitch_yaw(&r);
+        assert!((a - Vector3::new(roll, pitch, yaw)).amax() < 1e-14);
+        let q = quaternion(&r);
+        assert!((rotation(&q) - r).amax() < 1e-14);
+        // yaw' against a difference of yaw along R(t) = exp(t [omega]) R.
+        let omega = Vector3::new(0.3, -0.5, 0.9);
+        let eps = 1e-6;
+        let yaw_at = |t: f64| roll_pitch_yaw(&(exp_rotation(&(omega * t)) * r)).z;
+        let fd = (yaw_at(eps) - yaw_at(-eps)) / (2.0 * eps);
+        assert!((yaw_rate(&r, &omega) - fd).abs() < 1e-8);
+        // q' against a difference of the quaternion.
+        let q_at = |t: f64| quaternion(&(exp_rotation(&(omega * t)) * r));
+        let fd = (q_at(eps) - q_at(-eps)) / (2.0 * eps);
+        assert!((quaternion_rate(&q, &omega) - fd).amax() < 1e-8);
+    }
+}

@@ -1,0 +1,187 @@
+//! The eight elastic, tension-only cables: geometry and tension law.
+//!
+//! Cable `j` (0..8) is pair `j / 2`, upper for even `j`, lower for odd `j`.
+//! Its rest length comes from drum `i = j / 2`: `s_j = L0_i + r_i alpha_i`.
+
+use nalgebra::{Matrix3, Vector3, Vector4};
+
+use crate::error::{Error, Result};
+use crate::robot::Robot;
+
+/// `"upper"` or `"lower"` for cable `j`.
+pub fn side(j: usize) -> &'static str {
+    if j % 2 == 0 {
+        "upper"
+    } else {
+        "lower"
+    }
+}
+
+/// Tension of one cable, N: with stiffness `k` = EA / s (N/m), damping
+/// `c` = CA / s (N s/m), stretch `e` (m) and stretch rate `ed` (m/s),
+/// `T = k e + clamp(c ed, -k e, k e)` if `e > 0`, else 0 (slack).
+///
+/// The damping never pushes and never more than doubles the spring force:
+/// `0 <= T <= 2 k e`, continuous where the cable goes slack or taut.
+///
+/// ```
+/// use cspr_core::elastic::cables::tension;
+/// assert_eq!(tension(1e4, 10.0, 1e-3, 5.0), 20.0); // clamped at 2 k e
+/// assert_eq!(tension(1e4, 10.0, -1e-3, 5.0), 0.0); // slack
+/// assert_eq!(tension(1e4, 10.0, 1e-3, -0.5), 5.0);
+/// ```
+#[inline]
+pub fn tension(k: f64, c: f64, e: f64, ed: f64) -> f64 {
+    if e > 0.0 {
+        let spring = k * e;
+        spring + (c * ed).clamp(-spring, spring)
+    } else {
+        0.0
+    }
+}
+
+/// The fixed data of the eight cables, copied out of a [`Robot`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CableSet {
+    /// Frame exits f_j, world frame, m.
+    pub exit: [Vector3<f64>; 8],
+    /// Attachments b_j, EE frame, m.
+    pub attach: [Vector3<f64>; 8],
+    /// Home length L0 of each cable's pair, m.
+    pub home_length: [f64; 8],
+    /// EA, N.
+    pub ea: [f64; 8],
+    /// CA, N s.
+    pub ca: [f64; 8],
+    /// Drum radius r of each pair, m.
+    pub radius: Vector4<f64>,
+}
+
+/// Geometry and tension of one cable at one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CableState {
+    /// Attachment offset R b_j, world axes, m.
+    pub lever: Vector3<f64>,
+    /// Unit vector from the attachment to the exit.
+    pub unit: Vector3<f64>,
+    /// Length |f_j - a_j|, m.
+    pub length: f64,
+    /// Rest length s_j, m.
+    pub rest: f64,
+    /// Stretch e_j = length - s_j, m.
+    pub stretch: f64,
+    /// Stiffness k_j = EA / s_j, N/m.
+    pub stiffness: f64,
+    /// Tension T_j, N.
+    pub tension: f64,
+}
+
+impl CableSet {
+    /// The cables of `robot` with its [`Robot::cable_elasticity`].
+    pub fn new(robot: &Robot) -> Self {
+        let p = robot.params();
+        let e = robot.cable_elasticity();
+        let v3 = |a: [f64; 3]| Vector3::new(a[0], a[1], a[2]);
+        let pick = |j: usize| &p.pairs[j / 2];
+        CableSet {
+            exit: std::array::from_fn(|j| {
+                v3(if j % 2 == 0 {
+                    pick(j).exit_upper
+                } else {
+                    pick(j).exit_lower
+                })
+            }),
+            attach: std::array::from_fn(|j| {
+                v3(if j % 2 == 0 {
+                    pick(j).attach_upper
+                } else {
+                    pick(j).attach_lower
+                })
+            }),
+            home_length: std::array::from_fn(|j| robot.home_lengths()[j / 2]),
+            ea: e.ea.values(),
+            ca: e.ca.values(),
+            radius: robot.drum_radius(),
+        }
+    }
+
+    /// Cable `j` at position `p`, rotation `r`, velocity `v`, angular
+    /// velocity `omega` (world), drum angle `alpha` and rate `alpha_d` of its
+    /// pair. Errors when the rest length is not positive (the drum has wound
+    /// the cable past its exit).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn cable(
+        &self,
+        j: usize,
+        p: &Vector3<f64>,
+        r: &Matrix3<f64>,
+        v: &Vector3<f64>,
+        omega: &Vector3<f64>,
+        alpha: f64,
+        alpha_d: f64,
+    ) -> Result<CableState> {
+        let rad = self.radius[j / 2];
+        let rest = self.home_length[j] + rad * alpha;
+        if rest <= 0.0 {
+            return Err(Error::invalid(
+                format!("rest length of cable {j} (pair {} {})", j / 2, side(j)),
+                rest,
+                "must be > 0: the drum has wound the cable past its frame exit",
+            ));
+        }
+        let lever = r * self.attach[j];
+        let l = self.exit[j] - p - lever;
+        let length = l.norm();
+        let unit = l / length;
+        let length_d = -unit.dot(&(v + omega.cross(&lever)));
+        let inv_rest = 1.0 / rest;
+        let k = self.ea[j] * inv_rest;
+        let stretch = length - rest;
+        let t = tension(k, self.ca[j] * inv_rest, stretch, length_d - rad * alpha_d);
+        Ok(CableState {
+            lever,
+            unit,
+            length,
+            rest,
+            stretch,
+            stiffness: k,
+            tension: t,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tension_is_continuous_and_never_pushes() {
+        let (k, c) = (1e4, 3.0);
+        for ed in [-10.0, -0.1, 0.0, 0.1, 10.0] {
+            assert_eq!(tension(k, c, 0.0, ed), 0.0);
+            let small = tension(k, c, 1e-12, ed);
+            assert!((0.0..=2.0 * k * 1e-12 + 1e-300).contains(&small), "{small}");
+            for e in [1e-6, 1e-3] {
+                let t = tension(k, c, e, ed);
+                assert!(t >= 0.0 && t <= 2.0 * k * e);
+            }
+        }
+        assert_eq!(tension(k, c, 1e-3, 1.0), k * 1e-3 + c);
+    }
+
+    #[test]
+    fn home_cables_are_unstretched_at_zero_drum_angles() {
+        let robot = Robot::paper();
+        let set = CableSet::new(&robot);
+        let home = robot.home();
+        let z = Vector3::zeros();
+        for j in 0..8 {
+            let c = set
+                .cable(j, &home.xyz(), &Matrix3::identity(), &z, &z, 0.0, 0.0)
+                .unwrap();
+            assert!(c.stretch.abs() < 1e-12, "{j}: {c:?}");
+            assert_eq!(c.tension, 0.0);
+        }
+    }
+}

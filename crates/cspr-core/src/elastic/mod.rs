@@ -1,0 +1,32 @@
+//! The 6-DOF elastic-cable plant (beyond the paper; docs/elastic.md).
+//!
+//! The rigid model holds only while every pair is taut. This plant makes
+//! the end-effector a free rigid body on eight elastic, tension-only
+//! cables wound on the four drums, so that it can go slack, drop,
+//! re-tension, sway, roll and pitch (docs/model.md, "Elastic cables").
+//!
+//! One idea per file: [`params`] (EA, CA as robot data), [`cables`] (the
+//! tension law), [`body`] (quaternions and angles), [`plant`] (state,
+//! derivative, RK4, the [`crate::sim::Plant`]), [`stiffness`] (the
+//! linearised wrench), [`equilibrium`] (Newton), [`modes`] (natural
+//! frequencies, the stable step), [`run`] (closed-loop runs with the
+//! per-cable log and summary).
+
+pub mod body;
+pub mod cables;
+pub mod equilibrium;
+pub mod modes;
+pub mod params;
+pub mod plant;
+pub mod run;
+pub mod stiffness;
+
+pub use equilibrium::ElasticEquilibrium;
+pub use params::{CableElasticity, PerCable, DEFAULT_CA, DEFAULT_EA};
+pub use plant::{CableTensions, ElasticModel, ElasticPlant, ElasticState, STATE_LEN};
+pub use run::{
+    simulate_elastic, CableSlack, ElasticLog, ElasticRun, ElasticSummary, WaypointFrequency,
+};
+
+#[cfg(test)]
+mod validation;
