@@ -22,6 +22,7 @@
 pub mod batch;
 pub mod control;
 pub mod dynamics;
+pub mod elastic;
 pub mod error;
 pub mod integrate;
 pub mod interrupt;
@@ -41,6 +42,7 @@ pub use control::{
     Gains, MassModel,
 };
 pub use dynamics::{min_tension, slack_mask, Accel, Payload};
+pub use elastic::{CableElasticity, ElasticEquilibrium, ElasticPlant};
 pub use error::{Error, Result};
 pub use integrate::{rk4_step, State};
 pub use kinematics::{Cables, FkOptions};
