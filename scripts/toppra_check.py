@@ -4,7 +4,8 @@ The path is a cspr segment's geometric path (``Segment.path(s)``); the
 constraint is the reference pair tension of EE inverse dynamics,
 ``T = A(Q)^-1 (M Q'' - w_g)``, computed here in numpy from
 ``Robot.structure_matrix``, bounded to [tension_min, tension_max] at the
-same grid points (collocation). Prints both durations, their relative gap
+same grid points, at both ends of every interval (toppra's
+``Interpolation`` discretisation, as cspr). Prints both durations, their relative gap
 and the planning times (median of repeated runs).
 
     python scripts/toppra_check.py [--samples 200 500] [--bench]
@@ -80,7 +81,7 @@ def toppra_duration(robot, seg, samples, repeat=3):
         lambda q: F,
         lambda q: g,
         dof=4,
-        discretization_scheme=constraint.DiscretizationType.Collocation,
+        discretization_scheme=constraint.DiscretizationType.Interpolation,
     )
     path = SegmentPath(seg)
     grid = np.linspace(0.0, seg.length, samples + 1)

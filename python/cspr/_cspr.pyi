@@ -180,6 +180,16 @@ class Robot:
         """Forward dynamics q''(q, q', tau, payload), m/s^2 and rad/s^2; tau in N m (> 0 reels in)."""
     def cable_tensions(self, q: _Array, qd: _Array, tau: _Array, payload: _Payload = 0.0) -> _F64:
         """Pair tensions T, N. A value <= 0 means the pair is slack."""
+    def yaw_range(
+        self,
+        xyz: _Array,
+        payload: float = 0.0,
+        tension_min: float = 0.0,
+        tension_max: float = ...,
+        search: Tuple[float, float] = ...,
+    ) -> Any:
+        """Feasible yaw intervals [(lo, hi), ...] (rad) at position xyz (3,),
+        edges exact to 1e-9 rad; a list of such lists for (N, 3)."""
     def holding_torques(self, q: _Array, payload: _Payload = 0.0) -> _F64:
         """Holding torques (statics) at pose q with the payload, N m."""
     def inverse_dynamics(self, q: _Array, qd: _Array, qdd: _Array, payload: _Payload = 0.0) -> _F64:
@@ -281,7 +291,21 @@ class Segment:
         """Payload mass carried, kg."""
     @property
     def time_law(self) -> str:
-        """"cubic" or "quintic"."""
+        """"cubic" or "quintic" (rules az and tension)."""
+    @property
+    def rule(self) -> str:
+        """The rule that chose the duration: "az", "tension", "optimal", "taut"."""
+    @property
+    def taut(self) -> Optional[Dict[str, float]]:
+        """Rule taut's choice: floor_cap (N), window (s), closed_loop_min (N),
+        optimal_duration (s); None for other rules."""
+    def path(self, s: _Times) -> Tuple[_F64, _F64, _F64]:
+        """(Q, dQ/ds, d2Q/ds2) of the geometric path at s in [0, length] (m):
+        (4,) each for a float, (N, 4) each for N values."""
+    def at(self, t: _Times) -> Tuple[_F64, _F64, _F64]:
+        """(q, qd, qdd) at time t (s from the segment start): (4,) each for a
+        float, (N, 4) each for N times. Before 0 the start pose is held at
+        rest, after T the end pose."""
     @property
     def start(self) -> _F64:
         """Start pose a, (4,)."""
@@ -295,15 +319,14 @@ class Segment:
     def corners(self) -> Optional[_F64]:
         """Corner poses P1..P4, (4, 4), or None for a straight vertical move."""
     def sample(self, t: _Times) -> Tuple[_F64, _F64, _F64]:
-        """(q, qd, qdd) at time t (s from the segment start): (4,) each for a
-        float, (N, 4) each for N times. Analytic derivatives; outside [0, T]
-        the end pose is held at rest."""
+        """The old name of at(t)."""
 
 def plan_pick_place(
     robot: Robot,
     qa: _Array,
     qb: _Array,
     payload: float = 0.0,
+    controller: Optional[CascadePD] = None,
     *,
     h0: float = 0.1,
     h1: float = 0.1,
@@ -317,12 +340,17 @@ def plan_pick_place(
     grid: float = 1e-3,
     samples: int = 1000,
     max_duration: float = 60.0,
+    tension_max: Optional[float] = 20.0,
+    torque_max: Optional[float] = None,
 ) -> Segment:
     """Plans one segment from pose qa to qb carrying payload (kg), with the
     shortest duration on the grid (s) that keeps the reference Z
     acceleration >= az_min (m/s^2, rule "az") or every reference pair
     tension >= tension_min (N, rule "tension"), checked at samples + 1
-    times. h0, h1: minimum rise above a and descent to b; b0, b2:
+    times; rule "optimal" is the time-optimal law with the reference
+    tensions in [tension_min, tension_max] (and |tau| <= torque_max, N m);
+    rule "taut" the shortest law whose closed-loop tensions with
+    `controller` stay above tension_min (docs/planning.md). h0, h1: minimum rise above a and descent to b; b0, b2:
     horizontal extents of the blends; b1: their height (m). An unknown
     option raises TypeError, a bad value InvalidInputError naming
     "planner.<option>"."""
@@ -347,13 +375,25 @@ class Plan:
     def segments(self) -> List[Segment]:
         """The segments."""
     def __len__(self) -> int: ...
-    def sample(self, dt: float) -> Dict[str, _F64]:
+    def sample_every(self, dt: float) -> Dict[str, _F64]:
         """The reference every dt s from 0 to the end, as a control loop at
         period dt sees it: a dict of arrays t (N,), q, qd, qdd (N, 4),
-        payload (N,, kg) and segment (N,, int64)."""
-    def feasibility(self, robot: Robot) -> Feasibility:
+        payload (N,, kg) and segment (N,, int64). Size checked first."""
+    def sample(self, dt: float) -> Dict[str, _F64]:
+        """The old name of sample_every(dt)."""
+    @property
+    def verified_min_tension(self) -> Optional[float]:
+        """Closed-loop minimum pair tension verified by rule taut, N."""
+    def feasibility(
+        self,
+        robot: Robot,
+        rules: bool = False,
+        controller: Optional[CascadePD] = None,
+        **planner_options: Any,
+    ) -> Feasibility:
         """Static tensions at every waypoint (with the payload held there)
-        and the lowest reference tension of every segment."""
+        and the lowest reference tension of every segment; with rules=True
+        also each segment's duration under every rule."""
 
 @final
 class Feasibility:
@@ -388,9 +428,17 @@ class Scenario:
     @staticmethod
     def from_toml_str(text: str) -> Scenario:
         """Parses a scenario from TOML text."""
-    def plan(self, robot: Robot, **planner_options: Any) -> Plan:
+    def plan(
+        self, robot: Robot, controller: Optional[CascadePD] = None, **planner_options: Any
+    ) -> Plan:
         """Plans every move with the scenario's planner options overridden by
-        planner_options (as in plan_pick_place)."""
+        planner_options (as in plan_pick_place); controller for rule taut."""
+    def repaired(
+        self, robot: Robot, tension_min: float = 0.5
+    ) -> Tuple[Scenario, List[Dict[str, Any]]]:
+        """A copy whose every waypoint holds at rest with static tensions >=
+        tension_min (N), and the changes (index, name, field, old, new,
+        reason, text)."""
     @property
     def names(self) -> List[str]:
         """Waypoint names."""
@@ -411,6 +459,21 @@ class Scenario:
         """The controller options: kp, kd (None: tuned), crossover (rad/s),
         phase_margin_deg, feedforward, damping, mass."""
     def __len__(self) -> int: ...
+
+# ---- workspace ----
+
+def workspace(
+    robot: Robot,
+    x: _Times,
+    y: _Times,
+    z: _Times,
+    payload: float = 0.0,
+    tension_min: float = 0.0,
+    tension_max: float = ...,
+    search: Tuple[float, float] = ...,
+) -> Dict[str, Any]:
+    """The static workspace on the grid x * y * z (m): feasible_fraction,
+    yaw_width (nx, ny, nz, rad), feasible_at_zero (nx, ny, nz), x, y, z."""
 
 # ---- closed loop ----
 

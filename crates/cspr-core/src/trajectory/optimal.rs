@@ -16,9 +16,11 @@
 //! stage's constraints in `(u, x)`, computed exactly by eliminating `u`
 //! (Fourier-Motzkin: with two variables this is a handful of pairs, no LP
 //! solver needed). The forward pass from `x_0 = 0` takes the largest `u`
-//! that keeps `x_{i+1}` in `K_{i+1}`. Constraints hold at the grid points
-//! (collocation); between them `u` is constant, so `s(t)` is piecewise
-//! quadratic and the reference acceleration jumps (bang-bang).
+//! that keeps `x_{i+1}` in `K_{i+1}`. `u` is constant on each interval, so
+//! `s(t)` is piecewise quadratic and the reference acceleration jumps
+//! (bang-bang); the bounds hold at both ends of every interval, with that
+//! interval's `u` (the "interpolation" discretisation of TOPP-RA), so the
+//! switch of `u` at a grid point does not break them there.
 
 use nalgebra::Vector4;
 
@@ -235,10 +237,11 @@ fn stage(robot: &Robot, path: &Path, s: f64, payload: Payload) -> Result<Stage> 
     })
 }
 
-/// Constraints `alpha u + beta x <= gamma` of one stage, at most 16.
+/// Constraints `alpha u + beta x <= gamma` of one stage, at most 32
+/// (16 at each end of the interval).
 struct Rows {
     n: usize,
-    r: [[f64; 3]; 18],
+    r: [[f64; 3]; 32],
 }
 
 impl Rows {
@@ -251,29 +254,41 @@ impl Rows {
     }
 }
 
-fn stage_rows(
-    st: &Stage,
-    floor: &Vector4<f64>,
-    b: &OptimalBounds<'_>,
-    friction_speed: f64,
-) -> Rows {
-    let mut r = Rows {
-        n: 0,
-        r: [[0.0; 3]; 18],
-    };
-    for i in 0..4 {
-        // floor <= a u + b x + c <= max.
-        r.push(-st.ta[i], -st.tb[i], st.tc[i] - floor[i]);
-        if b.tension_max.is_finite() {
-            r.push(st.ta[i], st.tb[i], b.tension_max - st.tc[i]);
-        }
-        if let Some(m) = b.torque_max {
-            let c = st.qc[i] + st.qf[i] * friction_speed;
-            r.push(st.qa[i], st.qb[i], m - c);
-            r.push(-st.qa[i], -st.qb[i], m + c);
+impl Rows {
+    fn new() -> Self {
+        Rows {
+            n: 0,
+            r: [[0.0; 3]; 32],
         }
     }
-    r
+
+    /// Adds the bounds of grid point `st` on `(u, x')` with `x' = x + 2 ds u`
+    /// (`ds = 0`: the stage's own point; `ds > 0`: the end of its interval,
+    /// reached with the same `u`).
+    fn add(
+        &mut self,
+        st: &Stage,
+        floor: &Vector4<f64>,
+        b: &OptimalBounds<'_>,
+        friction_speed: f64,
+        ds: f64,
+    ) {
+        let mut push = |alpha: f64, beta: f64, gamma: f64| {
+            self.push(alpha + 2.0 * ds * beta, beta, gamma);
+        };
+        for i in 0..4 {
+            // floor <= a u + b x + c <= max.
+            push(-st.ta[i], -st.tb[i], st.tc[i] - floor[i]);
+            if b.tension_max.is_finite() {
+                push(st.ta[i], st.tb[i], b.tension_max - st.tc[i]);
+            }
+            if let Some(m) = b.torque_max {
+                let c = st.qc[i] + st.qf[i] * friction_speed;
+                push(st.qa[i], st.qb[i], m - c);
+                push(-st.qa[i], -st.qb[i], m + c);
+            }
+        }
+    }
 }
 
 /// The interval of `u` allowed by `rows` at `x`: `(lo, hi)`.
@@ -294,7 +309,7 @@ fn u_range(rows: &[[f64; 3]], x: f64) -> (f64, f64) {
 /// `x + 2 ds u` in `[next_lo, next_hi]`: the exact projection on `x`
 /// (Fourier-Motzkin elimination of `u`). `None` when empty.
 fn controllable(rows: &[[f64; 3]], ds: f64, next: (f64, f64)) -> Option<(f64, f64)> {
-    let mut all = [[0.0; 3]; 20];
+    let mut all = [[0.0; 3]; 34];
     let n = rows.len();
     all[..n].copy_from_slice(rows);
     // x + 2 ds u <= next_hi and -(x + 2 ds u) <= -next_lo.
@@ -384,7 +399,17 @@ fn reachability(
     speed: &[f64],
 ) -> Result<Vec<f64>> {
     let n = s.len() - 1;
-    let rows = |i: usize| stage_rows(&stages[i], &floors[i], bounds, speed[i]);
+    // Stage i bounds (u_i, x_i) at s_i and (u_i, x_{i+1}) at s_{i+1}: the
+    // constant u of the interval keeps the bounds at both of its ends.
+    let rows = |i: usize| {
+        let mut r = Rows::new();
+        r.add(&stages[i], &floors[i], bounds, speed[i], 0.0);
+        if i < n {
+            let ds = s[i + 1] - s[i];
+            r.add(&stages[i + 1], &floors[i + 1], bounds, speed[i + 1], ds);
+        }
+        r
+    };
     // The end: at rest, and the end pose must hold statically.
     let end = rows(n);
     if controllable(end.rows(), 0.0, (0.0, 0.0)).is_none() {
@@ -488,12 +513,14 @@ mod tests {
             .unwrap();
         let st = stage(&robot, &path, s, p).unwrap();
         assert!((st.ta * sdd + st.tb * sd * sd + st.tc - t).amax() < 1e-9);
-        // Bang-bang: some pair sits at a bound at most grid points.
+        // Bang-bang: on most intervals some pair sits at a bound at one end.
         let active = (0..prof.u.len())
             .filter(|&k| {
-                let st = stage(&robot, &path, prof.s[k], p).unwrap();
-                let t = st.ta * prof.u[k] + st.tb * prof.sd[k].powi(2) + st.tc;
-                (t.min() - 0.5).abs() < 1e-6 || (t.max() - 12.0).abs() < 1e-6
+                [k, k + 1].iter().any(|&j| {
+                    let st = stage(&robot, &path, prof.s[j], p).unwrap();
+                    let t = st.ta * prof.u[k] + st.tb * prof.sd[j].powi(2) + st.tc;
+                    (t.min() - 0.5).abs() < 1e-6 || (t.max() - 12.0).abs() < 1e-6
+                })
             })
             .count();
         assert!(active > prof.u.len() * 3 / 4, "{active}");
