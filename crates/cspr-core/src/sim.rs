@@ -12,7 +12,7 @@
 //!
 //! Pair tensions are evaluated at the start of every substep (the first
 //! stage of each RK4 step, so at no extra cost). A pair whose tension is at
-//! or below [`SimOptions::tension_min`] is slack: the rigid model no longer
+//! or below [`SimOptions::slack_threshold`] is slack: the rigid model no longer
 //! holds there, and the run either records it and goes on
 //! ([`OnSlack::Flag`]) or stops ([`OnSlack::Stop`]).
 //!
@@ -24,6 +24,7 @@
 //! drive any other plant with the same controller, log and summary.
 
 use nalgebra::{SVector, Vector4};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{CascadePd, ControlLoop, ControlOutput};
@@ -41,7 +42,7 @@ pub const DEFAULT_DT: f64 = 1e-3;
 pub const DEFAULT_SUBSTEPS: usize = 1;
 
 /// What a run does when a pair goes slack.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum OnSlack {
     /// Go on, recording every slack interval.
@@ -51,8 +52,10 @@ pub enum OnSlack {
     Stop,
 }
 
-/// Options of [`simulate`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Options of [`simulate`]. The serde form (the options a user sets by
+/// name) leaves out `initial` and `keep_log`, which the caller sets.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
     /// Control period, s. Default [`DEFAULT_DT`] (1e-3).
     pub dt: f64,
@@ -61,11 +64,13 @@ pub struct SimOptions {
     /// Slack handling. Default [`OnSlack::Flag`].
     pub on_slack: OnSlack,
     /// A pair is slack when its tension is at or below this, N (>= 0). Default 0.
-    pub tension_min: f64,
+    pub slack_threshold: f64,
     /// Initial plant state (m, rad, m/s, rad/s). Default `None`: at rest on
     /// the first reference pose.
+    #[serde(skip)]
     pub initial: Option<State>,
     /// Whether to keep the per-step [`Log`]. Default `true`.
+    #[serde(skip)]
     pub keep_log: bool,
 }
 
@@ -75,7 +80,7 @@ impl Default for SimOptions {
             dt: DEFAULT_DT,
             substeps: DEFAULT_SUBSTEPS,
             on_slack: OnSlack::Flag,
-            tension_min: 0.0,
+            slack_threshold: 0.0,
             initial: None,
             keep_log: true,
         }
@@ -84,13 +89,19 @@ impl Default for SimOptions {
 
 impl SimOptions {
     /// Checks the options: `dt` finite and > 0, `substeps` >= 1,
-    /// `tension_min` finite and >= 0, a finite initial state.
+    /// `slack_threshold` finite and >= 0, a finite initial state.
     pub fn validate(&self) -> Result<()> {
         check_positive("dt", self.dt)?;
         if self.substeps == 0 {
             return Err(Error::invalid("substeps", 0, "must be >= 1"));
         }
-        check_non_negative("tension_min", self.tension_min)?;
+        crate::error::check_at_most(
+            "substeps",
+            self.substeps,
+            crate::limits::MAX_SUBSTEPS,
+            "substeps per control period",
+        )?;
+        check_non_negative("slack_threshold", self.slack_threshold)?;
         if let Some(x) = &self.initial {
             check_all_finite("initial.q", x.q.as_slice())?;
             check_all_finite("initial.qd", x.qd.as_slice())?;
@@ -135,6 +146,9 @@ pub struct Log {
 }
 
 impl Log {
+    /// Bytes of one row: 38 floats and a segment index.
+    pub const ROW_BYTES: usize = 38 * 8 + std::mem::size_of::<usize>();
+
     fn with_capacity(rows: usize) -> Self {
         let v = || Vec::with_capacity(4 * rows);
         Log {
@@ -175,7 +189,7 @@ impl Log {
             (&mut self.tau, &c.tau),
             (&mut self.tau_ff, &c.tau_ff),
             (&mut self.tau_fb, &c.tau_fb),
-            (&mut self.tension, &tick.tension_min),
+            (&mut self.tension, &tick.min_tension),
         ] {
             dst.extend_from_slice(src.as_slice());
         }
@@ -185,7 +199,7 @@ impl Log {
 }
 
 /// A time interval during which one pair was slack.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SlackInterval {
     /// Pair index, 0-based.
     pub pair: usize,
@@ -201,7 +215,7 @@ pub struct SlackInterval {
 }
 
 /// Where a run stopped on slack ([`OnSlack::Stop`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SlackStop {
     /// Time of the first slack substep start, s.
     pub time: f64,
@@ -217,7 +231,7 @@ pub struct SlackStop {
 ///
 /// Tracking errors are `Q - Q*` at the control instants; tensions are the
 /// substep-start evaluations.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SegmentSummary {
     /// Control steps run in the segment.
     pub steps: usize,
@@ -246,7 +260,7 @@ pub struct SegmentSummary {
 }
 
 /// Summary of a run: per segment and overall.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// The whole run.
     pub overall: SegmentSummary,
@@ -259,7 +273,7 @@ pub struct Summary {
     /// RK4 substeps per control period.
     pub substeps: usize,
     /// Slack threshold, N.
-    pub tension_min: f64,
+    pub slack_threshold: f64,
 }
 
 /// What [`simulate`] returns.
@@ -284,8 +298,8 @@ pub struct Tick {
     pub alpha: Vector4<f64>,
     /// Plant state at the end of the period.
     pub next: State,
-    /// Per pair, the lowest tension over the substep starts, N.
-    pub tension_min: Vector4<f64>,
+    /// Per pair, the lowest tension observed over the substep starts, N.
+    pub min_tension: Vector4<f64>,
 }
 
 /// A plant the closed loop drives: anything that reports its pose and its
@@ -456,7 +470,7 @@ where
     let out = *control.update(t, &alpha, &alpha_d)?;
     let h = dt / substeps as f64;
     let segment = out.reference.segment;
-    let mut tension_min = Vector4::repeat(f64::INFINITY);
+    let mut min_tension = Vector4::repeat(f64::INFINITY);
     plant.advance(
         &out.tau,
         out.reference.payload,
@@ -464,7 +478,7 @@ where
         substeps,
         |j, tension| {
             observe(t + j as f64 * h, tension, segment);
-            tension_min = tension_min.inf(tension);
+            min_tension = min_tension.inf(tension);
         },
     )?;
     let next = plant.state()?;
@@ -478,7 +492,7 @@ where
         control: out,
         alpha,
         next,
-        tension_min,
+        min_tension,
     })
 }
 
@@ -621,9 +635,11 @@ impl SlackTracker {
 /// Number of control steps [`simulate`] runs on a reference of `duration`
 /// (s): one per control instant `k dt` in `[0, duration]`, so a
 /// [`crate::SampledReference`] of `n` samples at `dt` gives `n` rows.
-pub fn step_count(duration: f64, dt: f64) -> usize {
-    // The tolerance (a millionth of a step) absorbs the rounding of duration / dt.
-    (duration / dt + 1e-6).floor() as usize + 1
+///
+/// Errors: [`Error::TooLarge`] above [`crate::limits::MAX_STEPS`] steps
+/// (see [`crate::limits::sample_count`]).
+pub fn step_count(duration: f64, dt: f64) -> Result<usize> {
+    crate::limits::sample_count(duration, dt)
 }
 
 /// Simulates `controller` tracking `reference` on `plant` in closed loop.
@@ -684,16 +700,20 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     options.validate()?;
     let duration = check_non_negative("reference.duration", reference.duration())?;
     let (dt, substeps) = (options.dt, options.substeps);
-    let steps = step_count(duration, dt);
+    let steps = step_count(duration, dt)?;
+    if options.keep_log {
+        crate::limits::check_log("dt", dt, steps, Log::ROW_BYTES)?;
+    }
     let mut x = plant.state()?;
     let mut control = ControlLoop::new(controller, reference, dt)?;
     let mut log = options.keep_log.then(|| Log::with_capacity(steps));
     let n_seg = reference.segments().max(1);
     let mut acc = vec![Acc::default(); n_seg];
-    let mut slack = SlackTracker::new(options.tension_min);
+    let mut slack = SlackTracker::new(options.slack_threshold);
     let stride = steps.div_ceil(100);
     let mut t = 0.0;
     for k in 0..steps {
+        crate::interrupt::poll(k, "simulate")?;
         t = k as f64 * dt;
         let mut bad_segment = None;
         let out = tick_plant(plant, &mut control, t, dt, substeps, |ts, tension, seg| {
@@ -720,6 +740,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         }
         x = out.next;
         t = (k + 1) as f64 * dt;
+        controller.model().check_inside(t, &x.q)?;
         if let Some(p) = progress.as_mut() {
             if (k + 1) % stride == 0 && k + 1 < steps {
                 p((k + 1) as f64 / steps as f64);
@@ -757,7 +778,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         },
         dt,
         substeps,
-        tension_min: options.tension_min,
+        slack_threshold: options.slack_threshold,
     };
     Ok(SimResult {
         summary,
@@ -978,7 +999,7 @@ mod tests {
         });
         let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
         let o = SimOptions {
-            tension_min: 5.0,
+            slack_threshold: 5.0,
             substeps: 3,
             ..opts(1e-3)
         };
@@ -1060,6 +1081,33 @@ mod tests {
     }
 
     #[test]
+    fn options_serde_form_names_the_user_options_only() {
+        // Missing keys take the defaults; the fields the caller sets
+        // (initial state, log) are not part of the serde form.
+        let o: SimOptions = serde_json::from_str(r#"{"dt": 0.002, "on_slack": "stop"}"#).unwrap();
+        assert_eq!(
+            o,
+            SimOptions {
+                dt: 0.002,
+                on_slack: OnSlack::Stop,
+                ..SimOptions::default()
+            }
+        );
+        assert!(o.keep_log && o.initial.is_none());
+        let json = serde_json::to_value(SimOptions::default()).unwrap();
+        let mut keys: Vec<&String> = json.as_object().unwrap().keys().collect();
+        keys.sort();
+        assert_eq!(keys, ["dt", "on_slack", "slack_threshold", "substeps"]);
+        for bad in [
+            r#"{"keep_log": false}"#,
+            r#"{"tension_min": 1.0}"#,
+            r#"{"on_slack": "Stop"}"#,
+        ] {
+            assert!(serde_json::from_str::<SimOptions>(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
     fn bad_options_are_named() {
         let robot = Robot::paper();
         let wave = Wave::demo(Payload::NONE);
@@ -1083,17 +1131,17 @@ mod tests {
         ));
         assert!(matches!(
             run(SimOptions {
-                tension_min: -1.0,
+                slack_threshold: -1.0,
                 ..o
             }),
             Error::Negative { .. }
         ));
         assert_eq!(
             field(run(SimOptions {
-                tension_min: f64::NAN,
+                slack_threshold: f64::NAN,
                 ..o
             })),
-            "tension_min"
+            "slack_threshold"
         );
         let mut x = State::at_rest(CENTRE);
         x.qd[3] = f64::INFINITY;
@@ -1194,7 +1242,7 @@ mod tests {
     fn step_count_survives_rounding() {
         // (k * 0.7 ms) / 0.7 ms rounds below k for k = 100000002.
         for k in [0usize, 1, 1000, 100_000_002, 100_000_009] {
-            assert_eq!(step_count(k as f64 * 7e-4, 7e-4), k + 1);
+            assert_eq!(step_count(k as f64 * 7e-4, 7e-4).unwrap(), k + 1);
         }
     }
 

@@ -193,7 +193,7 @@ impl ElasticModel {
             let inside =
                 (0.0..=w).contains(&a.x) && (0.0..=l).contains(&a.y) && (0.0..=h).contains(&a.z);
             if !inside {
-                return Err(Error::LeftFrame {
+                return Err(Error::CableLeftFrame {
                     time: t,
                     cable: j,
                     pair: j / 2,

@@ -168,7 +168,7 @@ impl Plant for Recorder<'_> {
 /// natural frequency there ([`ElasticPlant::check_timestep`]).
 ///
 /// A cable attachment that leaves the frame stops the run with
-/// [`crate::Error::LeftFrame`] (the time and the cable).
+/// [`crate::Error::CableLeftFrame`] (the time and the cable).
 pub fn simulate_elastic<R: Reference + ?Sized>(
     robot: &Robot,
     reference: &R,
@@ -182,14 +182,14 @@ pub fn simulate_elastic<R: Reference + ?Sized>(
     let h = options.dt / options.substeps as f64;
     plant.check_timestep("dt / substeps", h, false)?;
     let highest_frequency = plant.highest_frequency(false)?;
-    let rows = crate::sim::step_count(reference.duration(), options.dt);
+    let rows = crate::sim::step_count(reference.duration(), options.dt)?;
     let mut rec = Recorder {
         plant: &mut plant,
         log: options.keep_log.then(|| ElasticLog {
             roll_pitch: Vec::with_capacity(2 * rows),
             cable_tension: Vec::with_capacity(8 * rows),
         }),
-        tension_min: options.tension_min,
+        tension_min: options.slack_threshold,
         open: [None; 8],
         closed: Vec::with_capacity(64),
         max_rp: [0.0; 2],
@@ -327,7 +327,7 @@ mod tests {
             }
         }
         match err.expect("must leave the frame") {
-            crate::Error::LeftFrame {
+            crate::Error::CableLeftFrame {
                 time,
                 cable,
                 side,
