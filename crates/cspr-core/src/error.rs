@@ -208,6 +208,13 @@ pub enum Error {
         /// Frame height H, m.
         height: f64,
     },
+    /// The computation was interrupted through [`crate::interrupt`] (for
+    /// example Ctrl-C in Python).
+    #[error("{what} interrupted")]
+    Interrupted {
+        /// What was interrupted, e.g. `simulate`.
+        what: &'static str,
+    },
     /// A quaternion of a state is not of unit length.
     #[error("`{field}` must be a unit quaternion (within {tolerance:e}), got norm {norm}")]
     NonUnitQuaternion {
@@ -258,13 +265,6 @@ pub enum Error {
         length: f64,
         /// Frame height H, m.
         height: f64,
-    },
-    /// The computation was interrupted through [`crate::interrupt`] (for
-    /// example Ctrl-C in Python).
-    #[error("{what} interrupted")]
-    Interrupted {
-        /// What was interrupted, e.g. `simulate`.
-        what: &'static str,
     },
     /// Newton found no elastic equilibrium at a pose.
     #[error(
