@@ -313,7 +313,7 @@ impl CascadePd {
     /// Feedforward torque (in `tau`), and the tension and drum rates of the
     /// controller's inverse dynamics at `r`, from the cable geometry `c`
     /// of Q*.
-    #[inline]
+    #[inline(always)]
     fn reference_terms(&self, c: &Cables, r: &RefSample) -> Result<InverseDynamics> {
         let payload = match self.mass {
             MassModel::Known => r.payload,
@@ -343,6 +343,7 @@ impl CascadePd {
         alpha: &Vector4<f64>,
         alpha_d: &Vector4<f64>,
     ) -> Result<ControlOutput> {
+        crate::simd::dispatch! {{
         let c = self.model.cables(&r.q);
         let id = self.reference_terms(&c, r)?;
         let tau_ff = id.tau;
@@ -362,6 +363,7 @@ impl CascadePd {
             alpha_ref,
             reference: *r,
         })
+        }}
     }
 }
 

@@ -92,6 +92,22 @@ fn scale_columns(mut m: Matrix4<f64>, s: &Vector4<f64>) -> Matrix4<f64> {
     m
 }
 
+/// `a b^T`, summed in the order of nalgebra's product (bit-identical to
+/// `a * b.transpose()`), written out so that it is inlined into each
+/// instruction-set copy of [`Robot::accel`] (see `crate::simd`).
+#[inline(always)]
+fn mul_tr(a: &Matrix4<f64>, b: &Matrix4<f64>) -> Matrix4<f64> {
+    let mut m = Matrix4::zeros();
+    for j in 0..4 {
+        let col = a.column(0) * b[(j, 0)]
+            + a.column(1) * b[(j, 1)]
+            + a.column(2) * b[(j, 2)]
+            + a.column(3) * b[(j, 3)];
+        m.set_column(j, &col);
+    }
+    m
+}
+
 /// Solves `s x = rhs` for a symmetric positive definite 4x4 `s` by an
 /// `L D L^T` factorisation, reading only the lower triangle of `s`; `None`
 /// when `s` is not positive definite.
@@ -239,6 +255,7 @@ impl Robot {
         tau: &Vector4<f64>,
         payload: Payload,
     ) -> Result<Accel> {
+        crate::simd::dispatch! {{
         let c = self.cables(q);
         let inv_r = self.radius.map(|r| 1.0 / r);
         // B = A / r (columns scaled), B' = A' / r.
@@ -247,7 +264,7 @@ impl Robot {
         // alpha'' = -(B^T Q'' + bias), bias = B'^T Q' = (A'^T Q') / r.
         let bias = structure_dot_tr_mul_from(&c, qd).component_mul(&inv_r);
         // M_eff = M + B J B^T = M + sum_i J_i b_i b_i^T.
-        let mut meff = scale_columns(b, &self.inertia) * b.transpose();
+        let mut meff = mul_tr(&scale_columns(b, &self.inertia), &b);
         meff.set_diagonal(&(meff.diagonal() + self.mass_diagonal(payload)));
         let drive = tau - self.inertia.component_mul(&bias) + self.friction.component_mul(&alpha_d);
         let rhs = b * drive + self.gravity_wrench(payload);
@@ -265,6 +282,7 @@ impl Robot {
             alpha_d,
             alpha_dd,
         })
+        }}
     }
 
     /// Forward dynamics: Q''(q, q', tau, payload).
@@ -306,7 +324,7 @@ impl Robot {
     /// Inverse dynamics at pose `q` from its cable geometry `c`
     /// (`self.cables(q)`), so that a caller that needs the geometry for
     /// other terms computes it once.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn inverse_dynamics_from(
         &self,
         c: &Cables,
@@ -391,6 +409,13 @@ impl Robot {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mul_tr_is_nalgebras_product_bit_for_bit() {
+        let a = Matrix4::from_fn(|i, j| ((i * 7 + j * 3) as f64).sin() * 1e3);
+        let b = Matrix4::from_fn(|i, j| ((i * 5 + j * 11) as f64).cos() / 7.0);
+        assert_eq!(mul_tr(&a, &b), a * b.transpose());
+    }
 
     fn r() -> Robot {
         Robot::paper()

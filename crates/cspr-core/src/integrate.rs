@@ -104,12 +104,14 @@ impl Robot {
         h: f64,
         payload: Payload,
     ) -> Result<State> {
+        crate::simd::dispatch! {{
         let f = |_t: f64, v: &SVector<f64, 8>| {
             let s = State::from_vector(v);
             self.state_derivative(&s, tau, payload)
                 .map(|(d, _)| d.to_vector())
         };
         Ok(State::from_vector(&rk4_step(f, 0.0, &x.to_vector(), h)?))
+        }}
     }
 }
 

@@ -18,6 +18,7 @@ pub mod reference;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod simd;
 pub mod trajectory;
 
 pub use batch::{simulate_batch, BatchControl, ControllerSpec, ModelError, Outcome, Run, Source};
@@ -34,6 +35,7 @@ pub use reference::{RefSample, Reference, SampledReference};
 pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
 pub use scenario::{Move, Object, Scenario, Waypoint};
 pub use sim::{simulate, Log, OnSlack, SimOptions, SimResult, SlackInterval, SlackStop, Summary};
+pub use simd::{simd_level, SimdLevel};
 pub use trajectory::{
     plan_pick_place, DurationRule, Feasibility, Plan, PlannerOptions, Segment, TimeLaw,
 };

@@ -410,6 +410,7 @@ where
     R: Reference + ?Sized,
     F: FnMut(f64, &Vector4<f64>, usize),
 {
+    crate::simd::dispatch! {{
     tick_plant(
         &mut RigidPlant::new(plant, *x),
         control,
@@ -418,6 +419,7 @@ where
         substeps,
         observe,
     )
+    }}
 }
 
 /// One control period on any [`Plant`]: measure its drums at time `t`, run
@@ -428,7 +430,7 @@ where
 /// plant's pair tensions (N) and `t_s = t + j dt / substeps`. Allocates
 /// nothing itself. Errors: those of the controller and the plant, a
 /// non-finite plant state at the end of the period.
-#[inline]
+#[inline(always)]
 pub fn tick_plant<P, R, F>(
     plant: &mut P,
     control: &mut ControlLoop<'_, R>,
@@ -671,6 +673,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     options: &SimOptions,
     mut progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<SimResult> {
+    crate::simd::dispatch! {{
     options.validate()?;
     let duration = check_non_negative("reference.duration", reference.duration())?;
     let (dt, substeps) = (options.dt, options.substeps);
@@ -755,6 +758,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         final_state: x,
         final_time: t,
     })
+    }}
 }
 
 /// Small analytic references for tests.
