@@ -461,6 +461,11 @@ pub fn simulate_batch(
                 let out = crate::interrupt::with_hook(&cancelled, || {
                     crate::limits::with_log_limit(log_share, || run.simulate_with(robot, shared))
                 });
+                // A run stopped by the batch's cancellation did not finish:
+                // it is reported as not run, like the runs not started.
+                if matches!(out, Err(Error::Interrupted { .. })) && control.is_cancelled() {
+                    return None;
+                }
                 control.finished.fetch_add(1, Ordering::Relaxed);
                 Some(out)
             })
