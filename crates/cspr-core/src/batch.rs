@@ -396,7 +396,8 @@ impl BatchControl {
 }
 
 /// The outcome of one run: `None` when the batch was cancelled before it
-/// started, otherwise its result or its error.
+/// finished (not started, or stopped partway), otherwise its result or its
+/// error.
 pub type Outcome = Option<Result<SimResult>>;
 
 /// Runs `runs` on `robot` (the plant) in parallel on a pool of `threads`
