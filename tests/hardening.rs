@@ -213,3 +213,21 @@ fn a_cancelled_batch_stops_its_runs_under_way() {
     assert!(matches!(out[0], Some(Err(Error::Interrupted { .. }))));
     assert!(start.elapsed().as_secs_f64() < 30.0);
 }
+
+#[test]
+fn tuning_out_of_the_float_range_is_an_error() {
+    use cspr::control::tune_cascade_pd;
+    // kp = w_c^2 J / cos(phi) overflows, or underflows to 0.
+    for (j, nu, wc) in [
+        (2.6e-4, 2.1e-2, 1e160),
+        (1.0, 0.0, 1e200),
+        (0.9, 7e-304, 4.8e-299),
+        (1e-300, 0.0, 1e-10),
+    ] {
+        let e = tune_cascade_pd(j, nu, wc, 72.0).unwrap_err();
+        assert!(
+            matches!(e, Error::InvalidArgument { ref field, .. } if field == "crossover"),
+            "J = {j}, w_c = {wc}: {e}"
+        );
+    }
+}

@@ -100,7 +100,9 @@ impl Default for ControllerConfig {
 ///
 /// Errors: `inertia` (J, kg m^2) not > 0, `friction` (nu, N m s/rad)
 /// negative, `crossover` not > 0, `phase_margin_deg` outside (0, 90), any of
-/// them non-finite, or a crossover too low for the drum friction (Kd < 0).
+/// them non-finite, a crossover too low for the drum friction (Kd < 0), or
+/// gains out of the floating-point range (Kp or Kd overflowing, or
+/// underflowing to a subnormal or zero Kp).
 ///
 /// ```
 /// // Table 2, w_c = 260 rad/s, phi_m = 72 deg.
@@ -127,6 +129,17 @@ pub fn tune_cascade_pd(
     let phi = phase_margin_deg.to_radians();
     let kp = crossover * crossover * inertia / phi.cos();
     let kd = crossover * inertia * phi.tan() - friction;
+    // Normal numbers only: a subnormal gain has lost its digits.
+    if !(kp.is_normal() && kp > 0.0 && (kd == 0.0 || kd.is_normal())) {
+        return Err(Error::invalid(
+            "crossover",
+            crossover,
+            format!(
+                "eq (26) leaves the floating-point range: kp = {kp} N m/rad, kd = {kd} N m s/rad \
+                 (J = {inertia} kg m^2)"
+            ),
+        ));
+    }
     if kd < 0.0 {
         return Err(Error::invalid(
             "kd",

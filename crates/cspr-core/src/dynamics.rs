@@ -13,7 +13,7 @@
 use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{check_all_finite, check_non_negative, Error, Result};
+use crate::error::{check_all_finite, check_non_negative, check_result, Error, Result};
 use crate::kinematics::{check_rcond, structure_dot_tr_mul_from, structure_from, Cables};
 use crate::robot::Robot;
 
@@ -276,7 +276,8 @@ impl Robot {
         tau: &Vector4<f64>,
         payload: Payload,
     ) -> Result<Vector4<f64>> {
-        Ok(self.accel(q, qd, tau, payload)?.qdd)
+        let qdd = self.accel(q, qd, tau, payload)?.qdd;
+        check_result("forward dynamics", &(*q).into(), qdd)
     }
 
     /// Pair tensions T_i (N) under torques `tau` in state (q, q').
@@ -288,7 +289,8 @@ impl Robot {
         tau: &Vector4<f64>,
         payload: Payload,
     ) -> Result<Vector4<f64>> {
-        Ok(self.accel(q, qd, tau, payload)?.tension)
+        let tension = self.accel(q, qd, tau, payload)?.tension;
+        check_result("cable tensions", &(*q).into(), tension)
     }
 
     /// Inverse dynamics: the drum torques (N m) that produce Q'' in state
@@ -301,7 +303,11 @@ impl Robot {
         payload: Payload,
     ) -> Result<(Vector4<f64>, Vector4<f64>)> {
         let id = self.inverse_dynamics_from(&self.cables(q), q, qd, qdd, payload)?;
-        Ok((id.tau, id.tension))
+        let qa: [f64; 4] = (*q).into();
+        Ok((
+            check_result("inverse dynamics", &qa, id.tau)?,
+            check_result("inverse dynamics tensions", &qa, id.tension)?,
+        ))
     }
 
     /// Inverse dynamics at pose `q` from its cable geometry `c`

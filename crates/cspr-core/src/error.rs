@@ -162,8 +162,8 @@ pub enum Error {
     /// the threshold ([`crate::limits::MIN_RCOND`]), e.g. every cable
     /// horizontal, or a cable of (nearly) zero length.
     #[error(
-        "ill-conditioned {what} at pose q = {q:?}: reciprocal condition number {rcond:.3e} \
-         below the threshold {threshold:.1e}"
+        "singular {what} at pose q = {q:?}: reciprocal condition number {rcond:.3e} \
+         is below the threshold {threshold:.1e} (ill-conditioned)"
     )]
     IllConditioned {
         /// Which matrix or quantity.
@@ -178,8 +178,8 @@ pub enum Error {
     /// A cable is (nearly) zero length at this pose: its direction, and
     /// with it the structure matrix, is not defined.
     #[error(
-        "pair {pair}: cable length {length:.3e} m at pose q = {q:?} is below the shortest \
-         allowed, {min:.1e} m (singular geometry)"
+        "singular geometry at pose q = {q:?}: the cable of pair {pair} is {length:.3e} m long, \
+         below the shortest allowed, {min:.1e} m"
     )]
     ZeroLengthCable {
         /// Pair index, 0-based.
@@ -188,6 +188,15 @@ pub enum Error {
         length: f64,
         /// The shortest allowed ([`crate::limits::MIN_CABLE_LENGTH`]), m.
         min: f64,
+        /// The pose [x, y, z, delta], m and rad.
+        q: [f64; 4],
+    },
+    /// A result is not finite although every input is: the inputs are so
+    /// large (a rate, a torque) that the computation overflows.
+    #[error("{what} at pose q = {q:?} is not finite: the inputs overflow it")]
+    NonFiniteResult {
+        /// Which result.
+        what: &'static str,
         /// The pose [x, y, z, delta], m and rad.
         q: [f64; 4],
     },
@@ -295,5 +304,20 @@ pub fn check_at_most(field: &str, value: usize, limit: usize, unit: &'static str
             limit: limit as f64,
             unit,
         })
+    }
+}
+
+/// `value` if every entry is finite, else [`Error::NonFiniteResult`]
+/// naming `what` at pose `q`.
+#[inline]
+pub fn check_result<const R: usize, const C: usize>(
+    what: &'static str,
+    q: &[f64; 4],
+    value: nalgebra::SMatrix<f64, R, C>,
+) -> Result<nalgebra::SMatrix<f64, R, C>> {
+    if value.iter().all(|v| v.is_finite()) {
+        Ok(value)
+    } else {
+        Err(Error::NonFiniteResult { what, q: *q })
     }
 }

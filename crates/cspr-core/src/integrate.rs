@@ -4,7 +4,7 @@
 use nalgebra::{SVector, Vector4};
 
 use crate::dynamics::{Accel, Payload};
-use crate::error::Result;
+use crate::error::{check_result, Result};
 use crate::robot::Robot;
 
 /// The robot's mechanical state. `Copy`, 64 bytes.
@@ -109,7 +109,12 @@ impl Robot {
             self.state_derivative(&s, tau, payload)
                 .map(|(d, _)| d.to_vector())
         };
-        Ok(State::from_vector(&rk4_step(f, 0.0, &x.to_vector(), h)?))
+        let next = check_result(
+            "rk4 step",
+            &x.q.into(),
+            rk4_step(f, 0.0, &x.to_vector(), h)?,
+        )?;
+        Ok(State::from_vector(&next))
     }
 }
 

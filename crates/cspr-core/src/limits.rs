@@ -80,8 +80,8 @@ pub fn check_log(field: &str, value: f64, rows: usize, row_bytes: usize) -> Resu
 /// > 0 (checked by the callers).
 pub fn sample_count(duration: f64, dt: f64) -> Result<usize> {
     let last = (duration / dt + 1e-6).floor();
-    // `!(a < b)` is also true for NaN.
-    if !(last < MAX_STEPS as f64) {
+    // NaN is refused too.
+    if last.is_nan() || last >= MAX_STEPS as f64 {
         return Err(Error::TooLarge {
             field: "dt".into(),
             value: dt.to_string(),

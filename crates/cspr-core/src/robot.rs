@@ -8,8 +8,11 @@
 //! The geometry is data: any anchor layout that forms four vertical
 //! parallelograms can be loaded.
 
+use std::ops::Range;
+
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
+use toml::de::{DeTable, DeValue};
 
 use crate::error::{check_finite, check_positive, Error, Result};
 
@@ -47,12 +50,16 @@ pub struct EndEffector {
 #[serde(deny_unknown_fields)]
 pub struct CablePair {
     /// Frame exit point of the upper cable, world frame, m.
+    #[serde(deserialize_with = "exact")]
     pub exit_upper: [f64; 3],
     /// Frame exit point of the lower cable, world frame, m.
+    #[serde(deserialize_with = "exact")]
     pub exit_lower: [f64; 3],
     /// Attachment of the upper cable, end-effector frame, m.
+    #[serde(deserialize_with = "exact")]
     pub attach_upper: [f64; 3],
     /// Attachment of the lower cable, end-effector frame, m.
+    #[serde(deserialize_with = "exact")]
     pub attach_lower: [f64; 3],
 }
 
@@ -78,8 +85,10 @@ pub struct RobotParams {
     /// The end-effector.
     pub end_effector: EndEffector,
     /// The four cable pairs, in drum order.
+    #[serde(deserialize_with = "exact")]
     pub pairs: [CablePair; 4],
     /// The four drums.
+    #[serde(deserialize_with = "exact")]
     pub drums: [Drum; 4],
     /// g, gravity, m/s^2 (acts along -Z). Paper: 9.81.
     pub gravity: f64,
@@ -427,14 +436,117 @@ pub(crate) fn line_at(text: &str, offset: usize) -> usize {
         + 1
 }
 
-/// Converts a TOML parse error into [`Error::Parse`] with its 1-based line.
+/// Converts a TOML parse error into [`Error::Parse`] with its 1-based line
+/// and a message that names the key (the innermost key at the error).
 pub fn toml_error(text: &str, e: &toml::de::Error) -> Error {
-    let line = e.span().map(|s| line_at(text, s.start));
+    let mut line = e.span().map(|s| line_at(text, s.start));
+    let mut message = e.message().trim_end().to_string();
+    if let (Some(span), Ok(doc)) = (e.span(), DeTable::parse(text)) {
+        let root = DeValue::Table(doc.into_inner());
+        if let Some(mut key) = key_at(&root, span.start) {
+            // A list of the wrong length (see `exact`): name the list, and
+            // give the line of its first extra entry.
+            if let Some(n) = message
+                .split("expected exactly ")
+                .nth(1)
+                .and_then(|rest| rest.split(' ').next()?.parse::<usize>().ok())
+            {
+                if key.ends_with(']') {
+                    if let Some(open) = key.rfind('[') {
+                        key.truncate(open);
+                    }
+                }
+                if let Some(s) = span_of(&root, &format!("{key}[{n}]")) {
+                    line = Some(line_at(text, s.start));
+                }
+            }
+            if !message.contains(&format!("`{key}`")) {
+                message = format!("{message} (key `{key}`)");
+            }
+        }
+    }
     Error::Parse {
         format: "TOML",
         line,
-        message: e.message().to_string(),
+        message,
     }
+}
+
+/// The dotted key whose key or value contains byte offset `pos` (the
+/// innermost one).
+pub(crate) fn key_at(root: &DeValue<'_>, pos: usize) -> Option<String> {
+    fn walk(value: &DeValue<'_>, pos: usize, path: &str, best: &mut Option<(usize, String)>) {
+        let mut visit = |sub: String, spans: [Range<usize>; 2], child: &DeValue<'_>| {
+            for s in spans {
+                if s.contains(&pos) || s.start == pos {
+                    let width = s.end - s.start;
+                    if best.as_ref().map_or(true, |(w, _)| width <= *w) {
+                        *best = Some((width, sub.clone()));
+                    }
+                }
+            }
+            walk(child, pos, &sub, best);
+        };
+        match value {
+            DeValue::Table(t) => {
+                for (k, v) in t.iter() {
+                    let sub = if path.is_empty() {
+                        k.get_ref().to_string()
+                    } else {
+                        format!("{path}.{}", k.get_ref())
+                    };
+                    visit(sub, [k.span(), v.span()], v.get_ref());
+                }
+            }
+            DeValue::Array(a) => {
+                for (i, v) in a.iter().enumerate() {
+                    visit(format!("{path}[{i}]"), [v.span(), v.span()], v.get_ref());
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut best = None;
+    walk(root, pos, "", &mut best);
+    best.map(|(_, k)| k)
+}
+
+/// Span of the value at a dotted path such as `objects[2].pick.x`; the
+/// deepest existing prefix when the full path is absent.
+pub(crate) fn span_of(root: &DeValue<'_>, path: &str) -> Option<Range<usize>> {
+    let mut value = root;
+    let mut span = None;
+    for part in path.split('.') {
+        let (key, indices) = part
+            .split_once('[')
+            .map_or((part, ""), |(k, rest)| (k, rest));
+        let Some(v) = value.get(key) else { break };
+        span = Some(v.span());
+        value = v.get_ref();
+        for idx in indices
+            .split('[')
+            .filter_map(|i| i.trim_end_matches(']').parse::<usize>().ok())
+        {
+            let Some(v) = value.get(idx) else { return span };
+            span = Some(v.span());
+            value = v.get_ref();
+        }
+    }
+    span
+}
+
+/// Deserializes a fixed-size array that must have exactly `N` entries: a
+/// longer or shorter list is an error in every format (serde's own arrays
+/// ignore extra entries in TOML).
+fn exact<'de, D, T, const N: usize>(d: D) -> std::result::Result<[T; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let v = Vec::<T>::deserialize(d)?;
+    let n = v.len();
+    v.try_into()
+        .map_err(|_| serde::de::Error::invalid_length(n, &format!("exactly {N} entries").as_str()))
 }
 
 fn validate_numbers(p: &RobotParams) -> Result<()> {
@@ -525,6 +637,119 @@ mod tests {
         let r = Robot::paper();
         assert_eq!(Robot::from_toml_str(&r.to_toml()).unwrap(), r);
         assert_eq!(Robot::from_json_str(&r.to_json()).unwrap(), r);
+    }
+
+    /// The line and the message of a parse error.
+    fn parse_error(r: Result<Robot>) -> (Option<usize>, String) {
+        match r {
+            Err(Error::Parse { line, message, .. }) => (line, message),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn toml_rejects_extra_data_like_json() {
+        let good = Robot::paper().to_toml();
+        let line_of = |text: &str, pat: &str| text.find(pat).map(|i| line_at(text, i));
+        // A fifth pair, a third drum too many.
+        let pair = good.split("[[pairs]]").nth(1).unwrap();
+        for (name, extra) in [
+            ("pairs", pair),
+            ("drums", good.split("[[drums]]").nth(1).unwrap()),
+        ] {
+            let text = format!("{good}\n[[{name}]]{extra}");
+            let (line, msg) = parse_error(Robot::from_toml_str(&text));
+            assert!(
+                msg.contains("5") && msg.contains(&format!("`{name}`")),
+                "{msg}"
+            );
+            assert!(line.is_some(), "{msg}");
+        }
+        // A 4-element exit and a 2-element attachment, in either format.
+        for (from, to) in [
+            (
+                "exit_upper = [0.0, 0.0, 1.2]",
+                "exit_upper = [0.0, 0.0, 1.2, 7.0]",
+            ),
+            (
+                "attach_lower = [-0.05, -0.1, -0.1]",
+                "attach_lower = [-0.05, -0.1]",
+            ),
+        ] {
+            assert!(good.contains(from), "{from} in {good}");
+            let text = good.replacen(from, to, 1);
+            let (line, msg) = parse_error(Robot::from_toml_str(&text));
+            assert_eq!(line, line_of(&text, to), "{msg}");
+            let key = from.split(' ').next().unwrap();
+            assert!(msg.contains(&format!("pairs[0].{key}")), "{msg}");
+            let mut json: serde_json::Value =
+                serde_json::from_str(&Robot::paper().to_json()).unwrap();
+            let value: Vec<f64> = serde_json::from_str(to.split(" = ").nth(1).unwrap()).unwrap();
+            json["pairs"][0][key] = value.into();
+            let (_, msg) = parse_error(Robot::from_json_str(&json.to_string()));
+            assert!(msg.contains("exactly 3"), "{msg}");
+        }
+        // An unknown key, at the top and in a table: named, with its line.
+        for (after, extra) in [
+            ("gravity = 9.81\n", "colour = 3\n"),
+            ("[frame]\n", "depth = 1.0\n"),
+        ] {
+            let text = good.replacen(after, &format!("{after}{extra}"), 1);
+            let (line, msg) = parse_error(Robot::from_toml_str(&text));
+            assert_eq!(line, line_of(&text, extra), "{msg}");
+            assert!(msg.contains(extra.split(' ').next().unwrap()), "{msg}");
+        }
+    }
+
+    fn any_robot() -> impl proptest::strategy::Strategy<Value = Robot> {
+        use proptest::prelude::*;
+        // Paper geometry scaled, with arbitrary (full-precision) masses,
+        // inertias and drums: every float a random 53-bit value.
+        (
+            0.5..3.0f64,
+            0.2..5.0f64,
+            1e-5..1e-2f64,
+            1e-4..1e-1f64,
+            0.01..0.2f64,
+            5.0..20.0f64,
+        )
+            .prop_map(|(scale, mass, j, nu, r, g)| {
+                let mut p = RobotParams::paper();
+                p.frame.width *= scale;
+                p.frame.length *= scale * 1.1;
+                p.frame.height *= scale;
+                for pair in &mut p.pairs {
+                    pair.exit_upper[0] *= scale;
+                    pair.exit_lower[0] *= scale;
+                    pair.exit_upper[1] *= scale * 1.1;
+                    pair.exit_lower[1] *= scale * 1.1;
+                    pair.exit_upper[2] *= scale;
+                    pair.exit_lower[2] = pair.exit_upper[2] - p.end_effector.height;
+                }
+                p.end_effector.mass = mass;
+                p.end_effector.inertia_z = mass * j;
+                for (i, d) in p.drums.iter_mut().enumerate() {
+                    d.inertia = j * (1.0 + i as f64 / 3.0);
+                    d.friction = nu / (1.0 + i as f64);
+                    d.radius = r * (1.0 + i as f64 / 7.0);
+                }
+                p.gravity = g;
+                Robot::new(p).expect("a valid robot")
+            })
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn text_round_trips_are_bit_exact(robot in any_robot()) {
+            // serde_json's float_roundtrip: every float read back bit for bit.
+            let from_json = Robot::from_json_str(&robot.to_json()).unwrap();
+            let from_toml = Robot::from_toml_str(&robot.to_toml()).unwrap();
+            let bits = |r: &Robot| serde_json::to_value(r.params()).unwrap().to_string();
+            proptest::prop_assert_eq!(&from_json, &robot);
+            proptest::prop_assert_eq!(&from_toml, &robot);
+            proptest::prop_assert_eq!(bits(&from_json), bits(&robot));
+            proptest::prop_assert_eq!(from_json.home_lengths(), robot.home_lengths());
+        }
     }
 
     #[test]

@@ -10,8 +10,6 @@
 //! assert_eq!(cspr_core::Reference::segments(&plan), 11);
 //! ```
 
-use std::ops::Range;
-
 use nalgebra::Vector4;
 use serde::Deserialize;
 use toml::de::{DeTable, DeValue};
@@ -19,7 +17,7 @@ use toml::de::{DeTable, DeValue};
 use crate::control::ControllerConfig;
 use crate::dynamics::Payload;
 use crate::error::{check_finite, check_non_negative, Error, Result};
-use crate::robot::{line_at, read_text, toml_error, Robot};
+use crate::robot::{line_at, read_text, span_of, toml_error, Robot};
 use crate::trajectory::{Plan, PlannerOptions, Segment};
 
 /// A named pose.
@@ -211,34 +209,7 @@ impl Scenario {
     /// file gives [`Error::Parse`] with the 1-based line and a message that
     /// names the key.
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
-            let err = toml_error(text, &e);
-            match (err, e.span(), DeTable::parse(text)) {
-                (
-                    Error::Parse {
-                        format,
-                        line,
-                        message,
-                    },
-                    Some(span),
-                    Ok(doc),
-                ) => {
-                    let root = DeValue::Table(doc.into_inner());
-                    let message = match key_at(&root, span.start) {
-                        Some(key) if !message.contains(&format!("`{key}`")) => {
-                            format!("{message} (key `{key}`)")
-                        }
-                        _ => message,
-                    };
-                    Error::Parse {
-                        format,
-                        line,
-                        message,
-                    }
-                }
-                (err, ..) => err,
-            }
-        })?;
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
         file.into_scenario().map_err(|e| {
             let line = DeTable::parse(text).ok().and_then(|doc| {
                 let root = DeValue::Table(doc.into_inner());
@@ -268,69 +239,6 @@ fn error_field(e: &Error) -> Option<&str> {
         | Error::InvalidArgument { field, .. } => Some(field),
         _ => None,
     }
-}
-
-/// Span of the value at a dotted path such as `objects[2].pick.x`; the
-/// deepest existing prefix when the full path is absent.
-fn span_of(root: &DeValue<'_>, path: &str) -> Option<Range<usize>> {
-    let mut value = root;
-    let mut span = None;
-    for part in path.split('.') {
-        let (key, indices) = part
-            .split_once('[')
-            .map_or((part, ""), |(k, rest)| (k, rest));
-        let Some(v) = value.get(key) else { break };
-        span = Some(v.span());
-        value = v.get_ref();
-        for idx in indices
-            .split('[')
-            .filter_map(|i| i.trim_end_matches(']').parse::<usize>().ok())
-        {
-            let Some(v) = value.get(idx) else { return span };
-            span = Some(v.span());
-            value = v.get_ref();
-        }
-    }
-    span
-}
-
-/// The dotted key whose key or value contains byte offset `pos` (the
-/// innermost one).
-fn key_at(root: &DeValue<'_>, pos: usize) -> Option<String> {
-    fn walk(value: &DeValue<'_>, pos: usize, path: &str, best: &mut Option<(usize, String)>) {
-        let mut visit = |sub: String, spans: [Range<usize>; 2], child: &DeValue<'_>| {
-            for s in spans {
-                if s.contains(&pos) || s.start == pos {
-                    let width = s.end - s.start;
-                    if best.as_ref().map_or(true, |(w, _)| width <= *w) {
-                        *best = Some((width, sub.clone()));
-                    }
-                }
-            }
-            walk(child, pos, &sub, best);
-        };
-        match value {
-            DeValue::Table(t) => {
-                for (k, v) in t.iter() {
-                    let sub = if path.is_empty() {
-                        k.get_ref().to_string()
-                    } else {
-                        format!("{path}.{}", k.get_ref())
-                    };
-                    visit(sub, [k.span(), v.span()], v.get_ref());
-                }
-            }
-            DeValue::Array(a) => {
-                for (i, v) in a.iter().enumerate() {
-                    visit(format!("{path}[{i}]"), [v.span(), v.span()], v.get_ref());
-                }
-            }
-            _ => {}
-        }
-    }
-    let mut best = None;
-    walk(root, pos, "", &mut best);
-    best.map(|(_, k)| k)
 }
 
 /// A pose as written in a file: position in m, yaw in degrees.

@@ -17,7 +17,7 @@ use cspr_core::sim::{SimOptions, DEFAULT_DT, DEFAULT_SUBSTEPS};
 use cspr_core::{ControllerConfig, ModelError, Reference, Robot, Run, Scenario, Source};
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
-use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -489,7 +489,7 @@ fn run_all(
         (worker.join(), stop)
     });
     let outcomes = outcomes
-        .map_err(|_| PyRuntimeError::new_err("simulate_batch: a worker thread panicked"))?
+        .map_err(|payload| crate::guard::internal_error(payload.as_ref()))?
         .map_err(to_py)?;
     let done = control.finished();
     match stop {

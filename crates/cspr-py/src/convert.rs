@@ -16,6 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyFloat;
 
 use crate::errors::{at_row, invalid_input, to_py};
+use crate::guard::{attached, detached};
 
 /// Number of rows of a batch; `None` for a single value.
 pub type Rows = Option<usize>;
@@ -54,6 +55,76 @@ impl<T: Copy> Arg<T> {
     }
 }
 
+/// Most nested list entries checked one by one by [`check_numeric`]
+/// (larger lists are checked through the array numpy makes of them).
+const LIST_CHECK_LIMIT: usize = 1 << 16;
+
+/// A `TypeError` naming the argument: `ob` is not a real number.
+fn not_a_number(name: &str, ob: &Bound<'_, PyAny>, what: &str) -> PyErr {
+    let shown = ob
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into());
+    let shown: String = shown.chars().take(80).collect();
+    PyTypeError::new_err(format!(
+        "{name} must be a real number or an array of real numbers (int or float), got {what} {shown}"
+    ))
+}
+
+/// Checks that `ob` holds real numbers only: Python ints (not bools) and
+/// floats, numpy arrays and scalars of an integer or float dtype, and
+/// (nested) lists and tuples of them. Strings (even numeric ones), bools,
+/// complex numbers, datetimes, object arrays and masked arrays are refused
+/// with a `TypeError` naming the argument: none of them is silently
+/// converted.
+pub fn check_numeric(name: &str, ob: &Bound<'_, PyAny>) -> PyResult<()> {
+    let mut budget = LIST_CHECK_LIMIT;
+    check_numeric_in(name, ob, &mut budget)
+}
+
+fn check_numeric_in(name: &str, ob: &Bound<'_, PyAny>, budget: &mut usize) -> PyResult<()> {
+    use pyo3::types::{PyBool, PyInt, PyList, PyTuple};
+    if ob.is_instance_of::<PyBool>() {
+        return Err(not_a_number(name, ob, "a bool"));
+    }
+    if ob.is_exact_instance_of::<PyFloat>() || ob.is_exact_instance_of::<PyInt>() {
+        return Ok(());
+    }
+    let py = ob.py();
+    let numpy = py.import("numpy")?;
+    if ob.is_instance(&numpy.getattr("ma")?.getattr("MaskedArray")?)? {
+        return Err(not_a_number(
+            name,
+            ob,
+            "a masked array (pass its data with .filled() or .compressed())",
+        ));
+    }
+    if ob.is_instance_of::<PyList>() || ob.is_instance_of::<PyTuple>() {
+        if *budget > 0 {
+            for item in ob.try_iter()? {
+                *budget = budget.saturating_sub(1);
+                check_numeric_in(name, &item?, budget)?;
+            }
+            return Ok(());
+        }
+    } else if let Ok(dtype) = ob.getattr("dtype") {
+        // A numpy array or scalar.
+        let kind: String = dtype.getattr("kind")?.extract()?;
+        return match kind.as_str() {
+            "f" | "i" | "u" => Ok(()),
+            _ => Err(not_a_number(name, ob, &format!("dtype {}", dtype.str()?))),
+        };
+    } else if ob.is_instance_of::<PyFloat>() || ob.is_instance_of::<PyInt>() {
+        return Ok(());
+    } else if !ob.hasattr("__array__")? && !ob.hasattr("__array_interface__")? {
+        let type_name = ob.get_type().name()?.to_string();
+        return Err(not_a_number(name, ob, &format!("a {type_name}")));
+    }
+    // A long list, or another array-like: check the array numpy makes.
+    let array = numpy.call_method1("asarray", (ob,))?;
+    check_numeric_in(name, &array, budget)
+}
+
 /// The array behind `ob`, as float64, or an error naming the argument.
 fn read_array<'py>(
     name: &str,
@@ -64,8 +135,65 @@ fn read_array<'py>(
             "{name} must be an array of floats, got None"
         )));
     }
+    check_numeric(name, ob)?;
     ob.extract()
         .map_err(|e| invalid_input(name, format!("{name} must be an array of floats: {e}")))
+}
+
+/// A real number argument (`float` or `int`, or a numpy scalar of a float
+/// or integer dtype): a bool, a string, a complex number is refused with a
+/// `TypeError` naming the argument (unlike a plain `f64` argument, which
+/// takes `True` as 1.0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Real(pub f64);
+
+impl Real {
+    /// Parses the argument `name`.
+    pub fn parse(name: &str, ob: &Bound<'_, PyAny>) -> PyResult<f64> {
+        if ob
+            .getattr("shape")
+            .is_ok_and(|s| !s.is_none() && s.len().unwrap_or(0) > 0)
+        {
+            return Err(not_a_number(name, ob, "an array"));
+        }
+        check_numeric(name, ob)?;
+        ob.extract::<f64>()
+    }
+}
+
+impl<'py> FromPyObject<'_, 'py> for Real {
+    type Error = PyErr;
+
+    fn extract(ob: pyo3::Borrowed<'_, 'py, PyAny>) -> PyResult<Self> {
+        Real::parse("the argument", &ob.to_owned()).map(Real)
+    }
+}
+
+/// An integer argument: a Python int or a numpy integer, not a bool (nor a
+/// float, even a whole one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Integer(pub i64);
+
+impl<'py> FromPyObject<'_, 'py> for Integer {
+    type Error = PyErr;
+
+    fn extract(ob: pyo3::Borrowed<'_, 'py, PyAny>) -> PyResult<Self> {
+        let ob = ob.to_owned();
+        let integral = !ob.is_instance_of::<pyo3::types::PyBool>()
+            && (ob.is_instance_of::<pyo3::types::PyInt>()
+                || ob
+                    .getattr("dtype")
+                    .and_then(|d| d.getattr("kind"))
+                    .and_then(|k| k.extract::<String>())
+                    .is_ok_and(|k| k == "i" || k == "u"));
+        if !integral {
+            return Err(PyTypeError::new_err(format!(
+                "expected an integer (not a bool or a float), got {}",
+                ob.repr().map(|r| r.to_string()).unwrap_or_default()
+            )));
+        }
+        ob.extract::<i64>().map(Integer)
+    }
 }
 
 fn shape_text(shape: &[usize]) -> String {
@@ -197,13 +325,16 @@ where
 {
     let run = || {
         (0..rows.unwrap_or(1))
-            .map(|k| f(k).map_err(|e| (k, e)))
+            .map(|k| {
+                cspr_core::interrupt::poll(k, "a batch of rows").map_err(|e| (k, e))?;
+                f(k).map_err(|e| (k, e))
+            })
             .collect::<std::result::Result<Vec<T>, (usize, Error)>>()
     };
     let out = if rows.is_some() {
-        py.detach(run)
+        detached(py, run)?
     } else {
-        run()
+        attached(py, run)?
     };
     out.map_err(|(k, e)| at_row(e, rows.map(|_| k)))
 }

@@ -4,8 +4,9 @@
 //! CsprError(Exception)
 //! |-- InvalidInputError(CsprError, ValueError)   bad numbers, geometry, poses, shapes
 //! |   `-- ParseError(InvalidInputError)          bad TOML / JSON documents
-//! |-- SingularError(CsprError)                   singular matrix at a pose
+//! |-- SingularError(CsprError)                   singular or ill-conditioned matrix at a pose
 //! |-- ConvergenceError(CsprError)                forward kinematics did not converge
+//! |-- InternalError(CsprError)                   a bug: a Rust panic caught at the boundary
 //! `-- FileError(CsprError, OSError)              a file could not be read or written
 //!     |-- MissingFileError(FileError, FileNotFoundError)
 //!     `-- ExistingFileError(FileError, FileExistsError)
@@ -39,6 +40,8 @@ pub enum Kind {
     MissingFile,
     /// `ExistingFileError`.
     ExistingFile,
+    /// `InternalError`.
+    Internal,
 }
 
 /// A parent class: one of ours or a Python builtin.
@@ -49,7 +52,7 @@ enum Base {
 
 impl Kind {
     /// Every class, parents before children.
-    pub const ALL: [Kind; 8] = [
+    pub const ALL: [Kind; 9] = [
         Kind::Cspr,
         Kind::InvalidInput,
         Kind::Parse,
@@ -58,6 +61,7 @@ impl Kind {
         Kind::File,
         Kind::MissingFile,
         Kind::ExistingFile,
+        Kind::Internal,
     ];
 
     fn name(self) -> &'static str {
@@ -70,6 +74,7 @@ impl Kind {
             Kind::File => "FileError",
             Kind::MissingFile => "MissingFileError",
             Kind::ExistingFile => "ExistingFileError",
+            Kind::Internal => "InternalError",
         }
     }
 
@@ -78,7 +83,7 @@ impl Kind {
             Kind::Cspr => &[Base::Builtin("Exception")],
             Kind::InvalidInput => &[Base::Own(Kind::Cspr), Base::Builtin("ValueError")],
             Kind::Parse => &[Base::Own(Kind::InvalidInput)],
-            Kind::Singular | Kind::Convergence => &[Base::Own(Kind::Cspr)],
+            Kind::Singular | Kind::Convergence | Kind::Internal => &[Base::Own(Kind::Cspr)],
             Kind::File => &[Base::Own(Kind::Cspr), Base::Builtin("OSError")],
             Kind::MissingFile => &[Base::Own(Kind::File), Base::Builtin("FileNotFoundError")],
             Kind::ExistingFile => &[Base::Own(Kind::File), Base::Builtin("FileExistsError")],
@@ -96,13 +101,19 @@ impl Kind {
                 "A TOML or JSON document could not be parsed or has a bad or missing key."
             }
             Kind::Singular => {
-                "A matrix is singular at the given pose (or the result is not finite)."
+                "A matrix is singular or ill-conditioned at the given pose: the structure \
+                 matrix's reciprocal condition number (1-norm) is below 1e-8 (e.g. every cable \
+                 horizontal), a cable is shorter than 1e-6 m, or the result is not finite."
             }
             Kind::Convergence => "An iteration (forward kinematics) did not converge.",
             Kind::File => "A file could not be read or written. Also an OSError.",
             Kind::MissingFile => "The file does not exist. Also a FileNotFoundError.",
             Kind::ExistingFile => {
                 "The file exists and overwriting was not asked for. Also a FileExistsError."
+            }
+            Kind::Internal => {
+                "A bug in cspr (a Rust panic, caught before it reached Python): internal error, \
+                 please report it with the message."
             }
         }
     }
@@ -118,9 +129,13 @@ impl Kind {
             | Error::CoincidentAnchors { .. }
             | Error::NotParallelogram { .. }
             | Error::YawUncontrollable { .. }
-            | Error::OutsideFrame { .. } => Kind::InvalidInput,
+            | Error::OutsideFrame { .. }
+            | Error::TooLarge { .. }
+            | Error::NonFiniteResult { .. } => Kind::InvalidInput,
             Error::Parse { .. } => Kind::Parse,
-            Error::Singular { .. } => Kind::Singular,
+            Error::Singular { .. }
+            | Error::IllConditioned { .. }
+            | Error::ZeroLengthCable { .. } => Kind::Singular,
             Error::NoConvergence { .. } => Kind::Convergence,
             Error::Io { .. } => Kind::File,
             _ => Kind::Cspr,
@@ -129,7 +144,8 @@ impl Kind {
 
     /// The Python class, created on first use.
     pub fn class(self, py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
-        static CLASSES: [PyOnceLock<Py<PyType>>; 8] = [const { PyOnceLock::new() }; 8];
+        static CLASSES: [PyOnceLock<Py<PyType>>; Kind::ALL.len()] =
+            [const { PyOnceLock::new() }; Kind::ALL.len()];
         CLASSES[self as usize]
             .get_or_try_init(py, || self.create(py))
             .map(|c| c.bind(py))
@@ -169,7 +185,8 @@ fn field_of(e: &Error) -> Option<&str> {
         | Error::NonPositive { field, .. }
         | Error::Negative { field, .. }
         | Error::InvalidArgument { field, .. }
-        | Error::OutsideFrame { field, .. } => Some(field),
+        | Error::OutsideFrame { field, .. }
+        | Error::TooLarge { field, .. } => Some(field),
         Error::CoincidentAnchors { first, .. } => Some(first),
         _ => None,
     }
@@ -197,6 +214,9 @@ pub fn to_py(e: Error) -> PyErr {
 /// The Python exception for a core error in row `row` of a batch (the
 /// message then starts with `row k: `).
 pub fn at_row(e: Error, row: Option<usize>) -> PyErr {
+    if let Error::Interrupted { .. } = e {
+        return pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string());
+    }
     let message = match row {
         Some(k) => format!("row {k}: {e}"),
         None => e.to_string(),

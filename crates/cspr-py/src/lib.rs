@@ -3,6 +3,7 @@
 //!
 //! - [`errors`], the exception hierarchy and the mapping from `cspr_core::Error`;
 //! - [`convert`], numpy in and out, shapes, batches;
+//! - [`guard`], Ctrl-C and panics at the boundary of the core's work;
 //! - [`robot`], `cspr.Robot`;
 //! - [`control`], `cspr.tune_cascade_pd` and `cspr.CascadePD`;
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
@@ -14,6 +15,7 @@ pub mod batch;
 pub mod control;
 pub mod convert;
 pub mod errors;
+pub mod guard;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
@@ -25,6 +27,10 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // Load numpy's C API now: loading it later, while a KeyboardInterrupt
+    // is pending, fails.
+    numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
+    m.add_function(wrap_pyfunction!(guard::_panic_for_test, m)?)?;
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_function(wrap_pyfunction!(control::tune_cascade_pd, m)?)?;

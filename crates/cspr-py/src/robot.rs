@@ -10,7 +10,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::convert::{
-    common_rows, evaluate, finite, map_rows, scalar_or, to_numpy, vec4, vec4_or, Arg, Item, Rows,
+    common_rows, evaluate, finite, map_rows, scalar_or, to_numpy, vec4, vec4_or, Arg, Integer,
+    Item, Real, Rows,
 };
 use crate::errors::{file_error, to_py};
 
@@ -20,6 +21,13 @@ use crate::errors::{file_error, to_py};
 /// Poses are q = [x, y, z, delta] in m and rad. Every method takes a single
 /// (4,) value or a batch (N, 4) (payload: a float or (N,), in kg) and
 /// returns (4,) / (4, 4) or (N, 4) / (N, 4, 4).
+///
+/// A pose outside the frame box [0, W] x [0, L] x [0, H] is refused
+/// (InvalidInputError naming q). A singular pose raises SingularError: a
+/// cable shorter than 1e-6 m (for the methods that use cable directions),
+/// or, for inverse dynamics and holding torques, a structure matrix whose
+/// reciprocal condition number (1-norm) is below 1e-8, e.g. every cable
+/// horizontal (see docs/robustness.md).
 #[pyclass(frozen, eq, module = "cspr", name = "Robot")]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyRobot {
@@ -234,6 +242,7 @@ impl PyRobot {
         self.of_pose(
             py,
             "geometry (non-finite result) in cable_vectors",
+            Checks::Frame,
             q,
             Robot::cable_vectors,
         )
@@ -244,6 +253,7 @@ impl PyRobot {
         self.of_pose(
             py,
             "geometry (non-finite result) in cable_lengths",
+            Checks::Frame,
             q,
             Robot::cable_lengths,
         )
@@ -254,6 +264,7 @@ impl PyRobot {
         self.of_pose(
             py,
             "geometry (non-finite result) in motor_angles",
+            Checks::Frame,
             q,
             Robot::motor_angles,
         )
@@ -264,6 +275,7 @@ impl PyRobot {
         self.of_pose(
             py,
             "geometry (non-finite result) in structure_matrix",
+            Checks::Cables,
             q,
             Robot::structure_matrix,
         )
@@ -300,15 +312,17 @@ impl PyRobot {
     /// step-limited Newton from `guess` (default: home). Raises
     /// ConvergenceError after `max_iter` iterations, InvalidInputError when
     /// the solution is outside the frame.
-    #[pyo3(signature = (alpha, guess = None, tol = 1e-12, max_iter = 50))]
+    #[pyo3(signature = (alpha, guess = None, tol = Real(1e-12), max_iter = Integer(50)),
+           text_signature = "(self, alpha, guess=None, tol=1e-12, max_iter=50)")]
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         alpha: &Obj<'py>,
         guess: Option<&Obj<'py>>,
-        tol: f64,
-        max_iter: i64,
+        tol: Real,
+        max_iter: Integer,
     ) -> PyResult<Obj<'py>> {
+        let (tol, max_iter) = (tol.0, max_iter.0);
         let alpha = vec4("alpha", alpha)?;
         let guess = vec4_or("guess", guess, self.inner.home())?;
         let opts = FkOptions {
@@ -375,6 +389,7 @@ impl PyRobot {
         let (q, p) = (vec4("q", q)?, payload_arg(payload)?);
         evaluate(py, &[q.shape(), p.shape()], |k| {
             let qk = q.at(k);
+            self.check(Checks::Frame, &qk)?;
             finite(
                 "geometry (non-finite result) in holding_torques",
                 &qk,
@@ -415,6 +430,7 @@ impl PyRobot {
         let (q, qd, p) = (vec4("q", q)?, vec4("qd", qd)?, payload_arg(payload)?);
         evaluate(py, &[q.shape(), qd.shape(), p.shape()], |k| {
             let qk = q.at(k);
+            self.check(Checks::Cables, &qk)?;
             finite(
                 "geometry (non-finite result) in energy",
                 &qk,
@@ -432,9 +448,10 @@ impl PyRobot {
         q: &Obj<'py>,
         qd: &Obj<'py>,
         tau: &Obj<'py>,
-        h: f64,
+        h: Real,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
+        let h = h.0;
         let s = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
         let h = check_positive("h", h).map_err(to_py)?;
         let rows = common_rows(&s.shapes())?;
@@ -443,6 +460,7 @@ impl PyRobot {
                 q: s.q.at(k),
                 qd: s.a.at(k),
             };
+            self.check(Checks::Frame, &x.q)?;
             let n = self.inner.rk4_step(&x, &s.b.at(k), h, s.payload(k))?;
             Ok((
                 finite("geometry (non-finite result) in rk4_step", &x.q, n.q)?,
@@ -537,6 +555,17 @@ impl DynamicsArgs {
 /// Vector argument of a core method.
 type V4 = Vector4<f64>;
 
+/// What a method checks of its pose `q` (every method refuses a pose
+/// outside the frame box, `InvalidInputError` naming `q`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Checks {
+    /// The pose is inside the frame box.
+    Frame,
+    /// Also every cable at least `cspr_core::limits::MIN_CABLE_LENGTH`
+    /// long (`SingularError`): the method uses the cable directions.
+    Cables,
+}
+
 /// Any Python object (an argument or a result).
 type Obj<'py> = Bound<'py, PyAny>;
 
@@ -546,14 +575,25 @@ impl PyRobot {
         &self,
         py: Python<'py>,
         what: &'static str,
+        checks: Checks,
         q: &Obj<'py>,
         f: impl Fn(&Robot, &V4) -> T + Sync,
     ) -> PyResult<Obj<'py>> {
         let q = vec4("q", q)?;
         evaluate(py, &[q.shape()], |k| {
             let qk = q.at(k);
+            self.check(checks, &qk)?;
             finite(what, &qk, f(&self.inner, &qk))
         })
+    }
+
+    /// The checks of a pose argument `q` before a method uses it.
+    fn check(&self, checks: Checks, q: &V4) -> cspr_core::Result<()> {
+        self.inner.check_pose("q", q)?;
+        if checks == Checks::Cables {
+            self.inner.check_cable_lengths(q, &self.inner.cables(q))?;
+        }
+        Ok(())
     }
 
     /// `f(q, qd)` for a pose and a pose rate, row by row.
@@ -568,6 +608,7 @@ impl PyRobot {
         let (q, qd) = (vec4("q", q)?, vec4("qd", qd)?);
         evaluate(py, &[q.shape(), qd.shape()], |k| {
             let qk = q.at(k);
+            self.check(Checks::Cables, &qk)?;
             finite(what, &qk, f(&self.inner, &qk, &qd.at(k)))
         })
     }
@@ -582,6 +623,7 @@ impl PyRobot {
     ) -> PyResult<Obj<'py>> {
         evaluate(py, &args.shapes(), |k| {
             let qk = args.q.at(k);
+            self.check(Checks::Frame, &qk)?;
             let out = f(
                 &self.inner,
                 &qk,

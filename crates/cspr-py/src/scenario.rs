@@ -68,7 +68,9 @@ impl PyScenario {
         let mut s = self.inner.clone();
         s.planner = with_planner_options("Scenario.plan", s.planner, planner_options)?;
         let robot = robot.robot();
-        py.detach(|| s.plan(robot)).map(PyPlan::from).map_err(to_py)
+        crate::guard::detached(py, || s.plan(robot))?
+            .map(PyPlan::from)
+            .map_err(to_py)
     }
 
     /// Waypoint names: the start and the end of every move.

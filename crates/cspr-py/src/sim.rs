@@ -433,10 +433,10 @@ impl<'py> RunArgs<'py> {
         let obj = match self.plant {
             PlantArg::Rigid => {
                 options.initial = Some(x0);
-                let r = py.detach(|| {
+                let r = crate::guard::detached(py, || {
                     let progress = progress.map(|p| p as &mut dyn FnMut(f64));
                     sim::simulate(robot, reference, controller, &options, progress)
-                });
+                })?;
                 if let Some(e) = failed {
                     return Err(e);
                 }
@@ -472,7 +472,9 @@ impl<'py> RunArgs<'py> {
         };
         let mut plant = ObjectPlant::new(obj, robot)?;
         let progress = progress.map(|p| p as &mut dyn FnMut(f64));
-        let r = sim::simulate_plant(&mut plant, reference, controller, &options, progress);
+        let r = crate::guard::attached(py, || {
+            sim::simulate_plant(&mut plant, reference, controller, &options, progress)
+        })?;
         if let Some(e) = plant.err.take().or(failed) {
             return Err(e);
         }
@@ -563,7 +565,7 @@ pub fn simulate<'py>(
         s.planner.tension_min = t;
     }
     let c = controller_or(controller, robot, &s.controller)?;
-    let plan = py.detach(|| s.plan(robot)).map_err(to_py)?;
+    let plan = crate::guard::detached(py, || s.plan(robot))?.map_err(to_py)?;
     run.run(py, robot, &plan, &c, None, None)
 }
 
