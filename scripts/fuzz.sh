@@ -6,9 +6,18 @@
 # fuzz/artifacts/. Installs cargo-fuzz from crates.io when it is missing;
 # skips with a message when it cannot. cargo-fuzz needs nightly features:
 # RUSTC_BOOTSTRAP=1 enables them on a stable toolchain.
+#
+#     scripts/fuzz.sh                      # every target, FUZZ_SECONDS each
+#     scripts/fuzz.sh --record [TARGET..]  # also append each run to fuzz/runs.tsv
+#                                          # (docs/robustness.md is made from it)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${FUZZ_SECONDS:-15}"
+record=0
+if [ "${1:-}" = "--record" ]; then
+    record=1
+    shift
+fi
 
 if ! cargo fuzz --version >/dev/null 2>&1; then
     echo "fuzz: cargo-fuzz is missing; installing it from crates.io"
@@ -28,7 +37,11 @@ if ! cargo fuzz build "${flags[@]}" >/dev/null 2>&1; then
 fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-for target in $(cargo fuzz list); do
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then
+    mapfile -t targets < <(cargo fuzz list)
+fi
+for target in "${targets[@]}"; do
     mkdir -p "$work/$target"
     echo "fuzz: $target for ${seconds} s"
     if ! cargo fuzz run "${flags[@]}" "$target" "$work/$target" "fuzz/corpus/$target" -- \
@@ -38,6 +51,12 @@ for target in $(cargo fuzz list); do
         echo "fuzz: $target CRASHED (input under fuzz/artifacts/$target)"
         exit 1
     fi
-    grep -E "^Done|^stat::number_of_executed_units" "$work/$target.log" || true
+    runs="$(grep -E "^stat::number_of_executed_units" "$work/$target.log" | grep -oE "[0-9]+$" || echo 0)"
+    echo "fuzz: $target: $runs inputs, no crash"
+    if [ "$record" = 1 ]; then
+        [ -f fuzz/runs.tsv ] || printf 'target\tcommit\tseconds\texecutions\tresult\n' >fuzz/runs.tsv
+        printf '%s\t%s\t%s\t%s\t%s\n' "$target" "$(git rev-parse --short HEAD)" "$seconds" "$runs" \
+            "no crash" >>fuzz/runs.tsv
+    fi
 done
 echo "fuzz: every target ran ${seconds} s without a crash"

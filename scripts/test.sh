@@ -18,3 +18,5 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 "$PY" -m pytest python/tests -q
 "$PY" scripts/paper_table.py --check
+"$PY" scripts/robustness_table.py --check
+scripts/fuzz.sh

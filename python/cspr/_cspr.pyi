@@ -14,6 +14,7 @@ __all__ = [
     "ExistingFileError",
     "Feasibility",
     "FileError",
+    "InternalError",
     "InvalidInputError",
     "MissingFileError",
     "ParseError",
@@ -66,6 +67,10 @@ class MissingFileError(FileError, FileNotFoundError):
 
 class ExistingFileError(FileError, FileExistsError):
     """The file exists and overwriting was not asked for."""
+
+class InternalError(CsprError):
+    """A bug in cspr (a Rust panic, caught before it reached Python):
+    internal error, please report it with the message."""
 
 @final
 class Robot:

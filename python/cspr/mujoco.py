@@ -61,6 +61,12 @@ __all__ = [
 ]
 
 
+#: Allowed MuJoCo time steps, s: below, the default constraint stiffness
+#: overflows and a run would take forever; above, the cable constraint is
+#: too soft (and a NaN pose follows for very large steps).
+TIMESTEP_RANGE = (1e-7, 1e-2)
+
+
 def default_solref(timestep: float = 1e-4) -> tuple[float, float]:
     """Default ``solref`` of the cable constraints for a time step (s): direct
     stiffness k = 1e7 (1e-4 / timestep)^2 1/s^2 and critical damping
@@ -158,8 +164,14 @@ def model_xml(
         iterations: maximum solver iterations (default 100).
     """
     p = robot_params(robot)
-    if not (math.isfinite(timestep) and timestep > 0.0):
-        raise ValueError(f"timestep: expected a finite value > 0, got {timestep!r}")
+    if isinstance(timestep, bool) or not isinstance(timestep, (int, float, np.integer, np.floating)):
+        raise TypeError(f"timestep: expected a real number, got {timestep!r}")
+    lo, hi = TIMESTEP_RANGE
+    if not (math.isfinite(timestep) and lo <= timestep <= hi):
+        raise ValueError(
+            f"timestep: expected a finite value in [{lo:g}, {hi:g}] s (the range in which the "
+            f"default cable constraint stays finite and stable), got {timestep!r}"
+        )
     if integrator not in _INTEGRATORS:
         raise ValueError(f"integrator: expected one of {_INTEGRATORS}, got {integrator!r}")
     solref = _check_vector("solref", default_solref(timestep) if solref is None else solref, 2)

@@ -49,7 +49,8 @@ pub struct SampledReference {
 
 impl SampledReference {
     /// Builds a sampled reference. Errors on an empty list, a non-positive
-    /// or non-finite `dt`, or a non-finite entry (named by row).
+    /// or non-finite `dt`, a non-finite entry (named by row), or segment
+    /// indices that decrease or reach the number of samples.
     pub fn new(dt: f64, samples: Vec<RefSample>) -> Result<Self> {
         crate::error::check_positive("dt", dt)?;
         if samples.is_empty() {
@@ -60,6 +61,23 @@ impl SampledReference {
             check_all_finite(&format!("qd_ref[{k}]"), s.qd.as_slice())?;
             check_all_finite(&format!("qdd_ref[{k}]"), s.qdd.as_slice())?;
             crate::error::check_non_negative(&format!("payload[{k}]"), s.payload.mass)?;
+        }
+        // Segment indices size the per-segment summary: each < n, and
+        // non-decreasing, so there are at most n segments.
+        let n = samples.len();
+        let mut previous = 0;
+        for (k, s) in samples.iter().enumerate() {
+            if s.segment >= n || s.segment < previous {
+                return Err(Error::invalid(
+                    format!("segment[{k}]"),
+                    s.segment,
+                    format!(
+                        "segment indices must be non-decreasing and < {n} (the number of samples); \
+                         the previous one is {previous}"
+                    ),
+                ));
+            }
+            previous = s.segment;
         }
         Ok(SampledReference { dt, samples })
     }
@@ -114,5 +132,26 @@ mod tests {
             SampledReference::new(1e-3, vec![s(0.1), bad]),
             Err(Error::NonFinite { ref field, .. }) if field == "qd_ref[1][2]"
         ));
+    }
+
+    #[test]
+    fn segment_indices_are_bounded_and_ordered() {
+        let seg = |i: usize| RefSample {
+            segment: i,
+            ..Default::default()
+        };
+        let ok = SampledReference::new(1e-3, vec![seg(0), seg(0), seg(2)]).unwrap();
+        assert_eq!(ok.segments(), 3);
+        for (samples, bad) in [
+            (vec![seg(0), seg(3), seg(3)], "segment[1]"),
+            (vec![seg(1), seg(0)], "segment[1]"),
+            (vec![seg(0), seg(usize::MAX)], "segment[1]"),
+            (vec![seg(1)], "segment[0]"),
+        ] {
+            assert!(matches!(
+                SampledReference::new(1e-3, samples),
+                Err(Error::InvalidArgument { ref field, .. }) if field == bad
+            ));
+        }
     }
 }

@@ -419,12 +419,42 @@ impl Robot {
     }
 }
 
-/// Reads a whole text file; the error names the path.
+/// Reads a whole text file of at most
+/// [`MAX_FILE_BYTES`](crate::limits::MAX_FILE_BYTES); the error names the
+/// path.
 pub fn read_text(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::Io {
+    read_bounded(path).map_err(|e| Error::Io {
         path: path.display().to_string(),
         message: e.to_string(),
-    })
+    })?
+}
+
+/// Reads a whole UTF-8 text file, refusing one larger than
+/// [`MAX_FILE_BYTES`](crate::limits::MAX_FILE_BYTES) with
+/// [`Error::TooLarge`] before reading it all (a device such as
+/// `/dev/zero` included). The outer error is the operating system's.
+pub fn read_bounded(path: &std::path::Path) -> std::io::Result<Result<String>> {
+    use std::io::Read;
+    let limit = crate::limits::MAX_FILE_BYTES;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(limit + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        let size = std::fs::metadata(path)
+            .map_or(0, |m| m.len())
+            .max(limit + 1);
+        return Ok(Err(Error::TooLarge {
+            field: "path".into(),
+            value: path.display().to_string(),
+            size: size as f64,
+            limit: limit as f64,
+            unit: "bytes",
+        }));
+    }
+    String::from_utf8(bytes)
+        .map(Ok)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }
 
 /// 1-based line of byte offset `offset` in `text`.
@@ -750,6 +780,28 @@ mod tests {
             proptest::prop_assert_eq!(bits(&from_json), bits(&robot));
             proptest::prop_assert_eq!(from_json.home_lengths(), robot.home_lengths());
         }
+    }
+
+    #[test]
+    fn files_are_read_up_to_the_limit() {
+        let dir = std::env::temp_dir().join(format!("cspr-read-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let big = dir.join("big.toml");
+        let limit = crate::limits::MAX_FILE_BYTES as usize;
+        std::fs::write(&big, vec![b'#'; limit + 1]).unwrap();
+        assert!(matches!(
+            Robot::load(&big),
+            Err(Error::TooLarge { ref field, unit: "bytes", .. }) if field == "path"
+        ));
+        let small = dir.join("paper.toml");
+        std::fs::write(&small, Robot::paper().to_toml()).unwrap();
+        assert_eq!(Robot::load(&small).unwrap(), Robot::paper());
+        std::fs::remove_dir_all(&dir).unwrap();
+        #[cfg(unix)]
+        assert!(matches!(
+            read_text(std::path::Path::new("/dev/zero")),
+            Err(Error::TooLarge { .. })
+        ));
     }
 
     #[test]

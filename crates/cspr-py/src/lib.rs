@@ -30,7 +30,11 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // Load numpy's C API now: loading it later, while a KeyboardInterrupt
     // is pending, fails.
     numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
-    m.add_function(wrap_pyfunction!(guard::_panic_for_test, m)?)?;
+    // Test-only, hidden: not in `__all__` (see guard::_panic_for_test).
+    m.setattr(
+        "_panic_for_test",
+        wrap_pyfunction!(guard::_panic_for_test, m)?,
+    )?;
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_function(wrap_pyfunction!(control::tune_cascade_pd, m)?)?;

@@ -47,9 +47,12 @@ impl From<Robot> for PyRobot {
     }
 }
 
-/// Reads a whole text file.
-fn read_file(path: &Path) -> PyResult<String> {
-    std::fs::read_to_string(path).map_err(|e| file_error(path, &e))
+/// Reads a whole text file of at most
+/// `cspr_core::limits::MAX_FILE_BYTES` (InvalidInputError above).
+pub fn read_file(path: &Path) -> PyResult<String> {
+    cspr_core::robot::read_bounded(path)
+        .map_err(|e| file_error(path, &e))?
+        .map_err(to_py)
 }
 
 fn parsed(r: cspr_core::Result<Robot>) -> PyResult<PyRobot> {

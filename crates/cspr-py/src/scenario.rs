@@ -9,7 +9,7 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::control::{name_of, Obj, DAMPING, FEEDFORWARD, MASS};
 use crate::convert::to_numpy;
-use crate::errors::{file_error, to_py};
+use crate::errors::to_py;
 use crate::robot::PyRobot;
 use crate::trajectory::{planner_dict, with_planner_options, PyPlan};
 
@@ -44,7 +44,7 @@ impl PyScenario {
     /// bad file raises ParseError naming the key and the line.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        let text = std::fs::read_to_string(&path).map_err(|e| file_error(&path, &e))?;
+        let text = crate::robot::read_file(&path)?;
         Self::from_toml_str(&text)
     }
 

@@ -601,8 +601,25 @@ pub fn track<'py>(
     tension_min: f64,
     progress: Option<Obj<'py>>,
     plant: Option<Obj<'py>>,
-    segment: Option<Vec<usize>>,
+    segment: Option<Vec<i64>>,
 ) -> PyResult<PySimResult> {
+    // Negative indices are refused here; the reference checks the others.
+    let segment = segment
+        .map(|s| {
+            s.iter()
+                .enumerate()
+                .map(|(k, &v)| {
+                    usize::try_from(v).map_err(|_| {
+                        to_py(Error::InvalidArgument {
+                            field: format!("segment[{k}]"),
+                            value: v.to_string(),
+                            reason: "must be >= 0".into(),
+                        })
+                    })
+                })
+                .collect::<PyResult<Vec<usize>>>()
+        })
+        .transpose()?;
     let run = RunArgs::parse(dt, substeps, on_slack, tension_min, progress, plant)?;
     let (q, qd, qdd) = (
         vec4("q_ref", q_ref)?,

@@ -1,0 +1,181 @@
+#!/usr/bin/env python3
+"""Regenerates the tables of docs/robustness.md from their sources.
+
+    python scripts/robustness_table.py            # rewrite the generated blocks
+    python scripts/robustness_table.py --check    # exit 1 if the page is not up to date
+
+The bounds come from crates/cspr-core/src/limits.rs (and the interrupt
+interval from crates/cspr-core/src/interrupt.rs, the MuJoCo time steps from
+python/cspr/mujoco.py), read as source text; the fuzzing record from
+fuzz/runs.tsv, one line per measured run of a target (written by
+``scripts/fuzz.sh --record``). Only the blocks between
+``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->`` are rewritten.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import csv
+import os
+import re
+import sys
+from typing import Dict, List, Optional, Sequence
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DOC = os.path.join(ROOT, "docs", "robustness.md")
+LIMITS = os.path.join(ROOT, "crates", "cspr-core", "src", "limits.rs")
+INTERRUPT = os.path.join(ROOT, "crates", "cspr-core", "src", "interrupt.rs")
+MUJOCO = os.path.join(ROOT, "python", "cspr", "mujoco.py")
+RUNS = os.path.join(ROOT, "fuzz", "runs.tsv")
+
+
+def rust_constants(path: str) -> Dict[str, float]:
+    """`pub const NAME: T = EXPR;` of a Rust file, EXPR evaluated (integer
+    literals with `_`, shifts, floats)."""
+    with open(path, encoding="utf-8") as f:
+        text = f.read()
+    out = {}
+    for name, expr in re.findall(r"pub const (\w+): \w+ = ([^;]+);", text):
+        out[name] = eval(compile(ast.parse(expr.replace("_", ""), mode="eval"), path, "eval"), {})
+    return out
+
+
+def mujoco_range() -> tuple:
+    with open(MUJOCO, encoding="utf-8") as f:
+        m = re.search(r"^TIMESTEP_RANGE = (\(.*\))$", f.read(), re.M)
+    if not m:
+        raise SystemExit("python/cspr/mujoco.py has no TIMESTEP_RANGE")
+    return ast.literal_eval(m.group(1))
+
+
+def sci(x: float) -> str:
+    return f"{x:g}".replace("e-0", "e-").replace("e+0", "e+")
+
+
+def size(n: float) -> str:
+    for unit, k in (("GiB", 1 << 30), ("MiB", 1 << 20)):
+        if n >= k and n % k == 0:
+            return f"{int(n // k)} {unit}"
+    return f"{int(n)}"
+
+
+def count(n: float) -> str:
+    n = int(n)
+    if n >= 1 << 20 and (n & (n - 1)) == 0:
+        return f"2^{n.bit_length() - 1} ({n:,})".replace(",", " ")
+    return f"{n:,}".replace(",", " ")
+
+
+def table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def bounds() -> str:
+    c = rust_constants(LIMITS)
+    every = rust_constants(INTERRUPT)["EVERY"]
+    lo, hi = mujoco_range()
+    rows = [
+        ["`dt` (with the reference duration) of `simulate`, `track`, `simulate_batch`, "
+         "`cspr simulate --dt`", f"at most {count(c['MAX_STEPS'])} control steps "
+         "(`MAX_STEPS`), counted in floating point before any cast",
+         "`TooLarge` (InvalidInputError, `field='dt'`)"],
+        ["the log of one run", f"at most {size(c['MAX_LOG_BYTES'])} (`MAX_LOG_BYTES`), "
+         "38 floats and an index a row, checked before it is reserved",
+         "`TooLarge` (InvalidInputError, `field='dt'`)"],
+        ["the logs of `simulate_batch(logs=True)`", f"{size(c['MAX_LOG_BYTES'])} shared: "
+         "each of n logged runs may use 1/n", "`TooLarge` as that run's error"],
+        ["`substeps`", f"1 to {count(c['MAX_SUBSTEPS'])} (`MAX_SUBSTEPS`)",
+         "`TooLarge` / `InvalidArgument` (InvalidInputError)"],
+        ["`threads` of `simulate_batch`", f"1 to {count(c['MAX_THREADS'])} (`MAX_THREADS`)",
+         "`TooLarge` (InvalidInputError)"],
+        ["`max_iter` of `forward_kinematics`", f"1 to {count(c['MAX_FK_ITERATIONS'])} "
+         "(`MAX_FK_ITERATIONS`)", "`TooLarge` / `InvalidArgument` (InvalidInputError)"],
+        ["robot and scenario files read from disk", f"at most {size(c['MAX_FILE_BYTES'])} "
+         "(`MAX_FILE_BYTES`), read no further", "`TooLarge` (InvalidInputError, `field='path'`)"],
+        ["`track(segment=...)`", "each index >= 0, non-decreasing, < N (the number of rows)",
+         "`InvalidArgument` naming `segment[k]` (InvalidInputError)"],
+        ["structure matrix A(q) in inverse dynamics and holding torques",
+         f"reciprocal condition number (1-norm) at least {sci(c['MIN_RCOND'])} (`MIN_RCOND`): "
+         "every cable horizontal is below", "`IllConditioned` (SingularError)"],
+        ["cable lengths where the cable directions are used (structure matrix, its rate, "
+         "drum rates, energy, forward dynamics, tensions, inverse dynamics)",
+         f"at least {sci(c['MIN_CABLE_LENGTH'])} m (`MIN_CABLE_LENGTH`)",
+         "`ZeroLengthCable` (SingularError)"],
+        ["pose `q` of every `Robot` method", "inside the frame box [0, W] x [0, L] x [0, H]",
+         "`OutsideFrame` (InvalidInputError, `field='q'`, `row` in a batch)"],
+        ["the plant during a run", "inside the frame box at every control instant",
+         "`LeftFrame` with the time and the pose (CsprError)"],
+        ["results of forward and inverse dynamics, tensions, an RK4 step",
+         "finite when the inputs are", "`NonFiniteResult` (InvalidInputError)"],
+        ["gains of `tune_cascade_pd`", "normal floating-point numbers (no overflow to inf, "
+         "no underflow to 0)", "`InvalidArgument` naming `crossover` (InvalidInputError)"],
+        ["`MujocoPlant(timestep=...)`", f"{sci(lo)} s to {sci(hi)} s (`TIMESTEP_RANGE`)",
+         "ValueError naming `timestep`"],
+        ["numbers (poses, payloads, options)", "int or float, numpy integer or float dtypes; "
+         "no str, bytes, bool, complex, datetime, object or masked arrays", "TypeError naming "
+         "the argument"],
+        ["Ctrl-C during `simulate`, `track`, FK and batches of rows, each run of "
+         "`simulate_batch`", f"checked every {count(every)} steps (`interrupt::EVERY`)",
+         "KeyboardInterrupt"],
+        ["a Rust panic (a bug)", "caught at the boundary of the bindings",
+         "InternalError (CsprError): \"internal error, please report\""],
+    ]
+    return table(["input", "bound", "error"], rows)
+
+
+def fuzz_runs() -> str:
+    if not os.path.exists(RUNS):
+        return "No run recorded yet."
+    with open(RUNS, encoding="utf-8", newline="") as f:
+        runs = list(csv.DictReader(f, delimiter="\t"))
+    totals: Dict[str, List[float]] = {}
+    for r in runs:
+        t = totals.setdefault(r["target"], [0.0, 0.0, 0.0])
+        t[0] += float(r["seconds"])
+        t[1] += float(r["executions"])
+        t[2] += 1
+    rows = [[f"`{r['target']}`", r["commit"], r["seconds"], f"{int(r['executions']):,}".replace(",", " "),
+             r["result"]] for r in runs]
+    summary = table(
+        ["target", "runs", "seconds in all", "inputs in all"],
+        [[f"`{k}`", f"{int(v[2])}", f"{v[0]:.0f}", f"{int(v[1]):,}".replace(",", " ")]
+         for k, v in sorted(totals.items())],
+    )
+    return summary + "\n\nEach run:\n\n" + table(["target", "commit", "seconds", "inputs", "result"], rows)
+
+
+def fill(text: str, blocks: Dict[str, str]) -> str:
+    for name, body in blocks.items():
+        pat = re.compile(
+            rf"(<!-- generated:{re.escape(name)} -->\n)(?:.*?\n)?(<!-- /generated:{re.escape(name)} -->)",
+            re.S,
+        )
+        if not pat.search(text):
+            raise SystemExit(f"docs/robustness.md has no block `generated:{name}`")
+        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
+    return text
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="fail if docs/robustness.md is out of date")
+    args = ap.parse_args(argv)
+    with open(DOC, encoding="utf-8") as f:
+        old = f.read()
+    new = fill(old, {"bounds": bounds(), "fuzz": fuzz_runs()})
+    if args.check:
+        if new != old:
+            print("docs/robustness.md is out of date: run python scripts/robustness_table.py",
+                  file=sys.stderr)
+            return 1
+        return 0
+    with open(DOC, "w", encoding="utf-8") as f:
+        f.write(new)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
