@@ -1,9 +1,20 @@
 //! cspr-core: the physics of cable-suspended parallel robots.
 //!
 //! The first robot is the 4-DOF, 8-cable, 4-motor pick-and-place robot of
-//! Castillo-Garcia et al. (2018). Modules, one concept each:
-//! [`robot`] (the immutable model), [`kinematics`], [`dynamics`],
-//! [`integrate`] (RK4 and the [`State`]).
+//! Castillo-Garcia et al. (2018). Its equations, conventions and the
+//! paper's errata are in `docs/model.md`. Modules, one concept each:
+//!
+//! - [`robot`]: the immutable model (frame, end-effector, cable pairs, drums);
+//! - [`kinematics`]: cable geometry, motor angles, structure matrix, forward kinematics;
+//! - [`dynamics`]: rigid-cable forward and inverse dynamics, statics, tensions;
+//! - [`integrate`]: RK4 and the [`State`];
+//! - [`reference`](mod@reference): the reference a controller tracks;
+//! - [`trajectory`]: pick-and-place paths, time laws, durations, plans;
+//! - [`scenario`]: pick-and-place scenarios and their files;
+//! - [`control`]: feedforward + cascade PD, its tuning and its loop;
+//! - [`sim`]: closed-loop simulation over a plant, its log and summary;
+//! - [`batch`]: many runs in parallel;
+//! - [`error`]: the error type.
 //!
 //! Units are SI throughout; poses are `q = [x, y, z, delta]` in m and rad.
 #![warn(missing_docs)]
@@ -11,16 +22,19 @@
 pub mod batch;
 pub mod control;
 pub mod dynamics;
+pub mod elastic;
 pub mod error;
 pub mod integrate;
 pub mod interrupt;
 pub mod kinematics;
 pub mod limits;
 pub mod reference;
+pub mod repair;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
 pub mod trajectory;
+pub mod workspace;
 
 pub use batch::{simulate_batch, BatchControl, ControllerSpec, ModelError, Outcome, Run, Source};
 pub use control::{
@@ -28,6 +42,7 @@ pub use control::{
     Gains, MassModel,
 };
 pub use dynamics::{min_tension, slack_mask, Accel, Payload};
+pub use elastic::{CableElasticity, ElasticEquilibrium, ElasticPlant};
 pub use error::{Error, Result};
 pub use integrate::{rk4_step, State};
 pub use kinematics::{Cables, FkOptions};

@@ -12,7 +12,7 @@
 //!
 //! Pair tensions are evaluated at the start of every substep (the first
 //! stage of each RK4 step, so at no extra cost). A pair whose tension is at
-//! or below [`SimOptions::tension_min`] is slack: the rigid model no longer
+//! or below [`SimOptions::slack_threshold`] is slack: the rigid model no longer
 //! holds there, and the run either records it and goes on
 //! ([`OnSlack::Flag`]) or stops ([`OnSlack::Stop`]).
 //!
@@ -24,6 +24,7 @@
 //! drive any other plant with the same controller, log and summary.
 
 use nalgebra::{SVector, Vector4};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{CascadePd, ControlLoop, ControlOutput};
@@ -41,7 +42,7 @@ pub const DEFAULT_DT: f64 = 1e-3;
 pub const DEFAULT_SUBSTEPS: usize = 1;
 
 /// What a run does when a pair goes slack.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum OnSlack {
     /// Go on, recording every slack interval.
@@ -51,8 +52,10 @@ pub enum OnSlack {
     Stop,
 }
 
-/// Options of [`simulate`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Options of [`simulate`]. The serde form (the options a user sets by
+/// name) leaves out `initial` and `keep_log`, which the caller sets.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
     /// Control period, s. Default [`DEFAULT_DT`] (1e-3).
     pub dt: f64,
@@ -61,11 +64,13 @@ pub struct SimOptions {
     /// Slack handling. Default [`OnSlack::Flag`].
     pub on_slack: OnSlack,
     /// A pair is slack when its tension is at or below this, N (>= 0). Default 0.
-    pub tension_min: f64,
+    pub slack_threshold: f64,
     /// Initial plant state (m, rad, m/s, rad/s). Default `None`: at rest on
     /// the first reference pose.
+    #[serde(skip)]
     pub initial: Option<State>,
     /// Whether to keep the per-step [`Log`]. Default `true`.
+    #[serde(skip)]
     pub keep_log: bool,
 }
 
@@ -75,7 +80,7 @@ impl Default for SimOptions {
             dt: DEFAULT_DT,
             substeps: DEFAULT_SUBSTEPS,
             on_slack: OnSlack::Flag,
-            tension_min: 0.0,
+            slack_threshold: 0.0,
             initial: None,
             keep_log: true,
         }
@@ -84,7 +89,7 @@ impl Default for SimOptions {
 
 impl SimOptions {
     /// Checks the options: `dt` finite and > 0, `substeps` >= 1,
-    /// `tension_min` finite and >= 0, a finite initial state.
+    /// `slack_threshold` finite and >= 0, a finite initial state.
     pub fn validate(&self) -> Result<()> {
         check_positive("dt", self.dt)?;
         if self.substeps == 0 {
@@ -96,7 +101,7 @@ impl SimOptions {
             crate::limits::MAX_SUBSTEPS,
             "substeps per control period",
         )?;
-        check_non_negative("tension_min", self.tension_min)?;
+        check_non_negative("slack_threshold", self.slack_threshold)?;
         if let Some(x) = &self.initial {
             check_all_finite("initial.q", x.q.as_slice())?;
             check_all_finite("initial.qd", x.qd.as_slice())?;
@@ -184,7 +189,7 @@ impl Log {
             (&mut self.tau, &c.tau),
             (&mut self.tau_ff, &c.tau_ff),
             (&mut self.tau_fb, &c.tau_fb),
-            (&mut self.tension, &tick.tension_min),
+            (&mut self.tension, &tick.min_tension),
         ] {
             dst.extend_from_slice(src.as_slice());
         }
@@ -194,7 +199,7 @@ impl Log {
 }
 
 /// A time interval during which one pair was slack.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SlackInterval {
     /// Pair index, 0-based.
     pub pair: usize,
@@ -210,7 +215,7 @@ pub struct SlackInterval {
 }
 
 /// Where a run stopped on slack ([`OnSlack::Stop`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SlackStop {
     /// Time of the first slack substep start, s.
     pub time: f64,
@@ -226,7 +231,7 @@ pub struct SlackStop {
 ///
 /// Tracking errors are `Q - Q*` at the control instants; tensions are the
 /// substep-start evaluations.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SegmentSummary {
     /// Control steps run in the segment.
     pub steps: usize,
@@ -255,7 +260,7 @@ pub struct SegmentSummary {
 }
 
 /// Summary of a run: per segment and overall.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// The whole run.
     pub overall: SegmentSummary,
@@ -268,7 +273,7 @@ pub struct Summary {
     /// RK4 substeps per control period.
     pub substeps: usize,
     /// Slack threshold, N.
-    pub tension_min: f64,
+    pub slack_threshold: f64,
 }
 
 /// What [`simulate`] returns.
@@ -293,8 +298,8 @@ pub struct Tick {
     pub alpha: Vector4<f64>,
     /// Plant state at the end of the period.
     pub next: State,
-    /// Per pair, the lowest tension over the substep starts, N.
-    pub tension_min: Vector4<f64>,
+    /// Per pair, the lowest tension observed over the substep starts, N.
+    pub min_tension: Vector4<f64>,
 }
 
 /// A plant the closed loop drives: anything that reports its pose and its
@@ -324,6 +329,16 @@ pub trait Plant {
         substeps: usize,
         observe: F,
     ) -> Result<()>;
+    /// Per-cable tensions now: pair `i`, `[upper, lower]`, N. Default
+    /// `None`: the plant knows pair tensions only (the rigid model).
+    fn cable_tensions(&self) -> Result<Option<[[f64; 2]; 4]>> {
+        Ok(None)
+    }
+    /// Roll and pitch of the end-effector now, rad. Default `None`: the
+    /// plant holds them at zero (the rigid model).
+    fn roll_pitch(&self) -> Result<Option<[f64; 2]>> {
+        Ok(None)
+    }
 }
 
 /// MODEL.md's rigid-cable dynamics of `robot` with the true mass, integrated
@@ -455,7 +470,7 @@ where
     let out = *control.update(t, &alpha, &alpha_d)?;
     let h = dt / substeps as f64;
     let segment = out.reference.segment;
-    let mut tension_min = Vector4::repeat(f64::INFINITY);
+    let mut min_tension = Vector4::repeat(f64::INFINITY);
     plant.advance(
         &out.tau,
         out.reference.payload,
@@ -463,7 +478,7 @@ where
         substeps,
         |j, tension| {
             observe(t + j as f64 * h, tension, segment);
-            tension_min = tension_min.inf(tension);
+            min_tension = min_tension.inf(tension);
         },
     )?;
     let next = plant.state()?;
@@ -477,7 +492,7 @@ where
         control: out,
         alpha,
         next,
-        tension_min,
+        min_tension,
     })
 }
 
@@ -694,7 +709,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     let mut log = options.keep_log.then(|| Log::with_capacity(steps));
     let n_seg = reference.segments().max(1);
     let mut acc = vec![Acc::default(); n_seg];
-    let mut slack = SlackTracker::new(options.tension_min);
+    let mut slack = SlackTracker::new(options.slack_threshold);
     let stride = steps.div_ceil(100);
     let mut t = 0.0;
     for k in 0..steps {
@@ -763,7 +778,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         },
         dt,
         substeps,
-        tension_min: options.tension_min,
+        slack_threshold: options.slack_threshold,
     };
     Ok(SimResult {
         summary,
@@ -984,7 +999,7 @@ mod tests {
         });
         let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
         let o = SimOptions {
-            tension_min: 5.0,
+            slack_threshold: 5.0,
             substeps: 3,
             ..opts(1e-3)
         };
@@ -1066,6 +1081,33 @@ mod tests {
     }
 
     #[test]
+    fn options_serde_form_names_the_user_options_only() {
+        // Missing keys take the defaults; the fields the caller sets
+        // (initial state, log) are not part of the serde form.
+        let o: SimOptions = serde_json::from_str(r#"{"dt": 0.002, "on_slack": "stop"}"#).unwrap();
+        assert_eq!(
+            o,
+            SimOptions {
+                dt: 0.002,
+                on_slack: OnSlack::Stop,
+                ..SimOptions::default()
+            }
+        );
+        assert!(o.keep_log && o.initial.is_none());
+        let json = serde_json::to_value(SimOptions::default()).unwrap();
+        let mut keys: Vec<&String> = json.as_object().unwrap().keys().collect();
+        keys.sort();
+        assert_eq!(keys, ["dt", "on_slack", "slack_threshold", "substeps"]);
+        for bad in [
+            r#"{"keep_log": false}"#,
+            r#"{"tension_min": 1.0}"#,
+            r#"{"on_slack": "Stop"}"#,
+        ] {
+            assert!(serde_json::from_str::<SimOptions>(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
     fn bad_options_are_named() {
         let robot = Robot::paper();
         let wave = Wave::demo(Payload::NONE);
@@ -1089,17 +1131,17 @@ mod tests {
         ));
         assert!(matches!(
             run(SimOptions {
-                tension_min: -1.0,
+                slack_threshold: -1.0,
                 ..o
             }),
             Error::Negative { .. }
         ));
         assert_eq!(
             field(run(SimOptions {
-                tension_min: f64::NAN,
+                slack_threshold: f64::NAN,
                 ..o
             })),
-            "tension_min"
+            "slack_threshold"
         );
         let mut x = State::at_rest(CENTRE);
         x.qd[3] = f64::INFINITY;
@@ -1206,12 +1248,25 @@ mod tests {
 
     #[test]
     fn segment_beyond_the_reference_is_an_error() {
+        // A reference whose samples name segment 2 while it has 1 (a
+        // SampledReference refuses such indices itself).
+        struct Beyond(SampledReference);
+        impl Reference for Beyond {
+            fn duration(&self) -> f64 {
+                self.0.duration()
+            }
+            fn sample(&self, t: f64) -> RefSample {
+                RefSample {
+                    segment: if t < 4e-3 { 2 } else { 0 },
+                    ..self.0.sample(t)
+                }
+            }
+        }
         let robot = Robot::paper();
-        let bad = sampled(1e-3, 10, |t| RefSample {
+        let bad = Beyond(sampled(1e-3, 10, |_| RefSample {
             q: CENTRE,
-            segment: if t < 4e-3 { 2 } else { 0 },
             ..Default::default()
-        });
+        }));
         let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
         assert!(matches!(
             simulate(&robot, &bad, &c, &opts(1e-3), None),

@@ -9,17 +9,23 @@
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
 //! - [`scenario`], `cspr.Scenario`;
 //! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`;
-//! - [`batch`], `cspr.simulate_batch`.
+//! - [`batch`], `cspr.simulate_batch`;
+//! - [`schema`], keyword options through the core's serde schema, `cspr._cspr.option_schema`.
+//! - [`pickle`], pickling of Scenario, CascadePD and SimResult.
 
 pub mod batch;
 pub mod control;
 pub mod convert;
 pub mod errors;
 pub mod guard;
+pub mod pickle;
+pub mod progress;
 pub mod robot;
 pub mod scenario;
+pub mod schema;
 pub mod sim;
 pub mod trajectory;
+pub mod workspace;
 
 use pyo3::prelude::*;
 
@@ -48,5 +54,7 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::track, m)?)?;
     m.add_class::<sim::PySimResult>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     Ok(())
 }

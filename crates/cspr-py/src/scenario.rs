@@ -29,6 +29,12 @@ impl PyScenario {
     }
 }
 
+impl From<Scenario> for PyScenario {
+    fn from(inner: Scenario) -> Self {
+        PyScenario { inner }
+    }
+}
+
 #[pymethods]
 impl PyScenario {
     /// Table 3 of the paper: from Q0 = (0.6, 0.6, 0.6, 0) through five
@@ -58,17 +64,21 @@ impl PyScenario {
 
     /// Plans every move on `robot` with the scenario's planner options,
     /// overridden by `planner_options` (as in plan_pick_place).
-    #[pyo3(signature = (robot, **planner_options))]
+    /// `controller`: the CascadePD that rule taut verifies in closed loop
+    /// (None: the scenario's controller options on `robot`).
+    #[pyo3(signature = (robot, controller = None, **planner_options))]
     fn plan(
         &self,
         py: Python<'_>,
         robot: PyRef<'_, PyRobot>,
+        controller: Option<PyRef<'_, crate::control::PyCascadePd>>,
         planner_options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyPlan> {
         let mut s = self.inner.clone();
         s.planner = with_planner_options("Scenario.plan", s.planner, planner_options)?;
         let robot = robot.robot();
-        crate::guard::detached(py, || s.plan(robot))?
+        let c = controller.map(|c| c.build(robot)).transpose()?;
+        crate::guard::detached(py, || s.plan_with(robot, c.as_ref()))?
             .map(PyPlan::from)
             .map_err(to_py)
     }
