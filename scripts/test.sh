@@ -43,3 +43,5 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/replay_screenshot.py --check
 "$PY" scripts/scale_doc.py --check
 "$PY" examples/monte_carlo.py --check
+"$PY" scripts/robustness_table.py --check
+scripts/fuzz.sh

@@ -1252,12 +1252,25 @@ mod tests {
 
     #[test]
     fn segment_beyond_the_reference_is_an_error() {
+        // A reference whose samples name segment 2 while it has 1 (a
+        // SampledReference refuses such indices itself).
+        struct Beyond(SampledReference);
+        impl Reference for Beyond {
+            fn duration(&self) -> f64 {
+                self.0.duration()
+            }
+            fn sample(&self, t: f64) -> RefSample {
+                RefSample {
+                    segment: if t < 4e-3 { 2 } else { 0 },
+                    ..self.0.sample(t)
+                }
+            }
+        }
         let robot = Robot::paper();
-        let bad = sampled(1e-3, 10, |t| RefSample {
+        let bad = Beyond(sampled(1e-3, 10, |_| RefSample {
             q: CENTRE,
-            segment: if t < 4e-3 { 2 } else { 0 },
             ..Default::default()
-        });
+        }));
         let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
         assert!(matches!(
             simulate(&robot, &bad, &c, &opts(1e-3), None),
