@@ -9,6 +9,7 @@ PY=.venv/bin/python
 "$PY" -m pip install --quiet --upgrade pip
 "$PY" -m pip install --quiet ".[test,mujoco]"
 "$PY" -m pip install --quiet ".[dask]"
+"$PY" -m pip install --quiet mypy
 
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
@@ -29,3 +30,6 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/paper_table.py --check
 "$PY" scripts/bench_table.py --check
 "$PY" scripts/validate_mujoco.py --check
+"$PY" scripts/options_page.py --check
+# The stub matches the compiled module (names, signatures, defaults).
+"$PY" -m mypy.stubtest cspr._cspr

@@ -1,7 +1,21 @@
 """Type stubs of the compiled module cspr._cspr (re-exported by cspr)."""
 
 import os
-from typing import Any, Callable, ClassVar, Dict, List, Optional, Protocol, Tuple, Union, final
+from typing import (
+    Any,
+    Callable,
+    ClassVar,
+    Dict,
+    List,
+    Literal,
+    NamedTuple,
+    Optional,
+    Protocol,
+    Tuple,
+    TypedDict,
+    Union,
+    final,
+)
 
 import numpy as np
 import numpy.typing as npt
@@ -30,6 +44,8 @@ __all__ = [
     "track",
     "tune_cascade_pd",
     "option_schema",
+    "Gains",
+    "State",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -179,7 +195,11 @@ class Robot:
     def forward_dynamics(self, q: _Array, qd: _Array, tau: _Array, payload: _Payload = 0.0) -> _F64:
         """Forward dynamics q''(q, q', tau, payload), m/s^2 and rad/s^2; tau in N m (> 0 reels in)."""
     def cable_tensions(self, q: _Array, qd: _Array, tau: _Array, payload: _Payload = 0.0) -> _F64:
-        """Pair tensions T, N. A value <= 0 means the pair is slack."""
+        """Pair tensions T, N. A value <= 0 means the pair is slack. The same
+        as pair_tensions (its former name)."""
+    def pair_tensions(self, q: _Array, qd: _Array, tau: _Array, payload: _Payload = 0.0) -> _F64:
+        """Pair tensions T (upper + lower cable), N, (4,) or (N, 4). A value
+        <= 0 means the pair is slack."""
     def holding_torques(self, q: _Array, payload: _Payload = 0.0) -> _F64:
         """Holding torques (statics) at pose q with the payload, N m."""
     def inverse_dynamics(self, q: _Array, qd: _Array, qdd: _Array, payload: _Payload = 0.0) -> _F64:
@@ -198,10 +218,22 @@ class Robot:
 
 _Gain = Union[float, npt.ArrayLike]
 
+class Gains(NamedTuple):
+    """Cascade PD gains per motor: kp (N m/rad, (4,)) and kd (N m s/rad, (4,))."""
+
+    kp: _F64
+    kd: _F64
+
+class State(NamedTuple):
+    """A plant state: pose q (m, rad, (4,)) and pose rate qd (m/s, rad/s, (4,))."""
+
+    q: _F64
+    qd: _F64
+
 def tune_cascade_pd(
     robot: Robot, crossover: float = 260.0, phase_margin_deg: float = 72.0
-) -> Tuple[_F64, _F64]:
-    """Gains of eq (26) for each motor of robot: (kp, kd), each a (4,) array
+) -> Gains:
+    """Gains of eq (26) for each motor of robot: Gains(kp, kd), each a (4,) array
     (N m/rad, N m s/rad). Kp = w_c^2 J / cos(phi_m), Kd = w_c J tan(phi_m) - nu
     place the gain crossover of the loop (24) at crossover (rad/s) with
     phase margin phase_margin_deg (degrees, in (0, 90)). Raises
@@ -222,26 +254,26 @@ class CascadePD:
     Bad mode strings raise InvalidInputError listing the choices.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         kp: _Gain,
         kd: _Gain,
-        feedforward: str = "paper",
-        damping: str = "measured",
-        mass: str = "known",
+        feedforward: Literal["paper", "full"] = "paper",  # controller.feedforward
+        damping: Literal["measured", "error"] = "measured",  # controller.damping
+        mass: Literal["known", "nominal"] = "known",  # controller.mass
         model: Optional[Robot] = None,
-    ) -> None:
+    ) -> CascadePD:
         """kp (N m/rad, > 0) and kd (N m s/rad, >= 0): a float for every
         motor or a (4,) array."""
     @staticmethod
     def tuned(
         robot: Robot,
-        crossover: float = 260.0,
-        phase_margin_deg: float = 72.0,
+        crossover: float = 260.0,  # controller.crossover
+        phase_margin_deg: float = 72.0,  # controller.phase_margin_deg
         *,
-        feedforward: str = "paper",
-        damping: str = "measured",
-        mass: str = "known",
+        feedforward: Literal["paper", "full"] = "paper",  # controller.feedforward
+        damping: Literal["measured", "error"] = "measured",  # controller.damping
+        mass: Literal["known", "nominal"] = "known",  # controller.mass
         model: Optional[Robot] = None,
     ) -> CascadePD:
         """The gains of eq (26) on each motor of robot, with the given modes."""
@@ -414,7 +446,7 @@ class Scenario:
 
 # ---- closed loop ----
 
-class PlantObject(Protocol):
+class _PlantObject(Protocol):
     """What a plant object passed as plant= must provide. Per control step
     the loop calls set_payload(kg) when the payload changes, then per
     substep, with tau the held torques ((4,), N m), tensions(tau) (the pair
@@ -430,7 +462,53 @@ class PlantObject(Protocol):
     def drums(self) -> Tuple[_Array, _Array]: ...
     def tensions(self, tau: _F64) -> _Array: ...
 
-_Plant = Union[str, PlantObject]
+_Plant = Union[str, _PlantObject]
+_Progress = Union[None, bool, Callable[[float], Any]]
+
+# The option sets, from the core's schema (cspr._cspr.option_schema()).
+# generated:option-sets
+class _ControllerOptions(TypedDict, total=False):
+    """The controller options (docs/options.md)."""
+
+    kp: Optional[float]
+    """Proportional gain Kp for every motor, N m/rad. Default: none (tuned)."""
+    kd: Optional[float]
+    """Derivative gain Kd for every motor, N m s/rad. Default: none (tuned)."""
+    crossover: float
+    """Gain crossover w_c for tuning, rad/s. Default 260."""
+    phase_margin_deg: float
+    """Phase margin phi_m for tuning, degrees. Default 72."""
+    feedforward: Literal["paper", "full"]
+    """Feedforward term. Default `paper`."""
+    damping: Literal["measured", "error"]
+    """Damping mode. Default `measured`."""
+    mass: Literal["known", "nominal"]
+    """Mass model. Default `known`."""
+
+class _SimulationOptions(TypedDict, total=False):
+    """The simulation options (docs/options.md)."""
+
+    dt: float
+    """Control period, s (> 0). Default 1e-3 (`DEFAULT_DT`)."""
+    substeps: int
+    """RK4 substeps per control period (>= 1). Default 1 (`DEFAULT_SUBSTEPS`, from the convergence study)."""
+    on_slack: Literal["flag", "stop"]
+    """What a run does when a pair goes slack: `flag` (record every slack interval and go on) or `stop` (at the first slack substep). Default `flag`."""
+    slack_threshold: float
+    """A pair is slack when its tension is at or below this, N (>= 0). Default 0."""
+
+class _ModelErrorOptions(TypedDict, total=False):
+    """The model_error options (docs/options.md)."""
+
+    mass: float
+    """End-effector mass error (> -1), dimensionless. Default 0. With mass model `known` the payload itself is known exactly."""
+    inertia: float
+    """Drum inertia J error, all drums (> -1), dimensionless. Default 0."""
+    friction: float
+    """Drum friction nu error, all drums (>= -1), dimensionless. Default 0."""
+# /generated:option-sets
+
+_Controller = Union[CascadePD, _ControllerOptions, None]
 
 @final
 class SimResult:
@@ -463,8 +541,8 @@ class SimResult:
     final_time: float
     """End of the last control step run, s."""
     @property
-    def final_state(self) -> Tuple[_F64, _F64]:
-        """Plant state (q, qd) at final_time."""
+    def final_state(self) -> State:
+        """Plant state State(q, qd) at final_time."""
     @property
     def stopped(self) -> Optional[Dict[str, Any]]:
         """With on_slack="stop": time (s), pair (0-based), tension (N) and
@@ -474,28 +552,38 @@ class SimResult:
         (m), max_error_delta (rad), max_error_3d (m), min_tension and
         max_tension (N), slack_time (s), min_ref_accel_z (m/s^2),
         slack_intervals (pair, start, end, min_tension, segment); stopped;
-        dt; substeps; tension_min."""
+        dt; substeps; slack_threshold (N; also as tension_min)."""
+    def report(self, names: Optional[List[str]] = None) -> str:
+        """The summary as a text table: a row per segment (labelled by the
+        waypoint names when given) and overall, errors in mm and degrees,
+        tensions in N; the slack intervals; where the run stopped."""
     def __len__(self) -> int: ...
 
 def simulate(
     robot: Robot,
     scenario: Union[Scenario, Plan],
-    controller: Optional[CascadePD] = None,
-    dt: float = 1e-3,
-    substeps: Optional[int] = None,
-    on_slack: str = "flag",
+    controller: _Controller = None,
+    dt: float = 0.001,  # simulation.dt
+    substeps: int = 1,  # simulation.substeps
+    on_slack: Literal["flag", "stop"] = "flag",  # simulation.on_slack
+    slack_threshold: float = 0.0,  # simulation.slack_threshold
     tension_min: Optional[float] = None,
-    progress: Union[None, bool, Callable[[float], Any]] = None,
+    progress: _Progress = None,
     plant: Optional[_Plant] = "cspr",
     **planner_options: Any,
 ) -> SimResult:
-    """Closed-loop run of a scenario (planned here, planner_options
-    overriding its own) or a plan on robot. controller None: the scenario's
-    controller options on robot. on_slack: "flag" or "stop". tension_min
-    (N): the slack threshold, and the planner's bound for rule="tension".
-    progress: called with the fraction done (True: a line on stderr). plant: "cspr" (rigid model,
-    run without the GIL), "mujoco" (cspr.mujoco.MujocoPlant, timestep
-    dt / substeps; ImportError when not installed) or a PlantObject."""
+    """Closed-loop run of a scenario (planned here, tension_min and
+    planner_options overriding its planner options) or a plan on robot.
+    controller: a CascadePD, a dict of controller options over the
+    scenario's, or None (the scenario's controller options; the defaults
+    for a plan). on_slack: "flag" or "stop". slack_threshold (N): a pair at
+    or below it is slack. tension_min (N): the planner's bound for
+    rule="tension". progress: called with the fraction done, last 1.0
+    (True: a line on stderr). plant: "cspr" (rigid model, run without the
+    GIL), "mujoco" (cspr.mujoco.MujocoPlant, timestep dt / substeps;
+    ImportError when not installed) or a PlantObject. Options of the wrong
+    type raise TypeError, bad values InvalidInputError, both naming
+    "simulation.<name>" (see option_schema())."""
 
 def track(
     robot: Robot,
@@ -503,43 +591,47 @@ def track(
     qd_ref: _Array,
     qdd_ref: _Array,
     payload: _Payload,
-    controller: Optional[CascadePD],
-    dt: float = 1e-3,
-    substeps: Optional[int] = None,
+    controller: _Controller = None,
+    dt: float = 0.001,  # simulation.dt
+    substeps: int = 1,  # simulation.substeps
     q0: Optional[_Array] = None,
     qd0: Optional[_Array] = None,
-    on_slack: str = "flag",
-    tension_min: float = 0.0,
-    progress: Union[None, bool, Callable[[float], Any]] = None,
+    on_slack: Literal["flag", "stop"] = "flag",  # simulation.on_slack
+    slack_threshold: float = 0.0,  # simulation.slack_threshold
+    tension_min: Optional[float] = None,
+    progress: _Progress = None,
     plant: Optional[_Plant] = "cspr",
     segment: Optional[npt.ArrayLike] = None,
 ) -> SimResult:
     """Closed-loop tracking of a reference sampled at dt: q_ref, qd_ref,
     qdd_ref (N, 4), payload (kg, float or (N,)), segment (N,) ints. The
     plant starts at q0 (default: the first reference pose) and qd0
-    (default: at rest); a plant object starts in its own state."""
+    (default: at rest); a plant object starts in its own state. controller
+    as in simulate() (None: the default controller options). tension_min:
+    the former name of slack_threshold (DeprecationWarning)."""
 
 def simulate_batch(
     robot: Robot,
     runs: List[Dict[str, Any]],
     threads: Optional[int] = None,
-    progress: Union[bool, None, Callable[[int, int], Any]] = True,
+    progress: _Progress = True,
     logs: bool = False,
 ) -> Dict[str, Any]:
     """Many closed-loop runs of robot (the plant, rigid model) in parallel,
     without the GIL. Each run is a dict of simulate() keyword arguments
-    (scenario: Scenario or Plan, default Scenario.paper(); controller; dt;
-    substeps; on_slack; tension_min; planner options) and variations:
-    payloads (kg, one per object of the scenario), model_error (dict of
-    relative errors "mass", "inertia", "friction" of the controller's
-    model), kp, kd, crossover, phase_margin_deg, feedforward, damping, mass
-    (controller options, instead of controller), q0_offset (4,) added to the
-    initial pose. {} is simulate(robot, Scenario.paper()).
+    (scenario: Scenario or Plan, default Scenario.paper(); controller; the
+    simulation options dt, substeps, on_slack, slack_threshold; planner
+    options, tension_min among them) and variations: payloads (kg, one per
+    object of the scenario), model_error (dict of relative errors "mass",
+    "inertia", "friction" of the controller's model), the controller
+    options kp, kd, crossover, phase_margin_deg, feedforward, damping, mass
+    (instead of controller), q0_offset (4,) added to the initial pose. {}
+    is simulate(robot, Scenario.paper()).
 
     threads: worker threads (None: one per core); the results do not depend
-    on it. progress: True (a line on stderr), False/None, or a callable
-    taking (finished, total). logs: also return "logs", a list of SimResult
-    (None for a failed run).
+    on it. progress: as in simulate(): True (a line on stderr), False/None,
+    or a callable taking the fraction done. logs: also return "logs", a
+    list of SimResult (None for a failed run).
 
     Returns arrays with one row per run: max_error (N, 4), max_error_3d,
     min_tension, max_tension, slack_time, slack_intervals, steps, stopped,

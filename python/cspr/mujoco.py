@@ -490,3 +490,9 @@ class MujocoPlant:
         the constraint forces. Compare with cspr's ``cable_tensions``; a value
         <= 0 means the pair is slack."""
         return self.cable_tensions(tau).sum(axis=1)
+
+    def pair_tensions(self, tau: Sequence[float] | None = None) -> np.ndarray:
+        """Pair tensions, N, shape (4,): the same as :meth:`tensions`, under
+        the name of ``cspr.Robot.pair_tensions``. (:meth:`cable_tensions` gives
+        each cable, (4, 2).)"""
+        return self.tensions(tau)

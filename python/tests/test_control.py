@@ -88,3 +88,19 @@ def test_bad_controller_options(robot):
     with pytest.raises(cspr.InvalidInputError) as e:
         cspr.tune_cascade_pd(robot, crossover=10.0, phase_margin_deg=10.0)
     assert e.value.field == "kd"
+
+
+def test_tuned_gains_are_a_named_tuple(robot):
+    g = cspr.tune_cascade_pd(robot)
+    kp, kd = g
+    assert type(g) is cspr.Gains and g._fields == ("kp", "kd")
+    assert_allclose(g.kp, kp, rtol=0) and assert_allclose(g.kd, kd, rtol=0)
+    assert_allclose(cspr.CascadePD.tuned(robot).kp, g.kp, rtol=0)
+
+
+def test_pair_tensions_is_cable_tensions(robot):
+    q = np.array([0.6, 0.6, 0.6, 0.0])
+    tau = robot.holding_torques(q)
+    assert_allclose(robot.pair_tensions(q, np.zeros(4), tau), robot.cable_tensions(q, np.zeros(4), tau), rtol=0)
+    # At rest, holding torques: the pair tensions carry the weight.
+    assert robot.pair_tensions(q, np.zeros(4), tau).shape == (4,)

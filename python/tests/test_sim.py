@@ -353,3 +353,28 @@ def test_mujoco_plant_is_built_with_the_run_timestep(robot, monkeypatch):
     moving = cspr.track(robot, q, qd, qdd, 0.0, None, plant="mujoco", qd0=[0.0, 0.0, 0.01, 0.0])
     assert_allclose(built["qd0"], [0.0, 0.0, 0.01, 0.0])
     assert_allclose(moving.qd[0], [0.0, 0.0, 0.01, 0.0], rtol=0, atol=0)
+
+
+def test_summary_report_and_named_final_state(paper_run):
+    robot, r, _ = paper_run
+    s = r.summary()
+    names = cspr.Scenario.paper().names
+    text = r.report(names)
+    lines = text.splitlines()
+    assert lines[0].startswith("Tracking summary")
+    assert len([ln for ln in lines if "->" in ln]) == len(s["segments"])
+    overall = next(ln for ln in lines if ln.strip().startswith("overall")).split()
+    o = s["overall"]
+    assert_allclose(float(overall[1]), o["duration"], atol=5e-4)
+    assert_allclose(float(overall[6]), o["max_error_3d"] * 1e3, atol=5e-4)
+    assert_allclose(float(overall[7]), o["min_tension"], atol=5e-4)
+    n = len(o["slack_intervals"])
+    assert f"Slack intervals (tension <= 0 N): {n}," in text
+    # str() is the same table with the segments numbered.
+    assert str(r).splitlines()[2].split()[0] == "0"
+    assert [ln.split()[-10:] for ln in str(r).splitlines()] == [
+        ln.split()[-10:] for ln in lines
+    ]
+    q, qd = r.final_state
+    assert_allclose(r.final_state.q, q, rtol=0) and assert_allclose(r.final_state.qd, qd, rtol=0)
+    assert type(r.final_state).__name__ == "State" and r.final_state._fields == ("q", "qd")

@@ -28,6 +28,7 @@ pub mod interrupt;
 pub mod kinematics;
 pub mod limits;
 pub mod reference;
+pub mod report;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

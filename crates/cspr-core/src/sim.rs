@@ -57,11 +57,13 @@ pub enum OnSlack {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
-    /// Control period, s. Default [`DEFAULT_DT`] (1e-3).
+    /// Control period, s (> 0). Default 1e-3 ([`DEFAULT_DT`]).
     pub dt: f64,
-    /// RK4 substeps per control period (>= 1). Default [`DEFAULT_SUBSTEPS`].
+    /// RK4 substeps per control period (>= 1). Default 1 ([`DEFAULT_SUBSTEPS`],
+    /// from the convergence study).
     pub substeps: usize,
-    /// Slack handling. Default [`OnSlack::Flag`].
+    /// What a run does when a pair goes slack: `flag` (record every slack
+    /// interval and go on) or `stop` (at the first slack substep). Default `flag`.
     pub on_slack: OnSlack,
     /// A pair is slack when its tension is at or below this, N (>= 0). Default 0.
     pub slack_threshold: f64,

@@ -8,10 +8,11 @@ use cspr_core::nalgebra::Vector4;
 use cspr_core::{ControllerConfig, Damping, Error, Feedforward, MassModel, Robot};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString, PyTuple};
+use pyo3::types::{PyDict, PyString};
 
 use crate::convert::{to_numpy, vec4, Check};
 use crate::errors::{invalid_input, to_py};
+use crate::results::Named;
 use crate::robot::PyRobot;
 use crate::schema;
 
@@ -126,8 +127,8 @@ fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<Vector4<f64>
     }
 }
 
-/// Gains of eq (26) for each motor of `robot`: `(kp, kd)`, each a (4,)
-/// array (N m/rad, N m s/rad).
+/// Gains of eq (26) for each motor of `robot`: `Gains(kp, kd)` (a named
+/// tuple), each a (4,) array (N m/rad, N m s/rad).
 #[pyfunction]
 #[pyo3(signature = (robot, crossover = 260.0, phase_margin_deg = 72.0))]
 pub fn tune_cascade_pd<'py>(
@@ -135,11 +136,11 @@ pub fn tune_cascade_pd<'py>(
     robot: PyRef<'_, PyRobot>,
     crossover: f64,
     phase_margin_deg: f64,
-) -> PyResult<Bound<'py, PyTuple>> {
+) -> PyResult<Obj<'py>> {
     let g = Gains::tuned(robot.robot(), crossover, phase_margin_deg).map_err(to_py)?;
-    PyTuple::new(
+    Named::Gains.make(
         py,
-        [to_numpy(py, None, &[g.kp])?, to_numpy(py, None, &[g.kd])?],
+        vec![to_numpy(py, None, &[g.kp])?, to_numpy(py, None, &[g.kd])?],
     )
 }
 

@@ -16,8 +16,10 @@ pub mod batch;
 pub mod control;
 pub mod convert;
 pub mod errors;
+pub mod pairs;
 pub mod pickle;
 pub mod progress;
+pub mod results;
 pub mod robot;
 pub mod scenario;
 pub mod schema;
@@ -44,5 +46,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PySimResult>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
+    results::register(m)?;
     Ok(())
 }

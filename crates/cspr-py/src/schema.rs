@@ -41,7 +41,7 @@ type Obj<'py> = Bound<'py, PyAny>;
 
 /// An option set defined in the core: a serde struct with a JSON schema, a
 /// group name and a check.
-pub trait OptionSet: Serialize + DeserializeOwned + JsonSchema + 'static {
+pub trait OptionSet: Serialize + DeserializeOwned + JsonSchema + Default + 'static {
     /// The group, the prefix of field paths in errors (`simulation`).
     const GROUP: &'static str;
     /// The struct's own check (its `validate`).
@@ -91,7 +91,41 @@ pub struct Field {
     pub doc: String,
 }
 
-/// The fields of `T`, from its schema, computed once per type.
+/// The keys of a JSON object, in the order of the text.
+struct Keys(Vec<String>);
+
+impl<'de> serde::Deserialize<'de> for Keys {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Keys;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a map")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Keys, A::Error> {
+                let mut keys = Vec::new();
+                while let Some((k, _)) = m.next_entry::<String, serde::de::IgnoredAny>()? {
+                    keys.push(k);
+                }
+                Ok(Keys(keys))
+            }
+        }
+        d.deserialize_map(Visit)
+    }
+}
+
+/// The field names of `T` in declaration order (the order serde writes
+/// them in).
+fn declared_order<T: OptionSet>() -> PyResult<Vec<String>> {
+    let text =
+        serde_json::to_string(&T::default()).map_err(|e| schema_error(T::GROUP, e.to_string()))?;
+    let keys: Keys =
+        serde_json::from_str(&text).map_err(|e| schema_error(T::GROUP, e.to_string()))?;
+    Ok(keys.0)
+}
+
+/// The fields of `T`, from its schema, in declaration order, computed once
+/// per type.
 pub fn fields<T: OptionSet>() -> PyResult<&'static [Field]> {
     static CACHE: OnceLock<Mutex<HashMap<TypeId, &'static [Field]>>> = OnceLock::new();
     let cache = CACHE.get_or_init(Default::default);
@@ -103,7 +137,10 @@ pub fn fields<T: OptionSet>() -> PyResult<&'static [Field]> {
         return Ok(f);
     }
     let schema = schemars::schema_for!(T);
-    let fields: &'static [Field] = Box::leak(read_fields(T::GROUP, schema.as_value())?.into());
+    let mut fields = read_fields(T::GROUP, schema.as_value())?;
+    let order = declared_order::<T>()?;
+    fields.sort_by_key(|f| order.iter().position(|n| *n == f.name));
+    let fields: &'static [Field] = Box::leak(fields.into());
     if let Ok(mut c) = cache.lock() {
         c.insert(TypeId::of::<T>(), fields);
     }
@@ -503,6 +540,10 @@ type SchemaFn = for<'py> fn(Python<'py>) -> PyResult<Bound<'py, PyDict>>;
 const GROUPS: &[(&str, SchemaFn)] = &[
     (ControllerConfig::GROUP, schema_dict::<ControllerConfig>),
     (SimOptions::GROUP, schema_dict::<SimOptions>),
+    (
+        cspr_core::ModelError::GROUP,
+        schema_dict::<cspr_core::ModelError>,
+    ),
 ];
 
 /// The option sets and their fields, from the core's schema: a dict group

@@ -15,12 +15,13 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString, PyTuple};
+use pyo3::types::{PyDict, PyString};
 
 use crate::control::{choice, pose, repr, ControllerArg, Obj};
 use crate::convert::{common_rows, scalar, to_numpy, vec4};
 use crate::errors::{invalid_input, to_py};
 use crate::progress::Progress;
+use crate::results::Named;
 use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
 use crate::schema;
@@ -316,14 +317,28 @@ impl PySimResult {
         to_python(py, &self.summary.stopped)
     }
 
-    /// Plant state at final_time: (q (4,), qd (4,)).
+    /// Plant state at final_time: `State(q (4,), qd (4,))`, a named tuple.
     #[getter]
-    fn final_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    fn final_state<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         let x = &self.final_state;
-        PyTuple::new(
+        Named::State.make(
             py,
-            [to_numpy(py, None, &[x.q])?, to_numpy(py, None, &[x.qd])?],
+            vec![to_numpy(py, None, &[x.q])?, to_numpy(py, None, &[x.qd])?],
         )
+    }
+
+    /// The summary as a text table (cspr_core's `Display` of the summary):
+    /// one row per segment and overall (errors in mm and degrees, tensions
+    /// in N), the slack intervals and where the run stopped. `names`: the
+    /// waypoint names (one more than the segments), to label the segments.
+    #[pyo3(signature = (names = None))]
+    fn report(&self, names: Option<Vec<String>>) -> String {
+        self.summary.report(names.as_deref())
+    }
+
+    /// The summary table, as report().
+    fn __str__(&self) -> String {
+        self.summary.to_string()
     }
 
     fn __len__(&self) -> usize {
@@ -478,7 +493,7 @@ impl<'py> RunArgs<'py> {
 #[pyo3(signature = (
     robot, scenario, controller = None, dt = None, substeps = None, on_slack = None,
     slack_threshold = None, tension_min = None, progress = None, plant = None, **planner_options
-), text_signature = "(robot, scenario, controller=None, dt=0.001, substeps=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', **planner_options)")]
+), text_signature = "(robot, scenario, controller=None, dt=0.001, substeps=1, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', **planner_options)")]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -557,7 +572,7 @@ pub fn simulate<'py>(
     robot, q_ref, qd_ref, qdd_ref, payload, controller = None, dt = None, substeps = None,
     q0 = None, qd0 = None, on_slack = None, slack_threshold = None, tension_min = None,
     progress = None, plant = None, segment = None
-), text_signature = "(robot, q_ref, qd_ref, qdd_ref, payload, controller=None, dt=0.001, substeps=None, q0=None, qd0=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', segment=None)")]
+), text_signature = "(robot, q_ref, qd_ref, qdd_ref, payload, controller=None, dt=0.001, substeps=1, q0=None, qd0=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', segment=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn track<'py>(
     py: Python<'py>,
