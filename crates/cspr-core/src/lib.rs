@@ -30,6 +30,7 @@ pub mod kinematics;
 pub mod limits;
 pub mod reference;
 pub mod repair;
+pub mod report;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

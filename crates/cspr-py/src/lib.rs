@@ -18,8 +18,10 @@ pub mod control;
 pub mod convert;
 pub mod errors;
 pub mod guard;
+pub mod pairs;
 pub mod pickle;
 pub mod progress;
+pub mod results;
 pub mod robot;
 pub mod scenario;
 pub mod schema;
@@ -56,5 +58,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
+    results::register(m)?;
     Ok(())
 }
