@@ -7,8 +7,7 @@ cd "$(dirname "$0")/.."
 python3 -m venv .venv
 PY=.venv/bin/python
 "$PY" -m pip install --quiet --upgrade pip
-"$PY" -m pip install --quiet ".[test,mujoco,viz]"
-"$PY" -m pip install --quiet ".[dask]"
+"$PY" -m pip install --quiet ".[test,mujoco,viz,dask]"
 
 # Chromium, for the browser tests of the 3D replay (python/tests/test_replay.py),
 # from Debian's packages; without it those tests skip and say why.

@@ -132,18 +132,18 @@ class Frames:
         return len(self.t)
 
 
-def log_slack(run: Mapping[str, np.ndarray], tension_min: float = 0.0) -> np.ndarray:
+def log_slack(run: Mapping[str, np.ndarray], slack_threshold: float = 0.0) -> np.ndarray:
     """(N, 8) bool: cable c slack at log row k. Per cable (``cable_tension``
     <= 0) where the run has cable tensions, else by pair (``tension`` <=
-    max(tension_min, 0)), the rule of the summary's slack intervals."""
+    `slack_threshold`, N), the rule of the summary's slack intervals."""
     if "cable_tension" in run:
         return np.asarray(run["cable_tension"], dtype=float).reshape(-1, 8) <= 0.0
-    pair = np.asarray(run["tension"], dtype=float) <= max(float(tension_min), 0.0)
+    pair = np.asarray(run["tension"], dtype=float) <= float(slack_threshold)
     return np.repeat(pair, 2, axis=1)
 
 
 def frames(
-    robot, run: Mapping[str, np.ndarray], fps: float = 30, tension_min: float = 0.0
+    robot, run: Mapping[str, np.ndarray], fps: float = 30, slack_threshold: float = 0.0
 ) -> Frames:
     """The replay's frames of `run` (arrays ``t``, ``q``, ``tension``, and
     ``roll_pitch``, ``cable_tension`` where the plant has them) at `fps`
@@ -173,7 +173,7 @@ def frames(
     else:
         tension = np.repeat(np.asarray(run["tension"], dtype=float)[k], 2, axis=1)
     # Slack anywhere within half a frame period of the frame time.
-    slack_rows = log_slack(run, tension_min)
+    slack_rows = log_slack(run, slack_threshold)
     lo = np.searchsorted(t, ft - 0.5 / fps, side="left")
     hi = np.searchsorted(t, ft + 0.5 / fps, side="left")
     hi = np.maximum(hi, lo + 1)
@@ -266,7 +266,7 @@ def figure_dict(
     *,
     waypoints: Optional[Tuple[Sequence[str], np.ndarray]] = None,
     slack_intervals: Sequence[Mapping] = (),
-    tension_min: float = 0.0,
+    slack_threshold: float = 0.0,
     title: Optional[str] = None,
 ):
     """The replay as a plotly figure dict, frames included (see
@@ -276,7 +276,7 @@ def figure_dict(
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    fr = frames(robot, run, fps, tension_min)
+    fr = frames(robot, run, fps, slack_threshold)
     t = np.asarray(run["t"], dtype=float)
     pair_tension = np.asarray(run["tension"], dtype=float)
     shown = np.asarray(run["cable_tension"], float).reshape(-1, 8) if fr.per_cable else pair_tension
@@ -514,7 +514,7 @@ def html(robot, result, fps: float = 30, *, plan=None, summary: Optional[Mapping
         summary = result.summary()
     summary = summary or {}
     intervals = (summary.get("overall") or {}).get("slack_intervals", [])
-    tension_min = summary.get("tension_min") or 0.0
+    slack_threshold = logfile.slack_threshold(summary)
     n = len(intervals)
     title = f"cspr replay: {float(run['t'][-1] - run['t'][0]):.2f} s, {n} slack interval" + (
         "" if n == 1 else "s"
@@ -525,7 +525,7 @@ def html(robot, result, fps: float = 30, *, plan=None, summary: Optional[Mapping
         fps,
         waypoints=_waypoints_of(plan),
         slack_intervals=intervals,
-        tension_min=tension_min,
+        slack_threshold=slack_threshold,
         title=title,
     )
     import plotly.io as pio

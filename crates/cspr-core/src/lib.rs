@@ -28,10 +28,12 @@ pub mod interrupt;
 pub mod kinematics;
 pub mod limits;
 pub mod reference;
+pub mod repair;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
 pub mod trajectory;
+pub mod workspace;
 
 pub use batch::{simulate_batch, BatchControl, ControllerSpec, ModelError, Outcome, Run, Source};
 pub use control::{

@@ -7,6 +7,8 @@ from typing import List, Mapping, Optional, Sequence
 
 import numpy as np
 
+from ..logfile import slack_threshold
+
 
 def _fmt(v: Optional[float], scale: float = 1.0, spec: str = ".3f") -> str:
     return "-" if v is None else format(v * scale, spec)
@@ -37,7 +39,7 @@ def summary_table(summary: Mapping, names: Optional[Sequence[str]] = None) -> st
     slack = summary["overall"]["slack_intervals"]
     if slack:
         lines.append(
-            f"Slack intervals (tension <= {summary.get('tension_min', 0.0):g} N): {len(slack)}, "
+            f"Slack intervals (tension <= {slack_threshold(summary):g} N): {len(slack)}, "
             f"{summary['overall']['slack_time']:.4f} s with a pair slack"
         )
         lines.append(f"  {'pair':>4} {'start [s]':>10} {'end [s]':>10} {'min T [N]':>10} segment")
