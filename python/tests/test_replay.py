@@ -364,3 +364,23 @@ def test_chromium_screenshot_shows_cables_and_slack(paper, paper_html, tmp_path)
             assert slack_px == 0, slack_px
         for c in np.nonzero(~fr.slack[j])[0]:
             assert _near(view, colors[j][c]) > 50, (name, c, colors[j][c])
+
+
+
+@needs_plotly
+@needs_chromium
+def test_chromium_shows_slack_shorter_than_a_frame(paper, paper_html, tmp_path):
+    """The two shortest slack intervals of the paper scenario (20 and 24 ms,
+    less than a frame period) show as slack cables in the browser at the
+    frame nearest their middle. test_paper_slack_intervals_show_at_their_times
+    checks all 20 in the frame data."""
+    robot, _, _, run, summary = paper
+    fr = frames(robot, run, 30)
+    shortest = sorted(summary["overall"]["slack_intervals"], key=lambda v: v["end"] - v["start"])
+    for k, iv in enumerate(shortest[:2]):
+        assert iv["end"] - iv["start"] < 1 / 30
+        j = int(np.argmin(np.abs(fr.t - 0.5 * (iv["start"] + iv["end"]))))
+        assert fr.slack[j, 2 * iv["pair"]] and fr.slack[j, 2 * iv["pair"] + 1]
+        img = _shot(paper_html, tmp_path, f"short{k}", f"{fr.t[j]:.3f}")
+        view = img[:, : int(0.6 * img.shape[1])]
+        assert _near(view, SLACK_COLOR, tol=60) > 30, iv  # (0 at a taut time, above)
