@@ -8,20 +8,9 @@ by tension (slack ones dashed in magenta), the end-effector box in its pose
 paths and the named waypoints; a time slider with play/pause drives it, and
 a tension-against-time panel beside it has a cursor at the frame's time.
 
-Frames are taken every ``1/fps`` s of run time (:func:`frames`), so that
-the file's size depends on the run's duration, not on its control rate.
-
-What a frame shows:
-
-- the pose is the log's row nearest the frame time;
-- with ``cable_tension`` (N, 4, 2) in the run (a plant with per-cable
-  tensions, upper then lower cable of each pair) each cable is coloured by
-  its own tension and is slack where it is <= 0; otherwise both cables of a
-  pair show the pair tension (``tension`` (N, 4)), slack where it is at or
-  below the run's slack threshold, as the summary counts it;
-- a cable is drawn slack if it was slack at any control step within half a
-  frame period of the frame time, so that a slack interval shorter than a
-  frame still shows.
+Frames are taken every ``1/fps`` s of run time, so that the file's size
+depends on the run's duration, not on its control rate; what each frame
+shows is computed by :mod:`cspr.replay_frames` (:func:`frames`).
 
 plotly is an optional dependency (``pip install cspr[viz]``); everything
 but writing the HTML works without it.
@@ -30,12 +19,21 @@ but writing the HTML works without it.
 from __future__ import annotations
 
 import contextlib
-import math
 import os
-from dataclasses import dataclass
 from typing import IO, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
+
+from .replay_frames import (  # noqa: F401  (re-exported: the frame data)
+    CABLE_NAMES,
+    Frames,
+    box_corners,
+    box_corners_at,
+    exits_and_attachments,
+    frames,
+    log_slack,
+    rotation,
+)
 
 #: How to get plotly, in one line.
 PLOTLY_HINT = "the 3D replay needs plotly: pip install 'cspr[viz]' (or pip install plotly)"
@@ -46,8 +44,6 @@ SLACK_DASH = "longdash"
 TENSION_SCALE = "Viridis"
 #: Line colours of the four pairs in the tension panel.
 PAIR_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
-#: Cable order in a frame: cable 2 i is pair i's upper cable, 2 i + 1 its lower one.
-CABLE_NAMES = tuple(f"cable {i + 1}{c}" for i in range(4) for c in ("u", "l"))
 
 
 def have_plotly() -> bool:
@@ -57,129 +53,6 @@ def have_plotly() -> bool:
     except ImportError:
         return False
     return True
-
-
-def rotation(q: np.ndarray, roll_pitch: Optional[np.ndarray] = None) -> np.ndarray:
-    """(N, 3, 3) rotations R = R_z(delta) R_y(pitch) R_x(roll) of the poses
-    q (N, 4); roll = pitch = 0 without `roll_pitch` (N, 2)."""
-    q = np.atleast_2d(np.asarray(q, dtype=float))
-    n = len(q)
-    rp = np.zeros((n, 2)) if roll_pitch is None else np.atleast_2d(np.asarray(roll_pitch, float))
-    cz, sz = np.cos(q[:, 3]), np.sin(q[:, 3])
-    cy, sy = np.cos(rp[:, 1]), np.sin(rp[:, 1])
-    cx, sx = np.cos(rp[:, 0]), np.sin(rp[:, 0])
-    r = np.empty((n, 3, 3))
-    r[:, 0, 0] = cz * cy
-    r[:, 0, 1] = cz * sy * sx - sz * cx
-    r[:, 0, 2] = cz * sy * cx + sz * sx
-    r[:, 1, 0] = sz * cy
-    r[:, 1, 1] = sz * sy * sx + cz * cx
-    r[:, 1, 2] = sz * sy * cx - cz * sx
-    r[:, 2, 0] = -sy
-    r[:, 2, 1] = cy * sx
-    r[:, 2, 2] = cy * cx
-    return r
-
-
-def exits_and_attachments(robot) -> Tuple[np.ndarray, np.ndarray]:
-    """(8, 3) cable exits in the world frame and (8, 3) attachments in the
-    end-effector frame, m, in :data:`CABLE_NAMES` order."""
-    ex, at = [], []
-    for p in robot.pairs:
-        ex += [p["exit_upper"], p["exit_lower"]]
-        at += [p["attach_upper"], p["attach_lower"]]
-    return np.asarray(ex, dtype=float), np.asarray(at, dtype=float)
-
-
-def _corners(centre, size) -> np.ndarray:
-    """(8, 3) corners of the axis-aligned box of `size` around `centre`,
-    x fastest, then y, then z."""
-    h = np.asarray(size, dtype=float) / 2
-    signs = np.array([[sx, sy, sz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)])
-    return np.asarray(centre, dtype=float) + signs * h
-
-
-def box_corners(robot) -> np.ndarray:
-    """(8, 3) corners of the end-effector box in its own frame, m (width
-    along x, length along y, height along z)."""
-    return _corners((0, 0, 0), (robot.ee_width, robot.ee_length, robot.ee_height))
-
-
-@dataclass
-class Frames:
-    """The frames of a replay, one per 1/fps s of the run.
-
-    Arrays: ``t`` (F,) frame times, s; ``index`` (F,) log row shown;
-    ``q`` (F, 4); ``roll_pitch`` (F, 2), rad; ``exits`` (8, 3) and
-    ``attachments`` (F, 8, 3), the two ends of each cable, m (world);
-    ``box`` (F, 8, 3) the box corners, m; ``tension`` (F, 8) the tension
-    each cable shows, N; ``slack`` (F, 8) bool; ``per_cable``: True if the
-    tensions are per cable, False if pair tensions."""
-
-    fps: float
-    t: np.ndarray
-    index: np.ndarray
-    q: np.ndarray
-    roll_pitch: np.ndarray
-    exits: np.ndarray
-    attachments: np.ndarray
-    box: np.ndarray
-    tension: np.ndarray
-    slack: np.ndarray
-    per_cable: bool
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-
-def log_slack(run: Mapping[str, np.ndarray], slack_threshold: float = 0.0) -> np.ndarray:
-    """(N, 8) bool: cable c slack at log row k. Per cable (``cable_tension``
-    <= 0) where the run has cable tensions, else by pair (``tension`` <=
-    `slack_threshold`, N), the rule of the summary's slack intervals."""
-    if "cable_tension" in run:
-        return np.asarray(run["cable_tension"], dtype=float).reshape(-1, 8) <= 0.0
-    pair = np.asarray(run["tension"], dtype=float) <= float(slack_threshold)
-    return np.repeat(pair, 2, axis=1)
-
-
-def frames(
-    robot, run: Mapping[str, np.ndarray], fps: float = 30, slack_threshold: float = 0.0
-) -> Frames:
-    """The replay's frames of `run` (arrays ``t``, ``q``, ``tension``, and
-    ``roll_pitch``, ``cable_tension`` where the plant has them) at `fps`
-    frames per second of run time: frame j is at ``t[0] + j / fps``."""
-    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 1000):
-        raise ValueError(f"fps must be a number in (0, 1000], got {fps!r}")
-    t = np.asarray(run["t"], dtype=float)
-    if t.ndim != 1 or len(t) == 0:
-        raise ValueError(f"run['t'] must be a non-empty (N,) array, got shape {t.shape}")
-    q_all = np.asarray(run["q"], dtype=float)
-    n_frames = int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
-    ft = t[0] + np.arange(n_frames) / fps
-    # The log row nearest each frame time.
-    k = np.clip(np.searchsorted(t, ft), 1, len(t) - 1) if len(t) > 1 else np.zeros(n_frames, int)
-    if len(t) > 1:
-        k = np.where(np.abs(t[k - 1] - ft) <= np.abs(t[k] - ft), k - 1, k)
-    q = q_all[k]
-    rp = run.get("roll_pitch")
-    rp = np.zeros((n_frames, 2)) if rp is None else np.asarray(rp, dtype=float)[k]
-    rot = rotation(q, rp)
-    exits, attach = exits_and_attachments(robot)
-    world = q[:, None, :3] + np.einsum("fij,cj->fci", rot, attach)
-    box = q[:, None, :3] + np.einsum("fij,cj->fci", rot, box_corners(robot))
-    per_cable = "cable_tension" in run
-    if per_cable:
-        tension = np.asarray(run["cable_tension"], dtype=float).reshape(-1, 8)[k]
-    else:
-        tension = np.repeat(np.asarray(run["tension"], dtype=float)[k], 2, axis=1)
-    # Slack anywhere within half a frame period of the frame time.
-    slack_rows = log_slack(run, slack_threshold)
-    lo = np.searchsorted(t, ft - 0.5 / fps, side="left")
-    hi = np.searchsorted(t, ft + 0.5 / fps, side="left")
-    hi = np.maximum(hi, lo + 1)
-    csum = np.vstack([np.zeros((1, 8), int), np.cumsum(slack_rows, axis=0)])
-    slack = (csum[np.minimum(hi, len(t))] - csum[lo]) > 0
-    return Frames(float(fps), ft, k, q, rp, exits, world, box, tension, slack, per_cable)
 
 
 # ---------------------------------------------------------------- figure
@@ -242,7 +115,7 @@ def _edges(points: np.ndarray, edges) -> Tuple[list, list, list]:
 
 def _frame_box(robot) -> np.ndarray:
     size = np.array([robot.frame_width, robot.frame_length, robot.frame_height])
-    return _corners(size / 2, size)
+    return box_corners_at(size / 2, size)
 
 
 def cable_colors(fr: Frames, tmax: float) -> list:

@@ -1,0 +1,147 @@
+"""The frames of a 3D replay: what each frame shows, computed from a run's
+log and the robot's geometry (no plotting; :mod:`cspr.replay` draws them).
+
+- One frame every ``1/fps`` s of run time; each shows the log row nearest
+  its time.
+- Cable ends: the exit (world frame) and the attachment ``p + R a`` with
+  R = R_z(delta), or R = R_z(yaw) R_y(pitch) R_x(roll) where the run has
+  ``roll_pitch`` (N, 2).
+- Tension and slack per cable with ``cable_tension`` (N, 4, 2) in the run,
+  else the pair's for both its cables (slack at or below the run's slack
+  threshold); a cable is slack in a frame if it was slack at any control step
+  within half a frame period of the frame time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Optional, Tuple
+
+import numpy as np
+
+#: Cable order in a frame: cable 2 i is pair i's upper cable, 2 i + 1 its lower one.
+CABLE_NAMES = tuple(f"cable {i + 1}{c}" for i in range(4) for c in ("u", "l"))
+
+
+def rotation(q: np.ndarray, roll_pitch: Optional[np.ndarray] = None) -> np.ndarray:
+    """(N, 3, 3) rotations R = R_z(delta) R_y(pitch) R_x(roll) of the poses
+    q (N, 4); roll = pitch = 0 without `roll_pitch` (N, 2)."""
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    n = len(q)
+    rp = np.zeros((n, 2)) if roll_pitch is None else np.atleast_2d(np.asarray(roll_pitch, float))
+    cz, sz = np.cos(q[:, 3]), np.sin(q[:, 3])
+    cy, sy = np.cos(rp[:, 1]), np.sin(rp[:, 1])
+    cx, sx = np.cos(rp[:, 0]), np.sin(rp[:, 0])
+    r = np.empty((n, 3, 3))
+    r[:, 0, 0] = cz * cy
+    r[:, 0, 1] = cz * sy * sx - sz * cx
+    r[:, 0, 2] = cz * sy * cx + sz * sx
+    r[:, 1, 0] = sz * cy
+    r[:, 1, 1] = sz * sy * sx + cz * cx
+    r[:, 1, 2] = sz * sy * cx - cz * sx
+    r[:, 2, 0] = -sy
+    r[:, 2, 1] = cy * sx
+    r[:, 2, 2] = cy * cx
+    return r
+
+
+def exits_and_attachments(robot) -> Tuple[np.ndarray, np.ndarray]:
+    """(8, 3) cable exits in the world frame and (8, 3) attachments in the
+    end-effector frame, m, in :data:`CABLE_NAMES` order."""
+    ex, at = [], []
+    for p in robot.pairs:
+        ex += [p["exit_upper"], p["exit_lower"]]
+        at += [p["attach_upper"], p["attach_lower"]]
+    return np.asarray(ex, dtype=float), np.asarray(at, dtype=float)
+
+
+def box_corners_at(centre, size) -> np.ndarray:
+    """(8, 3) corners of the axis-aligned box of `size` around `centre`,
+    x fastest, then y, then z."""
+    h = np.asarray(size, dtype=float) / 2
+    signs = np.array([[sx, sy, sz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)])
+    return np.asarray(centre, dtype=float) + signs * h
+
+
+def box_corners(robot) -> np.ndarray:
+    """(8, 3) corners of the end-effector box in its own frame, m (width
+    along x, length along y, height along z)."""
+    return box_corners_at((0, 0, 0), (robot.ee_width, robot.ee_length, robot.ee_height))
+
+
+@dataclass
+class Frames:
+    """The frames of a replay, one per 1/fps s of the run.
+
+    Arrays: ``t`` (F,) frame times, s; ``index`` (F,) log row shown;
+    ``q`` (F, 4); ``roll_pitch`` (F, 2), rad; ``exits`` (8, 3) and
+    ``attachments`` (F, 8, 3), the two ends of each cable, m (world);
+    ``box`` (F, 8, 3) the box corners, m; ``tension`` (F, 8) the tension
+    each cable shows, N; ``slack`` (F, 8) bool; ``per_cable``: True if the
+    tensions are per cable, False if pair tensions."""
+
+    fps: float
+    t: np.ndarray
+    index: np.ndarray
+    q: np.ndarray
+    roll_pitch: np.ndarray
+    exits: np.ndarray
+    attachments: np.ndarray
+    box: np.ndarray
+    tension: np.ndarray
+    slack: np.ndarray
+    per_cable: bool
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def log_slack(run: Mapping[str, np.ndarray], slack_threshold: float = 0.0) -> np.ndarray:
+    """(N, 8) bool: cable c slack at log row k. Per cable (``cable_tension``
+    <= 0) where the run has cable tensions, else by pair (``tension`` <=
+    `slack_threshold`, N), the rule of the summary's slack intervals."""
+    if "cable_tension" in run:
+        return np.asarray(run["cable_tension"], dtype=float).reshape(-1, 8) <= 0.0
+    pair = np.asarray(run["tension"], dtype=float) <= float(slack_threshold)
+    return np.repeat(pair, 2, axis=1)
+
+
+def frames(
+    robot, run: Mapping[str, np.ndarray], fps: float = 30, slack_threshold: float = 0.0
+) -> Frames:
+    """The replay's frames of `run` (arrays ``t``, ``q``, ``tension``, and
+    ``roll_pitch``, ``cable_tension`` where the plant has them) at `fps`
+    frames per second of run time: frame j is at ``t[0] + j / fps``."""
+    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 1000):
+        raise ValueError(f"fps must be a number in (0, 1000], got {fps!r}")
+    t = np.asarray(run["t"], dtype=float)
+    if t.ndim != 1 or len(t) == 0:
+        raise ValueError(f"run['t'] must be a non-empty (N,) array, got shape {t.shape}")
+    q_all = np.asarray(run["q"], dtype=float)
+    n_frames = int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
+    ft = t[0] + np.arange(n_frames) / fps
+    # The log row nearest each frame time.
+    k = np.clip(np.searchsorted(t, ft), 1, len(t) - 1) if len(t) > 1 else np.zeros(n_frames, int)
+    if len(t) > 1:
+        k = np.where(np.abs(t[k - 1] - ft) <= np.abs(t[k] - ft), k - 1, k)
+    q = q_all[k]
+    rp = run.get("roll_pitch")
+    rp = np.zeros((n_frames, 2)) if rp is None else np.asarray(rp, dtype=float)[k]
+    rot = rotation(q, rp)
+    exits, attach = exits_and_attachments(robot)
+    world = q[:, None, :3] + np.einsum("fij,cj->fci", rot, attach)
+    box = q[:, None, :3] + np.einsum("fij,cj->fci", rot, box_corners(robot))
+    per_cable = "cable_tension" in run
+    if per_cable:
+        tension = np.asarray(run["cable_tension"], dtype=float).reshape(-1, 8)[k]
+    else:
+        tension = np.repeat(np.asarray(run["tension"], dtype=float)[k], 2, axis=1)
+    # Slack anywhere within half a frame period of the frame time.
+    slack_rows = log_slack(run, slack_threshold)
+    lo = np.searchsorted(t, ft - 0.5 / fps, side="left")
+    hi = np.searchsorted(t, ft + 0.5 / fps, side="left")
+    hi = np.maximum(hi, lo + 1)
+    csum = np.vstack([np.zeros((1, 8), int), np.cumsum(slack_rows, axis=0)])
+    slack = (csum[np.minimum(hi, len(t))] - csum[lo]) > 0
+    return Frames(float(fps), ft, k, q, rp, exits, world, box, tension, slack, per_cable)
