@@ -102,7 +102,7 @@ def build(args) -> Dict[str, str]:
         FPS,
         waypoints=(scenario.names, scenario.waypoints),
         slack_intervals=intervals,
-        tension_min=summary["tension_min"],
+        slack_threshold=logfile.slack_threshold(summary),
     )
     frames_json = len(to_json_plotly(fig["frames"]))
     rest_json = len(to_json_plotly({k: v for k, v in fig.items() if k != "frames"}))
