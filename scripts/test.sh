@@ -29,3 +29,4 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/paper_table.py --check
 "$PY" scripts/bench_table.py --check
 "$PY" scripts/validate_mujoco.py --check
+"$PY" scripts/planning_page.py --check

@@ -102,9 +102,9 @@ def test_bad_planner_input(robot):
     assert e.value.field == "planner.time_law"
     with pytest.raises(cspr.InvalidInputError, match="'az', 'tension'"):
         cspr.plan_pick_place(robot, QA, QB, rule="fast")
-    with pytest.raises(cspr.InvalidInputError, match="must be a number") as e:
+    # A string for a number is a type error, named (one schema for every option).
+    with pytest.raises(TypeError, match="planner.b1"):
         cspr.plan_pick_place(robot, QA, QB, b1="wide")
-    assert e.value.field == "planner.b1"
     with pytest.raises(cspr.InvalidInputError) as e:
         cspr.plan_pick_place(robot, QA, QB, az_min=1.0)
     assert e.value.field == "planner.az_min"
@@ -210,3 +210,169 @@ def test_scenario_from_toml(tmp_path, robot):
         cspr.Scenario.from_toml_str(SCENARIO + "\n[controller]\nfrobnicate = 1\n")
     with pytest.raises(cspr.MissingFileError):
         cspr.Scenario.from_toml(tmp_path / "none.toml")
+
+
+# --- Rules optimal and taut, the path, the renamed samplers -----------------
+
+QA_2A = np.array([0.6, 0.6, 0.6, 0.0])
+QB_2A = np.array([0.38, 0.63, 0.25, np.radians(8.0)])
+
+
+def ee_tensions(robot, q, qd, qdd, payload=0.0):
+    """Pair tensions of EE inverse dynamics, T = A^-1 (M Q'' - w_g), in numpy."""
+    m = robot.mass + payload
+    mass = np.array([m, m, m, robot.inertia_z])
+    weight = np.array([0.0, 0.0, m * robot.gravity, 0.0])
+    return np.array([np.linalg.solve(robot.structure_matrix(a), mass * b + weight)
+                     for a, b in zip(q, qdd)])
+
+
+def test_segment_path_is_the_timed_path(robot):
+    seg = cspr.plan_pick_place(robot, QA, QB)
+    s = np.linspace(0.0, seg.length, 301)
+    q, dq, ddq = seg.path(s)
+    assert q.shape == dq.shape == ddq.shape == (301, 4)
+    assert_allclose(q[0], QA, atol=1e-12)
+    assert_allclose(q[-1], QB, atol=1e-12)
+    h = 1e-6
+    inner = s[1:-1]
+    assert_allclose((seg.path(inner + h)[0] - seg.path(inner - h)[0]) / (2 * h), dq[1:-1],
+                    atol=1e-7)
+    assert_allclose((seg.path(inner + h)[1] - seg.path(inner - h)[1]) / (2 * h), ddq[1:-1],
+                    atol=1e-4)
+    # The reference is Q(s(t)): its pose at any time lies on the path.
+    qt, qdt, _ = seg.at(0.4 * seg.duration)
+    one = seg.path(0.0)
+    assert one[0].shape == (4,)
+    d = np.linalg.norm(q[:, :3] - qt[:3], axis=1)
+    assert d.min() < seg.length / 300
+
+
+def test_renamed_samplers_keep_the_old_names(robot):
+    seg = cspr.plan_pick_place(robot, QA, QB)
+    t = np.array([-0.5, 0.3, seg.duration + 1.0])
+    for a, b in zip(seg.at(t), seg.sample(t)):
+        assert_allclose(a, b, rtol=0, atol=0)
+    # Before 0 the start pose at rest, after the end the end pose (as documented).
+    q, qd, qdd = seg.at(t)
+    assert_allclose(q[0], QA, atol=0)
+    assert_allclose(q[2], QB, atol=0)
+    assert_allclose(qd[[0, 2]], 0.0, atol=0)
+    plan = cspr.Scenario.paper().plan(robot)
+    a, b = plan.sample_every(1e-2), plan.sample(1e-2)
+    for k in a:
+        assert_allclose(a[k], b[k], rtol=0, atol=0)
+    # The size is bounded before allocating.
+    with pytest.raises(cspr.CsprError):
+        plan.sample_every(1e-12)
+
+
+def test_optimal_keeps_the_tension_bounds_at_the_grid_and_beats_tension(robot):
+    o = dict(tension_min=0.5, tension_max=20.0, samples=400)
+    opt = cspr.plan_pick_place(robot, QA_2A, QB_2A, rule="optimal", **o)
+    ten = cspr.plan_pick_place(robot, QA_2A, QB_2A, rule="tension", tension_min=0.5)
+    assert opt.rule == "optimal" and ten.rule == "tension"
+    assert opt.duration < ten.duration
+    # Sampled densely in time, the tensions stay within the bounds up to the
+    # discretisation of the path (collocation at 401 points).
+    t = np.linspace(0.0, opt.duration, 4001)
+    q, qd, qdd = opt.at(t)
+    tension = ee_tensions(robot, q, qd, qdd)
+    assert tension.min() > 0.5 - 0.05, tension.min()
+    assert tension.max() < 20.0 + 0.5, tension.max()
+    # Time-optimal: some pair sits at a bound most of the time.
+    at_bound = (np.abs(tension.min(axis=1) - 0.5) < 0.05) | (np.abs(tension.max(axis=1) - 20) < 0.5)
+    assert at_bound.mean() > 0.5
+
+
+def test_optimal_agrees_with_toppra(robot):
+    toppra = pytest.importorskip("toppra", reason="toppra (PyPI, test extra) is not installed")
+    del toppra
+    import importlib.util
+    import pathlib
+
+    spec = importlib.util.spec_from_file_location(
+        "toppra_check", pathlib.Path(__file__).parents[2] / "scripts" / "toppra_check.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    r = mod.compare(200)
+    assert r["gap"] < 0.01, r
+
+
+def test_taut_is_verified_in_closed_loop(robot):
+    ctl = cspr.CascadePD.tuned(robot, damping="error")
+    scen, _ = cspr.Scenario.paper().repaired(robot, tension_min=0.5)
+    plan = scen.plan(robot, controller=ctl, rule="taut", tension_min=0.0)
+    assert all(s.rule == "taut" for s in plan.segments)
+    res = cspr.simulate(robot, plan, controller=ctl)
+    s = res.summary()["overall"]
+    # The report is that of an independent run, and no pair goes slack.
+    assert_allclose(plan.verified_min_tension, s["min_tension"], rtol=0, atol=0)
+    assert s["min_tension"] > 0.0 and not s["slack_intervals"]
+    assert plan.duration <= 16.0
+    opt = scen.plan(robot, rule="optimal", tension_min=0.0)
+    assert plan.duration >= opt.duration
+    for seg in plan.segments:
+        assert seg.taut["closed_loop_min"] > 0.0
+        assert seg.taut["window"] >= 0.0 and seg.taut["floor_cap"] >= 0.0
+
+
+def test_headline_simulate_with_taut(robot):
+    rep, changes = cspr.Scenario.paper().repaired(robot, tension_min=0.5)
+    assert [c["name"] for c in changes] == ["1a", "4a"]
+    res = cspr.simulate(robot, rep, cspr.CascadePD.tuned(robot, damping="error"), rule="taut",
+                        tension_min=0.0)
+    s = res.summary()["overall"]
+    assert not s["slack_intervals"] and s["min_tension"] > 0.0
+    assert s["duration"] <= 16.0
+
+
+def test_bad_optimal_and_taut_input(robot):
+    for kw, field in [
+        (dict(tension_min=2.0, tension_max=1.0), "planner.tension_min"),
+        (dict(tension_max=float("nan")), "planner.tension_max"),
+        (dict(tension_max=None), "planner.tension_max"),
+        (dict(grid=1e-200), "planner.grid"),
+        (dict(grid=1e-20), "planner.grid"),
+        (dict(samples=10**9), "planner.samples"),
+    ]:
+        with pytest.raises(cspr.CsprError) as e:
+            cspr.plan_pick_place(robot, QA_2A, QB_2A, rule="optimal", **kw)
+        assert field in str(e.value), (kw, str(e.value))
+    # No feasible time law: where (s, pose, pair).
+    with pytest.raises(cspr.CsprError) as e:
+        cspr.plan_pick_place(robot, QA, np.array([0.16, 0.86, 0.25, np.radians(-9)]),
+                             rule="optimal", tension_min=0.5)
+    assert "s = " in str(e.value) and "pose" in str(e.value) and "pair" in str(e.value)
+    # A taut bound that cannot be met names the best minimum reached.
+    with pytest.raises(cspr.CsprError) as e:
+        cspr.plan_pick_place(robot, QA_2A, QB_2A, rule="taut", tension_min=1.2, samples=200)
+    assert "best minimum" in str(e.value) or "static tension" in str(e.value), str(e.value)
+
+
+def test_feasibility_report_gains_rule_durations(robot):
+    scen, _ = cspr.Scenario.paper().repaired(robot, tension_min=0.5)
+    plan = scen.plan(robot)
+    rep = plan.feasibility(robot, rules=True)
+    d = rep.to_dict()["rule_durations"]
+    assert len(d) == 11
+    for r, seg in zip(d, plan.segments):
+        assert_allclose(r["az"], seg.duration, rtol=0, atol=1e-12)
+        # Both keep the reference tensions >= 0; the optimum is the shorter.
+        assert r["optimal"] < r["tension"]
+        assert r["taut"] is None  # no controller given
+    assert "Segment durations by rule" in str(rep)
+    # Unrepaired, 1a cannot be held: the time-optimal rule refuses its segments.
+    d = cspr.Scenario.paper().plan(robot).feasibility(robot, rules=True).to_dict()
+    assert d["rule_durations"][0]["optimal"] is None
+    assert d["rule_durations"][2]["optimal"] is not None
+
+
+def test_planner_schema_is_the_one_source(robot):
+    sch = cspr.option_schema()["planner"]
+    assert sch["rule"]["choices"] == ["az", "tension", "optimal", "taut"]
+    assert set(cspr.Scenario.paper().planner) == set(sch)
+    with pytest.raises(TypeError):
+        cspr.plan_pick_place(robot, QA, QB, rule=3)
+    with pytest.raises(TypeError):
+        cspr.plan_pick_place(robot, QA, QB, h3=0.1)
