@@ -27,6 +27,12 @@ def paper_run(tmp_path_factory):
     return code, out, result
 
 
+#: Options of a quick run: no plots, no replay, the CSV log only.
+FAST = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
+#: The same with the NPZ log and the printed report.
+NPZ = ["--no-plots", "--no-replay", "--format", "npz"]
+
+
 def read_csv(path):
     with open(path, newline="", encoding="utf-8") as f:
         header = next(csv.reader(f))
@@ -109,38 +115,11 @@ def test_npz_matches_csv(paper_run):
 
 def test_rerun_into_own_folder_is_allowed(paper_run):
     _, out, _ = paper_run
-    assert (
-        cli.main(
-            [
-                "simulate",
-                "--out",
-                str(out),
-                "--no-plots",
-                "--no-replay",
-                "--quiet",
-                "--format",
-                "csv",
-            ]
-        )
-        == 0
-    )
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 0
 
 
 def test_prints_feasibility_and_summary(tmp_path, capsys):
-    assert (
-        cli.main(
-            [
-                "simulate",
-                "--out",
-                str(tmp_path / "o"),
-                "--no-plots",
-                "--no-replay",
-                "--format",
-                "npz",
-            ]
-        )
-        == 0
-    )
+    assert cli.main(["simulate", "--out", str(tmp_path / "o"), *NPZ]) == 0
     text = capsys.readouterr().out
     assert "Feasibility" in text
     assert "1a" in text and "overall" in text
@@ -187,16 +166,7 @@ def test_refuses_folder_with_foreign_files(tmp_path, capsys):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "notes.txt").write_text("my notes")
-    args = [
-        "simulate",
-        "--out",
-        str(out),
-        "--no-plots",
-        "--no-replay",
-        "--quiet",
-        "--format",
-        "csv",
-    ]
+    args = ["simulate", "--out", str(out), *FAST]
     assert cli.main(args) == 1
     err = capsys.readouterr().err
     assert "notes.txt" in err and "--force" in err and "Traceback" not in err
@@ -208,16 +178,7 @@ def test_refuses_folder_with_foreign_files(tmp_path, capsys):
 
 def test_refuses_cspr_file_changed_by_user(tmp_path, capsys):
     out = tmp_path / "o"
-    args = [
-        "simulate",
-        "--out",
-        str(out),
-        "--no-plots",
-        "--no-replay",
-        "--quiet",
-        "--format",
-        "csv",
-    ]
+    args = ["simulate", "--out", str(out), *FAST]
     assert cli.main(args) == 0
     (out / "summary.json").write_text("{}")
     assert cli.main(args) == 1
@@ -285,14 +246,14 @@ def test_missing_scenario_file(tmp_path, capsys):
 
 def test_scenario_file_equals_builtin(tmp_path):
     path = os.path.join(os.path.dirname(__file__), "..", "..", "scenarios", "paper.toml")
-    args = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
+    args = FAST
     assert cli.main(["simulate", "--out", str(tmp_path / "a"), *args]) == 0
     assert cli.main(["simulate", "--scenario", path, "--out", str(tmp_path / "b"), *args]) == 0
     assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
 
 
 def test_controller_options_change_the_run(tmp_path):
-    base = ["simulate", "--no-plots", "--no-replay", "--quiet", "--format", "csv"]
+    base = ["simulate", *FAST]
     assert cli.main([*base, "--out", str(tmp_path / "a"), "--kp", "40.46", "--kd", "0.1537"]) == 0
     robot = cspr.Robot.paper()
     expect = cspr.simulate(robot, cspr.Scenario.paper(), controller=cspr.CascadePD(40.46, 0.1537))
@@ -333,15 +294,7 @@ class FakeTerminal(io.StringIO):
 def test_progress_on_a_terminal(tmp_path, monkeypatch):
     monkeypatch.setattr(progress, "PROGRESS_AFTER", 0.0)
     err, out = FakeTerminal(), io.StringIO()
-    args = [
-        "simulate",
-        "--out",
-        str(tmp_path / "o"),
-        "--no-plots",
-        "--no-replay",
-        "--format",
-        "npz",
-    ]
+    args = ["simulate", "--out", str(tmp_path / "o"), *NPZ]
     assert cli.main(args, stdout=out, stderr=err) == 0
     shown = err.getvalue()
     assert "\rsimulating" in shown and "100.0 %" in shown
@@ -352,15 +305,7 @@ def test_progress_on_a_terminal(tmp_path, monkeypatch):
 
 
 def test_stop_on_slack(tmp_path, capsys):
-    args = [
-        "simulate",
-        "--out",
-        str(tmp_path / "o"),
-        "--no-plots",
-        "--no-replay",
-        "--format",
-        "npz",
-    ]
+    args = ["simulate", "--out", str(tmp_path / "o"), *NPZ]
     assert cli.main([*args, "--on-slack", "stop"]) == 0
     text = capsys.readouterr().out
     stopped = json.loads((tmp_path / "o" / "summary.json").read_text())["stopped"]
@@ -371,16 +316,7 @@ def test_stop_on_slack(tmp_path, capsys):
 
 
 def test_planner_options_reach_the_plan(tmp_path):
-    args = [
-        "simulate",
-        "--out",
-        str(tmp_path / "o"),
-        "--no-plots",
-        "--no-replay",
-        "--quiet",
-        "--format",
-        "npz",
-    ]
+    args = ["simulate", "--out", str(tmp_path / "o"), *NPZ, "--quiet"]
     assert cli.main([*args, "--time-law", "quintic"]) == 0
     robot = cspr.Robot.paper()
     plan = cspr.Scenario.paper().plan(robot, time_law="quintic")
@@ -391,7 +327,7 @@ def test_planner_options_reach_the_plan(tmp_path):
 def test_robot_file(tmp_path, capsys):
     path = tmp_path / "robot.json"
     cspr.Robot.paper().to_file(str(path))
-    args = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
+    args = FAST
     assert cli.main(["simulate", "--out", str(tmp_path / "a"), *args]) == 0
     assert cli.main(["simulate", "--robot", str(path), "--out", str(tmp_path / "b"), *args]) == 0
     assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
@@ -403,8 +339,6 @@ def test_robot_file(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------- output folder safety
-
-FAST = ["--no-plots", "--no-replay", "--quiet", "--format", "csv"]
 
 
 def write_manifest(folder, files, partial=()):
@@ -487,21 +421,7 @@ def test_symlinked_manifest_is_replaced_not_written_through(tmp_path, capsys, vi
 
 def test_stale_entry_that_became_a_symlink_is_not_removed(tmp_path, victim):
     out = tmp_path / "out"
-    assert (
-        cli.main(
-            [
-                "simulate",
-                "--out",
-                str(out),
-                "--quiet",
-                "--format",
-                "both",
-                "--no-plots",
-                "--no-replay",
-            ]
-        )
-        == 0
-    )
+    assert cli.main(["simulate", "--out", str(out), *FAST, "--format", "both"]) == 0
     manifest = json.loads((out / cli.MANIFEST).read_text())
     (out / "log.npz").unlink()
     os.symlink(victim[0], out / "log.npz")
@@ -522,16 +442,7 @@ def no_partial_files(out):
 
 def test_write_interrupted_keeps_the_old_file_and_a_valid_folder(tmp_path, monkeypatch):
     out = tmp_path / "out"
-    args = [
-        "simulate",
-        "--out",
-        str(out),
-        "--no-plots",
-        "--no-replay",
-        "--quiet",
-        "--format",
-        "npz",
-    ]
+    args = ["simulate", "--out", str(out), *NPZ, "--quiet"]
     assert cli.main(args) == 0
     before = (out / "log.npz").read_bytes()
 
@@ -549,16 +460,7 @@ def test_write_interrupted_keeps_the_old_file_and_a_valid_folder(tmp_path, monke
 
 def test_interrupted_between_rename_and_manifest_update(tmp_path, monkeypatch):
     out = tmp_path / "out"
-    args = [
-        "simulate",
-        "--out",
-        str(out),
-        "--no-plots",
-        "--no-replay",
-        "--quiet",
-        "--format",
-        "csv",
-    ]
+    args = ["simulate", "--out", str(out), *FAST]
     assert cli.main(args) == 0
     real = os.replace
 

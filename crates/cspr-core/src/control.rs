@@ -351,7 +351,7 @@ impl CascadePd {
     /// Feedforward torque (in `tau`), and the tension and drum rates of the
     /// controller's inverse dynamics at `r`, from the cable geometry `c`
     /// of Q*.
-    #[inline]
+    #[inline(always)]
     fn reference_terms(&self, c: &Cables, r: &RefSample) -> Result<InverseDynamics> {
         let payload = match self.mass {
             MassModel::Known => r.payload,
@@ -381,6 +381,7 @@ impl CascadePd {
         alpha: &Vector4<f64>,
         alpha_d: &Vector4<f64>,
     ) -> Result<ControlOutput> {
+        crate::simd::dispatch! {{
         let c = self.model.cables(&r.q);
         let id = self.reference_terms(&c, r)?;
         let tau_ff = id.tau;
@@ -400,6 +401,7 @@ impl CascadePd {
             alpha_ref,
             reference: *r,
         })
+        }}
     }
 }
 
@@ -504,6 +506,45 @@ mod tests {
     use crate::sim::testing::{pd as controller, Wave};
     use crate::Payload;
     use nalgebra::{Complex, Matrix4};
+
+    #[test]
+    fn config_checks_name_the_field() {
+        let field = |c: ControllerConfig| match c.validate().unwrap_err() {
+            Error::NonFinite { field, .. }
+            | Error::NonPositive { field, .. }
+            | Error::Negative { field, .. }
+            | Error::InvalidArgument { field, .. } => field,
+            e => panic!("{e}"),
+        };
+        let d = ControllerConfig::default();
+        assert_eq!(field(ControllerConfig { kd: Some(0.1), ..d }), "kp");
+        let both = |kp, kd| ControllerConfig {
+            kp: Some(kp),
+            kd: Some(kd),
+            ..d
+        };
+        assert_eq!(field(both(0.0, 0.1)), "kp");
+        assert_eq!(field(both(50.0, -0.1)), "kd");
+        assert_eq!(field(both(f64::NAN, 0.1)), "kp");
+        assert_eq!(
+            field(ControllerConfig {
+                crossover: f64::INFINITY,
+                ..d
+            }),
+            "crossover"
+        );
+        assert_eq!(
+            field(ControllerConfig {
+                phase_margin_deg: 90.0,
+                ..d
+            }),
+            "phase_margin_deg"
+        );
+        assert!(both(50.0, 0.0).validate().is_ok());
+        // Every config that validates builds a controller (gains by eq (26)
+        // or given) on the paper robot.
+        assert!(CascadePd::new(&Robot::paper(), &d).is_ok());
+    }
 
     /// Open loop (24) of one motor, H(s) = A Kp / (s (s + B + A Kd)).
     fn open_loop(j: f64, nu: f64, kp: f64, kd: f64, w: f64) -> Complex<f64> {
