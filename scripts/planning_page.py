@@ -140,6 +140,28 @@ def toppra_block() -> str:
     return "\n".join(rows)
 
 
+def elastic_block() -> str:
+    """The headline plan on the elastic plant (examples/planning_elastic.rs)."""
+    import subprocess
+
+    try:
+        out = subprocess.run(
+            ["cargo", "run", "--release", "--quiet", "--example", "planning_elastic"],
+            cwd=docblocks.ROOT, check=True, capture_output=True, text=True,
+        ).stdout.split()
+    except (OSError, subprocess.CalledProcessError) as e:
+        raise docblocks.Skip(f"cargo run --example planning_elastic failed: {e}") from None
+    v = dict(zip(out[::2], out[1::2]))
+    return (
+        "| plant | cycle time [s] | pair slack intervals | cable slack intervals "
+        "| closed-loop min pair tension [N] | max tracking error [mm] "
+        "| max roll [deg] | max pitch [deg] |\n|---|---|---|---|---|---|---|---|\n"
+        f"| elastic (EA = 1e4 N, 10 substeps) | {v['cycle']} | {v['pair_slack']} | "
+        f"{v['cable_slack']} | {v['min_pair_tension']} | {v['max_error_mm']} | "
+        f"{v['max_roll_deg']} | {v['max_pitch_deg']} |"
+    )
+
+
 def build(args) -> dict:
     robot = cspr.Robot.paper()
     rules, taut_plan = rules_block(robot)
@@ -149,6 +171,7 @@ def build(args) -> dict:
         "taut": taut_block(taut_plan),
         "maps": maps_block(robot, write=not args.check),
         "toppra": toppra_block(),
+        "elastic": elastic_block(),
     }
 
 
