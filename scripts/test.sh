@@ -49,3 +49,4 @@ scripts/fuzz.sh
 "$PY" scripts/options_page.py --check
 # The stub matches the compiled module (names, signatures, defaults).
 "$PY" -m mypy.stubtest cspr._cspr
+"$PY" scripts/planning_page.py --check
