@@ -27,6 +27,7 @@ __all__ = [
     "plan_pick_place",
     "simulate",
     "simulate_batch",
+    "simd",
     "track",
     "tune_cascade_pd",
 ]
@@ -546,3 +547,9 @@ def simulate_batch(
     where a run failed. A bad run dict raises before anything runs, naming
     runs[i] and the key. Ctrl-C stops after the runs under way and raises
     KeyboardInterrupt saying how many runs finished."""
+
+def simd() -> str:
+    """The instruction-set level of the hot paths: "baseline" or
+    "x86-64-v3" (AVX2 + FMA), from the CPU and CSPR_SIMD (auto, baseline,
+    x86-64-v3). Raises InvalidInputError naming CSPR_SIMD for a bad value."""
+    ...

@@ -9,7 +9,8 @@
 //! - [`scenario`], `cspr.Scenario`;
 //! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`;
 //! - [`batch`], `cspr.simulate_batch`;
-//! - [`pickle`], pickling of Scenario, CascadePD and SimResult.
+//! - [`pickle`], pickling of Scenario, CascadePD and SimResult;
+//! - [`simd`], `cspr.simd`.
 
 pub mod batch;
 pub mod control;
@@ -19,6 +20,7 @@ pub mod pickle;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod simd;
 pub mod trajectory;
 
 use pyo3::prelude::*;
@@ -40,5 +42,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::track, m)?)?;
     m.add_class::<sim::PySimResult>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
     Ok(())
 }
