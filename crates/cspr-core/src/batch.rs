@@ -38,6 +38,9 @@ use std::sync::{Arc, OnceLock};
 use nalgebra::Vector4;
 use rayon::prelude::*;
 
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
 use crate::control::{CascadePd, ControllerConfig};
 use crate::error::{check_all_finite, check_finite, check_non_negative, Error, Result};
 use crate::integrate::State;
@@ -50,7 +53,8 @@ use crate::trajectory::{DurationRule, Plan, Segment};
 /// Relative errors of the controller's robot model: each parameter of the
 /// controller's model is the plant's times `1 + error`. The plant keeps the
 /// true values. Gains tuned by eq (26) are tuned on the controller's model.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
 pub struct ModelError {
     /// End-effector mass error (> -1), dimensionless. Default 0. With mass
     /// model `known` the payload itself is known exactly.
@@ -69,14 +73,11 @@ impl ModelError {
         friction: 0.0,
     };
 
-    /// The controller's model: `robot` with the scaled parameters.
+    /// The scales `1 + error` of the mass, the inertia and the friction.
     ///
     /// Errors: a non-finite error, a mass or inertia error <= -1, or a
     /// friction error < -1, named `model_error.<field>`.
-    pub fn apply(&self, robot: &Robot) -> Result<Robot> {
-        if *self == ModelError::NONE {
-            return Ok(robot.clone());
-        }
+    fn scales(&self) -> Result<(f64, f64, f64)> {
         let scale = |field: &str, e: f64, allow_zero: bool| -> Result<f64> {
             let s = 1.0 + check_finite(field, e)?;
             if s > 0.0 || (allow_zero && s == 0.0) {
@@ -90,9 +91,26 @@ impl ModelError {
                 ))
             }
         };
-        let m = scale("model_error.mass", self.mass, false)?;
-        let j = scale("model_error.inertia", self.inertia, false)?;
-        let nu = scale("model_error.friction", self.friction, true)?;
+        Ok((
+            scale("model_error.mass", self.mass, false)?,
+            scale("model_error.inertia", self.inertia, false)?,
+            scale("model_error.friction", self.friction, true)?,
+        ))
+    }
+
+    /// Checks the errors (as [`ModelError::apply`] does).
+    pub fn validate(&self) -> Result<()> {
+        self.scales().map(|_| ())
+    }
+
+    /// The controller's model: `robot` with the scaled parameters.
+    ///
+    /// Errors: those of [`ModelError::validate`].
+    pub fn apply(&self, robot: &Robot) -> Result<Robot> {
+        if *self == ModelError::NONE {
+            return Ok(robot.clone());
+        }
+        let (m, j, nu) = self.scales()?;
         let mut p = robot.params().clone();
         p.end_effector.mass *= m;
         for d in p.drums.iter_mut() {
@@ -399,9 +417,16 @@ pub fn simulate_batch(
 ) -> Result<Vec<Outcome>> {
     let threads = match threads {
         Some(0) => return Err(Error::invalid("threads", 0, "must be >= 1")),
-        Some(n) => n,
+        Some(n) => {
+            crate::error::check_at_most("threads", n, crate::limits::MAX_THREADS, "threads")?
+        }
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    // The logs of a batch share one log limit; each run is interrupted
+    // when the batch is cancelled.
+    let logged = runs.iter().filter(|r| r.options.keep_log).count().max(1);
+    let log_share = crate::limits::MAX_LOG_BYTES / logged;
+    let cancelled = || control.is_cancelled();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|i| format!("cspr-batch-{i}"))
@@ -433,7 +458,9 @@ pub fn simulate_batch(
                     return None;
                 }
                 let shared = slot.map(|k| plans[k].get_or_init(|| scenarios[k].plan(robot)));
-                let out = run.simulate_with(robot, shared);
+                let out = crate::interrupt::with_hook(&cancelled, || {
+                    crate::limits::with_log_limit(log_share, || run.simulate_with(robot, shared))
+                });
                 control.finished.fetch_add(1, Ordering::Relaxed);
                 Some(out)
             })

@@ -83,6 +83,10 @@ pub struct RobotParams {
     pub drums: [Drum; 4],
     /// g, gravity, m/s^2 (acts along -Z). Paper: 9.81.
     pub gravity: f64,
+    /// Elasticity of the eight cables (the `[cables]` table), used by the
+    /// elastic plant. Default `None`: [`crate::elastic::CableElasticity::default`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cables: Option<crate::elastic::CableElasticity>,
 }
 
 impl RobotParams {
@@ -121,6 +125,7 @@ impl RobotParams {
             pairs,
             drums: [drum; 4],
             gravity: 9.81,
+            cables: None,
         }
     }
 }
@@ -333,10 +338,7 @@ impl Robot {
             }
         }
         let f = &self.params.frame;
-        let inside = (0.0..=f.width).contains(&q.x)
-            && (0.0..=f.length).contains(&q.y)
-            && (0.0..=f.height).contains(&q.z);
-        if inside {
+        if self.inside(q) {
             Ok(())
         } else {
             Err(Error::OutsideFrame {
@@ -347,6 +349,33 @@ impl Robot {
                 height: f.height,
             })
         }
+    }
+
+    /// Whether the position of `q` lies inside the frame box (boundary
+    /// included; `false` for NaN).
+    #[inline]
+    pub fn inside(&self, q: &Vector4<f64>) -> bool {
+        let f = &self.params.frame;
+        (0.0..=f.width).contains(&q.x)
+            && (0.0..=f.length).contains(&q.y)
+            && (0.0..=f.height).contains(&q.z)
+    }
+
+    /// [`Error::LeftFrame`] at time `t` (s) when the plant pose `q` is not
+    /// inside the frame box (or not finite).
+    #[inline]
+    pub fn check_inside(&self, t: f64, q: &Vector4<f64>) -> Result<()> {
+        if self.inside(q) && q.w.is_finite() {
+            return Ok(());
+        }
+        let f = &self.params.frame;
+        Err(Error::LeftFrame {
+            time: t,
+            q: (*q).into(),
+            width: f.width,
+            length: f.length,
+            height: f.height,
+        })
     }
 
     /// Parses a robot from TOML text and validates it.
@@ -427,6 +456,9 @@ fn validate_numbers(p: &RobotParams) -> Result<()> {
     ];
     for (field, v) in positive {
         check_positive(field, v)?;
+    }
+    if let Some(c) = &p.cables {
+        c.validate()?;
     }
     for (i, d) in p.drums.iter().enumerate() {
         check_positive(&format!("drums[{i}].inertia"), d.inertia)?;
