@@ -11,7 +11,8 @@
 //! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`;
 //! - [`batch`], `cspr.simulate_batch`;
 //! - [`schema`], keyword options through the core's serde schema, `cspr._cspr.option_schema`.
-//! - [`pickle`], pickling of Scenario, CascadePD and SimResult.
+//! - [`pickle`], pickling of Scenario, CascadePD and SimResult;
+//! - [`simd`], `cspr.simd`.
 
 pub mod batch;
 pub mod control;
@@ -26,6 +27,7 @@ pub mod robot;
 pub mod scenario;
 pub mod schema;
 pub mod sim;
+pub mod simd;
 pub mod trajectory;
 pub mod workspace;
 
@@ -59,5 +61,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     results::register(m)?;
+    m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
     Ok(())
 }
