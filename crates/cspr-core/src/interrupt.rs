@@ -4,7 +4,8 @@
 //! batch whose cancel flag is set) installs a hook for the duration of a
 //! call with [`with_hook`]; the long loops of the core (the simulation
 //! loop, forward kinematics, a batch's runs, and the planner through
-//! [`check`]) ask it every [`EVERY`] steps with [`poll`] and stop with
+//! [`check`]) ask it every [`EVERY`] steps with [`poll`], or every
+//! [`EVERY`] units of work with a [`Poller`], and stop with
 //! [`Error::Interrupted`] when it returns `true`.
 //!
 //! The hook is per thread: a loop sees the hook of the thread it runs on.
@@ -81,6 +82,35 @@ pub fn poll(k: usize, what: &'static str) -> Result<()> {
     }
 }
 
+/// Asks the hook after every [`EVERY`] units of work, for loops whose
+/// steps differ in cost (a control step of `substeps` RK4 steps counts
+/// `substeps`).
+#[derive(Debug, Clone, Copy)]
+pub struct Poller {
+    left: usize,
+}
+
+impl Default for Poller {
+    /// Asks at the first [`Poller::tick`].
+    fn default() -> Self {
+        Poller { left: 0 }
+    }
+}
+
+impl Poller {
+    /// Counts `work` units; [`check`] when [`EVERY`] have passed since the
+    /// last time (and at the first call).
+    #[inline]
+    pub fn tick(&mut self, work: usize, what: &'static str) -> Result<()> {
+        if self.left == 0 {
+            self.left = EVERY;
+            check(what)?;
+        }
+        self.left = self.left.saturating_sub(work.max(1));
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -119,6 +149,28 @@ mod tests {
             }
         });
         assert_eq!(calls.load(Ordering::Relaxed), 10);
+    }
+
+    #[test]
+    fn the_poller_counts_work() {
+        let calls = AtomicUsize::new(0);
+        let count = || {
+            calls.fetch_add(1, Ordering::Relaxed);
+            false
+        };
+        with_hook(&count, || {
+            let mut p = Poller::default();
+            // 100 steps of 512 units: asked at the first and every second step.
+            for _ in 0..100 {
+                p.tick(512, "test").unwrap();
+            }
+            // Units of 10 000 (above EVERY): asked at every step.
+            let mut p = Poller::default();
+            for _ in 0..10 {
+                p.tick(10_000, "test").unwrap();
+            }
+        });
+        assert_eq!(calls.load(Ordering::Relaxed), 50 + 10);
     }
 
     #[test]

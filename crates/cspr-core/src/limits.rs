@@ -65,7 +65,7 @@ pub fn check_log(field: &str, value: f64, rows: usize, row_bytes: usize) -> Resu
     } else {
         Err(Error::TooLarge {
             field: field.to_string(),
-            value: value.to_string(),
+            value: format!("{value:?}"),
             size: bytes,
             limit: limit as f64,
             unit: "bytes of log",
@@ -84,7 +84,7 @@ pub fn sample_count(duration: f64, dt: f64) -> Result<usize> {
     if last.is_nan() || last >= MAX_STEPS as f64 {
         return Err(Error::TooLarge {
             field: "dt".into(),
-            value: dt.to_string(),
+            value: format!("{dt:?}"),
             size: last + 1.0,
             limit: MAX_STEPS as f64,
             unit: "control steps",

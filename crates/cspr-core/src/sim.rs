@@ -712,8 +712,9 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     let mut slack = SlackTracker::new(options.slack_threshold);
     let stride = steps.div_ceil(100);
     let mut t = 0.0;
+    let mut poller = crate::interrupt::Poller::default();
     for k in 0..steps {
-        crate::interrupt::poll(k, "simulate")?;
+        poller.tick(substeps, "simulate")?;
         t = k as f64 * dt;
         let mut bad_segment = None;
         let out = tick_plant(plant, &mut control, t, dt, substeps, |ts, tension, seg| {
