@@ -61,15 +61,11 @@ fn assert_no_alloc<R>(what: &str, calls: usize, mut f: impl FnMut() -> R) {
     assert_eq!(n, 0, "{what}: {n} allocations in {calls} calls");
 }
 
-fn setup() -> (Robot, State, Vector4<f64>, Payload) {
-    let robot = Robot::paper();
-    let x = State {
-        q: Vector4::new(0.4, 0.7, 0.45, 0.2),
-        qd: Vector4::new(0.3, -0.2, 0.5, 0.7),
-    };
-    let payload = Payload::point(0.2);
-    let tau = robot.holding_torques(&x.q, payload).unwrap() + Vector4::new(0.02, -0.01, 0.015, 0.0);
-    (robot, x, tau, payload)
+/// The fixture of the benches ([`cspr::fixture::Fixture`]), in the order
+/// of `benches/common`'s `setup`.
+fn setup() -> (Robot, State, Payload, Vector4<f64>) {
+    let f = cspr::fixture::Fixture::new();
+    (f.robot, f.state, f.payload, f.tau)
 }
 
 #[test]
@@ -82,7 +78,7 @@ fn the_counter_sees_allocations() {
 
 #[test]
 fn forward_dynamics_does_not_allocate() {
-    let (robot, x, tau, payload) = setup();
+    let (robot, x, payload, tau) = setup();
     assert_no_alloc("Robot::accel", 1000, || {
         robot.accel(&x.q, &x.qd, &tau, payload).unwrap()
     });
@@ -102,7 +98,7 @@ fn kinematics_do_not_allocate() {
 
 #[test]
 fn rk4_step_does_not_allocate() {
-    let (robot, x, tau, payload) = setup();
+    let (robot, x, payload, tau) = setup();
     let mut s = x;
     assert_no_alloc("Robot::rk4_step", 1000, || {
         s = robot.rk4_step(&s, &tau, 1e-4, payload).unwrap();
@@ -115,14 +111,11 @@ fn rk4_step_does_not_allocate() {
 fn controller_step_and_tick_do_not_allocate() {
     use cspr::control::{CascadePd, ControlLoop};
     use cspr::{ControllerConfig, RefSample, SampledReference};
-    let (robot, x, _, payload) = setup();
+    let (robot, x, _, _) = setup();
     let pd = CascadePd::new(&robot, &ControllerConfig::default()).unwrap();
     let r = RefSample {
         q: x.q,
-        qd: x.qd,
-        qdd: Vector4::new(0.5, -0.3, 1.0, 0.2),
-        payload,
-        segment: 0,
+        ..cspr::fixture::Fixture::new().reference
     };
     let alpha = robot.motor_angles(&x.q);
     let alpha_d = robot.motor_rates(&x.q, &x.qd);

@@ -7,36 +7,22 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::Criterion;
+use cspr::fixture::Fixture;
 use cspr::nalgebra::Vector4;
 use cspr::{Payload, Robot, State};
 
-/// The paper robot, a state away from its symmetries, a payload and
-/// torques a little off holding.
+/// The shared fixture ([`cspr::fixture::Fixture`]): the paper robot, a
+/// state away from its symmetries, a payload and torques a little off
+/// holding.
 pub fn setup() -> (Robot, State, Payload, Vector4<f64>) {
-    let robot = Robot::paper();
-    let x = State {
-        q: Vector4::new(0.4, 0.7, 0.45, 0.2),
-        qd: Vector4::new(0.3, -0.2, 0.5, 0.7),
-    };
-    let payload = Payload::point(0.2);
-    let tau = robot
-        .holding_torques(&x.q, payload)
-        .expect("holding torques")
-        + Vector4::new(0.02, -0.01, 0.015, 0.0);
-    (robot, x, payload, tau)
+    let f = Fixture::new();
+    (f.robot, f.state, f.payload, f.tau)
 }
 
-/// A reference sample near the state of [`setup`], moving and
+/// The fixture's reference sample: near the state of [`setup`], moving and
 /// accelerating, with the payload of [`setup`].
 pub fn reference_sample() -> cspr::RefSample {
-    let (_, x, payload, _) = setup();
-    cspr::RefSample {
-        q: x.q + Vector4::new(1e-3, -2e-3, 1.5e-3, 1e-3),
-        qd: x.qd,
-        qdd: Vector4::new(0.5, -0.3, 1.0, 0.2),
-        payload,
-        segment: 0,
-    }
+    Fixture::new().reference
 }
 
 /// CPU time consumed by the calling thread.

@@ -32,3 +32,5 @@ __all__ = list(_cspr.__all__)
 from .replay import replay  # noqa: E402  (the 3D replay; needs the viz extra)
 
 __all__ += ["replay"]
+
+from . import paper  # noqa: E402,F401  (the paper's constants, cspr.paper)

@@ -46,6 +46,7 @@ __all__ = [
     "option_schema",
     "Gains",
     "State",
+    "_paper_constants",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -644,3 +645,7 @@ def option_schema() -> Dict[str, Dict[str, Dict[str, Any]]]:
     """The option sets and their fields, from the core's schema: group ->
     field -> {"type": "float" | "int" | "bool" | "str", "choices": list or
     None, "nullable", "default", "doc"} (and "minimum" for integers)."""
+
+def _paper_constants() -> Dict[str, Union[float, List[float]]]:
+    """The paper's constants (cspr.paper reads them): FIG6_Q0, FIG6_TAU0,
+    FIG6_TAU_STEP, FIG6_TAU, EQ30_KP, EQ30_KD, CROSSOVER, PHASE_MARGIN_DEG."""

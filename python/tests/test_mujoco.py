@@ -20,8 +20,8 @@ import cspr  # noqa: E402
 from cspr.mujoco import MujocoPlant, MujocoUnstableError, model_xml  # noqa: E402
 
 H = 1e-4
-FIG6_Q0 = np.array([0.6, 0.6, 0.2, 0.0])
-FIG6_TAU = 0.4956 + 0.1 * np.arange(4)
+FIG6_Q0 = cspr.paper.FIG6_Q0
+FIG6_TAU = cspr.paper.FIG6_TAU
 
 
 def run_both(robot, q0, tau, duration, payload=0.0, plant=None, h=H):

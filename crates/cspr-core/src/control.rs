@@ -652,13 +652,13 @@ mod tests {
     fn given_gains() {
         let robot = Robot::paper();
         let cfg = ControllerConfig {
-            kp: Some(40.46),
-            kd: Some(0.1537),
+            kp: Some(crate::paper::EQ30_KP),
+            kd: Some(crate::paper::EQ30_KD),
             ..Default::default()
         };
         let c = CascadePd::new(&robot, &cfg).unwrap();
-        assert_eq!(c.gains().kp, Vector4::repeat(40.46));
-        assert_eq!(c.gains().kd, Vector4::repeat(0.1537));
+        assert_eq!(c.gains().kp, Vector4::repeat(crate::paper::EQ30_KP));
+        assert_eq!(c.gains().kd, Vector4::repeat(crate::paper::EQ30_KD));
         let only_kp = ControllerConfig { kd: None, ..cfg };
         assert!(matches!(
             CascadePd::new(&robot, &only_kp),

@@ -1,6 +1,9 @@
 //! `cspr.tune_cascade_pd` and `cspr.CascadePD`: gains by eq (26) and the
-//! feedforward + cascade PD controller's options. Also the keyword-option
-//! helpers shared by the other binding modules.
+//! feedforward + cascade PD controller's options; the `controller` argument
+//! of the closed-loop functions. Also small argument helpers shared by the
+//! other binding modules (`choice`, `keywords`, `float_option`,
+//! `str_option`, `name_of` serve the planner's bindings until their options
+//! parse through [`crate::schema`]).
 
 use cspr_core::control::{CascadePd, Gains};
 use cspr_core::error::{check_non_negative, check_positive};
@@ -43,16 +46,6 @@ pub fn name_of<T: PartialEq>(value: T, choices: &[(&'static str, T)]) -> &'stati
         .find(|(_, v)| *v == value)
         .map_or("?", |(n, _)| n)
 }
-
-/// Feedforward modes by name.
-pub const FEEDFORWARD: [(&str, Feedforward); 2] =
-    [("paper", Feedforward::Paper), ("full", Feedforward::Full)];
-/// Damping modes by name.
-pub const DAMPING: [(&str, Damping); 2] =
-    [("measured", Damping::Measured), ("error", Damping::Error)];
-/// Mass models by name.
-pub const MASS: [(&str, MassModel); 2] =
-    [("known", MassModel::Known), ("nominal", MassModel::Nominal)];
 
 /// The keyword arguments in `kwargs` as (name, value), each name checked
 /// against `allowed`: an unknown one raises TypeError naming it (as Python
@@ -280,20 +273,20 @@ impl PyCascadePd {
 
     /// "paper" or "full".
     #[getter]
-    fn feedforward(&self) -> &'static str {
-        name_of(self.feedforward, &FEEDFORWARD)
+    fn feedforward(&self) -> String {
+        schema::serde_name(&self.feedforward)
     }
 
     /// "measured" or "error".
     #[getter]
-    fn damping(&self) -> &'static str {
-        name_of(self.damping, &DAMPING)
+    fn damping(&self) -> String {
+        schema::serde_name(&self.damping)
     }
 
     /// "known" or "nominal".
     #[getter]
-    fn mass(&self) -> &'static str {
-        name_of(self.mass, &MASS)
+    fn mass(&self) -> String {
+        schema::serde_name(&self.mass)
     }
 
     /// The controller's robot model, or None (the plant's robot).

@@ -17,6 +17,7 @@ pub mod control;
 pub mod convert;
 pub mod errors;
 pub mod pairs;
+pub mod paper;
 pub mod pickle;
 pub mod progress;
 pub mod results;
@@ -47,5 +48,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
     results::register(m)?;
+    m.add_function(wrap_pyfunction!(paper::_paper_constants, m)?)?;
     Ok(())
 }

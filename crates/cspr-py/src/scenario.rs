@@ -7,10 +7,11 @@ use cspr_core::Scenario;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::control::{name_of, Obj, DAMPING, FEEDFORWARD, MASS};
+use crate::control::Obj;
 use crate::convert::to_numpy;
 use crate::errors::{file_error, to_py};
 use crate::robot::PyRobot;
+use crate::schema;
 use crate::trajectory::{planner_dict, with_planner_options, PyPlan};
 
 /// A pick-and-place scenario: start pose, moves (each from the previous
@@ -112,16 +113,7 @@ impl PyScenario {
     /// (rad/s), phase_margin_deg, feedforward, damping, mass.
     #[getter]
     fn controller<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let c = &self.inner.controller;
-        let d = PyDict::new(py);
-        d.set_item("kp", c.kp)?;
-        d.set_item("kd", c.kd)?;
-        d.set_item("crossover", c.crossover)?;
-        d.set_item("phase_margin_deg", c.phase_margin_deg)?;
-        d.set_item("feedforward", name_of(c.feedforward, &FEEDFORWARD))?;
-        d.set_item("damping", name_of(c.damping, &DAMPING))?;
-        d.set_item("mass", name_of(c.mass, &MASS))?;
-        Ok(d)
+        schema::to_dict(py, &self.inner.controller)
     }
 
     /// The moves as dicts of from, to (names) and payload (kg).

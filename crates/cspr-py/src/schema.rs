@@ -491,6 +491,14 @@ pub fn json_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Obj<'py>> {
     })
 }
 
+/// The serde name of a unit enum value (`Feedforward::Paper` -> `paper`).
+pub fn serde_name<T: Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(Value::String(s)) => s,
+        _ => "?".into(),
+    }
+}
+
 /// The options as a dict of their Python values (the keywords that give
 /// them back).
 pub fn to_dict<'py, T: OptionSet>(py: Python<'py>, options: &T) -> PyResult<Bound<'py, PyDict>> {

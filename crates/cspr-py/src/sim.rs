@@ -9,7 +9,7 @@ use cspr_core::error::check_non_negative;
 use cspr_core::nalgebra::Vector4;
 use cspr_core::sim::{self, Plant, SimOptions, SimResult, Summary};
 use cspr_core::{
-    ControllerConfig, Error, OnSlack, Payload, RefSample, Reference, Robot, SampledReference, State,
+    ControllerConfig, Error, Payload, RefSample, Reference, Robot, SampledReference, State,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
@@ -26,9 +26,6 @@ use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
 use crate::schema;
 use crate::trajectory::{with_planner_options, PyPlan};
-
-/// Slack handling by name.
-pub const ON_SLACK: [(&str, OnSlack); 2] = [("flag", OnSlack::Flag), ("stop", OnSlack::Stop)];
 
 /// The methods a plant object must have.
 const PLANT_METHODS: [&str; 5] = ["set_payload", "step", "pose", "drums", "tensions"];
