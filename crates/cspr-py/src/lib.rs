@@ -20,6 +20,7 @@ pub mod convert;
 pub mod errors;
 pub mod guard;
 pub mod pairs;
+pub mod paper;
 pub mod pickle;
 pub mod progress;
 pub mod results;
@@ -62,5 +63,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     results::register(m)?;
     m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
+    m.add_function(wrap_pyfunction!(paper::_paper_constants, m)?)?;
     Ok(())
 }
