@@ -22,6 +22,7 @@
 pub mod batch;
 pub mod control;
 pub mod dynamics;
+pub mod elastic;
 pub mod error;
 pub mod integrate;
 pub mod interrupt;
@@ -32,6 +33,7 @@ pub mod repair;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod simd;
 pub mod trajectory;
 pub mod workspace;
 
@@ -41,6 +43,7 @@ pub use control::{
     Gains, MassModel,
 };
 pub use dynamics::{min_tension, slack_mask, Accel, Payload};
+pub use elastic::{CableElasticity, ElasticEquilibrium, ElasticPlant};
 pub use error::{Error, Result};
 pub use integrate::{rk4_step, State};
 pub use kinematics::{Cables, FkOptions};
@@ -49,6 +52,7 @@ pub use reference::{RefSample, Reference, SampledReference};
 pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
 pub use scenario::{Move, Object, Scenario, Waypoint};
 pub use sim::{simulate, Log, OnSlack, SimOptions, SimResult, SlackInterval, SlackStop, Summary};
+pub use simd::{simd_level, SimdLevel};
 pub use trajectory::{
     plan_pick_place, DurationRule, Feasibility, Plan, PlannerOptions, Segment, TimeLaw,
 };

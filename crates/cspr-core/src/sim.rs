@@ -329,6 +329,16 @@ pub trait Plant {
         substeps: usize,
         observe: F,
     ) -> Result<()>;
+    /// Per-cable tensions now: pair `i`, `[upper, lower]`, N. Default
+    /// `None`: the plant knows pair tensions only (the rigid model).
+    fn cable_tensions(&self) -> Result<Option<[[f64; 2]; 4]>> {
+        Ok(None)
+    }
+    /// Roll and pitch of the end-effector now, rad. Default `None`: the
+    /// plant holds them at zero (the rigid model).
+    fn roll_pitch(&self) -> Result<Option<[f64; 2]>> {
+        Ok(None)
+    }
 }
 
 /// MODEL.md's rigid-cable dynamics of `robot` with the true mass, integrated
@@ -424,6 +434,7 @@ where
     R: Reference + ?Sized,
     F: FnMut(f64, &Vector4<f64>, usize),
 {
+    crate::simd::dispatch! {{
     tick_plant(
         &mut RigidPlant::new(plant, *x),
         control,
@@ -432,6 +443,7 @@ where
         substeps,
         observe,
     )
+    }}
 }
 
 /// One control period on any [`Plant`]: measure its drums at time `t`, run
@@ -442,7 +454,7 @@ where
 /// plant's pair tensions (N) and `t_s = t + j dt / substeps`. Allocates
 /// nothing itself. Errors: those of the controller and the plant, a
 /// non-finite plant state at the end of the period.
-#[inline]
+#[inline(always)]
 pub fn tick_plant<P, R, F>(
     plant: &mut P,
     control: &mut ControlLoop<'_, R>,
@@ -687,6 +699,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     options: &SimOptions,
     mut progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<SimResult> {
+    crate::simd::dispatch! {{
     options.validate()?;
     let duration = check_non_negative("reference.duration", reference.duration())?;
     let (dt, substeps) = (options.dt, options.substeps);
@@ -776,6 +789,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         final_state: x,
         final_time: t,
     })
+    }}
 }
 
 /// Small analytic references for tests.

@@ -59,6 +59,16 @@ def summary_table(summary: Mapping, names: Optional[Sequence[str]] = None) -> st
     return "\n".join(lines)
 
 
+def report(result, summary: Mapping, names: Optional[Sequence[str]] = None) -> str:
+    """The summary table of `result`: the core's (``SimResult.report``, the
+    ``Display`` of the Rust ``Summary``) where the bindings have it, else
+    :func:`summary_table` of the same `summary` (the same layout)."""
+    own = getattr(result, "report", None)
+    if callable(own):
+        return own(list(names) if names else None).rstrip("\n")
+    return summary_table(summary, names)
+
+
 def waypoint_names(plan) -> Optional[List[str]]:
     """The plan's waypoint names, if the bindings give them."""
     names = getattr(plan, "names", None)
