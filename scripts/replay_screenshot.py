@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Regenerates docs/replay.md's blocks and docs/img/replay.png from the paper scenario's replay.
+"""Regenerates docs/replay.md's blocks and docs/img/replay.png (the paper scenario's replay).
 
     python scripts/replay_screenshot.py            # rewrite the blocks and the screenshot
     python scripts/replay_screenshot.py --check    # exit 1 if docs/replay.md is not up to date
@@ -39,7 +39,7 @@ def chromium() -> str:
         path = shutil.which(name)
         if path:
             return path
-    raise SystemExit("no Chromium on PATH: apt-get install chromium (Debian) to take the screenshot")
+    raise SystemExit("no Chromium on PATH: apt-get install chromium (Debian), then run again")
 
 
 def screenshot(html: str, t: float, png: str) -> None:
