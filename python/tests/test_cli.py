@@ -585,3 +585,19 @@ def test_slack_threshold_reaches_the_run(tmp_path, capsys):
     expect = cspr.simulate(robot, cspr.Scenario.paper(), slack_threshold=0.5).summary()
     assert b["overall"] == json.loads(json.dumps(expect["overall"]))
     assert cli.main([*base, "--out", str(tmp_path / "c"), "--slack-threshold", "-1"]) == 2
+
+
+def test_summary_table_is_the_cores_where_it_has_one(capsys, tmp_path):
+    from cspr.commands.summary import report, summary_table
+
+    robot, scenario = cspr.Robot.paper(), cspr.Scenario.paper()
+    plan = scenario.plan(robot)
+    result = cspr.simulate(robot, plan)
+    names = list(plan.names)
+    text = report(result, result.summary(), names)
+    if callable(getattr(result, "report", None)):
+        assert text == result.report(names).rstrip("\n")
+    else:
+        assert text == summary_table(result.summary(), names)
+    assert cli.main(["simulate", "--out", str(tmp_path / "o"), *NPZ]) == 0
+    assert text in capsys.readouterr().out

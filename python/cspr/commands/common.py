@@ -111,7 +111,7 @@ PLANNER = (
         "tension_min",
         type=finite_float,
         metavar="T",
-        help="bound of rules tension, optimal and taut: planned pair tensions >= T, N (default 0)",
+        help="lower tension bound of rules tension, optimal and taut, N (default 0)",
     ),
     option(
         "--tension-max",

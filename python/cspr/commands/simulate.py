@@ -33,7 +33,7 @@ from .common import (
 )
 from .controller import add_controller_options, check_controller_options, controller
 from .repair import add_repair_option, feasibility_report, repaired
-from .summary import summary_table, waypoint_names, waypoints
+from .summary import report, waypoint_names, waypoints
 
 #: File name of the 3D replay in the output folder.
 REPLAY = "replay.html"
@@ -193,7 +193,7 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
         if progress is not None:
             progress.done()
     summary = result.summary()
-    say(summary_table(summary, waypoint_names(plan)))
+    say(report(result, summary, waypoint_names(plan)))
 
     run_log = logfile.run_arrays(result, plan, args.dt)
     written = write_outputs(out, args, robot, run_log, summary, plan, say)
