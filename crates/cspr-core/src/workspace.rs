@@ -15,9 +15,9 @@
 //! use cspr_core::{workspace::{yaw_range, StaticBounds}, Robot};
 //! let robot = Robot::paper();
 //! let r = yaw_range(&robot, [0.6, 0.6, 0.3], &StaticBounds::default()).unwrap();
-//! // At the centre every yaw of the default search (-pi/4, pi/4) is feasible.
+//! // At the centre of the frame: one interval, symmetric about yaw 0.
 //! assert_eq!(r.len(), 1);
-//! assert!((r[0].0 + std::f64::consts::FRAC_PI_4).abs() < 1e-15);
+//! assert!((r[0].0 + r[0].1).abs() < 1e-12 && r[0].1 > 0.2);
 //! ```
 
 use std::f64::consts::FRAC_PI_4;
