@@ -345,9 +345,9 @@ def test_bad_optimal_and_taut_input(robot):
                              rule="optimal", tension_min=0.5)
     assert "s = " in str(e.value) and "pose" in str(e.value) and "pair" in str(e.value)
     # A taut bound that cannot be met names the best minimum reached.
-    with pytest.raises(cspr.CsprError) as e:
-        cspr.plan_pick_place(robot, QA_2A, QB_2A, rule="taut", tension_min=1.2, samples=200)
-    assert "best minimum" in str(e.value) or "static tension" in str(e.value), str(e.value)
+    with pytest.raises(cspr.InvalidInputError, match="best minimum reached is") as e:
+        cspr.plan_pick_place(robot, QA_2A, QB_2A, rule="taut", tension_min=1.0, samples=300)
+    assert e.value.field == "planner.tension_min"
 
 
 def test_feasibility_report_gains_rule_durations(robot):

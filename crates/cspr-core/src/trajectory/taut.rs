@@ -319,10 +319,12 @@ mod tests {
             tension_min: 0.9,
             ..o
         };
-        let e = Segment::plan_with(&robot, &a, &b, Payload::NONE, &hard, Some(&pd));
-        if let Err(e) = e {
-            let text = e.to_string();
-            assert!(text.contains("planner.tension_min"), "{text}");
-        }
+        let text = Segment::plan_with(&robot, &a, &b, Payload::NONE, &hard, Some(&pd))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            text.contains("planner.tension_min") && text.contains("best minimum reached"),
+            "{text}"
+        );
     }
 }
