@@ -20,6 +20,7 @@ if ! command -v chromium >/dev/null 2>&1; then
       "the replay's browser tests will skip" >&2
   fi
 fi
+"$PY" -m pip install --quiet mypy
 
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
@@ -43,4 +44,9 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/replay_screenshot.py --check
 "$PY" scripts/scale_doc.py --check
 "$PY" examples/monte_carlo.py --check
+"$PY" scripts/robustness_table.py --check
+scripts/fuzz.sh
+"$PY" scripts/options_page.py --check
+# The stub matches the compiled module (names, signatures, defaults).
+"$PY" -m mypy.stubtest cspr._cspr
 "$PY" scripts/planning_page.py --check

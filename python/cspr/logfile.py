@@ -132,3 +132,9 @@ def run_arrays(result, plan=None, dt: float = 1e-3) -> Dict[str, np.ndarray]:
             qdd = np.vstack([qdd, np.zeros((n - len(qdd), 4))])
         run["qdd_ref"] = qdd[:n]
     return run
+
+
+def slack_threshold(summary: Mapping[str, Any]) -> float:
+    """A run summary's slack threshold, N (``slack_threshold``, or
+    ``tension_min`` in the summaries of earlier versions; 0 if neither)."""
+    return float(summary.get("slack_threshold", summary.get("tension_min")) or 0.0)

@@ -571,3 +571,17 @@ def test_outdir_examples():
     import doctest
 
     assert doctest.testmod(outdir).failed == 0
+
+
+def test_slack_threshold_reaches_the_run(tmp_path, capsys):
+    base = ["simulate", *NPZ]
+    assert cli.main([*base, "--out", str(tmp_path / "a")]) == 0
+    assert cli.main([*base, "--out", str(tmp_path / "b"), "--slack-threshold", "0.5"]) == 0
+    assert "Slack intervals (tension <= 0.5 N)" in capsys.readouterr().out
+    a, b = (json.loads((tmp_path / d / "summary.json").read_text()) for d in "ab")
+    assert b["slack_threshold"] == 0.5
+    assert b["overall"]["slack_time"] > a["overall"]["slack_time"]
+    robot = cspr.Robot.paper()
+    expect = cspr.simulate(robot, cspr.Scenario.paper(), slack_threshold=0.5).summary()
+    assert b["overall"] == json.loads(json.dumps(expect["overall"]))
+    assert cli.main([*base, "--out", str(tmp_path / "c"), "--slack-threshold", "-1"]) == 2

@@ -57,11 +57,13 @@ pub enum OnSlack {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
-    /// Control period, s. Default [`DEFAULT_DT`] (1e-3).
+    /// Control period, s (> 0). Default 1e-3 ([`DEFAULT_DT`]).
     pub dt: f64,
-    /// RK4 substeps per control period (>= 1). Default [`DEFAULT_SUBSTEPS`].
+    /// RK4 substeps per control period (>= 1). Default 1 ([`DEFAULT_SUBSTEPS`],
+    /// from the convergence study).
     pub substeps: usize,
-    /// Slack handling. Default [`OnSlack::Flag`].
+    /// What a run does when a pair goes slack: `flag` (record every slack
+    /// interval and go on) or `stop` (at the first slack substep). Default `flag`.
     pub on_slack: OnSlack,
     /// A pair is slack when its tension is at or below this, N (>= 0). Default 0.
     pub slack_threshold: f64,
@@ -1252,12 +1254,25 @@ mod tests {
 
     #[test]
     fn segment_beyond_the_reference_is_an_error() {
+        // A reference whose samples name segment 2 while it has 1 (a
+        // SampledReference refuses such indices itself).
+        struct Beyond(SampledReference);
+        impl Reference for Beyond {
+            fn duration(&self) -> f64 {
+                self.0.duration()
+            }
+            fn sample(&self, t: f64) -> RefSample {
+                RefSample {
+                    segment: if t < 4e-3 { 2 } else { 0 },
+                    ..self.0.sample(t)
+                }
+            }
+        }
         let robot = Robot::paper();
-        let bad = sampled(1e-3, 10, |t| RefSample {
+        let bad = Beyond(sampled(1e-3, 10, |_| RefSample {
             q: CENTRE,
-            segment: if t < 4e-3 { 2 } else { 0 },
             ..Default::default()
-        });
+        }));
         let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
         assert!(matches!(
             simulate(&robot, &bad, &c, &opts(1e-3), None),

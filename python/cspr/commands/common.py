@@ -37,6 +37,7 @@ def _number(kind: type, ok, requirement: str):
 positive_float = _number(float, lambda v: v > 0.0, "a finite number > 0")
 finite_float = _number(float, lambda v: True, "finite")
 negative_float = _number(float, lambda v: v < 0.0, "a finite number < 0 (m/s^2)")
+non_negative_float = _number(float, lambda v: v >= 0.0, "a finite number >= 0")
 positive_int = _number(int, lambda v: v >= 1, ">= 1")
 
 
@@ -110,8 +111,7 @@ PLANNER = (
         "tension_min",
         type=finite_float,
         metavar="T",
-        help="bound of rules tension, optimal and taut, N (default 0); with simulate also the "
-        "slack threshold (a pair at or below max(T, 0) is slack)",
+        help="bound of rules tension, optimal and taut: planned pair tensions >= T, N (default 0)",
     ),
     option(
         "--tension-max",

@@ -27,6 +27,7 @@ from .common import (
     load_scenario,
     option,
     planner_options,
+    non_negative_float,
     positive_float,
     positive_int,
 )
@@ -54,6 +55,13 @@ SIMULATION = (
         choices=("flag", "stop"),
         default="flag",
         help="on a slack pair: record it and go on (flag), or stop the run",
+    ),
+    option(
+        "--slack-threshold",
+        "slack_threshold",
+        type=non_negative_float,
+        metavar="T",
+        help="a pair at or below T N is slack (default 0)",
     ),
     option(
         "--plant",
@@ -109,10 +117,7 @@ def register(sub) -> None:
 def simulation_options(args: argparse.Namespace) -> Dict[str, Any]:
     """The keywords of ``cspr.simulate`` the options give (controller and
     progress apart)."""
-    kwargs = keywords(args, SIMULATION)
-    if args.tension_min is not None:
-        kwargs["tension_min"] = max(args.tension_min, 0.0)
-    return kwargs
+    return keywords(args, SIMULATION)
 
 
 def write_outputs(
