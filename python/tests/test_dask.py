@@ -66,7 +66,7 @@ def sweep(short, n, seed=7):
     if n > 5:
         runs[5]["q0_offset"] = [0.0, 0.0, 1.0, 0.0]
     if n > 8:
-        runs[8].update(on_slack="stop", tension_min=40.0)
+        runs[8].update(on_slack="stop", tension_min=15.0)
     return runs
 
 
