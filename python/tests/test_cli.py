@@ -587,17 +587,9 @@ def test_slack_threshold_reaches_the_run(tmp_path, capsys):
     assert cli.main([*base, "--out", str(tmp_path / "c"), "--slack-threshold", "-1"]) == 2
 
 
-def test_summary_table_is_the_cores_where_it_has_one(capsys, tmp_path):
-    from cspr.commands.summary import report, summary_table
-
+def test_summary_table_is_the_cores(capsys, tmp_path):
     robot, scenario = cspr.Robot.paper(), cspr.Scenario.paper()
     plan = scenario.plan(robot)
     result = cspr.simulate(robot, plan)
-    names = list(plan.names)
-    text = report(result, result.summary(), names)
-    if callable(getattr(result, "report", None)):
-        assert text == result.report(names).rstrip("\n")
-    else:
-        assert text == summary_table(result.summary(), names)
     assert cli.main(["simulate", "--out", str(tmp_path / "o"), *NPZ]) == 0
-    assert text in capsys.readouterr().out
+    assert result.report(list(plan.names)).rstrip("\n") in capsys.readouterr().out

@@ -193,7 +193,7 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
         if progress is not None:
             progress.done()
     summary = result.summary()
-    say(report(result, summary, waypoint_names(plan)))
+    say(report(result, waypoint_names(plan)))
 
     run_log = logfile.run_arrays(result, plan, args.dt)
     written = write_outputs(out, args, robot, run_log, summary, plan, say)
