@@ -6,7 +6,7 @@
 //! and the whole run ([`crate::sim::simulate_plant`]) are each compiled
 //! twice: for baseline x86-64 (SSE2, what any x86-64 CPU runs) and for
 //! x86-64-v3 (AVX2, FMA, BMI1/2, F16C, LZCNT, MOVBE). At each of these entry
-//! points [`dispatch!`] runs the x86-64-v3 copy when the CPU has those
+//! points `dispatch!` runs the x86-64-v3 copy when the CPU has those
 //! features, else the baseline one. What the compiler inlines below an
 //! entry point is compiled with the entry point's instruction set; the
 //! functions it calls that are entry points themselves dispatch again (a
@@ -206,7 +206,7 @@ fn init() -> u8 {
     }
 }
 
-/// Whether the entry points run their x86-64-v3 copy. Used by [`dispatch!`].
+/// Whether the entry points run their x86-64-v3 copy. Used by `dispatch!`.
 #[doc(hidden)]
 #[inline(always)]
 pub fn use_v3() -> bool {
@@ -214,7 +214,7 @@ pub fn use_v3() -> bool {
 }
 
 /// Runs `f` compiled for x86-64-v3: `f` has this one call site, so the
-/// compiler inlines it here, with these features. Used by [`dispatch!`].
+/// compiler inlines it here, with these features. Used by `dispatch!`.
 ///
 /// # Safety
 ///
@@ -229,7 +229,7 @@ pub unsafe fn v3<R, F: FnOnce() -> R>(f: F) -> R {
     f()
 }
 
-/// On other architectures there is no x86-64-v3 copy ([`use_v3`] is false).
+/// On other architectures there is no x86-64-v3 copy (`use_v3` is false).
 ///
 /// # Safety
 ///
