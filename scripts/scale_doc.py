@@ -136,6 +136,21 @@ def table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
 
 
+def busy(load: float, cpus: int) -> str:
+    """A warning when other work shared the cores during the measurement."""
+    if load <= cpus:
+        return ""
+    return (
+        f"\n\nThe load average ({load:.1f}) exceeded the {cpus} CPUs: other work shared "
+        "the cores, so these rates are lower bounds and the rows do not compare the "
+        "configurations; rerun the script on a quiet machine."
+    )
+
+
+def busy_note(load: float, cpus: int) -> str:
+    return ", other work sharing the cores: a lower bound" if load > cpus else ""
+
+
 def render(d: dict) -> Dict[str, str]:
     rows = d["rows"]
     base = next(r for r in rows if r["how"] == "local" and r["workers"] == 1)
@@ -159,6 +174,7 @@ def render(d: dict) -> Dict[str, str]:
             "processes=True)`, default chunks.\n\n"
             + table(["how", "wall time", "runs/s", "vs 1 thread", "load average before",
                      "same bits as local"], body)
+            + busy(max(r["load"] for r in rows), d["cpus"])
         ),
     }
     ex = d["example"]
@@ -166,7 +182,8 @@ def render(d: dict) -> Dict[str, str]:
     blocks["example"] = (
         f"- {ex['runs']} runs, {ex['steps'] / 1e6:.1f} M control steps, on the two-worker "
         f"cluster above: {ex['wall']:.1f} s wall time, {ex['runs'] / ex['wall']:.0f} runs/s "
-        f"(load average {ex['load']:.1f} before the run); failed runs: {ex['failed']}.\n"
+        f"(load average {ex['load']:.1f} before the run{busy_note(ex['load'], d['cpus'])}); "
+        f"failed runs: {ex['failed']}.\n"
         f"- max 3D tracking error, mm (min | 5 % | median | 95 % | max): {q}.\n"
         f"- runs with a slack interval: {ex['slack_runs']}; lowest pair tension "
         f"{ex['min_tension']:.2f} N.\n"
