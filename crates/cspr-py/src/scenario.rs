@@ -7,10 +7,11 @@ use cspr_core::Scenario;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::control::{name_of, Obj, DAMPING, FEEDFORWARD, MASS};
+use crate::control::Obj;
 use crate::convert::to_numpy;
-use crate::errors::{file_error, to_py};
+use crate::errors::to_py;
 use crate::robot::PyRobot;
+use crate::schema;
 use crate::trajectory::{planner_dict, with_planner_options, PyPlan};
 
 /// A pick-and-place scenario: start pose, moves (each from the previous
@@ -50,7 +51,7 @@ impl PyScenario {
     /// bad file raises ParseError naming the key and the line.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        let text = std::fs::read_to_string(&path).map_err(|e| file_error(&path, &e))?;
+        let text = crate::robot::read_file(&path)?;
         Self::from_toml_str(&text)
     }
 
@@ -78,7 +79,7 @@ impl PyScenario {
         s.planner = with_planner_options("Scenario.plan", s.planner, planner_options)?;
         let robot = robot.robot();
         let c = controller.map(|c| c.build(robot)).transpose()?;
-        py.detach(|| s.plan_with(robot, c.as_ref()))
+        crate::guard::detached(py, || s.plan_with(robot, c.as_ref()))?
             .map(PyPlan::from)
             .map_err(to_py)
     }
@@ -118,16 +119,7 @@ impl PyScenario {
     /// (rad/s), phase_margin_deg, feedforward, damping, mass.
     #[getter]
     fn controller<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let c = &self.inner.controller;
-        let d = PyDict::new(py);
-        d.set_item("kp", c.kp)?;
-        d.set_item("kd", c.kd)?;
-        d.set_item("crossover", c.crossover)?;
-        d.set_item("phase_margin_deg", c.phase_margin_deg)?;
-        d.set_item("feedforward", name_of(c.feedforward, &FEEDFORWARD))?;
-        d.set_item("damping", name_of(c.damping, &DAMPING))?;
-        d.set_item("mass", name_of(c.mass, &MASS))?;
-        Ok(d)
+        schema::to_dict(py, &self.inner.controller)
     }
 
     /// The moves as dicts of from, to (names) and payload (kg).

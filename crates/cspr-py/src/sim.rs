@@ -9,25 +9,23 @@ use cspr_core::error::check_non_negative;
 use cspr_core::nalgebra::Vector4;
 use cspr_core::sim::{self, Plant, SimOptions, SimResult, Summary};
 use cspr_core::{
-    ControllerConfig, Error, OnSlack, Payload, RefSample, Reference, Robot, SampledReference, State,
+    ControllerConfig, Error, Payload, RefSample, Reference, Robot, SampledReference, State,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString, PyTuple};
+use pyo3::types::{PyDict, PyString};
 
 use crate::control::{choice, pose, repr, ControllerArg, Obj};
 use crate::convert::{common_rows, scalar, to_numpy, vec4};
 use crate::errors::{invalid_input, to_py};
 use crate::progress::Progress;
+use crate::results::Named;
 use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
 use crate::schema;
 use crate::trajectory::{with_planner_options, PyPlan};
-
-/// Slack handling by name.
-pub const ON_SLACK: [(&str, OnSlack); 2] = [("flag", OnSlack::Flag), ("stop", OnSlack::Stop)];
 
 /// The methods a plant object must have.
 const PLANT_METHODS: [&str; 5] = ["set_payload", "step", "pose", "drums", "tensions"];
@@ -316,14 +314,28 @@ impl PySimResult {
         to_python(py, &self.summary.stopped)
     }
 
-    /// Plant state at final_time: (q (4,), qd (4,)).
+    /// Plant state at final_time: `State(q (4,), qd (4,))`, a named tuple.
     #[getter]
-    fn final_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    fn final_state<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         let x = &self.final_state;
-        PyTuple::new(
+        Named::State.make(
             py,
-            [to_numpy(py, None, &[x.q])?, to_numpy(py, None, &[x.qd])?],
+            vec![to_numpy(py, None, &[x.q])?, to_numpy(py, None, &[x.qd])?],
         )
+    }
+
+    /// The summary as a text table (cspr_core's `Display` of the summary):
+    /// one row per segment and overall (errors in mm and degrees, tensions
+    /// in N), the slack intervals and where the run stopped. `names`: the
+    /// waypoint names (one more than the segments), to label the segments.
+    #[pyo3(signature = (names = None))]
+    fn report(&self, names: Option<Vec<String>>) -> String {
+        self.summary.report(names.as_deref())
+    }
+
+    /// The summary table, as report().
+    fn __str__(&self) -> String {
+        self.summary.to_string()
     }
 
     fn __len__(&self) -> usize {
@@ -402,10 +414,10 @@ impl<'py> RunArgs<'py> {
         let obj = match self.plant {
             PlantArg::Rigid => {
                 options.initial = Some(x0);
-                let r = py.detach(|| {
+                let r = crate::guard::detached(py, || {
                     let progress = progress.map(|p| p as &mut dyn FnMut(f64));
                     sim::simulate(robot, reference, controller, &options, progress)
-                });
+                })?;
                 if let Some(e) = failed {
                     return Err(e);
                 }
@@ -441,7 +453,9 @@ impl<'py> RunArgs<'py> {
         };
         let mut plant = ObjectPlant::new(obj, robot)?;
         let progress = progress.map(|p| p as &mut dyn FnMut(f64));
-        let r = sim::simulate_plant(&mut plant, reference, controller, &options, progress);
+        let r = crate::guard::attached(py, || {
+            sim::simulate_plant(&mut plant, reference, controller, &options, progress)
+        })?;
         if let Some(e) = plant.err.take().or(failed) {
             return Err(e);
         }
@@ -478,7 +492,7 @@ impl<'py> RunArgs<'py> {
 #[pyo3(signature = (
     robot, scenario, controller = None, dt = None, substeps = None, on_slack = None,
     slack_threshold = None, tension_min = None, progress = None, plant = None, **planner_options
-), text_signature = "(robot, scenario, controller=None, dt=0.001, substeps=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', **planner_options)")]
+), text_signature = "(robot, scenario, controller=None, dt=0.001, substeps=1, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', **planner_options)")]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -537,7 +551,7 @@ pub fn simulate<'py>(
     s.planner = with_planner_options("simulate", s.planner, Some(&planner))?;
     let c =
         ControllerArg::parse("simulate", controller.as_ref(), &s.controller)?.build(py, robot)?;
-    let plan = py.detach(|| s.plan_with(robot, Some(&c))).map_err(to_py)?;
+    let plan = crate::guard::detached(py, || s.plan_with(robot, Some(&c)))?.map_err(to_py)?;
     run.run(py, robot, &plan, &c, None, None)
 }
 
@@ -557,7 +571,7 @@ pub fn simulate<'py>(
     robot, q_ref, qd_ref, qdd_ref, payload, controller = None, dt = None, substeps = None,
     q0 = None, qd0 = None, on_slack = None, slack_threshold = None, tension_min = None,
     progress = None, plant = None, segment = None
-), text_signature = "(robot, q_ref, qd_ref, qdd_ref, payload, controller=None, dt=0.001, substeps=None, q0=None, qd0=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', segment=None)")]
+), text_signature = "(robot, q_ref, qd_ref, qdd_ref, payload, controller=None, dt=0.001, substeps=1, q0=None, qd0=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', segment=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn track<'py>(
     py: Python<'py>,
@@ -576,8 +590,25 @@ pub fn track<'py>(
     tension_min: Option<Obj<'py>>,
     progress: Option<Obj<'py>>,
     plant: Option<Obj<'py>>,
-    segment: Option<Vec<usize>>,
+    segment: Option<Vec<i64>>,
 ) -> PyResult<PySimResult> {
+    // Negative indices are refused here; the reference checks the others.
+    let segment = segment
+        .map(|s| {
+            s.iter()
+                .enumerate()
+                .map(|(k, &v)| {
+                    usize::try_from(v).map_err(|_| {
+                        to_py(Error::InvalidArgument {
+                            field: format!("segment[{k}]"),
+                            value: v.to_string(),
+                            reason: "must be >= 0".into(),
+                        })
+                    })
+                })
+                .collect::<PyResult<Vec<usize>>>()
+        })
+        .transpose()?;
     let tension_min = tension_min.filter(|t| !t.is_none());
     let threshold = match (slack_threshold.filter(|t| !t.is_none()), tension_min) {
         (Some(_), Some(_)) => {
