@@ -133,15 +133,17 @@ def fuzz_runs() -> str:
         runs = list(csv.DictReader(f, delimiter="\t"))
     totals: Dict[str, List[float]] = {}
     for r in runs:
-        t = totals.setdefault(r["target"], [0.0, 0.0, 0.0])
+        t = totals.setdefault(r["target"], [0.0, 0.0, 0.0, 0.0])
         t[0] += float(r["seconds"])
         t[1] += float(r["executions"])
         t[2] += 1
+        # Seconds without a crash since the last crash (fixed since).
+        t[3] = t[3] + float(r["seconds"]) if r["result"] == "no crash" else 0.0
     rows = [[f"`{r['target']}`", r["commit"], r["seconds"], f"{int(r['executions']):,}".replace(",", " "),
              r["result"]] for r in runs]
     summary = table(
-        ["target", "runs", "seconds in all", "inputs in all"],
-        [[f"`{k}`", f"{int(v[2])}", f"{v[0]:.0f}", f"{int(v[1]):,}".replace(",", " ")]
+        ["target", "runs", "seconds in all", "inputs in all", "seconds without a crash since the last one"],
+        [[f"`{k}`", f"{int(v[2])}", f"{v[0]:.0f}", f"{int(v[1]):,}".replace(",", " "), f"{v[3]:.0f}"]
          for k, v in sorted(totals.items())],
     )
     return summary + "\n\nEach run:\n\n" + table(["target", "commit", "seconds", "inputs", "result"], rows)
