@@ -396,7 +396,8 @@ impl BatchControl {
 }
 
 /// The outcome of one run: `None` when the batch was cancelled before it
-/// started, otherwise its result or its error.
+/// finished (not started, or stopped partway), otherwise its result or its
+/// error.
 pub type Outcome = Option<Result<SimResult>>;
 
 /// Runs `runs` on `robot` (the plant) in parallel on a pool of `threads`
@@ -461,6 +462,11 @@ pub fn simulate_batch(
                 let out = crate::interrupt::with_hook(&cancelled, || {
                     crate::limits::with_log_limit(log_share, || run.simulate_with(robot, shared))
                 });
+                // A run stopped by the batch's cancellation did not finish:
+                // it is reported as not run, like the runs not started.
+                if matches!(out, Err(Error::Interrupted { .. })) && control.is_cancelled() {
+                    return None;
+                }
                 control.finished.fetch_add(1, Ordering::Relaxed);
                 Some(out)
             })

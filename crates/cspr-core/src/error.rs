@@ -162,8 +162,8 @@ pub enum Error {
     /// the threshold ([`crate::limits::MIN_RCOND`]), e.g. every cable
     /// horizontal, or a cable of (nearly) zero length.
     #[error(
-        "ill-conditioned {what} at pose q = {q:?}: reciprocal condition number {rcond:.3e} \
-         below the threshold {threshold:.1e}"
+        "singular {what} at pose q = {q:?}: reciprocal condition number {rcond:.3e} \
+         is below the threshold {threshold:.1e} (ill-conditioned)"
     )]
     IllConditioned {
         /// Which matrix or quantity.
@@ -178,8 +178,8 @@ pub enum Error {
     /// A cable is (nearly) zero length at this pose: its direction, and
     /// with it the structure matrix, is not defined.
     #[error(
-        "pair {pair}: cable length {length:.3e} m at pose q = {q:?} is below the shortest \
-         allowed, {min:.1e} m (singular geometry)"
+        "singular geometry at pose q = {q:?}: the cable of pair {pair} is {length:.3e} m long, \
+         below the shortest allowed, {min:.1e} m"
     )]
     ZeroLengthCable {
         /// Pair index, 0-based.
@@ -188,6 +188,15 @@ pub enum Error {
         length: f64,
         /// The shortest allowed ([`crate::limits::MIN_CABLE_LENGTH`]), m.
         min: f64,
+        /// The pose [x, y, z, delta], m and rad.
+        q: [f64; 4],
+    },
+    /// A result is not finite although every input is: the inputs are so
+    /// large (a rate, a torque) that the computation overflows.
+    #[error("{what} at pose q = {q:?} is not finite: the inputs overflow it")]
+    NonFiniteResult {
+        /// Which result.
+        what: &'static str,
         /// The pose [x, y, z, delta], m and rad.
         q: [f64; 4],
     },
@@ -214,6 +223,72 @@ pub enum Error {
     Interrupted {
         /// What was interrupted, e.g. `simulate`.
         what: &'static str,
+    },
+    /// A quaternion of a state is not of unit length.
+    #[error("`{field}` must be a unit quaternion (within {tolerance:e}), got norm {norm}")]
+    NonUnitQuaternion {
+        /// Which state entry.
+        field: String,
+        /// Its norm.
+        norm: f64,
+        /// Allowed |norm - 1|.
+        tolerance: f64,
+    },
+    /// An integration step too long for the stiffest mode of the elastic plant.
+    #[error(
+        "`{field}` = {timestep:e} s is unstable for the elastic plant: its highest natural frequency \
+         (end-effector and drum-cable modes) is {highest_frequency:.1} Hz, so RK4 needs a step below \
+         {stable_below:.3e} s (e.g. {suggested:.1e} s)"
+    )]
+    TimestepTooLarge {
+        /// Which option, e.g. `timestep`.
+        field: String,
+        /// The step given, s.
+        timestep: f64,
+        /// Highest natural frequency, Hz.
+        highest_frequency: f64,
+        /// The RK4 stability limit 2 sqrt(2) / omega_max, s.
+        stable_below: f64,
+        /// A step with a margin of two, s.
+        suggested: f64,
+    },
+    /// A cable attachment of the elastic plant left the frame box.
+    #[error(
+        "at t = {time} s cable {cable} (pair {pair} {side}) attachment {point:?} m left the frame \
+         [0, {width}] x [0, {length}] x [0, {height}] m"
+    )]
+    CableLeftFrame {
+        /// Simulated time, s.
+        time: f64,
+        /// Cable index 0..8 (pair 0 upper, pair 0 lower, ...).
+        cable: usize,
+        /// Pair index, 0-based.
+        pair: usize,
+        /// `"upper"` or `"lower"`.
+        side: &'static str,
+        /// The attachment point, world frame, m.
+        point: [f64; 3],
+        /// Frame width W, m.
+        width: f64,
+        /// Frame length L, m.
+        length: f64,
+        /// Frame height H, m.
+        height: f64,
+    },
+    /// Newton found no elastic equilibrium at a pose.
+    #[error(
+        "no elastic equilibrium at pose {q:?} with payload {payload} kg: net wrench residual \
+         {residual:.3e} after {iterations} iterations"
+    )]
+    NoEquilibrium {
+        /// The rigid pose [x, y, z, delta].
+        q: [f64; 4],
+        /// Payload, kg.
+        payload: f64,
+        /// |net force, net moment| at the last iterate, N and N m.
+        residual: f64,
+        /// Iterations done.
+        iterations: usize,
     },
 }
 
@@ -295,5 +370,20 @@ pub fn check_at_most(field: &str, value: usize, limit: usize, unit: &'static str
             limit: limit as f64,
             unit,
         })
+    }
+}
+
+/// `value` if every entry is finite, else [`Error::NonFiniteResult`]
+/// naming `what` at pose `q`.
+#[inline]
+pub fn check_result<const R: usize, const C: usize>(
+    what: &'static str,
+    q: &[f64; 4],
+    value: nalgebra::SMatrix<f64, R, C>,
+) -> Result<nalgebra::SMatrix<f64, R, C>> {
+    if value.iter().all(|v| v.is_finite()) {
+        Ok(value)
+    } else {
+        Err(Error::NonFiniteResult { what, q: *q })
     }
 }

@@ -10,17 +10,15 @@
 //! assert_eq!(cspr_core::Reference::segments(&plan), 11);
 //! ```
 
-use std::ops::Range;
-
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 use toml::de::{DeTable, DeValue};
 
-use crate::control::ControllerConfig;
+use crate::control::{CascadePd, ControllerConfig};
 use crate::dynamics::Payload;
 use crate::error::{check_finite, check_non_negative, Error, Result};
-use crate::robot::{line_at, read_text, toml_error, Robot};
-use crate::trajectory::{Plan, PlannerOptions, Segment};
+use crate::robot::{line_at, read_text, span_of, toml_error, Robot};
+use crate::trajectory::{DurationRule, Plan, PlannerOptions, Segment};
 
 /// A named pose.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -180,12 +178,35 @@ impl Scenario {
     /// Plans every move with [`Segment::plan`] and the scenario's planner
     /// options. Errors name the move and waypoint, e.g. `moves[2].to (2a)`.
     pub fn plan(&self, robot: &Robot) -> Result<Plan> {
+        self.plan_with(robot, None)
+    }
+
+    /// [`Scenario::plan`] with the controller that rule `taut` verifies in
+    /// closed loop (default: the scenario's controller on `robot`); rule
+    /// `taut` then checks the whole plan ([`crate::trajectory::taut::verify_plan`]).
+    pub fn plan_with(&self, robot: &Robot, controller: Option<&CascadePd>) -> Result<Plan> {
         self.validate()?;
+        let own;
+        let controller = match controller {
+            Some(c) => c,
+            None if self.planner.rule == DurationRule::Taut => {
+                own = CascadePd::new(robot, &self.controller)?;
+                &own
+            }
+            None => &Self::unused_controller(robot)?,
+        };
         robot.check_pose(&format!("start ({})", self.start.name), &self.start.q)?;
         let mut segments = Vec::with_capacity(self.moves.len());
         for (k, m) in self.moves.iter().enumerate() {
             robot.check_pose(&format!("moves[{k}].to ({})", m.to.name), &m.to.q)?;
-            let seg = Segment::plan(robot, &m.from.q, &m.to.q, m.payload, &self.planner);
+            let seg = Segment::plan_with(
+                robot,
+                &m.from.q,
+                &m.to.q,
+                m.payload,
+                &self.planner,
+                Some(controller),
+            );
             // Name the move in the planner's refusals (duration bound, tension).
             segments.push(seg.map_err(|e| match e {
                 Error::InvalidArgument {
@@ -204,41 +225,23 @@ impl Scenario {
             .chain(self.moves.iter().map(|m| &m.to))
             .map(|w| w.name.clone())
             .collect();
-        Plan::new(segments, Some(names))
+        let plan = Plan::new(segments, Some(names))?;
+        if self.planner.rule == DurationRule::Taut {
+            return crate::trajectory::taut::verify_plan(robot, plan, &self.planner, controller);
+        }
+        Ok(plan)
+    }
+
+    /// A controller for rules that do not simulate (never run).
+    fn unused_controller(robot: &Robot) -> Result<CascadePd> {
+        CascadePd::new(robot, &ControllerConfig::default())
     }
 
     /// Parses a scenario from TOML (format in `docs/trajectory.md`). A bad
     /// file gives [`Error::Parse`] with the 1-based line and a message that
     /// names the key.
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
-            let err = toml_error(text, &e);
-            match (err, e.span(), DeTable::parse(text)) {
-                (
-                    Error::Parse {
-                        format,
-                        line,
-                        message,
-                    },
-                    Some(span),
-                    Ok(doc),
-                ) => {
-                    let root = DeValue::Table(doc.into_inner());
-                    let message = match key_at(&root, span.start) {
-                        Some(key) if !message.contains(&format!("`{key}`")) => {
-                            format!("{message} (key `{key}`)")
-                        }
-                        _ => message,
-                    };
-                    Error::Parse {
-                        format,
-                        line,
-                        message,
-                    }
-                }
-                (err, ..) => err,
-            }
-        })?;
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
         file.into_scenario().map_err(|e| {
             let line = DeTable::parse(text).ok().and_then(|doc| {
                 let root = DeValue::Table(doc.into_inner());
@@ -268,69 +271,6 @@ fn error_field(e: &Error) -> Option<&str> {
         | Error::InvalidArgument { field, .. } => Some(field),
         _ => None,
     }
-}
-
-/// Span of the value at a dotted path such as `objects[2].pick.x`; the
-/// deepest existing prefix when the full path is absent.
-fn span_of(root: &DeValue<'_>, path: &str) -> Option<Range<usize>> {
-    let mut value = root;
-    let mut span = None;
-    for part in path.split('.') {
-        let (key, indices) = part
-            .split_once('[')
-            .map_or((part, ""), |(k, rest)| (k, rest));
-        let Some(v) = value.get(key) else { break };
-        span = Some(v.span());
-        value = v.get_ref();
-        for idx in indices
-            .split('[')
-            .filter_map(|i| i.trim_end_matches(']').parse::<usize>().ok())
-        {
-            let Some(v) = value.get(idx) else { return span };
-            span = Some(v.span());
-            value = v.get_ref();
-        }
-    }
-    span
-}
-
-/// The dotted key whose key or value contains byte offset `pos` (the
-/// innermost one).
-fn key_at(root: &DeValue<'_>, pos: usize) -> Option<String> {
-    fn walk(value: &DeValue<'_>, pos: usize, path: &str, best: &mut Option<(usize, String)>) {
-        let mut visit = |sub: String, spans: [Range<usize>; 2], child: &DeValue<'_>| {
-            for s in spans {
-                if s.contains(&pos) || s.start == pos {
-                    let width = s.end - s.start;
-                    if best.as_ref().map_or(true, |(w, _)| width <= *w) {
-                        *best = Some((width, sub.clone()));
-                    }
-                }
-            }
-            walk(child, pos, &sub, best);
-        };
-        match value {
-            DeValue::Table(t) => {
-                for (k, v) in t.iter() {
-                    let sub = if path.is_empty() {
-                        k.get_ref().to_string()
-                    } else {
-                        format!("{path}.{}", k.get_ref())
-                    };
-                    visit(sub, [k.span(), v.span()], v.get_ref());
-                }
-            }
-            DeValue::Array(a) => {
-                for (i, v) in a.iter().enumerate() {
-                    visit(format!("{path}[{i}]"), [v.span(), v.span()], v.get_ref());
-                }
-            }
-            _ => {}
-        }
-    }
-    let mut best = None;
-    walk(root, pos, "", &mut best);
-    best.map(|(_, k)| k)
 }
 
 /// A pose as written in a file: position in m, yaw in degrees.

@@ -331,6 +331,16 @@ pub trait Plant {
         substeps: usize,
         observe: F,
     ) -> Result<()>;
+    /// Per-cable tensions now: pair `i`, `[upper, lower]`, N. Default
+    /// `None`: the plant knows pair tensions only (the rigid model).
+    fn cable_tensions(&self) -> Result<Option<[[f64; 2]; 4]>> {
+        Ok(None)
+    }
+    /// Roll and pitch of the end-effector now, rad. Default `None`: the
+    /// plant holds them at zero (the rigid model).
+    fn roll_pitch(&self) -> Result<Option<[f64; 2]>> {
+        Ok(None)
+    }
 }
 
 /// MODEL.md's rigid-cable dynamics of `robot` with the true mass, integrated
@@ -426,6 +436,7 @@ where
     R: Reference + ?Sized,
     F: FnMut(f64, &Vector4<f64>, usize),
 {
+    crate::simd::dispatch! {{
     tick_plant(
         &mut RigidPlant::new(plant, *x),
         control,
@@ -434,6 +445,7 @@ where
         substeps,
         observe,
     )
+    }}
 }
 
 /// One control period on any [`Plant`]: measure its drums at time `t`, run
@@ -444,7 +456,7 @@ where
 /// plant's pair tensions (N) and `t_s = t + j dt / substeps`. Allocates
 /// nothing itself. Errors: those of the controller and the plant, a
 /// non-finite plant state at the end of the period.
-#[inline]
+#[inline(always)]
 pub fn tick_plant<P, R, F>(
     plant: &mut P,
     control: &mut ControlLoop<'_, R>,
@@ -689,6 +701,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     options: &SimOptions,
     mut progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<SimResult> {
+    crate::simd::dispatch! {{
     options.validate()?;
     let duration = check_non_negative("reference.duration", reference.duration())?;
     let (dt, substeps) = (options.dt, options.substeps);
@@ -778,6 +791,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         final_state: x,
         final_time: t,
     })
+    }}
 }
 
 /// Small analytic references for tests.
@@ -1240,12 +1254,25 @@ mod tests {
 
     #[test]
     fn segment_beyond_the_reference_is_an_error() {
+        // A reference whose samples name segment 2 while it has 1 (a
+        // SampledReference refuses such indices itself).
+        struct Beyond(SampledReference);
+        impl Reference for Beyond {
+            fn duration(&self) -> f64 {
+                self.0.duration()
+            }
+            fn sample(&self, t: f64) -> RefSample {
+                RefSample {
+                    segment: if t < 4e-3 { 2 } else { 0 },
+                    ..self.0.sample(t)
+                }
+            }
+        }
         let robot = Robot::paper();
-        let bad = sampled(1e-3, 10, |t| RefSample {
+        let bad = Beyond(sampled(1e-3, 10, |_| RefSample {
             q: CENTRE,
-            segment: if t < 4e-3 { 2 } else { 0 },
             ..Default::default()
-        });
+        }));
         let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
         assert!(matches!(
             simulate(&robot, &bad, &c, &opts(1e-3), None),

@@ -3,6 +3,7 @@
 //!
 //! - [`errors`], the exception hierarchy and the mapping from `cspr_core::Error`;
 //! - [`convert`], numpy in and out, shapes, batches;
+//! - [`guard`], Ctrl-C and panics at the boundary of the core's work;
 //! - [`robot`], `cspr.Robot`;
 //! - [`control`], `cspr.tune_cascade_pd` and `cspr.CascadePD`;
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
@@ -16,6 +17,7 @@ pub mod batch;
 pub mod control;
 pub mod convert;
 pub mod errors;
+pub mod guard;
 pub mod pairs;
 pub mod paper;
 pub mod pickle;
@@ -26,6 +28,7 @@ pub mod scenario;
 pub mod schema;
 pub mod sim;
 pub mod trajectory;
+pub mod workspace;
 
 use pyo3::prelude::*;
 
@@ -33,6 +36,14 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // Load numpy's C API now: loading it later, while a KeyboardInterrupt
+    // is pending, fails.
+    numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
+    // Test-only, hidden: not in `__all__` (see guard::_panic_for_test).
+    m.setattr(
+        "_panic_for_test",
+        wrap_pyfunction!(guard::_panic_for_test, m)?,
+    )?;
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_function(wrap_pyfunction!(control::tune_cascade_pd, m)?)?;
@@ -49,5 +60,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
     results::register(m)?;
     m.add_function(wrap_pyfunction!(paper::_paper_constants, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     Ok(())
 }

@@ -9,7 +9,7 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::control::Obj;
 use crate::convert::to_numpy;
-use crate::errors::{file_error, to_py};
+use crate::errors::to_py;
 use crate::robot::PyRobot;
 use crate::schema;
 use crate::trajectory::{planner_dict, with_planner_options, PyPlan};
@@ -51,7 +51,7 @@ impl PyScenario {
     /// bad file raises ParseError naming the key and the line.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        let text = std::fs::read_to_string(&path).map_err(|e| file_error(&path, &e))?;
+        let text = crate::robot::read_file(&path)?;
         Self::from_toml_str(&text)
     }
 
@@ -65,17 +65,23 @@ impl PyScenario {
 
     /// Plans every move on `robot` with the scenario's planner options,
     /// overridden by `planner_options` (as in plan_pick_place).
-    #[pyo3(signature = (robot, **planner_options))]
+    /// `controller`: the CascadePD that rule taut verifies in closed loop
+    /// (None: the scenario's controller options on `robot`).
+    #[pyo3(signature = (robot, controller = None, **planner_options))]
     fn plan(
         &self,
         py: Python<'_>,
         robot: PyRef<'_, PyRobot>,
+        controller: Option<PyRef<'_, crate::control::PyCascadePd>>,
         planner_options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyPlan> {
         let mut s = self.inner.clone();
         s.planner = with_planner_options("Scenario.plan", s.planner, planner_options)?;
         let robot = robot.robot();
-        py.detach(|| s.plan(robot)).map(PyPlan::from).map_err(to_py)
+        let c = controller.map(|c| c.build(robot)).transpose()?;
+        crate::guard::detached(py, || s.plan_with(robot, c.as_ref()))?
+            .map(PyPlan::from)
+            .map_err(to_py)
     }
 
     /// Waypoint names: the start and the end of every move.

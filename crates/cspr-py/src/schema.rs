@@ -552,6 +552,10 @@ const GROUPS: &[(&str, SchemaFn)] = &[
         cspr_core::ModelError::GROUP,
         schema_dict::<cspr_core::ModelError>,
     ),
+    (
+        cspr_core::PlannerOptions::GROUP,
+        schema_dict::<cspr_core::PlannerOptions>,
+    ),
 ];
 
 /// The option sets and their fields, from the core's schema: a dict group

@@ -414,10 +414,10 @@ impl<'py> RunArgs<'py> {
         let obj = match self.plant {
             PlantArg::Rigid => {
                 options.initial = Some(x0);
-                let r = py.detach(|| {
+                let r = crate::guard::detached(py, || {
                     let progress = progress.map(|p| p as &mut dyn FnMut(f64));
                     sim::simulate(robot, reference, controller, &options, progress)
-                });
+                })?;
                 if let Some(e) = failed {
                     return Err(e);
                 }
@@ -453,7 +453,9 @@ impl<'py> RunArgs<'py> {
         };
         let mut plant = ObjectPlant::new(obj, robot)?;
         let progress = progress.map(|p| p as &mut dyn FnMut(f64));
-        let r = sim::simulate_plant(&mut plant, reference, controller, &options, progress);
+        let r = crate::guard::attached(py, || {
+            sim::simulate_plant(&mut plant, reference, controller, &options, progress)
+        })?;
         if let Some(e) = plant.err.take().or(failed) {
             return Err(e);
         }
@@ -549,7 +551,7 @@ pub fn simulate<'py>(
     s.planner = with_planner_options("simulate", s.planner, Some(&planner))?;
     let c =
         ControllerArg::parse("simulate", controller.as_ref(), &s.controller)?.build(py, robot)?;
-    let plan = py.detach(|| s.plan(robot)).map_err(to_py)?;
+    let plan = crate::guard::detached(py, || s.plan_with(robot, Some(&c)))?.map_err(to_py)?;
     run.run(py, robot, &plan, &c, None, None)
 }
 
@@ -588,8 +590,25 @@ pub fn track<'py>(
     tension_min: Option<Obj<'py>>,
     progress: Option<Obj<'py>>,
     plant: Option<Obj<'py>>,
-    segment: Option<Vec<usize>>,
+    segment: Option<Vec<i64>>,
 ) -> PyResult<PySimResult> {
+    // Negative indices are refused here; the reference checks the others.
+    let segment = segment
+        .map(|s| {
+            s.iter()
+                .enumerate()
+                .map(|(k, &v)| {
+                    usize::try_from(v).map_err(|_| {
+                        to_py(Error::InvalidArgument {
+                            field: format!("segment[{k}]"),
+                            value: v.to_string(),
+                            reason: "must be >= 0".into(),
+                        })
+                    })
+                })
+                .collect::<PyResult<Vec<usize>>>()
+        })
+        .transpose()?;
     let tension_min = tension_min.filter(|t| !t.is_none());
     let threshold = match (slack_threshold.filter(|t| !t.is_none()), tension_min) {
         (Some(_), Some(_)) => {

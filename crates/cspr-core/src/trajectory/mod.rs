@@ -41,10 +41,12 @@
 //! and [`feasibility`] (the report of static and reference tensions).
 
 pub mod feasibility;
+pub mod optimal;
 pub mod options;
 pub mod path;
 pub mod plan;
 pub mod segment;
+pub mod taut;
 pub mod time_law;
 
 use nalgebra::Vector4;
@@ -53,7 +55,7 @@ use crate::dynamics::Payload;
 use crate::error::Result;
 use crate::robot::Robot;
 
-pub use feasibility::{Feasibility, SegmentReport, WaypointReport};
+pub use feasibility::{Feasibility, RuleDurations, SegmentReport, WaypointReport};
 pub use options::{DurationRule, PlannerOptions};
 pub use path::{Corner, Path, PathPoint};
 pub use plan::Plan;
