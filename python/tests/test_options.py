@@ -27,7 +27,7 @@ def test_schema_lists_every_group_field_type_and_default():
             assert field["doc"], name
 
 
-@pytest.mark.parametrize("bad", [1, True, None, 2.5])
+@pytest.mark.parametrize("bad", [1, True, b"paper", 2.5])
 def test_a_choice_is_a_string(bad):
     with pytest.raises(TypeError):
         cspr.CascadePD(50.0, 0.2, feedforward=bad)
