@@ -8,6 +8,7 @@ python3 -m venv .venv
 PY=.venv/bin/python
 "$PY" -m pip install --quiet --upgrade pip
 "$PY" -m pip install --quiet ".[test,mujoco,viz,dask]"
+"$PY" -m pip install --quiet mypy
 
 # Chromium, for the browser tests of the 3D replay (python/tests/test_replay.py),
 # from Debian's packages; without it those tests skip and say why.
@@ -20,7 +21,6 @@ if ! command -v chromium >/dev/null 2>&1; then
       "the replay's browser tests will skip" >&2
   fi
 fi
-"$PY" -m pip install --quiet mypy
 
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
@@ -41,12 +41,12 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/paper_table.py --check
 "$PY" scripts/bench_table.py --check
 "$PY" scripts/validate_mujoco.py --check
+"$PY" scripts/options_page.py --check
+# The stub matches the compiled module (names, signatures, defaults).
+"$PY" -m mypy.stubtest cspr._cspr
 "$PY" scripts/replay_screenshot.py --check
 "$PY" scripts/scale_doc.py --check
 "$PY" examples/monte_carlo.py --check
 "$PY" scripts/robustness_table.py --check
 scripts/fuzz.sh
-"$PY" scripts/options_page.py --check
-# The stub matches the compiled module (names, signatures, defaults).
-"$PY" -m mypy.stubtest cspr._cspr
 "$PY" scripts/planning_page.py --check

@@ -193,7 +193,7 @@ fn batch_logs_share_one_limit() {
 #[test]
 fn a_cancelled_batch_stops_its_runs_under_way() {
     // One long run (100 s at 10 us): cancelled while it runs, it ends early
-    // with Interrupted rather than after its 1e7 steps.
+    // rather than after its 1e7 steps, and is reported as not run (None).
     let reference: Arc<dyn cspr::Reference + Send + Sync> = Arc::new(hold(100.0));
     let mut r = Run {
         source: Source::Reference(reference),
@@ -210,7 +210,8 @@ fn a_cancelled_batch_stops_its_runs_under_way() {
         h.join().unwrap()
     })
     .unwrap();
-    assert!(matches!(out[0], Some(Err(Error::Interrupted { .. }))));
+    assert!(out[0].is_none(), "{:?}", out[0].as_ref().map(|r| r.is_ok()));
+    assert_eq!(control.finished(), 0);
     assert!(start.elapsed().as_secs_f64() < 30.0);
 }
 

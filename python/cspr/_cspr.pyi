@@ -49,6 +49,7 @@ __all__ = [
     "Gains",
     "State",
     "_paper_constants",
+    "workspace",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -576,6 +577,38 @@ class _ModelErrorOptions(TypedDict, total=False):
     """Drum inertia J error, all drums (> -1), dimensionless. Default 0."""
     friction: float
     """Drum friction nu error, all drums (>= -1), dimensionless. Default 0."""
+
+class _PlannerOptions(TypedDict, total=False):
+    """The planner options (docs/options.md)."""
+
+    h0: float
+    """Minimum vertical rise above `a` before the first blend, m. Default 0.1."""
+    h1: float
+    """Minimum vertical descent to `b` after the second blend, m. Default 0.1."""
+    b0: float
+    """Horizontal extent of the first blend, m. Default 0.1."""
+    b1: float
+    """Height of both blends, m. Default 0.1."""
+    b2: float
+    """Horizontal extent of the second blend, m. Default 0.1."""
+    time_law: Literal["cubic", "quintic"]
+    """Time law. Default `cubic`."""
+    rule: Literal["az", "tension", "optimal", "taut"]
+    """Duration rule. Default `az`."""
+    az_min: float
+    """Lowest reference Z acceleration allowed by rule `az`, m/s^2 (< 0). Default -0.8 * 9.81."""
+    tension_min: float
+    """Lowest pair tension allowed by rule `tension`, N. Default 0."""
+    grid: float
+    """Durations are multiples of this, s. Default 1e-3."""
+    samples: int
+    """A candidate duration is checked at `samples + 1` equally spaced times of the segment (the same fractions `t / T` for every candidate), and so is the feasibility report. Default 1000."""
+    max_duration: float
+    """Longest duration tried, s; planning fails beyond. Default 60, at most `MAX_DURATION`."""
+    tension_max: Optional[float]
+    """Highest pair tension allowed by rules `optimal` and `taut`, N. Default `DEFAULT_TENSION_MAX`. Rules `optimal` and `taut` need it or `torque_max`: with neither, stopping at the end of a downward move takes no time (an unbounded upward pull), and the optimum depends on the grid."""
+    torque_max: Optional[float]
+    """Highest drum torque magnitude `|tau_i|` allowed by rules `optimal` and `taut`, N m, with the drum inertia and friction terms included. Default none (unbounded)."""
 # /generated:option-sets
 
 _Controller = Union[CascadePD, _ControllerOptions, None]

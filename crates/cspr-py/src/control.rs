@@ -11,7 +11,7 @@ use cspr_core::nalgebra::Vector4;
 use cspr_core::{ControllerConfig, Damping, Error, Feedforward, MassModel, Robot};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::PyDict;
 
 use crate::convert::{to_numpy, vec4, Check};
 use crate::errors::{invalid_input, to_py};
@@ -171,24 +171,14 @@ impl PyCascadePd {
     }
 }
 
-/// The modes `feedforward`, `damping` and `mass` by name, parsed through
-/// the controller's schema ([`ControllerConfig`]); `function` names the
-/// caller in errors.
-fn modes(
-    function: &str,
-    feedforward: &str,
-    damping: &str,
-    mass: &str,
-) -> PyResult<ControllerConfig> {
-    Python::attach(|py| {
-        let items = [
-            ("feedforward", feedforward),
-            ("damping", damping),
-            ("mass", mass),
-        ]
-        .map(|(k, v)| (k.to_string(), PyString::new(py, v).into_any()));
-        schema::apply(function, &ControllerConfig::default(), items)
-    })
+/// The modes `feedforward`, `damping` and `mass` (None: the default),
+/// parsed through the controller's schema ([`ControllerConfig`]);
+/// `function` names the caller in errors.
+fn modes(function: &str, values: [(&str, Option<&Obj<'_>>); 3]) -> PyResult<ControllerConfig> {
+    let items = values
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k.to_string(), v.clone())));
+    schema::apply(function, &ControllerConfig::default(), items)
 }
 
 impl PyCascadePd {
@@ -214,49 +204,54 @@ impl PyCascadePd {
     /// A controller with given gains: `kp` (N m/rad) and `kd` (N m s/rad),
     /// each a float for every motor or a (4,) array.
     #[new]
-    #[pyo3(signature = (kp, kd, feedforward = "paper", damping = "measured", mass = "known", model = None))]
+    #[pyo3(
+        signature = (kp, kd, feedforward = None, damping = None, mass = None, model = None),
+        text_signature = "(kp, kd, feedforward='paper', damping='measured', mass='known', model=None)"
+    )]
     fn new(
         kp: &Obj<'_>,
         kd: &Obj<'_>,
-        feedforward: &str,
-        damping: &str,
-        mass: &str,
+        feedforward: Option<&Obj<'_>>,
+        damping: Option<&Obj<'_>>,
+        mass: Option<&Obj<'_>>,
         model: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<Self> {
         let gains = Gains {
             kp: gain("kp", kp, check_positive)?,
             kd: gain("kd", kd, check_non_negative)?,
         };
-        Self::with(
-            gains,
-            modes("CascadePD", feedforward, damping, mass)?,
-            model,
-        )
+        let m = [
+            ("feedforward", feedforward),
+            ("damping", damping),
+            ("mass", mass),
+        ];
+        Self::with(gains, modes("CascadePD", m)?, model)
     }
 
     /// A controller with the gains of eq (26) on each motor of `robot`, and
     /// the modes and model as the constructor's.
     #[staticmethod]
     #[pyo3(signature = (
-        robot, crossover = 260.0, phase_margin_deg = 72.0, *, feedforward = "paper",
-        damping = "measured", mass = "known", model = None
-    ))]
+        robot, crossover = 260.0, phase_margin_deg = 72.0, *, feedforward = None,
+        damping = None, mass = None, model = None
+    ), text_signature = "(robot, crossover=260.0, phase_margin_deg=72.0, *, feedforward='paper', damping='measured', mass='known', model=None)")]
     #[allow(clippy::too_many_arguments)]
     fn tuned(
         robot: PyRef<'_, PyRobot>,
         crossover: f64,
         phase_margin_deg: f64,
-        feedforward: &str,
-        damping: &str,
-        mass: &str,
+        feedforward: Option<&Obj<'_>>,
+        damping: Option<&Obj<'_>>,
+        mass: Option<&Obj<'_>>,
         model: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<Self> {
         let gains = Gains::tuned(robot.robot(), crossover, phase_margin_deg).map_err(to_py)?;
-        Self::with(
-            gains,
-            modes("CascadePD.tuned", feedforward, damping, mass)?,
-            model,
-        )
+        let m = [
+            ("feedforward", feedforward),
+            ("damping", damping),
+            ("mass", mass),
+        ];
+        Self::with(gains, modes("CascadePD.tuned", m)?, model)
     }
 
     /// Proportional gains Kp, N m/rad, (4,).

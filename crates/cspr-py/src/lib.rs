@@ -9,10 +9,10 @@
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
 //! - [`scenario`], `cspr.Scenario`;
 //! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`;
+//! - [`simd`], `cspr.simd`;
 //! - [`batch`], `cspr.simulate_batch`;
 //! - [`schema`], keyword options through the core's serde schema, `cspr._cspr.option_schema`.
-//! - [`pickle`], pickling of Scenario, CascadePD and SimResult;
-//! - [`simd`], `cspr.simd`.
+//! - [`pickle`], pickling of Scenario, CascadePD and SimResult.
 
 pub mod batch;
 pub mod control;
@@ -60,9 +60,9 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PySimResult>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
-    m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     results::register(m)?;
-    m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
     m.add_function(wrap_pyfunction!(paper::_paper_constants, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
+    m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
     Ok(())
 }

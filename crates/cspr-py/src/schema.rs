@@ -549,12 +549,12 @@ const GROUPS: &[(&str, SchemaFn)] = &[
     (ControllerConfig::GROUP, schema_dict::<ControllerConfig>),
     (SimOptions::GROUP, schema_dict::<SimOptions>),
     (
-        cspr_core::PlannerOptions::GROUP,
-        schema_dict::<cspr_core::PlannerOptions>,
-    ),
-    (
         cspr_core::ModelError::GROUP,
         schema_dict::<cspr_core::ModelError>,
+    ),
+    (
+        cspr_core::PlannerOptions::GROUP,
+        schema_dict::<cspr_core::PlannerOptions>,
     ),
 ];
 
