@@ -21,7 +21,7 @@ const CLASSES: [(&str, &str, &str); 2] = [
     ),
 ];
 
-/// One of [`CLASSES`].
+/// One of the classes of `CLASSES`.
 #[derive(Debug, Clone, Copy)]
 pub enum Named {
     /// `Gains(kp, kd)`.

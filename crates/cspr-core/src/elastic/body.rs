@@ -37,7 +37,7 @@ pub fn quaternion_rate(q: &Vector4<f64>, omega: &Vector3<f64>) -> Vector4<f64> {
     Vector4::new(w, xyz.x, xyz.y, xyz.z) * 0.5
 }
 
-/// exp([theta]x): the rotation by the vector `theta` (rad).
+/// `exp([theta]x)`: the rotation by the vector `theta` (rad).
 pub fn exp_rotation(theta: &Vector3<f64>) -> Matrix3<f64> {
     UnitQuaternion::from_scaled_axis(*theta)
         .to_rotation_matrix()

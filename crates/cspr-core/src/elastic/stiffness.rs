@@ -1,7 +1,7 @@
 //! The linearised cable wrench at a static configuration: the tangent
 //! stiffness K of the end-effector (6) and drum (4) coordinates.
 //!
-//! Coordinates x = (dp, dtheta, dalpha) with R = exp([dtheta]x) R0 (world
+//! Coordinates x = (dp, dtheta, dalpha) with R = `exp([dtheta]x) R0` (world
 //! axes). The generalised forces are the net cable force and moment on the
 //! EE and `r_i (T_iu + T_il)` on drum i (the cable part of the drum
 //! equation); K = -d(forces)/dx, exact (not symmetrised; symmetrise for
