@@ -253,7 +253,7 @@ def study(args, docs: str) -> dict:
         + " Two causes, seen in the nominal run below:",
         "",
         "- waypoint 1a of Table 3, (0.16, 0.86, 0.25, -9 deg), is statically infeasible with the",
-        "  geometry of MODEL.md: pair 2 holds a negative tension at rest there (-0.94 N with its",
+        "  geometry of docs/model.md: pair 2 holds a negative tension at rest there (-0.94 N with its",
         "  0.15 kg; static tensions scale with the total mass, so no payload fixes it), and a pair",
         "  stays slack through the approach to it;",
         "- away from 1a, the moves planned by the duration rule `az`, which bounds only the",

@@ -287,7 +287,7 @@ def tick_speed(robot, ticks=500, repeats=5):
     return best
 
 
-# Closed loop driven from Python: MODEL.md section 3 with the full
+# Closed loop driven from Python: docs/model.md section 3 with the full
 # feedforward (exact inverse dynamics with the known payload) and damping on
 # the rate error, gains of eq (26) for w_c = 260 rad/s and phi_m = 72 deg.
 KP, KD = 56.877, 0.18705
@@ -750,7 +750,7 @@ def report(img: Path) -> Page:
     w("against the same loop on `robot.rk4_step` (10 RK4 steps per tick). Reference: quintic moves")
     w(f"{LOOP_POSES[0].tolist()} -> {np.round(LOOP_POSES[1], 4).tolist()} (0-1 s), hold, pick {LOOP_PAYLOAD} kg")
     w(f"at {LOOP_PICK} s, move to {LOOP_POSES[2].tolist()} ({LOOP_PICK}-{LOOP_PICK + LOOP_MOVE} s),")
-    w(f"hold to {LOOP_END} s. Controller: MODEL.md section 3 with feedforward by inverse dynamics (known payload),")
+    w(f"hold to {LOOP_END} s. Controller: docs/model.md section 3 with feedforward by inverse dynamics (known payload),")
     w(f"PD on the drum angles with Kp = {KP} N m/rad and damping on the rate error, Kd = {KD} N m s/rad (eq 26).")
     w("")
     w("| quantity | value |")

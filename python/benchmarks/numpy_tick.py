@@ -1,6 +1,6 @@
 """The 1 kHz closed-loop tick in plain numpy, timed against cspr in the same run.
 
-A Python user's transcription of MODEL.md: cable vectors, the structure
+A Python user's transcription of docs/model.md: cable vectors, the structure
 matrix A(Q) and its time derivative, the reduced dynamics solved with
 np.linalg.solve, RK4 with the torque held, and the controller (reference IK,
 A(Q*), paper feedforward r A^-1 (M Q*'' - w_g), cascade PD on the measured
@@ -23,7 +23,7 @@ import numpy as np
 
 import cspr
 
-# Table 2 with the same-side geometry of MODEL.md.
+# Table 2 with the same-side geometry of docs/model.md.
 W = L = H = 1.2
 w, l, h = 0.1, 0.2, 0.2
 M_E, I_Z = 1.0, 1.0 * (0.1**2 + 0.2**2) / 12

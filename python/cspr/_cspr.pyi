@@ -260,7 +260,7 @@ def tune_cascade_pd(
 
 @final
 class CascadePD:
-    """Feedforward + cascade PD controller (section 3, signs as in MODEL.md).
+    """Feedforward + cascade PD controller (section 3, signs as in docs/model.md).
 
     tau = tau_ff - Kp (alpha* - alpha) + Kd alpha'            (damping "measured")
     tau = tau_ff - Kp (alpha* - alpha) - Kd (alpha*' - alpha')  (damping "error")

@@ -15,18 +15,18 @@ Model (MJCF, see :func:`model_xml`):
 - each drum is a hinge joint with armature ``J`` and damping ``nu``. A fixed
   tendon of length ``r * alpha`` stands for the cable wound on the drum, and
   one tendon equality constraint per cable ties the cable to it:
-  ``L - L0 = r * alpha`` (``alpha > 0`` pays cable out, MODEL.md). The
+  ``L - L0 = r * alpha`` (``alpha > 0`` pays cable out, docs/model.md). The
   reference configuration ``qpos0`` is the home pose with every drum at 0, so
   ``L0`` are the home lengths and ``alpha`` equals cspr's motor angles;
 - each motor is a torque actuator on its drum joint with gear -1, so that
-  ``tau > 0`` reels in (MODEL.md);
+  ``tau > 0`` reels in (docs/model.md);
 - gravity ``(0, 0, -g)``; contacts are disabled (cables and box do not touch).
 
 Pair tensions are read from the forces of the equality constraints. With the
 constraint written ``(L - L0) - r alpha = 0``, its force ``f`` acts on the
 end-effector as ``f dL/dq`` and on the drum as ``-r f``; a cable in tension
 pulls the end-effector so as to shorten itself, so the cable tension is
-``-f`` and the drum feels ``r T`` (paying out), as in MODEL.md's drum equation.
+``-f`` and the drum feels ``r T`` (paying out), as in the drum equation of docs/model.md.
 
 The constraints are bilateral, like cspr's rigid cables: a cable of the
 MuJoCo model can push. A pair tension <= 0 from :meth:`MujocoPlant.tensions`

@@ -170,7 +170,7 @@ def test_feasibility_report_names_waypoint_1a(robot):
     assert len(d["waypoints"]) == 12 and len(d["segments"]) == 11
     w = d["waypoints"][1]
     assert w["name"] == "1a" and not w["feasible"]
-    # With MODEL.md's geometry pair index 1 would have to push at 1a (the 0.15 kg object held).
+    # With the geometry of docs/model.md, pair index 1 would have to push at 1a (the 0.15 kg object held).
     assert_allclose(w["payload"], 0.15)
     assert_allclose(w["tension"][1], -0.94, atol=0.01)
     # The same statics from the Robot binding.

@@ -1,5 +1,5 @@
 //! Feedforward + cascade PD control (section 3 of the paper, signs corrected
-//! as in MODEL.md).
+//! as in docs/model.md).
 //!
 //! - [`ControllerConfig`] and its modes ([`Feedforward`], [`Damping`],
 //!   [`MassModel`]): the options as written in a scenario file.
@@ -128,7 +128,7 @@ impl ControllerConfig {
     }
 }
 
-/// Cascade PD gains of one motor from eq (26), read as in MODEL.md:
+/// Cascade PD gains of one motor from eq (26), read as in docs/model.md:
 /// `Kp = w_c^2 J / cos(phi_m)`, `Kd = w_c J tan(phi_m) - nu`.
 ///
 /// They place the gain crossover of the open loop (24),
@@ -266,7 +266,7 @@ pub struct ControlOutput {
 }
 
 /// Feedforward + cascade PD per motor (section 3 of the paper, signs as in
-/// MODEL.md):
+/// docs/model.md):
 ///
 /// `tau = tau_ff - Kp (alpha* - alpha) + Kd alpha'` (damping `measured`), or
 /// `tau = tau_ff - Kp (alpha* - alpha) - Kd (alpha*' - alpha')` (damping `error`),

@@ -1,4 +1,4 @@
-//! Rigid-cable dynamics of the end-effector and the drums (MODEL.md).
+//! Rigid-cable dynamics of the end-effector and the drums (docs/model.md).
 //!
 //! End-effector: `M Q'' = A T + w_g`, `M = diag(m, m, m, I_z)`,
 //! `w_g = (0, 0, -m g, 0)`, `T_i` the tension of pair `i` (upper + lower).

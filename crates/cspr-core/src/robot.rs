@@ -1,7 +1,7 @@
 //! The robot description (the immutable model): frame, end-effector box, the
 //! four cable pairs, the four drums and gravity.
 //!
-//! Conventions (MODEL.md): world frame at frame corner 1, Z up, gravity
+//! Conventions (docs/model.md): world frame at frame corner 1, Z up, gravity
 //! `(0, 0, -g)`. Pair `i` leaves the frame at `exit_upper` / `exit_lower`
 //! (world coordinates) and is attached to the end-effector at `attach_upper`
 //! / `attach_lower` (end-effector coordinates, origin at the box centre).
@@ -99,7 +99,7 @@ pub struct RobotParams {
 }
 
 impl RobotParams {
-    /// Table 2 of the paper with the same-side attachments of MODEL.md.
+    /// Table 2 of the paper with the same-side attachments of docs/model.md.
     pub fn paper() -> Self {
         let (big_w, big_l, big_h) = (1.2, 1.2, 1.2);
         let (w, l, h) = (0.1, 0.2, 0.2);
@@ -287,7 +287,7 @@ impl Robot {
         Ok(robot)
     }
 
-    /// Table 2 of the paper with the same-side attachments of MODEL.md.
+    /// Table 2 of the paper with the same-side attachments of docs/model.md.
     pub fn paper() -> Self {
         Robot::new(RobotParams::paper()).expect("the paper robot is valid")
     }

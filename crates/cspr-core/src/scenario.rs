@@ -474,7 +474,7 @@ mod tests {
             let tau = robot.holding_torques(&w.q, w.payload).unwrap();
             assert!((tau.component_div(&robot.drum_radius()) - w.tension).amax() < 1e-12);
         }
-        // With the same-side geometry of MODEL.md, pair 2 is slack in statics
+        // With the same-side geometry of docs/model.md, pair 2 is slack in statics
         // at 1a (yaw -9 deg); every other waypoint is feasible.
         let bad: Vec<_> = rep
             .infeasible_waypoints()

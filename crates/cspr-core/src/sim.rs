@@ -308,7 +308,7 @@ pub struct Tick {
 /// drum angles and rates, and advances over a control period under held
 /// torques and a carried payload.
 ///
-/// [`RigidPlant`] is MODEL.md's rigid-cable model integrated by RK4; other
+/// [`RigidPlant`] is the rigid-cable model of `docs/model.md` integrated by RK4; other
 /// plants (another multibody engine, hardware in the loop) implement the
 /// same four methods and run in [`simulate_plant`] with the same log and
 /// summary.
@@ -343,7 +343,7 @@ pub trait Plant {
     }
 }
 
-/// MODEL.md's rigid-cable dynamics of `robot` with the true mass, integrated
+/// The rigid-cable dynamics (`docs/model.md`) of `robot` with the true mass, integrated
 /// by RK4: the default plant. Exact measurements (eq 6 and
 /// `alpha' = -A^T Q' / r`). Does not allocate.
 #[derive(Debug, Clone, Copy)]

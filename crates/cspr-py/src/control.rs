@@ -138,7 +138,7 @@ pub fn tune_cascade_pd<'py>(
 }
 
 /// Feedforward + cascade PD controller (section 3 of the paper, signs as in
-/// MODEL.md), one per motor:
+/// docs/model.md), one per motor:
 ///
 /// tau = tau_ff - Kp (alpha* - alpha) + Kd alpha'          (damping "measured")
 /// tau = tau_ff - Kp (alpha* - alpha) - Kd (alpha*' - alpha') (damping "error")

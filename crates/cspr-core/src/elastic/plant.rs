@@ -220,7 +220,7 @@ pub fn state_at(p: &Vector3<f64>, r: &Matrix3<f64>, alpha: &Vector4<f64>) -> Ela
     x
 }
 
-/// MODEL.md's 6-DOF end-effector on eight elastic, tension-only cables
+/// The 6-DOF end-effector of `docs/model.md` on eight elastic, tension-only cables
 /// wound on the four drums, integrated by RK4 (docs/elastic.md).
 ///
 /// Owns its data (no borrow of the [`Robot`]); does not allocate.
