@@ -118,7 +118,10 @@ impl Kind {
             | Error::CoincidentAnchors { .. }
             | Error::NotParallelogram { .. }
             | Error::YawUncontrollable { .. }
-            | Error::OutsideFrame { .. } => Kind::InvalidInput,
+            | Error::OutsideFrame { .. }
+            | Error::NonUnitQuaternion { .. }
+            | Error::TimestepTooLarge { .. } => Kind::InvalidInput,
+            Error::NoEquilibrium { .. } => Kind::Convergence,
             Error::Parse { .. } => Kind::Parse,
             Error::Singular { .. } => Kind::Singular,
             Error::NoConvergence { .. } => Kind::Convergence,

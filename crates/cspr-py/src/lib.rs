@@ -15,6 +15,7 @@
 pub mod batch;
 pub mod control;
 pub mod convert;
+pub mod elastic;
 pub mod errors;
 pub mod pickle;
 pub mod progress;
@@ -44,5 +45,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PySimResult>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
+    elastic::register(m)?;
     Ok(())
 }

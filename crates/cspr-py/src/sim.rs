@@ -38,6 +38,8 @@ enum PlantArg<'py> {
     Rigid,
     /// `cspr.mujoco.MujocoPlant`, built for the run (`plant="mujoco"`).
     Mujoco,
+    /// cspr's 6-DOF elastic-cable plant (`plant="elastic"`).
+    Elastic,
     /// A Python object with the plant methods.
     Object(Obj<'py>),
 }
@@ -49,6 +51,9 @@ impl<'py> PlantArg<'py> {
         };
         if let Ok(s) = ob.cast::<PyString>() {
             let name = s.to_cow()?;
+            if name == "elastic" {
+                return Ok(PlantArg::Elastic);
+            }
             let rigid = choice(
                 "plant",
                 &name,
@@ -58,7 +63,7 @@ impl<'py> PlantArg<'py> {
                 invalid_input(
                     "plant",
                     format!(
-                        "invalid `plant` = '{name}': must be one of 'cspr', 'mujoco', or an object with the methods {}",
+                        "invalid `plant` = '{name}': must be one of 'cspr', 'mujoco', 'elastic', or an object with the methods {}",
                         PLANT_METHODS.join(", ")
                     ),
                 )
@@ -76,7 +81,7 @@ impl<'py> PlantArg<'py> {
             .collect();
         if !missing.is_empty() {
             return Err(PyTypeError::new_err(format!(
-                "plant must be 'cspr', 'mujoco' or an object with the methods {}; {} lacks {}",
+                "plant must be 'cspr', 'mujoco', 'elastic' or an object with the methods {}; {} lacks {}",
                 PLANT_METHODS.join(", "),
                 repr(&ob),
                 missing.join(", ")
@@ -255,6 +260,8 @@ pub struct PySimResult {
     rows: usize,
     final_state: State,
     summary: Summary,
+    /// Roll, pitch, cable tensions and summary of an elastic run.
+    pub(crate) elastic: Option<crate::elastic::ElasticExtra>,
 }
 
 /// `v` (4 values per row) as an (N, 4) array, moved, not copied.
@@ -286,6 +293,7 @@ impl PySimResult {
             rows: n,
             final_state: r.final_state,
             summary: r.summary,
+            elastic: None,
         })
     }
 }
@@ -306,6 +314,9 @@ impl PySimResult {
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Obj<'py>> {
         let d = to_python(py, &self.summary)?;
         d.set_item("tension_min", self.summary.slack_threshold)?;
+        if let Some(e) = &self.elastic {
+            crate::elastic::add_summary(py, &d, e)?;
+        }
         Ok(d)
     }
 
@@ -410,6 +421,16 @@ impl<'py> RunArgs<'py> {
                     return Err(e);
                 }
                 return PySimResult::new(py, r.map_err(to_py)?);
+            }
+            PlantArg::Elastic => {
+                let given = q0.is_some() || qd0.is_some();
+                let r = crate::elastic::run(
+                    py, robot, reference, controller, &options, given, progress,
+                )?;
+                if let Some(e) = failed {
+                    return Err(e);
+                }
+                return crate::elastic::result(py, r.map_err(to_py)?);
             }
             PlantArg::Mujoco => {
                 robot.check_pose("q0", &x0.q).map_err(to_py)?;
@@ -704,6 +725,8 @@ impl PySimResult {
             rows,
             final_state: p.final_state,
             summary: p.summary,
+            // Pickling keeps the rigid parts only.
+            elastic: None,
         }
     }
 }

@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::robot::Robot;
 
 /// Iteration cap of the Newton solve.
-const MAX_ITERATIONS: usize = 60;
+const MAX_ITERATIONS: usize = 200;
 
 /// The elastic equilibrium at a rigid pose.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,10 +45,30 @@ fn residual(
     Ok((res, t))
 }
 
+/// Potential energy m g z + sum k_j e_j^2 / 2 (taut cables) at (p, R), J.
+fn potential(
+    model: &ElasticModel,
+    m: f64,
+    p: &Vector3<f64>,
+    r: &Matrix3<f64>,
+    alpha: &Vector4<f64>,
+) -> Result<f64> {
+    let z = Vector3::zeros();
+    let mut v = m * model.gravity * p.z;
+    for j in 0..8 {
+        let c = model.cables.cable(j, p, r, &z, &z, alpha[j / 2], 0.0)?;
+        if c.stretch > 0.0 {
+            v += 0.5 * c.stiffness * c.stretch * c.stretch;
+        }
+    }
+    Ok(v)
+}
+
 impl Robot {
     /// The elastic equilibrium at pose `q` with `payload`: drums locked at
     /// IK(q), Newton from q (every cable unstretched there) on the net
-    /// force and moment, with a backtracking line search. Converged when
+    /// force and moment, with a backtracking line search on the potential
+    /// energy (of which the net wrench is minus the gradient). Converged when
     /// the net force is below 1e-11 m g (and the moment below that times
     /// 1 m).
     ///
@@ -74,11 +94,16 @@ impl Robot {
         let alpha = self.motor_angles(q);
         let mut p = q.xyz();
         let mut r = rotation_z(q.w);
-        let tol = 1e-11 * m * model.gravity;
+        // 1e-11 m g, or the rounding floor of the cable forces (stiff cables).
+        let floor: f64 = (0..8)
+            .map(|j| model.cables.ea[j] / model.cables.home_length[j] * model.cables.exit[j].norm())
+            .sum::<f64>()
+            * 8.0
+            * f64::EPSILON;
+        let tol = (1e-11 * m * model.gravity).max(floor);
         let (mut res, mut t) = residual(&model, m, &p, &r, &alpha)?;
         let mut iterations = 0;
-        let mut stuck = false;
-        while res.amax() > tol && !stuck {
+        while res.amax() > tol {
             if iterations == MAX_ITERATIONS {
                 return Err(Error::NoEquilibrium {
                     q: (*q).into(),
@@ -95,41 +120,51 @@ impl Robot {
                     .fixed_view::<6, 6>(0, 0)
                     .into_owned())
             };
-            let dx = match tangent(false)?.lu().solve(&res) {
-                Some(dx) if dx.iter().all(|v| v.is_finite()) => Some(dx),
-                _ => tangent(true)?.lu().solve(&res),
+            // A descent direction of the potential V (the taut tangent when
+            // it gives one, else the as-if-taut one, positive definite).
+            let descent = |k: Matrix6<f64>| {
+                let ks = (k + k.transpose()) * 0.5;
+                ks.cholesky()
+                    .map(|c| c.solve(&res))
+                    .filter(|dx| dx.iter().all(|v| v.is_finite()) && dx.dot(&res) > 0.0)
             };
-            let Some(dx) = dx else {
+            let taut = tangent(false)?;
+            let newton = taut
+                .lu()
+                .solve(&res)
+                .filter(|dx| dx.iter().all(|v| v.is_finite()) && dx.dot(&res) > 0.0);
+            let candidates = [newton, descent(taut), descent(tangent(true)?)];
+            // Backtracking on V (Armijo), of which the residual is minus the
+            // gradient; near the solution V is flat to rounding, so a smaller
+            // residual also counts. The next direction is tried when one stalls.
+            let v0 = potential(&model, m, &p, &r, &alpha)?;
+            let mut moved = false;
+            for dx in candidates.into_iter().flatten() {
+                let slope = dx.dot(&res);
+                let mut s = 1.0;
+                while s > 1e-10 {
+                    let pn = p + dx.fixed_rows::<3>(0) * s;
+                    let rn = exp_rotation(&(dx.fixed_rows::<3>(3) * s).into_owned()) * r;
+                    let vn = potential(&model, m, &pn, &rn, &alpha)?;
+                    let (rn_res, tn) = residual(&model, m, &pn, &rn, &alpha)?;
+                    if rn_res.norm() < res.norm() || vn <= v0 - 1e-4 * s * slope {
+                        (p, r, res, t) = (pn, rn, rn_res, tn);
+                        moved = true;
+                        break;
+                    }
+                    s *= 0.5;
+                }
+                if moved {
+                    break;
+                }
+            }
+            if !moved {
                 return Err(Error::NoEquilibrium {
                     q: (*q).into(),
                     payload: payload.mass,
                     residual: res.norm(),
                     iterations,
                 });
-            };
-            let mut s = 1.0;
-            loop {
-                let pn = p + dx.fixed_rows::<3>(0) * s;
-                let rn = exp_rotation(&(dx.fixed_rows::<3>(3) * s).into_owned()) * r;
-                let (rn_res, tn) = residual(&model, m, &pn, &rn, &alpha)?;
-                if rn_res.norm() < res.norm() {
-                    (p, r, res, t) = (pn, rn, rn_res, tn);
-                    break;
-                }
-                if s < 1e-6 {
-                    // No descent left: converged to rounding, or stuck.
-                    if res.amax() < 1e-8 * m * model.gravity {
-                        stuck = true;
-                        break;
-                    }
-                    return Err(Error::NoEquilibrium {
-                        q: (*q).into(),
-                        payload: payload.mass,
-                        residual: res.norm(),
-                        iterations,
-                    });
-                }
-                s *= 0.5;
             }
         }
         let tensions = by_pair(&t);
@@ -214,5 +249,26 @@ mod tests {
             .elastic_equilibrium(&q, p)
             .unwrap();
         assert!((stiff.torques - rigid).amax() < 1e-5 * rigid.amax());
+    }
+}
+
+#[cfg(test)]
+mod scenario_tests {
+    use super::*;
+
+    #[test]
+    fn every_paper_waypoint_has_an_equilibrium() {
+        let robot = Robot::paper();
+        let s = crate::Scenario::paper();
+        let mut poses = vec![s.start.q];
+        for m in &s.moves {
+            poses.push(m.to.q);
+        }
+        for (k, q) in poses.iter().enumerate() {
+            for payload in [0.0, 0.25] {
+                let eq = robot.elastic_equilibrium(q, Payload::point(payload));
+                assert!(eq.is_ok(), "pose {k} {q:?}: {eq:?}");
+            }
+        }
     }
 }
