@@ -53,7 +53,7 @@ def kick(x: np.ndarray) -> np.ndarray:
 
 def rest_lengths(params: dict, alpha: np.ndarray, home_length: float) -> list[float]:
     r = [d["radius"] for d in params["drums"]]
-    return [home_length + r[j // 2] * alpha[j // 2] for j in range(8)]
+    return [float(home_length + r[j // 2] * alpha[j // 2]) for j in range(8)]
 
 
 def mujoco_xml(params: dict, rest: list[float]) -> str:
