@@ -138,7 +138,9 @@ impl ControllerConfig {
 ///
 /// Errors: `inertia` (J, kg m^2) not > 0, `friction` (nu, N m s/rad)
 /// negative, `crossover` not > 0, `phase_margin_deg` outside (0, 90), any of
-/// them non-finite, or a crossover too low for the drum friction (Kd < 0).
+/// them non-finite, a crossover too low for the drum friction (Kd < 0), or
+/// gains out of the floating-point range (Kp or Kd overflowing, or
+/// underflowing to a subnormal or zero Kp).
 ///
 /// ```
 /// // Table 2, w_c = 260 rad/s, phi_m = 72 deg.
@@ -165,6 +167,17 @@ pub fn tune_cascade_pd(
     let phi = phase_margin_deg.to_radians();
     let kp = crossover * crossover * inertia / phi.cos();
     let kd = crossover * inertia * phi.tan() - friction;
+    // Normal numbers only: a subnormal gain has lost its digits.
+    if !(kp.is_normal() && kp > 0.0 && (kd == 0.0 || kd.is_normal())) {
+        return Err(Error::invalid(
+            "crossover",
+            crossover,
+            format!(
+                "eq (26) leaves the floating-point range: kp = {kp} N m/rad, kd = {kd} N m s/rad \
+                 (J = {inertia} kg m^2)"
+            ),
+        ));
+    }
     if kd < 0.0 {
         return Err(Error::invalid(
             "kd",
@@ -351,7 +364,7 @@ impl CascadePd {
     /// Feedforward torque (in `tau`), and the tension and drum rates of the
     /// controller's inverse dynamics at `r`, from the cable geometry `c`
     /// of Q*.
-    #[inline]
+    #[inline(always)]
     fn reference_terms(&self, c: &Cables, r: &RefSample) -> Result<InverseDynamics> {
         let payload = match self.mass {
             MassModel::Known => r.payload,
@@ -381,6 +394,7 @@ impl CascadePd {
         alpha: &Vector4<f64>,
         alpha_d: &Vector4<f64>,
     ) -> Result<ControlOutput> {
+        crate::simd::dispatch! {{
         let c = self.model.cables(&r.q);
         let id = self.reference_terms(&c, r)?;
         let tau_ff = id.tau;
@@ -400,6 +414,7 @@ impl CascadePd {
             alpha_ref,
             reference: *r,
         })
+        }}
     }
 }
 
@@ -652,13 +667,13 @@ mod tests {
     fn given_gains() {
         let robot = Robot::paper();
         let cfg = ControllerConfig {
-            kp: Some(40.46),
-            kd: Some(0.1537),
+            kp: Some(crate::paper::EQ30_KP),
+            kd: Some(crate::paper::EQ30_KD),
             ..Default::default()
         };
         let c = CascadePd::new(&robot, &cfg).unwrap();
-        assert_eq!(c.gains().kp, Vector4::repeat(40.46));
-        assert_eq!(c.gains().kd, Vector4::repeat(0.1537));
+        assert_eq!(c.gains().kp, Vector4::repeat(crate::paper::EQ30_KP));
+        assert_eq!(c.gains().kd, Vector4::repeat(crate::paper::EQ30_KD));
         let only_kp = ControllerConfig { kd: None, ..cfg };
         assert!(matches!(
             CascadePd::new(&robot, &only_kp),

@@ -24,15 +24,19 @@ pub mod control;
 pub mod dynamics;
 pub mod elastic;
 pub mod error;
+pub mod fixture;
 pub mod integrate;
 pub mod interrupt;
 pub mod kinematics;
 pub mod limits;
+pub mod paper;
 pub mod reference;
 pub mod repair;
+pub mod report;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod simd;
 pub mod trajectory;
 pub mod workspace;
 
@@ -51,6 +55,7 @@ pub use reference::{RefSample, Reference, SampledReference};
 pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
 pub use scenario::{Move, Object, Scenario, Waypoint};
 pub use sim::{simulate, Log, OnSlack, SimOptions, SimResult, SlackInterval, SlackStop, Summary};
+pub use simd::{simd_level, SimdLevel};
 pub use trajectory::{
     plan_pick_place, DurationRule, Feasibility, Plan, PlannerOptions, Segment, TimeLaw,
 };

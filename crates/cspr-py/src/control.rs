@@ -1,6 +1,9 @@
 //! `cspr.tune_cascade_pd` and `cspr.CascadePD`: gains by eq (26) and the
-//! feedforward + cascade PD controller's options. Also the keyword-option
-//! helpers shared by the other binding modules.
+//! feedforward + cascade PD controller's options; the `controller` argument
+//! of the closed-loop functions. Also small argument helpers shared by the
+//! other binding modules (`choice`, `keywords`, `float_option`,
+//! `str_option`, `name_of` serve the planner's bindings until their options
+//! parse through [`crate::schema`]).
 
 use cspr_core::control::{CascadePd, Gains};
 use cspr_core::error::{check_non_negative, check_positive};
@@ -8,10 +11,11 @@ use cspr_core::nalgebra::Vector4;
 use cspr_core::{ControllerConfig, Damping, Error, Feedforward, MassModel, Robot};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString, PyTuple};
+use pyo3::types::{PyDict, PyString};
 
 use crate::convert::{to_numpy, vec4, Check};
 use crate::errors::{invalid_input, to_py};
+use crate::results::Named;
 use crate::robot::PyRobot;
 use crate::schema;
 
@@ -42,16 +46,6 @@ pub fn name_of<T: PartialEq>(value: T, choices: &[(&'static str, T)]) -> &'stati
         .find(|(_, v)| *v == value)
         .map_or("?", |(n, _)| n)
 }
-
-/// Feedforward modes by name.
-pub const FEEDFORWARD: [(&str, Feedforward); 2] =
-    [("paper", Feedforward::Paper), ("full", Feedforward::Full)];
-/// Damping modes by name.
-pub const DAMPING: [(&str, Damping); 2] =
-    [("measured", Damping::Measured), ("error", Damping::Error)];
-/// Mass models by name.
-pub const MASS: [(&str, MassModel); 2] =
-    [("known", MassModel::Known), ("nominal", MassModel::Nominal)];
 
 /// The keyword arguments in `kwargs` as (name, value), each name checked
 /// against `allowed`: an unknown one raises TypeError naming it (as Python
@@ -126,8 +120,8 @@ fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<Vector4<f64>
     }
 }
 
-/// Gains of eq (26) for each motor of `robot`: `(kp, kd)`, each a (4,)
-/// array (N m/rad, N m s/rad).
+/// Gains of eq (26) for each motor of `robot`: `Gains(kp, kd)` (a named
+/// tuple), each a (4,) array (N m/rad, N m s/rad).
 #[pyfunction]
 #[pyo3(signature = (robot, crossover = 260.0, phase_margin_deg = 72.0))]
 pub fn tune_cascade_pd<'py>(
@@ -135,11 +129,11 @@ pub fn tune_cascade_pd<'py>(
     robot: PyRef<'_, PyRobot>,
     crossover: f64,
     phase_margin_deg: f64,
-) -> PyResult<Bound<'py, PyTuple>> {
+) -> PyResult<Obj<'py>> {
     let g = Gains::tuned(robot.robot(), crossover, phase_margin_deg).map_err(to_py)?;
-    PyTuple::new(
+    Named::Gains.make(
         py,
-        [to_numpy(py, None, &[g.kp])?, to_numpy(py, None, &[g.kd])?],
+        vec![to_numpy(py, None, &[g.kp])?, to_numpy(py, None, &[g.kd])?],
     )
 }
 
@@ -279,20 +273,20 @@ impl PyCascadePd {
 
     /// "paper" or "full".
     #[getter]
-    fn feedforward(&self) -> &'static str {
-        name_of(self.feedforward, &FEEDFORWARD)
+    fn feedforward(&self) -> String {
+        schema::serde_name(&self.feedforward)
     }
 
     /// "measured" or "error".
     #[getter]
-    fn damping(&self) -> &'static str {
-        name_of(self.damping, &DAMPING)
+    fn damping(&self) -> String {
+        schema::serde_name(&self.damping)
     }
 
     /// "known" or "nominal".
     #[getter]
-    fn mass(&self) -> &'static str {
-        name_of(self.mass, &MASS)
+    fn mass(&self) -> String {
+        schema::serde_name(&self.mass)
     }
 
     /// The controller's robot model, or None (the plant's robot).

@@ -3,6 +3,7 @@
 //!
 //! - [`errors`], the exception hierarchy and the mapping from `cspr_core::Error`;
 //! - [`convert`], numpy in and out, shapes, batches;
+//! - [`guard`], Ctrl-C and panics at the boundary of the core's work;
 //! - [`robot`], `cspr.Robot`;
 //! - [`control`], `cspr.tune_cascade_pd` and `cspr.CascadePD`;
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
@@ -10,20 +11,27 @@
 //! - [`sim`], `cspr.simulate`, `cspr.track`, `cspr.SimResult`;
 //! - [`batch`], `cspr.simulate_batch`;
 //! - [`schema`], keyword options through the core's serde schema, `cspr._cspr.option_schema`.
-//! - [`pickle`], pickling of Scenario, CascadePD and SimResult.
+//! - [`pickle`], pickling of Scenario, CascadePD and SimResult;
+//! - [`simd`], `cspr.simd`.
 
 pub mod batch;
 pub mod control;
 pub mod convert;
 pub mod elastic;
 pub mod errors;
+pub mod guard;
+pub mod pairs;
+pub mod paper;
 pub mod pickle;
 pub mod progress;
+pub mod results;
 pub mod robot;
 pub mod scenario;
 pub mod schema;
 pub mod sim;
+pub mod simd;
 pub mod trajectory;
+pub mod workspace;
 
 use pyo3::prelude::*;
 
@@ -31,6 +39,14 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // Load numpy's C API now: loading it later, while a KeyboardInterrupt
+    // is pending, fails.
+    numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
+    // Test-only, hidden: not in `__all__` (see guard::_panic_for_test).
+    m.setattr(
+        "_panic_for_test",
+        wrap_pyfunction!(guard::_panic_for_test, m)?,
+    )?;
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_function(wrap_pyfunction!(control::tune_cascade_pd, m)?)?;
@@ -45,6 +61,10 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PySimResult>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
+    results::register(m)?;
+    m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
+    m.add_function(wrap_pyfunction!(paper::_paper_constants, m)?)?;
     elastic::register(m)?;
     Ok(())
 }

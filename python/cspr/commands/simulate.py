@@ -27,11 +27,13 @@ from .common import (
     load_scenario,
     option,
     planner_options,
+    non_negative_float,
     positive_float,
     positive_int,
 )
 from .controller import add_controller_options, check_controller_options, controller
-from .summary import summary_table, waypoint_names, waypoints
+from .repair import add_repair_option, feasibility_report, repaired
+from .summary import report, waypoint_names, waypoints
 
 #: File name of the 3D replay in the output folder.
 REPLAY = "replay.html"
@@ -53,6 +55,13 @@ SIMULATION = (
         choices=("flag", "stop"),
         default="flag",
         help="on a slack pair: record it and go on (flag), or stop the run",
+    ),
+    option(
+        "--slack-threshold",
+        "slack_threshold",
+        type=non_negative_float,
+        metavar="T",
+        help="a pair at or below T N is slack (default 0)",
     ),
     option(
         "--plant",
@@ -87,6 +96,7 @@ def register(sub) -> None:
         help="write into DIR even if it holds files cspr did not write (those with an "
         "output's name are replaced, the others left alone)",
     )
+    add_repair_option(p)
     add_controller_options(p)
     add_planner_options(p)
     add_options(p.add_argument_group("simulation"), SIMULATION)
@@ -107,10 +117,7 @@ def register(sub) -> None:
 def simulation_options(args: argparse.Namespace) -> Dict[str, Any]:
     """The keywords of ``cspr.simulate`` the options give (controller and
     progress apart)."""
-    kwargs = keywords(args, SIMULATION)
-    if args.tension_min is not None:
-        kwargs["tension_min"] = max(args.tension_min, 0.0)
-    return kwargs
+    return keywords(args, SIMULATION)
 
 
 def write_outputs(
@@ -167,12 +174,13 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=stdout))
     check_controller_options(args)
     robot = load_robot(args.robot)
-    scenario = load_scenario(args.scenario)
+    scenario = repaired(args, robot, load_scenario(args.scenario), say)
     ctl = controller(args, robot, scenario)
     out = OutputDir(args.out, args.force)
 
-    plan = scenario.plan(robot, **planner_options(args))
-    say(str(plan.feasibility(robot)))
+    options = planner_options(args)
+    plan = scenario.plan(robot, controller=ctl, **options)
+    say(feasibility_report(plan, robot, scenario, ctl, options))
     say("")
     progress = _progress.Progress(stderr, "simulating") if not args.quiet else None
     try:
@@ -185,7 +193,7 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
         if progress is not None:
             progress.done()
     summary = result.summary()
-    say(summary_table(summary, waypoint_names(plan)))
+    say(report(result, waypoint_names(plan)))
 
     run_log = logfile.run_arrays(result, plan, args.dt)
     written = write_outputs(out, args, robot, run_log, summary, plan, say)
