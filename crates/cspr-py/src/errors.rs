@@ -131,7 +131,10 @@ impl Kind {
             | Error::YawUncontrollable { .. }
             | Error::OutsideFrame { .. }
             | Error::TooLarge { .. }
-            | Error::NonFiniteResult { .. } => Kind::InvalidInput,
+            | Error::NonFiniteResult { .. }
+            | Error::NonUnitQuaternion { .. }
+            | Error::TimestepTooLarge { .. } => Kind::InvalidInput,
+            Error::NoEquilibrium { .. } => Kind::Convergence,
             Error::Parse { .. } => Kind::Parse,
             Error::Singular { .. }
             | Error::IllConditioned { .. }

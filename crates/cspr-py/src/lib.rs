@@ -17,6 +17,7 @@
 pub mod batch;
 pub mod control;
 pub mod convert;
+pub mod elastic;
 pub mod errors;
 pub mod guard;
 pub mod pairs;
@@ -64,5 +65,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paper::_paper_constants, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
+    elastic::register(m)?;
     Ok(())
 }
