@@ -34,19 +34,7 @@ DATA = os.path.join(ROOT, "docs", "data", "scale.json")
 NOMINAL = [0.150, 0.200, 0.100, 0.250, 0.050]  # Table 3 payloads, kg
 
 #: The 100 000-run example: one object moved by about 0.1 m, 2 s of motion.
-SHORT = """
-start = { name = "Q0", x = 0.6, y = 0.6, z = 0.5, delta_deg = 0.0 }
-[[objects]]
-mass = 0.2
-pick = { x = 0.55, y = 0.6, z = 0.45, delta_deg = 3.0 }
-place = { x = 0.65, y = 0.62, z = 0.47, delta_deg = -3.0 }
-[planner]
-h0 = 0.02
-h1 = 0.02
-b0 = 0.02
-b1 = 0.02
-b2 = 0.02
-"""
+SHORT = open(os.path.join(ROOT, "scenarios", "short.toml")).read()
 
 
 def paper_runs(n: int, seed: int = 2018) -> List[dict]:

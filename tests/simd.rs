@@ -12,19 +12,7 @@ use cspr::simd::set_simd_level;
 use cspr::{Scenario, SimdLevel};
 
 /// One object moved by about 0.1 m: a 2 s scenario.
-const SHORT: &str = r#"
-start = { name = "Q0", x = 0.6, y = 0.6, z = 0.5, delta_deg = 0.0 }
-[[objects]]
-mass = 0.2
-pick = { x = 0.55, y = 0.6, z = 0.45, delta_deg = 3.0 }
-place = { x = 0.65, y = 0.62, z = 0.47, delta_deg = -3.0 }
-[planner]
-h0 = 0.02
-h1 = 0.02
-b0 = 0.02
-b1 = 0.02
-b2 = 0.02
-"#;
+const SHORT: &str = include_str!("../scenarios/short.toml");
 
 fn runs() -> Vec<Run> {
     let scenario = Arc::new(Scenario::from_toml_str(SHORT).unwrap());

@@ -1,6 +1,8 @@
 """cspr.simulate_batch: defaults, determinism across threads, variations,
 per-run errors, progress and Ctrl-C."""
 
+import pathlib
+
 import signal
 import subprocess
 import sys
@@ -12,19 +14,7 @@ import pytest
 import cspr
 
 # One object moved by about 0.1 m with short rises and blends: a 2 s scenario.
-SHORT = """
-start = { name = "Q0", x = 0.6, y = 0.6, z = 0.5, delta_deg = 0.0 }
-[[objects]]
-mass = 0.2
-pick = { x = 0.55, y = 0.6, z = 0.45, delta_deg = 3.0 }
-place = { x = 0.65, y = 0.62, z = 0.47, delta_deg = -3.0 }
-[planner]
-h0 = 0.02
-h1 = 0.02
-b0 = 0.02
-b1 = 0.02
-b2 = 0.02
-"""
+SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
 
 ARRAYS = (
     "max_error", "max_error_3d", "min_tension", "max_tension", "slack_time",

@@ -3,6 +3,8 @@ worker processes: the same results as the local batch bit for bit, in
 input order, whatever the chunking; a killed worker loses no run; failed
 runs and failed chunks are reported by index; bad input raises."""
 
+import pathlib
+
 import operator
 import os
 import signal
@@ -17,19 +19,7 @@ distributed = pytest.importorskip(
 )
 
 # One object moved by about 0.1 m with short rises and blends: a 2 s scenario.
-SHORT = """
-start = { name = "Q0", x = 0.6, y = 0.6, z = 0.5, delta_deg = 0.0 }
-[[objects]]
-mass = 0.2
-pick = { x = 0.55, y = 0.6, z = 0.45, delta_deg = 3.0 }
-place = { x = 0.65, y = 0.62, z = 0.47, delta_deg = -3.0 }
-[planner]
-h0 = 0.02
-h1 = 0.02
-b0 = 0.02
-b1 = 0.02
-b2 = 0.02
-"""
+SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
 
 
 @pytest.fixture(scope="module")

@@ -3,6 +3,8 @@ Ctrl-C, panics, singular poses, the frame box, numbers taken only as
 numbers, overflow, exact files. The cases that could allocate run in a
 subprocess under a memory cap."""
 
+import pathlib
+
 import datetime
 import json
 import math
@@ -21,19 +23,8 @@ import cspr
 # would need (tens to hundreds of GB), above what an import and a short run use.
 MEMORY_CAP = 3 << 30
 
-SHORT = """
-start = { name = "Q0", x = 0.6, y = 0.6, z = 0.5, delta_deg = 0.0 }
-[[objects]]
-mass = 0.2
-pick = { x = 0.55, y = 0.6, z = 0.45, delta_deg = 3.0 }
-place = { x = 0.65, y = 0.62, z = 0.47, delta_deg = -3.0 }
-[planner]
-h0 = 0.02
-h1 = 0.02
-b0 = 0.02
-b1 = 0.02
-b2 = 0.02
-"""
+# One object moved by about 0.1 m with short rises and blends: a 2 s scenario.
+SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
 
 
 @pytest.fixture(scope="module")
