@@ -593,3 +593,23 @@ def test_summary_table_is_the_cores(capsys, tmp_path):
     result = cspr.simulate(robot, plan)
     assert cli.main(["simulate", "--out", str(tmp_path / "o"), *NPZ]) == 0
     assert result.report(list(plan.names)).rstrip("\n") in capsys.readouterr().out
+
+
+def test_simulate_on_the_elastic_plant_writes_its_figures(tmp_path):
+    from cspr import plots_elastic
+
+    out = tmp_path / "out"
+    code = cli.main(["simulate", "--plant", "elastic", "--out", str(out), "--no-replay", "--quiet"])
+    assert code == 0
+    with open(out / cli.MANIFEST, encoding="utf-8") as f:
+        files = json.load(f)["files"]
+    for name in list(plots.FIGURES.values()) + list(plots_elastic.FIGURES.values()):
+        assert name in files
+        with open(out / name, "rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    log = logfile.read_npz(str(out / "log.npz"))
+    assert log["roll_pitch"].shape == (len(log["t"]), 2)
+    assert log["cable_tension"].shape == (len(log["t"]), 4, 2)
+    # A cable that goes slack shows as a zero tension in the log.
+    assert (log["cable_tension"] >= 0.0).all()
+    assert (log["cable_tension"] == 0.0).any()

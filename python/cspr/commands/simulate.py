@@ -66,9 +66,10 @@ SIMULATION = (
     option(
         "--plant",
         "plant",
-        choices=("cspr", "mujoco"),
+        choices=("cspr", "mujoco", "elastic"),
         default="cspr",
-        help="plant model (default cspr)",
+        help="plant model: cspr (rigid cables, the default), mujoco, or elastic (6-DOF, "
+        "elastic tension-only cables; adds the roll/pitch, cable-tension and spectrum figures)",
     ),
 )
 
@@ -157,6 +158,12 @@ def write_outputs(
             slack=summary["overall"]["slack_intervals"],
             waypoints=waypoints(plan),
         )
+        if "roll_pitch" in run_log and "cable_tension" in run_log:
+            from .. import plots_elastic
+
+            start = run_log["q_ref"][0]
+            frequencies = robot.natural_frequencies(start, payload=float(run_log["payload"][0]))
+            plots_elastic.save_figures(run_log, save, frequencies=frequencies)
     if not args.no_replay:
         from ..replay import PLOTLY_HINT, have_plotly, html
 
