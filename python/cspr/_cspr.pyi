@@ -50,6 +50,7 @@ __all__ = [
     "State",
     "_paper_constants",
     "workspace",
+    "ElasticPlant",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -208,6 +209,12 @@ class Robot:
     def pair_tensions(self, q: _Array, qd: _Array, tau: _Array, payload: _Payload = 0.0) -> _F64:
         """Pair tensions T (upper + lower cable), N, (4,) or (N, 4). A value
         <= 0 means the pair is slack."""
+    def elastic_equilibrium(self, q: _Array, payload: float = 0.0) -> Any:
+        """Elastic equilibrium at pose q, drums locked at IK(q): a named tuple
+        (position (3,) m, rotation (3, 3), tensions (4, 2) N, torques (4,) N m)."""
+    def natural_frequencies(self, q: _Array, payload: float = 0.0) -> _F64:
+        """Natural frequencies (6,) Hz, ascending, at the elastic equilibrium
+        of q with the drums locked."""
     def yaw_range(
         self,
         xyz: _Array,
@@ -644,6 +651,13 @@ class SimResult:
     final_time: float
     """End of the last control step run, s."""
     @property
+    def roll_pitch(self) -> Optional[_F64]:
+        """Roll and pitch (N, 2), rad, of a run on the elastic plant; else None."""
+    @property
+    def cable_tension(self) -> Optional[_F64]:
+        """Cable tensions (N, 4, 2), N (pair, [upper, lower]), of a run on the
+        elastic plant; else None."""
+    @property
     def final_state(self) -> State:
         """Plant state State(q, qd) at final_time."""
     @property
@@ -759,8 +773,13 @@ def _paper_constants() -> Dict[str, Union[float, List[float]]]:
     FIG6_TAU_STEP, FIG6_TAU, EQ30_KP, EQ30_KD, CROSSOVER, PHASE_MARGIN_DEG."""
 
 # --- elastic-cable plant (docs/elastic.md) ---
+@final
 class ElasticPlant:
-    def __init__(self, robot: Robot, q0: Any, payload: float = 0.0, timestep: float = 1e-4, settle: bool = True) -> None: ...
+    """The 6-DOF end-effector on eight elastic, tension-only cables wound on
+    the four drums (docs/elastic.md); the method names of MujocoPlant."""
+    def __new__(
+        cls, robot: Robot, q0: Any, payload: float = 0.0, timestep: float = 1e-4, settle: bool = True
+    ) -> ElasticPlant: ...
     def state(self) -> Any: ...
     def set_state(self, x: Any) -> None: ...
     def step(self, tau: Any, n: int = 1) -> None: ...
