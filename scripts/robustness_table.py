@@ -22,6 +22,8 @@ import re
 import sys
 from typing import Dict, List, Optional, Sequence
 
+import docblocks
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOC = os.path.join(ROOT, "docs", "robustness.md")
 LIMITS = os.path.join(ROOT, "crates", "cspr-core", "src", "limits.rs")
@@ -149,17 +151,6 @@ def fuzz_runs() -> str:
     return summary + "\n\nEach run:\n\n" + table(["target", "commit", "seconds", "inputs", "result"], rows)
 
 
-def fill(text: str, blocks: Dict[str, str]) -> str:
-    for name, body in blocks.items():
-        pat = re.compile(
-            rf"(<!-- generated:{re.escape(name)} -->\n)(?:.*?\n)?(<!-- /generated:{re.escape(name)} -->)",
-            re.S,
-        )
-        if not pat.search(text):
-            raise SystemExit(f"docs/robustness.md has no block `generated:{name}`")
-        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
-    return text
-
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -167,7 +158,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = ap.parse_args(argv)
     with open(DOC, encoding="utf-8") as f:
         old = f.read()
-    new = fill(old, {"bounds": bounds(), "fuzz": fuzz_runs()})
+    new = docblocks.fill(old, {"bounds": bounds(), "fuzz": fuzz_runs()}, "docs/robustness.md")
     if args.check:
         if new != old:
             print("docs/robustness.md is out of date: run python scripts/robustness_table.py",

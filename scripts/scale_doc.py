@@ -19,7 +19,6 @@ import argparse
 import json
 import os
 import platform
-import re
 import sys
 import time
 from typing import Dict, List, Optional, Sequence
@@ -27,6 +26,8 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 import cspr
+
+import docblocks
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOC = os.path.join(ROOT, "docs", "scale.md")
@@ -182,17 +183,6 @@ def render(d: dict) -> Dict[str, str]:
     return blocks
 
 
-def fill(text: str, blocks: Dict[str, str]) -> str:
-    for name, body in blocks.items():
-        pat = re.compile(
-            rf"(<!-- generated:{re.escape(name)} -->\n)(?:.*?\n)?(<!-- /generated:{re.escape(name)} -->)",
-            re.S,
-        )
-        if not pat.search(text):
-            raise SystemExit(f"docs/scale.md has no block `generated:{name}`")
-        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
-    return text
-
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -211,7 +201,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             f.write("\n")
     with open(DOC, encoding="utf-8") as f:
         old = f.read()
-    new = fill(old, render(data))
+    new = docblocks.fill(old, render(data), "docs/scale.md")
     if args.check:
         if new != old:
             print("docs/scale.md is out of date: run python scripts/scale_doc.py --render",
