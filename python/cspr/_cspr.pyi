@@ -51,6 +51,7 @@ __all__ = [
     "_paper_constants",
     "workspace",
     "ElasticPlant",
+    "ElasticEquilibrium",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -209,7 +210,7 @@ class Robot:
     def pair_tensions(self, q: _Array, qd: _Array, tau: _Array, payload: _Payload = 0.0) -> _F64:
         """Pair tensions T (upper + lower cable), N, (4,) or (N, 4). A value
         <= 0 means the pair is slack."""
-    def elastic_equilibrium(self, q: _Array, payload: float = 0.0) -> Any:
+    def elastic_equilibrium(self, q: _Array, payload: float = 0.0) -> ElasticEquilibrium:
         """Elastic equilibrium at pose q, drums locked at IK(q): a named tuple
         (position (3,) m, rotation (3, 3), tensions (4, 2) N, torques (4,) N m)."""
     def natural_frequencies(self, q: _Array, payload: float = 0.0) -> _F64:
@@ -773,6 +774,15 @@ def _paper_constants() -> Dict[str, Union[float, List[float]]]:
     FIG6_TAU_STEP, FIG6_TAU, EQ30_KP, EQ30_KD, CROSSOVER, PHASE_MARGIN_DEG."""
 
 # --- elastic-cable plant (docs/elastic.md) ---
+class ElasticEquilibrium(NamedTuple):
+    """Elastic equilibrium: position (3,) m, rotation (3, 3) EE to world, cable
+    tensions (4, 2) N (pair, [upper, lower]), holding torques (4,) N m."""
+
+    position: _F64
+    rotation: _F64
+    tensions: _F64
+    torques: _F64
+
 @final
 class ElasticPlant:
     """The 6-DOF end-effector on eight elastic, tension-only cables wound on

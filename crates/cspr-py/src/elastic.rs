@@ -12,6 +12,7 @@ use pyo3::types::PyTuple;
 
 use crate::control::{pose, Obj};
 use crate::errors::{invalid_input, to_py};
+use crate::results::Named;
 use crate::robot::PyRobot;
 use crate::sim::PySimResult;
 
@@ -210,19 +211,6 @@ impl PyElasticPlant {
     }
 }
 
-fn named_tuple<'py>(
-    py: Python<'py>,
-    name: &str,
-    fields: &str,
-    values: Vec<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let cls = py
-        .import("collections")?
-        .call_method1("namedtuple", (name, fields))?;
-    cls.setattr("__module__", "cspr")?;
-    cls.call1(PyTuple::new(py, values)?)
-}
-
 #[pymethods]
 impl PyRobot {
     /// The elastic equilibrium at pose `q` (4,) with `payload` kg: drums
@@ -242,10 +230,8 @@ impl PyRobot {
             .elastic_equilibrium(&q, Payload::point(payload))
             .map_err(to_py)?;
         let rot = Array2::from_shape_fn((3, 3), |(i, j)| eq.rotation[(i, j)]);
-        named_tuple(
+        Named::ElasticEquilibrium.make(
             py,
-            "ElasticEquilibrium",
-            "position rotation tensions torques",
             vec![
                 array1(py, eq.position.as_slice()),
                 rot.into_pyarray(py).into_any(),

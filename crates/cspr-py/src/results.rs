@@ -1,5 +1,6 @@
-//! Named tuples of results: `cspr.Gains(kp, kd)` from `tune_cascade_pd`
-//! and `cspr.State(q, qd)` from `SimResult.final_state`. They unpack as
+//! Named tuples of results: `cspr.Gains(kp, kd)` from `tune_cascade_pd`,
+//! `cspr.State(q, qd)` from `SimResult.final_state` and
+//! `cspr.ElasticEquilibrium` from `Robot.elastic_equilibrium`. They unpack as
 //! the bare tuples they replace (`kp, kd = tune_cascade_pd(robot)`) and
 //! name their fields (`tune_cascade_pd(robot).kp`).
 
@@ -8,7 +9,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyTuple, PyType};
 
 /// The named tuple classes: (name, fields, doc).
-const CLASSES: [(&str, &str, &str); 2] = [
+const CLASSES: [(&str, &str, &str); 3] = [
     (
         "Gains",
         "kp kd",
@@ -19,6 +20,12 @@ const CLASSES: [(&str, &str, &str); 2] = [
         "q qd",
         "A plant state: pose q (m, rad, (4,)) and pose rate qd (m/s, rad/s, (4,)).",
     ),
+    (
+        "ElasticEquilibrium",
+        "position rotation tensions torques",
+        "Elastic equilibrium: position (3,) m, rotation (3, 3) EE to world, cable \
+         tensions (4, 2) N (pair, [upper, lower]), holding torques (4,) N m.",
+    ),
 ];
 
 /// One of the classes of `CLASSES`.
@@ -28,11 +35,14 @@ pub enum Named {
     Gains = 0,
     /// `State(q, qd)`.
     State = 1,
+    /// `ElasticEquilibrium(position, rotation, tensions, torques)`.
+    ElasticEquilibrium = 2,
 }
 
 impl Named {
     fn class(self, py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
-        static TYPES: [PyOnceLock<Py<PyType>>; 2] = [const { PyOnceLock::new() }; 2];
+        static TYPES: [PyOnceLock<Py<PyType>>; CLASSES.len()] =
+            [const { PyOnceLock::new() }; CLASSES.len()];
         TYPES[self as usize]
             .get_or_try_init(py, || {
                 let (name, fields, doc) = CLASSES[self as usize];
@@ -61,7 +71,10 @@ impl Named {
 
 /// Adds the classes to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    for (k, named) in [Named::Gains, Named::State].into_iter().enumerate() {
+    for (k, named) in [Named::Gains, Named::State, Named::ElasticEquilibrium]
+        .into_iter()
+        .enumerate()
+    {
         m.add(CLASSES[k].0, named.class(m.py())?)?;
     }
     Ok(())
