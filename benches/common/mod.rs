@@ -25,9 +25,9 @@ pub fn reference_sample() -> cspr::RefSample {
     Fixture::new().reference
 }
 
-/// CPU time consumed by the calling thread.
+/// CPU time of the clock `clock` (a Linux clock id).
 #[cfg(target_os = "linux")]
-fn thread_cpu_time() -> Duration {
+fn cpu_time(clock: i32) -> Duration {
     #[repr(C)]
     struct Timespec {
         tv_sec: i64,
@@ -36,15 +36,29 @@ fn thread_cpu_time() -> Duration {
     extern "C" {
         fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
     }
-    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
     let mut ts = Timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
     // SAFETY: `ts` is a valid, writable timespec; the clock id is Linux's.
-    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    let rc = unsafe { clock_gettime(clock, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime({clock}) failed");
     Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
+/// CPU time consumed by the calling thread.
+#[cfg(target_os = "linux")]
+fn thread_cpu_time() -> Duration {
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    cpu_time(CLOCK_THREAD_CPUTIME_ID)
+}
+
+/// CPU time consumed by the whole process, all threads: the measure of
+/// work done on a pool of threads (per core, when divided by the threads).
+#[cfg(target_os = "linux")]
+pub fn process_cpu_time() -> Duration {
+    const CLOCK_PROCESS_CPUTIME_ID: i32 = 2;
+    cpu_time(CLOCK_PROCESS_CPUTIME_ID)
 }
 
 /// Benches `f` under `name`, by wall clock or, with `CSPR_BENCH_CLOCK=cpu`,

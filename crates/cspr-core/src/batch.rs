@@ -267,44 +267,82 @@ impl Run {
     /// Runs it, with `shared` the plan of its scenario with the scenario's
     /// own payloads (or its planning error), when known and usable.
     fn simulate_with(&self, robot: &Robot, shared: Option<&Result<Plan>>) -> Result<SimResult> {
-        let controller = self.prepare(robot)?;
-        let scenario = match &self.source {
-            Source::Scenario(s) => s,
-            Source::Reference(r) => return self.track(robot, &controller, r.as_ref()),
-        };
-        let own;
-        let plan = match (shared, &self.payloads) {
-            (Some(p), None) => p.as_ref().map_err(Error::clone)?,
-            (Some(p), Some(m)) if self.uses_shared_plan(scenario) => {
-                let plan = p.as_ref().map_err(Error::clone)?;
-                own = with_payloads(plan, scenario, m)?;
-                &own
-            }
-            (_, None) => {
-                own = scenario.plan(robot)?;
-                &own
-            }
-            (_, Some(m)) => {
-                own = carrying(scenario, m)?.plan(robot)?;
-                &own
-            }
-        };
-        self.track(robot, &controller, plan)
+        let p = self.prepared(robot, shared)?;
+        simulate(robot, &p.reference, &p.controller, &p.options, None)
     }
 
-    fn track<R: Reference + ?Sized>(
-        &self,
+    /// Its controller, its reference (planned, or `shared`) and its options
+    /// with the initial state set.
+    pub(crate) fn prepared<'a>(
+        &'a self,
         robot: &Robot,
-        controller: &CascadePd,
-        reference: &R,
-    ) -> Result<SimResult> {
+        shared: Option<&'a Result<Plan>>,
+    ) -> Result<Prepared<'a>> {
+        let controller = self.prepare(robot)?;
+        let reference = match (&self.source, shared, &self.payloads) {
+            (Source::Reference(r), _, _) => RunReference::Given(r.as_ref()),
+            (Source::Scenario(_), Some(p), None) => {
+                RunReference::Shared(p.as_ref().map_err(Error::clone)?)
+            }
+            (Source::Scenario(s), Some(p), Some(m)) if self.uses_shared_plan(s) => {
+                let plan = p.as_ref().map_err(Error::clone)?;
+                RunReference::Own(with_payloads(plan, s, m)?)
+            }
+            (Source::Scenario(s), _, None) => RunReference::Own(s.plan(robot)?),
+            (Source::Scenario(s), _, Some(m)) => RunReference::Own(carrying(s, m)?.plan(robot)?),
+        };
         let mut options = self.options;
         let mut x = options
             .initial
             .unwrap_or_else(|| State::at_rest(reference.sample(0.0).q));
         x.q += self.q0_offset;
         options.initial = Some(x);
-        simulate(robot, reference, controller, &options, None)
+        Ok(Prepared {
+            controller,
+            reference,
+            options,
+        })
+    }
+}
+
+/// A run ready to simulate: what [`Run::prepared`] returns.
+pub(crate) struct Prepared<'a> {
+    pub controller: CascadePd,
+    pub reference: RunReference<'a>,
+    /// The run's options, `initial` set.
+    pub options: SimOptions,
+}
+
+/// The reference of a run: planned for it, the shared plan of its
+/// scenario, or given.
+pub(crate) enum RunReference<'a> {
+    Own(Plan),
+    Shared(&'a Plan),
+    Given(&'a (dyn Reference + Send + Sync)),
+}
+
+impl Reference for RunReference<'_> {
+    fn duration(&self) -> f64 {
+        match self {
+            RunReference::Own(p) => p.duration(),
+            RunReference::Shared(p) => p.duration(),
+            RunReference::Given(r) => r.duration(),
+        }
+    }
+    #[inline]
+    fn sample(&self, t: f64) -> crate::reference::RefSample {
+        match self {
+            RunReference::Own(p) => p.sample(t),
+            RunReference::Shared(p) => p.sample(t),
+            RunReference::Given(r) => r.sample(t),
+        }
+    }
+    fn segments(&self) -> usize {
+        match self {
+            RunReference::Own(p) => Reference::segments(p),
+            RunReference::Shared(p) => Reference::segments(*p),
+            RunReference::Given(r) => r.segments(),
+        }
     }
 }
 
@@ -402,7 +440,24 @@ pub type Outcome = Option<Result<SimResult>>;
 
 /// Runs `runs` on `robot` (the plant) in parallel on a pool of `threads`
 /// threads (`None`: as many as the machine has), and returns one
+/// [`Outcome`] per run, in input order: [`simulate_batch_with`] with SIMD
+/// lanes.
+pub fn simulate_batch(
+    robot: &Robot,
+    runs: &[Run],
+    threads: Option<usize>,
+    control: &BatchControl,
+) -> Result<Vec<Outcome>> {
+    simulate_batch_with(robot, runs, threads, control, true)
+}
+
+/// Runs `runs` on `robot` (the plant) in parallel on a pool of `threads`
+/// threads (`None`: as many as the machine has), and returns one
 /// [`Outcome`] per run, in input order.
+///
+/// With `lanes`, each thread advances four runs at once, one per SIMD
+/// lane ([`crate::lanes::driver`]); without, one run at a time. The
+/// outcomes are the same bit for bit.
 ///
 /// Each distinct scenario (by `Arc`) is planned once, by the first run that
 /// needs it. `control` counts the finished runs and carries the
@@ -410,11 +465,12 @@ pub type Outcome = Option<Result<SimResult>>;
 ///
 /// Errors (of the batch, not of a run): `threads` = 0 or a pool that
 /// cannot be started.
-pub fn simulate_batch(
+pub fn simulate_batch_with(
     robot: &Robot,
     runs: &[Run],
     threads: Option<usize>,
     control: &BatchControl,
+    lanes: bool,
 ) -> Result<Vec<Outcome>> {
     let threads = match threads {
         Some(0) => return Err(Error::invalid("threads", 0, "must be >= 1")),
@@ -451,26 +507,53 @@ pub fn simulate_batch(
         })
         .collect();
     let plans: Vec<OnceLock<Result<Plan>>> = scenarios.iter().map(|_| OnceLock::new()).collect();
+    let shared =
+        |slot: &Option<usize>| slot.map(|k| plans[k].get_or_init(|| scenarios[k].plan(robot)));
+    // A run stopped by the batch's cancellation did not finish: it is
+    // reported as not run, like the runs not started.
+    let settle = |out: Result<SimResult>| {
+        if matches!(out, Err(Error::Interrupted { .. })) && control.is_cancelled() {
+            return None;
+        }
+        control.finished.fetch_add(1, Ordering::Relaxed);
+        Some(out)
+    };
     let outcomes = pool.install(|| {
-        runs.par_iter()
-            .zip(slot.par_iter())
-            .map(|(run, slot)| {
-                if control.is_cancelled() {
-                    return None;
-                }
-                let shared = slot.map(|k| plans[k].get_or_init(|| scenarios[k].plan(robot)));
-                let out = crate::interrupt::with_hook(&cancelled, || {
-                    crate::limits::with_log_limit(log_share, || run.simulate_with(robot, shared))
-                });
-                // A run stopped by the batch's cancellation did not finish:
-                // it is reported as not run, like the runs not started.
-                if matches!(out, Err(Error::Interrupted { .. })) && control.is_cancelled() {
-                    return None;
-                }
-                control.finished.fetch_add(1, Ordering::Relaxed);
-                Some(out)
-            })
-            .collect()
+        if lanes {
+            let chunk = crate::lanes::driver::chunk_len(runs.len(), threads);
+            let chunks: Vec<Vec<Outcome>> = runs
+                .par_chunks(chunk)
+                .zip(slot.par_chunks(chunk))
+                .map(|(runs, slot)| {
+                    crate::interrupt::with_hook(&cancelled, || {
+                        crate::lanes::driver::simulate_lanes(
+                            robot,
+                            runs.len(),
+                            |i| runs[i].prepared(robot, shared(&slot[i])),
+                            log_share,
+                            &cancelled,
+                            &settle,
+                        )
+                    })
+                })
+                .collect();
+            chunks.into_iter().flatten().collect()
+        } else {
+            runs.par_iter()
+                .zip(slot.par_iter())
+                .map(|(run, slot)| {
+                    if control.is_cancelled() {
+                        return None;
+                    }
+                    let out = crate::interrupt::with_hook(&cancelled, || {
+                        crate::limits::with_log_limit(log_share, || {
+                            run.simulate_with(robot, shared(slot))
+                        })
+                    });
+                    settle(out)
+                })
+                .collect()
+        }
     });
     Ok(outcomes)
 }

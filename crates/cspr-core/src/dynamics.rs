@@ -15,6 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_all_finite, check_non_negative, check_result, Error, Result};
 use crate::kinematics::{check_rcond, structure_dot_tr_mul_from, structure_from, Cables};
+use crate::lanes::Lane;
+use crate::limits::MIN_CABLE_LENGTH;
 use crate::robot::Robot;
 
 /// An object carried by the end-effector: a point mass at the EE centre
@@ -57,17 +59,18 @@ impl From<f64> for Payload {
     }
 }
 
-/// Everything one forward-dynamics evaluation computes.
+/// Everything one forward-dynamics evaluation computes (of one run, or of
+/// four runs in the lanes of [`crate::lanes::F64x4`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Accel {
+pub struct Accel<T: Lane = f64> {
     /// Q'', m/s^2 and rad/s^2.
-    pub qdd: Vector4<f64>,
+    pub qdd: Vector4<T>,
     /// Pair tensions T_i, N.
-    pub tension: Vector4<f64>,
+    pub tension: Vector4<T>,
     /// Drum rates alpha', rad/s.
-    pub alpha_d: Vector4<f64>,
+    pub alpha_d: Vector4<T>,
     /// Drum accelerations alpha'', rad/s^2.
-    pub alpha_dd: Vector4<f64>,
+    pub alpha_dd: Vector4<T>,
 }
 
 /// `true` for each pair whose tension is at or below `min` (N).
@@ -85,7 +88,7 @@ pub fn min_tension(tension: &Vector4<f64>) -> (usize, f64) {
 
 /// `m diag(s)`: column `i` of `m` scaled by `s[i]`, without a matrix product.
 #[inline(always)]
-fn scale_columns(mut m: Matrix4<f64>, s: &Vector4<f64>) -> Matrix4<f64> {
+fn scale_columns<T: Lane>(mut m: Matrix4<T>, s: &Vector4<T>) -> Matrix4<T> {
     for (mut col, &k) in m.column_iter_mut().zip(s.iter()) {
         col *= k;
     }
@@ -96,7 +99,7 @@ fn scale_columns(mut m: Matrix4<f64>, s: &Vector4<f64>) -> Matrix4<f64> {
 /// `a * b.transpose()`), written out so that it is inlined into each
 /// instruction-set copy of [`Robot::accel`] (see `crate::simd`).
 #[inline(always)]
-fn mul_tr(a: &Matrix4<f64>, b: &Matrix4<f64>) -> Matrix4<f64> {
+fn mul_tr<T: Lane>(a: &Matrix4<T>, b: &Matrix4<T>) -> Matrix4<T> {
     let mut m = Matrix4::zeros();
     for j in 0..4 {
         let col = a.column(0) * b[(j, 0)]
@@ -109,29 +112,29 @@ fn mul_tr(a: &Matrix4<f64>, b: &Matrix4<f64>) -> Matrix4<f64> {
 }
 
 /// Solves `s x = rhs` for a symmetric positive definite 4x4 `s` by an
-/// `L D L^T` factorisation, reading only the lower triangle of `s`; `None`
-/// when `s` is not positive definite.
+/// `L D L^T` factorisation, reading only the lower triangle of `s`; with
+/// the lanes where `s` is not positive definite (a pivot not > 0, or NaN),
+/// whose `x` is then meaningless.
 ///
 /// Hand-written for the fixed size: no square roots, and each pivot is
 /// inverted once so that the substitutions only multiply. This keeps the
 /// dependency chain short, which sets the cost of the serial RK4 stages.
 #[inline(always)]
-fn ldlt_solve(s: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
+fn ldlt_solve<T: Lane>(s: &Matrix4<T>, rhs: &Vector4<T>) -> (Vector4<T>, T::Mask) {
     // Unit lower triangle L (below the diagonal) and 1 / D.
-    let mut l = Matrix4::<f64>::zeros();
-    let mut d = [0.0; 4];
-    let mut inv_d = [0.0; 4];
+    let mut l = Matrix4::<T>::zeros();
+    let mut d = [T::zero(); 4];
+    let mut inv_d = [T::zero(); 4];
+    let mut failed = T::none();
     for j in 0..4 {
         let mut dj = s[(j, j)];
         for k in 0..j {
             dj -= l[(j, k)] * l[(j, k)] * d[k];
         }
         // `dj > 0` is false for NaN too.
-        if dj.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            return None;
-        }
+        failed = failed | !dj.gt(T::zero());
         d[j] = dj;
-        inv_d[j] = 1.0 / dj;
+        inv_d[j] = T::one() / dj;
         for i in j + 1..4 {
             let mut v = s[(i, j)];
             for k in 0..j {
@@ -144,7 +147,8 @@ fn ldlt_solve(s: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
     let mut x = *rhs;
     for i in 0..4 {
         for k in 0..i {
-            x[i] -= l[(i, k)] * x[k];
+            let v = l[(i, k)] * x[k];
+            x[i] -= v;
         }
     }
     for i in 0..4 {
@@ -152,10 +156,11 @@ fn ldlt_solve(s: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
     }
     for i in (0..4).rev() {
         for k in i + 1..4 {
-            x[i] -= l[(k, i)] * x[k];
+            let v = l[(k, i)] * x[k];
+            x[i] -= v;
         }
     }
-    Some(x)
+    (x, failed)
 }
 
 /// Solves `a x = rhs` for a general 4x4 `a` by Gaussian elimination with
@@ -217,18 +222,32 @@ impl Robot {
     /// Diagonal of M = diag(m, m, m, I_z) with the payload, kg and kg m^2.
     #[inline]
     pub fn mass_diagonal(&self, payload: Payload) -> Vector4<f64> {
-        let m = self.mass() + payload.mass;
-        Vector4::new(m, m, m, self.inertia_z() + payload.inertia_z)
+        self.mass_diagonal_in(payload.mass, payload.inertia_z)
+    }
+
+    /// [`Robot::mass_diagonal`] for a payload of `mass` (kg) and
+    /// `inertia_z` (kg m^2) in each lane.
+    #[inline(always)]
+    fn mass_diagonal_in<T: Lane>(&self, mass: T, inertia_z: T) -> Vector4<T> {
+        let m = T::splat(self.mass()) + mass;
+        Vector4::new(m, m, m, T::splat(self.inertia_z()) + inertia_z)
     }
 
     /// Gravity wrench w_g = (0, 0, -m g, 0) with the payload, N.
     #[inline]
     pub fn gravity_wrench(&self, payload: Payload) -> Vector4<f64> {
+        self.gravity_wrench_in(payload.mass)
+    }
+
+    /// [`Robot::gravity_wrench`] for a payload of `mass` (kg) in each lane.
+    #[inline(always)]
+    fn gravity_wrench_in<T: Lane>(&self, mass: T) -> Vector4<T> {
+        let z = T::zero();
         Vector4::new(
-            0.0,
-            0.0,
-            -(self.mass() + payload.mass) * self.gravity(),
-            0.0,
+            z,
+            z,
+            -(T::splat(self.mass()) + mass) * T::splat(self.gravity()),
+            z,
         )
     }
 
@@ -256,34 +275,75 @@ impl Robot {
         payload: Payload,
     ) -> Result<Accel> {
         crate::simd::dispatch! {{
+        let (a, failed) = self.accel_in(q, qd, tau, payload.mass, payload.inertia_z);
+        if failed {
+            return Err(self.accel_error(q));
+        }
+        Ok(a)
+        }}
+    }
+
+    /// [`Robot::accel`] on one run (`T = f64`) or on four runs in lanes,
+    /// each lane with its own state, torques and payload (`mass`, kg, and
+    /// `inertia_z`, kg m^2). Returns the lanes where the evaluation failed
+    /// (a cable shorter than [`MIN_CABLE_LENGTH`], or an effective mass
+    /// not positive definite); their terms are meaningless and
+    /// [`Robot::accel_error`] names the error.
+    #[inline(always)]
+    pub(crate) fn accel_in<T: Lane>(
+        &self,
+        q: &Vector4<T>,
+        qd: &Vector4<T>,
+        tau: &Vector4<T>,
+        mass: T,
+        inertia_z: T,
+    ) -> (Accel<T>, T::Mask) {
         let c = self.cables(q);
-        self.check_cable_lengths(q, &c)?;
-        let inv_r = self.radius.map(|r| 1.0 / r);
+        let min_length = T::splat(MIN_CABLE_LENGTH);
+        let short = c
+            .length
+            .iter()
+            .fold(T::none(), |m, &l| m | l.lt(min_length));
+        let splat = |v: &Vector4<f64>| v.map(T::splat);
+        let (inertia, friction) = (splat(&self.inertia), splat(&self.friction));
+        let inv_r = self.radius.map(|r| T::splat(1.0 / r));
         // B = A / r (columns scaled), B' = A' / r.
         let b = scale_columns(structure_from(&c), &inv_r);
         let alpha_d = -b.tr_mul(qd);
         // alpha'' = -(B^T Q'' + bias), bias = B'^T Q' = (A'^T Q') / r.
         let bias = structure_dot_tr_mul_from(&c, qd).component_mul(&inv_r);
         // M_eff = M + B J B^T = M + sum_i J_i b_i b_i^T.
-        let mut meff = mul_tr(&scale_columns(b, &self.inertia), &b);
-        meff.set_diagonal(&(meff.diagonal() + self.mass_diagonal(payload)));
-        let drive = tau - self.inertia.component_mul(&bias) + self.friction.component_mul(&alpha_d);
-        let rhs = b * drive + self.gravity_wrench(payload);
-        let qdd = ldlt_solve(&meff, &rhs).ok_or_else(|| Error::Singular {
-            what: "effective mass",
-            q: (*q).into(),
-        })?;
+        let mut meff = mul_tr(&scale_columns(b, &inertia), &b);
+        meff.set_diagonal(&(meff.diagonal() + self.mass_diagonal_in(mass, inertia_z)));
+        let drive = tau - inertia.component_mul(&bias) + friction.component_mul(&alpha_d);
+        let rhs = b * drive + self.gravity_wrench_in(mass);
+        let (qdd, singular) = ldlt_solve(&meff, &rhs);
         let alpha_dd = -(b.tr_mul(&qdd) + bias);
-        let tension =
-            (tau + self.inertia.component_mul(&alpha_dd) + self.friction.component_mul(&alpha_d))
-                .component_mul(&inv_r);
-        Ok(Accel {
-            qdd,
-            tension,
-            alpha_d,
-            alpha_dd,
-        })
-        }}
+        let tension = (tau + inertia.component_mul(&alpha_dd) + friction.component_mul(&alpha_d))
+            .component_mul(&inv_r);
+        (
+            Accel {
+                qdd,
+                tension,
+                alpha_d,
+                alpha_dd,
+            },
+            short | singular,
+        )
+    }
+
+    /// The error of [`Robot::accel`] at a pose `q` where [`Robot::accel_in`]
+    /// failed: a cable too short, else a singular effective mass.
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn accel_error(&self, q: &Vector4<f64>) -> Error {
+        match self.check_cable_lengths(q, &self.cables(q)) {
+            Err(e) => e,
+            Ok(()) => Error::Singular {
+                what: "effective mass",
+                q: (*q).into(),
+            },
+        }
     }
 
     /// Forward dynamics: Q''(q, q', tau, payload).
@@ -575,7 +635,8 @@ mod tests {
             let g = Matrix4::from_column_slice(&g);
             let s = g * g.transpose() + Matrix4::identity() * shift;
             let x = Vector4::from(x);
-            let solved = ldlt_solve(&s, &(s * x)).unwrap();
+            let (solved, failed) = ldlt_solve(&s, &(s * x));
+            proptest::prop_assert!(!failed);
             let cond = s.norm() * s.try_inverse().unwrap().norm();
             proptest::prop_assert!((solved - x).amax() < 1e-13 * cond * (1.0 + x.amax()), "{solved:?} {x:?}");
         }
@@ -625,16 +686,16 @@ mod tests {
     fn ldlt_rejects_indefinite_and_nan() {
         let mut s = Matrix4::<f64>::identity();
         s[(2, 2)] = -1.0;
-        assert!(ldlt_solve(&s, &Vector4::repeat(1.0)).is_none());
+        assert!(ldlt_solve(&s, &Vector4::repeat(1.0)).1);
         // Upper triangle is not read: a NaN there changes nothing.
         let mut u = Matrix4::<f64>::identity() * 2.0;
         u[(0, 3)] = f64::NAN;
         assert_eq!(
             ldlt_solve(&u, &Vector4::repeat(1.0)),
-            Some(Vector4::repeat(0.5))
+            (Vector4::repeat(0.5), false)
         );
         u[(3, 0)] = f64::NAN;
-        assert!(ldlt_solve(&u, &Vector4::repeat(1.0)).is_none());
+        assert!(ldlt_solve(&u, &Vector4::repeat(1.0)).1);
     }
 
     #[test]

@@ -5,6 +5,7 @@ use nalgebra::{SVector, Vector4};
 
 use crate::dynamics::{Accel, Payload};
 use crate::error::{check_result, Result};
+use crate::lanes::Lane;
 use crate::robot::Robot;
 
 /// The robot's mechanical state. `Copy`, 64 bytes.
@@ -43,7 +44,8 @@ impl State {
 
 /// One classical Runge-Kutta step of size `h` for `x' = f(t, x)`.
 ///
-/// Generic over the state size and the error type of `f`, so the same code
+/// Generic over the number type ([`Lane`]: one run, or four in lanes), the
+/// state size and the error type of `f`, so the same code
 /// integrates the robot, a robot plus extra states (an energy integral, a
 /// controller state), or any other plant. Does not allocate.
 ///
@@ -55,21 +57,35 @@ impl State {
 /// assert!((next[0] - (-0.1f64).exp()).abs() < 1e-6);
 /// ```
 #[inline]
-pub fn rk4_step<const N: usize, E, F>(
+pub fn rk4_step<T: Lane, const N: usize, E, F>(
     mut f: F,
-    t: f64,
-    x: &SVector<f64, N>,
-    h: f64,
-) -> Result<SVector<f64, N>, E>
+    t: T,
+    x: &SVector<T, N>,
+    h: T,
+) -> Result<SVector<T, N>, E>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
+    F: FnMut(T, &SVector<T, N>) -> Result<SVector<T, N>, E>,
 {
-    let half = 0.5 * h;
+    let half = T::splat(0.5) * h;
     let k1 = f(t, x)?;
     let k2 = f(t + half, &(x + k1 * half))?;
     let k3 = f(t + half, &(x + k2 * half))?;
     let k4 = f(t + h, &(x + k3 * h))?;
-    Ok(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0))
+    Ok(x + (k1 + (k2 + k3) * T::splat(2.0) + k4) * (h / T::splat(6.0)))
+}
+
+/// One RK4 step of the rigid plant, as [`Robot::rk4_in`] returns it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Rk4<T: Lane> {
+    /// The state `(Q, Q')` at the end of the step.
+    pub next: SVector<T, 8>,
+    /// Pair tensions at the start of the step (its first stage), N.
+    pub tension: Vector4<T>,
+    /// Lanes where a stage failed ([`Robot::accel_in`]); their `next` and
+    /// `tension` are meaningless.
+    pub failed: T::Mask,
+    /// In a failed lane, the pose of its first failed stage.
+    pub failed_at: Vector4<T>,
 }
 
 impl Robot {
@@ -105,18 +121,61 @@ impl Robot {
         payload: Payload,
     ) -> Result<State> {
         crate::simd::dispatch! {{
-        let f = |_t: f64, v: &SVector<f64, 8>| {
-            let s = State::from_vector(v);
-            self.state_derivative(&s, tau, payload)
-                .map(|(d, _)| d.to_vector())
-        };
-        let next = check_result(
-            "rk4 step",
-            &x.q.into(),
-            rk4_step(f, 0.0, &x.to_vector(), h)?,
-        )?;
+        let step = self.rk4_in(&x.to_vector(), tau, payload.mass, payload.inertia_z, h);
+        if step.failed {
+            return Err(self.accel_error(&step.failed_at));
+        }
+        let next = check_result("rk4 step", &x.q.into(), step.next)?;
         Ok(State::from_vector(&next))
         }}
+    }
+
+    /// One RK4 step of size `h` (s) from `x = (Q, Q')` with `tau` held and
+    /// a payload of `mass` (kg) and `inertia_z` (kg m^2): of one run, or of
+    /// four runs in lanes, each with its own values. A lane whose stage
+    /// fails is latched in [`Rk4::failed`] with the pose of that stage; the
+    /// other lanes are not disturbed.
+    #[inline(always)]
+    pub(crate) fn rk4_in<T: Lane>(
+        &self,
+        x: &SVector<T, 8>,
+        tau: &Vector4<T>,
+        mass: T,
+        inertia_z: T,
+        h: T,
+    ) -> Rk4<T> {
+        let mut tension = None;
+        let mut failed = T::none();
+        let mut failed_at = Vector4::zeros();
+        let f = |_t: T, v: &SVector<T, 8>| {
+            let q = v.fixed_rows::<4>(0).into_owned();
+            let qd = v.fixed_rows::<4>(4).into_owned();
+            let (a, bad) = self.accel_in(&q, &qd, tau, mass, inertia_z);
+            if T::any(bad) {
+                let new = bad & !failed;
+                failed_at = failed_at.zip_map(&q, |at, q| T::select(new, q, at));
+                failed = failed | bad;
+            }
+            // The first stage of an RK4 step is evaluated at the step's start.
+            tension.get_or_insert(a.tension);
+            Ok::<_, std::convert::Infallible>(SVector::<T, 8>::from_fn(|i, _| {
+                if i < 4 {
+                    qd[i]
+                } else {
+                    a.qdd[i - 4]
+                }
+            }))
+        };
+        let next = match rk4_step(f, T::zero(), x, h) {
+            Ok(next) => next,
+            Err(never) => match never {},
+        };
+        Rk4 {
+            next,
+            tension: tension.unwrap_or_else(Vector4::zeros),
+            failed,
+            failed_at,
+        }
     }
 }
 

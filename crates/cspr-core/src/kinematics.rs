@@ -9,18 +9,20 @@
 use nalgebra::{Matrix4, Vector3, Vector4};
 
 use crate::error::{check_all_finite, check_at_most, check_positive, Error, Result};
+use crate::lanes::{trig::sin_cos, Lane};
 use crate::limits::{MAX_FK_ITERATIONS, MIN_CABLE_LENGTH, MIN_RCOND};
 use crate::robot::Robot;
 
-/// Cable geometry of the four pairs at one pose.
+/// Cable geometry of the four pairs at one pose (of one run, or of four
+/// runs in the lanes of [`crate::lanes::F64x4`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cables {
+pub struct Cables<T: Lane = f64> {
     /// Unit vectors u_i, from the end-effector to the frame.
-    pub unit: [Vector3<f64>; 4],
+    pub unit: [Vector3<T>; 4],
     /// Lengths L_i, m.
-    pub length: Vector4<f64>,
+    pub length: Vector4<T>,
     /// Attachment offsets R_z(delta) b_i in world axes, m.
-    pub lever: [Vector3<f64>; 4],
+    pub lever: [Vector3<T>; 4],
 }
 
 /// Options of [`Robot::forward_kinematics`].
@@ -123,11 +125,11 @@ impl Robot {
     /// Always inlined: it is the first part of every dynamics evaluation,
     /// and a call would pass its 28 values through memory.
     #[inline(always)]
-    pub fn cables(&self, q: &Vector4<f64>) -> Cables {
+    pub fn cables<T: Lane>(&self, q: &Vector4<T>) -> Cables<T> {
         let lever = self.levers(q.w);
         let l = self.vectors_from_levers(q, &lever);
-        let length = per_pair(|i| l[i].norm());
-        let inv_length = length.map(|x| 1.0 / x);
+        let length = per_pair(|i| (l[i].x * l[i].x + l[i].y * l[i].y + l[i].z * l[i].z).sqrt());
+        let inv_length = length.map(|x| T::one() / x);
         let unit = [0, 1, 2, 3].map(|i| l[i] * inv_length[i]);
         Cables {
             unit,
@@ -142,22 +144,26 @@ impl Robot {
     }
 
     /// Attachment offsets R_z(delta) b_i in world axes, one sin/cos for all four.
-    #[inline]
-    fn levers(&self, delta: f64) -> [Vector3<f64>; 4] {
-        let (s, c) = delta.sin_cos();
-        self.attach
-            .map(|b| Vector3::new(c * b.x - s * b.y, s * b.x + c * b.y, b.z))
+    /// The sine and cosine are [`sin_cos`], the same in the scalar path and
+    /// in the lanes.
+    #[inline(always)]
+    fn levers<T: Lane>(&self, delta: T) -> [Vector3<T>; 4] {
+        let (s, c) = sin_cos(delta);
+        self.attach.map(|b| {
+            let (bx, by) = (T::splat(b.x), T::splat(b.y));
+            Vector3::new(c * bx - s * by, s * bx + c * by, T::splat(b.z))
+        })
     }
 
     /// l_i = f_i - p - R_z(delta) b_i from the levers of [`Robot::levers`].
-    #[inline]
-    fn vectors_from_levers(
+    #[inline(always)]
+    fn vectors_from_levers<T: Lane>(
         &self,
-        q: &Vector4<f64>,
-        lever: &[Vector3<f64>; 4],
-    ) -> [Vector3<f64>; 4] {
+        q: &Vector4<T>,
+        lever: &[Vector3<T>; 4],
+    ) -> [Vector3<T>; 4] {
         let p = q.xyz();
-        std::array::from_fn(|i| self.exits[i] - p - lever[i])
+        std::array::from_fn(|i| self.exits[i].map(T::splat) - p - lever[i])
     }
 
     /// Cable lengths L_i at pose `q`, m.
@@ -275,7 +281,7 @@ pub(crate) fn check_rcond(what: &'static str, q: &Vector4<f64>, a: &Matrix4<f64>
 
 /// Structure matrix from precomputed cable geometry.
 #[inline(always)]
-pub(crate) fn structure_from(c: &Cables) -> Matrix4<f64> {
+pub(crate) fn structure_from<T: Lane>(c: &Cables<T>) -> Matrix4<T> {
     // Column-major: entry i is column i, [u_i ; (b_i x u_i) . z].
     Matrix4::from(std::array::from_fn(|i| {
         let u = &c.unit[i];
@@ -314,16 +320,17 @@ pub(crate) fn structure_dot_from(c: &Cables, qd: &Vector4<f64>) -> Matrix4<f64> 
 /// Q'' = 0. With l' = -p' - delta' z x (R b) and, at Q'' = 0,
 /// l'' = delta'^2 (R b)_xy: L'' = (|l'|^2 - (u . l')^2) / L + u . l''.
 #[inline(always)]
-pub(crate) fn structure_dot_tr_mul_from(c: &Cables, qd: &Vector4<f64>) -> Vector4<f64> {
+pub(crate) fn structure_dot_tr_mul_from<T: Lane>(c: &Cables<T>, qd: &Vector4<T>) -> Vector4<T> {
     let pd = qd.xyz();
     let wd = qd.w;
     per_pair(|i| {
         let u = &c.unit[i];
         let b = &c.lever[i];
         let ld = Vector3::new(-pd.x + wd * b.y, -pd.y - wd * b.x, -pd.z);
-        let ul = u.dot(&ld);
+        let ul = u.x * ld.x + u.y * ld.y + u.z * ld.z;
         let ldd_along = wd * wd * (u.x * b.x + u.y * b.y);
-        -((ld.norm_squared() - ul * ul) / c.length[i] + ldd_along)
+        let ld2 = ld.x * ld.x + ld.y * ld.y + ld.z * ld.z;
+        -((ld2 - ul * ul) / c.length[i] + ldd_along)
     })
 }
 
@@ -333,7 +340,7 @@ pub(crate) fn structure_dot_tr_mul_from(c: &Cables, qd: &Vector4<f64>) -> Vector
 /// always inlined into the hot paths whatever the inlining budget of the
 /// caller.
 #[inline(always)]
-fn per_pair(mut f: impl FnMut(usize) -> f64) -> Vector4<f64> {
+fn per_pair<T: Lane>(mut f: impl FnMut(usize) -> T) -> Vector4<T> {
     Vector4::new(f(0), f(1), f(2), f(3))
 }
 

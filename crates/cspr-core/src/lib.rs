@@ -28,6 +28,7 @@ pub mod fixture;
 pub mod integrate;
 pub mod interrupt;
 pub mod kinematics;
+pub mod lanes;
 pub mod limits;
 pub mod paper;
 pub mod reference;

@@ -23,14 +23,14 @@
 //! the rigid model ([`RigidPlant`]); [`simulate_plant`] and [`tick_plant`]
 //! drive any other plant with the same controller, log and summary.
 
-use nalgebra::{SVector, Vector4};
+use nalgebra::Vector4;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{CascadePd, ControlLoop, ControlOutput};
 use crate::dynamics::{slack_mask, Payload};
 use crate::error::{check_all_finite, check_non_negative, check_positive, Error, Result};
-use crate::integrate::{rk4_step, State};
+use crate::integrate::State;
 use crate::reference::{RefSample, Reference};
 use crate::robot::Robot;
 
@@ -392,19 +392,14 @@ impl Plant for RigidPlant<'_> {
         let h = dt / substeps as f64;
         let mut s = self.x.to_vector();
         for j in 0..substeps {
-            let mut start = None;
-            let f = |_t: f64, v: &SVector<f64, 8>| {
-                let (d, a) = self
-                    .robot
-                    .state_derivative(&State::from_vector(v), tau, payload)?;
-                // The first stage of an RK4 step is evaluated at the step's start.
-                start.get_or_insert(a.tension);
-                Ok::<_, Error>(d.to_vector())
-            };
-            s = rk4_step(f, 0.0, &s, h)?;
-            if let Some(tension) = start {
-                observe(j, &tension);
+            let step = self
+                .robot
+                .rk4_in(&s, tau, payload.mass, payload.inertia_z, h);
+            if step.failed {
+                return Err(self.robot.accel_error(&step.failed_at));
             }
+            s = step.next;
+            observe(j, &step.tension);
         }
         self.x = State::from_vector(&s);
         Ok(())
@@ -486,18 +481,26 @@ where
         },
     )?;
     let next = plant.state()?;
-    if let Some(v) = next.q.iter().chain(next.qd.iter()).find(|v| !v.is_finite()) {
-        return Err(Error::NonFinite {
-            field: format!("plant state at t = {} s", t + dt),
-            value: *v,
-        });
-    }
+    check_plant_state(&next, t + dt)?;
     Ok(Tick {
         control: out,
         alpha,
         next,
         min_tension,
     })
+}
+
+/// [`Error::NonFinite`] when the plant state `x` at time `t` (s) has a
+/// non-finite entry.
+#[inline]
+pub(crate) fn check_plant_state(x: &State, t: f64) -> Result<()> {
+    match x.q.iter().chain(x.qd.iter()).find(|v| !v.is_finite()) {
+        Some(v) => Err(Error::NonFinite {
+            field: format!("plant state at t = {t} s"),
+            value: *v,
+        }),
+        None => Ok(()),
+    }
 }
 
 /// Running figures of one segment.
@@ -676,11 +679,7 @@ pub fn simulate<R: Reference + ?Sized>(
     options: &SimOptions,
     progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<SimResult> {
-    options.validate()?;
-    let x = options
-        .initial
-        .unwrap_or_else(|| State::at_rest(reference.sample(0.0).q));
-    plant.check_pose("initial.q", &x.q)?;
+    let x = initial_state(plant, reference, options)?;
     simulate_plant(
         &mut RigidPlant::new(plant, x),
         reference,
@@ -688,6 +687,21 @@ pub fn simulate<R: Reference + ?Sized>(
         options,
         progress,
     )
+}
+
+/// The plant state a run of [`simulate`] starts from, checked; the options
+/// checked first.
+pub(crate) fn initial_state<R: Reference + ?Sized>(
+    plant: &Robot,
+    reference: &R,
+    options: &SimOptions,
+) -> Result<State> {
+    options.validate()?;
+    let x = options
+        .initial
+        .unwrap_or_else(|| State::at_rest(reference.sample(0.0).q));
+    plant.check_pose("initial.q", &x.q)?;
+    Ok(x)
 }
 
 /// [`simulate`] on any [`Plant`], which starts in the state it is in
@@ -702,97 +716,196 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     mut progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<SimResult> {
     crate::simd::dispatch! {{
-    options.validate()?;
-    let duration = check_non_negative("reference.duration", reference.duration())?;
+    let mut run = RunState::new(plant.state()?, reference, controller, options)?;
     let (dt, substeps) = (options.dt, options.substeps);
-    let steps = step_count(duration, dt)?;
-    if options.keep_log {
-        crate::limits::check_log("dt", dt, steps, Log::ROW_BYTES)?;
-    }
-    let mut x = plant.state()?;
-    let mut control = ControlLoop::new(controller, reference, dt)?;
-    let mut log = options.keep_log.then(|| Log::with_capacity(steps));
-    let n_seg = reference.segments().max(1);
-    let mut acc = vec![Acc::default(); n_seg];
-    let mut slack = SlackTracker::new(options.slack_threshold);
+    let steps = run.book.steps;
     let stride = steps.div_ceil(100);
-    let mut t = 0.0;
-    let mut poller = crate::interrupt::Poller::default();
-    for k in 0..steps {
-        poller.tick(substeps, "simulate")?;
-        t = k as f64 * dt;
-        let mut bad_segment = None;
-        let out = tick_plant(plant, &mut control, t, dt, substeps, |ts, tension, seg| {
-            let Some(a) = acc.get_mut(seg) else {
-                bad_segment = Some(seg);
-                return;
-            };
-            a.min_t = a.min_t.min(tension.min());
-            a.max_t = a.max_t.max(tension.max());
-            if slack.observe(ts, tension, seg) {
-                a.slack_substeps += 1;
-            }
+    while let Some(t) = run.book.next_step()? {
+        let book = &mut run.book;
+        let out = tick_plant(plant, &mut run.control, t, dt, substeps, |ts, tension, seg| {
+            book.observe(ts, tension, seg)
         })?;
-        if let Some(seg) = bad_segment {
-            return Err(Error::invalid(
-                "reference.segment",
-                seg,
-                format!("the sample at t = {t} s names a segment beyond the reference's {n_seg}"),
-            ));
-        }
-        acc[out.control.reference.segment].step(&x, &out.control.reference);
-        if let Some(log) = log.as_mut() {
-            log.push(t, &x, &out);
-        }
-        x = out.next;
-        t = (k + 1) as f64 * dt;
-        controller.model().check_inside(t, &x.q)?;
+        run.book.end_step(&out, controller.model())?;
+        let k = run.book.k;
         if let Some(p) = progress.as_mut() {
-            if (k + 1) % stride == 0 && k + 1 < steps {
-                p((k + 1) as f64 / steps as f64);
+            if k % stride == 0 && k < steps {
+                p(k as f64 / steps as f64);
             }
-        }
-        if options.on_slack == OnSlack::Stop && slack.first.is_some() {
-            break;
         }
     }
     if let Some(p) = progress.as_mut() {
         p(1.0);
     }
-    let (intervals, first) = slack.finish(t);
-    let mut overall = Acc::default();
-    let segments = acc
-        .iter()
-        .enumerate()
-        .map(|(s, a)| {
-            overall.merge(a);
-            let own = intervals
-                .iter()
-                .filter(|iv| iv.segment == s)
-                .copied()
-                .collect();
-            a.finish(dt, substeps, own)
-        })
-        .collect();
-    let summary = Summary {
-        overall: overall.finish(dt, substeps, intervals),
-        segments,
-        stopped: if options.on_slack == OnSlack::Stop {
-            first
-        } else {
-            None
-        },
-        dt,
-        substeps,
-        slack_threshold: options.slack_threshold,
-    };
-    Ok(SimResult {
-        summary,
-        log,
-        final_state: x,
-        final_time: t,
-    })
+    Ok(run.book.finish())
     }}
+}
+
+/// One run of [`simulate_plant`] under way: its control loop and its
+/// bookkeeping ([`Book`]), apart so that a plant can be advanced between
+/// the two. The lane driver ([`crate::lanes::driver`]) holds one per lane.
+pub(crate) struct RunState<'a, R: Reference + ?Sized> {
+    /// The controller at its control period on the run's reference.
+    pub control: ControlLoop<'a, R>,
+    /// Everything else the run keeps.
+    pub book: Book,
+}
+
+impl<'a, R: Reference + ?Sized> RunState<'a, R> {
+    /// A run from plant state `x`. Errors: bad options, a bad reference
+    /// duration, a log over the limit.
+    pub fn new(
+        x: State,
+        reference: &'a R,
+        controller: &'a CascadePd,
+        options: &SimOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        let duration = check_non_negative("reference.duration", reference.duration())?;
+        let dt = options.dt;
+        let steps = step_count(duration, dt)?;
+        if options.keep_log {
+            crate::limits::check_log("dt", dt, steps, Log::ROW_BYTES)?;
+        }
+        let control = ControlLoop::new(controller, reference, dt)?;
+        let n_seg = reference.segments().max(1);
+        Ok(RunState {
+            control,
+            book: Book {
+                options: *options,
+                steps,
+                k: 0,
+                t: 0.0,
+                x,
+                log: options.keep_log.then(|| Log::with_capacity(steps)),
+                acc: vec![Acc::default(); n_seg],
+                slack: SlackTracker::new(options.slack_threshold),
+                bad_segment: None,
+                poller: crate::interrupt::Poller::default(),
+            },
+        })
+    }
+}
+
+/// The running figures, slack record and log of one run, step by step.
+pub(crate) struct Book {
+    options: SimOptions,
+    /// Control steps of the run.
+    pub steps: usize,
+    /// Control steps done.
+    pub k: usize,
+    /// End of the last step done, s.
+    t: f64,
+    /// Plant state now.
+    pub x: State,
+    log: Option<Log>,
+    acc: Vec<Acc>,
+    slack: SlackTracker,
+    bad_segment: Option<usize>,
+    poller: crate::interrupt::Poller,
+}
+
+impl Book {
+    /// Control period, s.
+    #[inline]
+    pub fn dt(&self) -> f64 {
+        self.options.dt
+    }
+
+    /// RK4 substeps per control period.
+    #[inline]
+    pub fn substeps(&self) -> usize {
+        self.options.substeps
+    }
+
+    /// The start time of the next control step, or `None` when the run is
+    /// over (every step done, or stopped on slack). Polls the interrupt hook.
+    #[inline]
+    pub fn next_step(&mut self) -> Result<Option<f64>> {
+        let stopped = self.options.on_slack == OnSlack::Stop && self.slack.first.is_some();
+        if self.k == self.steps || stopped {
+            return Ok(None);
+        }
+        self.poller.tick(self.options.substeps, "simulate")?;
+        Ok(Some(self.k as f64 * self.options.dt))
+    }
+
+    /// Records the pair tensions at one substep start `ts` (s) of segment `seg`.
+    #[inline]
+    pub fn observe(&mut self, ts: f64, tension: &Vector4<f64>, seg: usize) {
+        let Some(a) = self.acc.get_mut(seg) else {
+            self.bad_segment = Some(seg);
+            return;
+        };
+        a.min_t = a.min_t.min(tension.min());
+        a.max_t = a.max_t.max(tension.max());
+        if self.slack.observe(ts, tension, seg) {
+            a.slack_substeps += 1;
+        }
+    }
+
+    /// Closes the step `out` of [`tick_plant`]: its figures, its log row,
+    /// the new state, which must lie inside the frame of `model`.
+    #[inline]
+    pub fn end_step(&mut self, out: &Tick, model: &Robot) -> Result<()> {
+        let t = self.k as f64 * self.options.dt;
+        if let Some(seg) = self.bad_segment {
+            return Err(Error::invalid(
+                "reference.segment",
+                seg,
+                format!(
+                    "the sample at t = {t} s names a segment beyond the reference's {}",
+                    self.acc.len()
+                ),
+            ));
+        }
+        self.acc[out.control.reference.segment].step(&self.x, &out.control.reference);
+        if let Some(log) = self.log.as_mut() {
+            log.push(t, &self.x, out);
+        }
+        self.x = out.next;
+        self.k += 1;
+        self.t = self.k as f64 * self.options.dt;
+        model.check_inside(self.t, &self.x.q)
+    }
+
+    /// The result of the run so far.
+    pub fn finish(self) -> SimResult {
+        let (dt, substeps) = (self.options.dt, self.options.substeps);
+        let (intervals, first) = self.slack.finish(self.t);
+        let mut overall = Acc::default();
+        let segments = self
+            .acc
+            .iter()
+            .enumerate()
+            .map(|(s, a)| {
+                overall.merge(a);
+                let own = intervals
+                    .iter()
+                    .filter(|iv| iv.segment == s)
+                    .copied()
+                    .collect();
+                a.finish(dt, substeps, own)
+            })
+            .collect();
+        let summary = Summary {
+            overall: overall.finish(dt, substeps, intervals),
+            segments,
+            stopped: if self.options.on_slack == OnSlack::Stop {
+                first
+            } else {
+                None
+            },
+            dt,
+            substeps,
+            slack_threshold: self.options.slack_threshold,
+        };
+        SimResult {
+            summary,
+            log: self.log,
+            final_state: self.x,
+            final_time: self.t,
+        }
+    }
 }
 
 /// Small analytic references for tests.

@@ -1,0 +1,395 @@
+//! The batch driver: four runs of a batch at once, one per lane of
+//! [`F64x4`], each lane refilled with the next run when its run ends.
+//!
+//! Per control step, each lane's run does its scalar part on its own: the
+//! interrupt poll, the drum measurement, the controller
+//! ([`crate::control::ControlLoop::update`]) and, after the plant step, its
+//! figures, slack record and log ([`crate::sim::Book`]), exactly as
+//! [`crate::sim::simulate`] does. The plant step, the RK4 substeps of the
+//! rigid dynamics, runs on the four lanes at once
+//! ([`crate::Robot::rk4_in`] at [`F64x4`]), each lane with its own state,
+//! torques, payload, step size and number of substeps. A lane whose run
+//! fails, stops on slack or ends leaves; the others are not disturbed,
+//! since every lane operation reads only its own lane. Each run's outcome
+//! is therefore the one [`crate::sim::simulate`] gives it, bit for bit,
+//! whatever runs share its lanes.
+
+use std::cell::OnceCell;
+
+use nalgebra::{SVector, Vector4};
+use num_traits::{One, Zero};
+
+use super::{F64x4, Lane, Mask4};
+use crate::batch::{Outcome, Prepared, RunReference};
+use crate::control::ControlOutput;
+use crate::error::{Error, Result};
+use crate::integrate::State;
+use crate::robot::Robot;
+use crate::sim::{check_plant_state, initial_state, Plant, RigidPlant, RunState, SimResult, Tick};
+
+/// Runs per chunk of a batch of `runs` runs on `threads` threads: about
+/// four chunks per thread (for balance), at least one lane-full.
+pub(crate) fn chunk_len(runs: usize, threads: usize) -> usize {
+    runs.div_ceil(4 * threads.max(1)).max(4)
+}
+
+/// A run in a lane.
+struct InLane<'j, 'a> {
+    /// Its position in the chunk.
+    index: usize,
+    run: RunState<'j, RunReference<'a>>,
+}
+
+/// The control step a lane's run has begun.
+#[derive(Clone, Copy)]
+struct Begun {
+    t: f64,
+    dt: f64,
+    substeps: usize,
+    out: ControlOutput,
+    alpha: Vector4<f64>,
+}
+
+/// Runs the `n` runs `prepare(i)` four at a time and returns their
+/// outcomes in order, each passed through `settle`. A run not started when
+/// `cancelled()` turns true is `None`. `log_share` is each run's log limit.
+pub(crate) fn simulate_lanes<'a>(
+    robot: &Robot,
+    n: usize,
+    prepare: impl Fn(usize) -> Result<Prepared<'a>>,
+    log_share: usize,
+    cancelled: &dyn Fn() -> bool,
+    settle: &dyn Fn(Result<SimResult>) -> Outcome,
+) -> Vec<Outcome> {
+    crate::simd::dispatch! {{
+    let jobs: Vec<OnceCell<Prepared<'a>>> = (0..n).map(|_| OnceCell::new()).collect();
+    let mut out: Vec<Outcome> = (0..n).map(|_| None).collect();
+    let mut lanes: [Option<InLane<'_, 'a>>; 4] = [None, None, None, None];
+    let mut next = 0;
+    let mut state = SVector::<F64x4, 8>::zeros();
+    loop {
+        // 1. Each lane begins the next control step of its run, or takes
+        //    the next run of the chunk when its run is over.
+        let mut begun: [Option<Begun>; 4] = [None; 4];
+        for (l, slot) in lanes.iter_mut().enumerate() {
+            loop {
+                if slot.is_none() {
+                    if next == n {
+                        break;
+                    }
+                    let i = next;
+                    next += 1;
+                    if cancelled() {
+                        continue;
+                    }
+                    match start(robot, &jobs[i], || prepare(i), log_share) {
+                        Ok(run) => {
+                            let x = run.book.x.to_vector();
+                            for (s, v) in state.iter_mut().zip(x.iter()) {
+                                s.set_lane(l, *v);
+                            }
+                            *slot = Some(InLane { index: i, run });
+                        }
+                        Err(e) => {
+                            out[i] = settle(Err(e));
+                            continue;
+                        }
+                    }
+                }
+                let lane = slot.as_mut().expect("filled above");
+                match begin(robot, &mut lane.run) {
+                    Ok(Some(b)) => {
+                        begun[l] = Some(b);
+                        break;
+                    }
+                    Ok(None) => {
+                        let lane = slot.take().expect("filled above");
+                        out[lane.index] = settle(Ok(lane.run.book.finish()));
+                    }
+                    Err(e) => {
+                        out[slot.take().expect("filled above").index] = settle(Err(e));
+                    }
+                }
+            }
+        }
+        if begun.iter().all(Option::is_none) {
+            break;
+        }
+        // 2. The plant step, the four lanes at once.
+        let mut tau = Vector4::<F64x4>::zeros();
+        let (mut mass, mut inertia_z, mut h) = (F64x4::zero(), F64x4::zero(), F64x4::one());
+        let mut substeps = 0;
+        for (l, b) in begun.iter().enumerate() {
+            if let Some(b) = b {
+                for (v, &w) in tau.iter_mut().zip(b.out.tau.iter()) {
+                    v.set_lane(l, w);
+                }
+                mass.set_lane(l, b.out.reference.payload.mass);
+                inertia_z.set_lane(l, b.out.reference.payload.inertia_z);
+                h.set_lane(l, b.dt / b.substeps as f64);
+                substeps = substeps.max(b.substeps);
+            }
+        }
+        let mut min_tension = [Vector4::repeat(f64::INFINITY); 4];
+        let mut failed: [Option<Error>; 4] = [None, None, None, None];
+        for j in 0..substeps {
+            let advancing =
+                Mask4(std::array::from_fn(|l| begun[l].is_some_and(|b| j < b.substeps) && failed[l].is_none()));
+            let step = robot.rk4_in(&state, &tau, mass, inertia_z, h);
+            for l in (0..4).filter(|&l| advancing.0[l]) {
+                let (Some(b), Some(lane)) = (&begun[l], &mut lanes[l]) else {
+                    continue;
+                };
+                if step.failed.0[l] {
+                    failed[l] = Some(robot.accel_error(&lane_of(&step.failed_at, l)));
+                    continue;
+                }
+                let tension = lane_of(&step.tension, l);
+                let ts = b.t + j as f64 * h.lane(l);
+                lane.run.book.observe(ts, &tension, b.out.reference.segment);
+                min_tension[l] = min_tension[l].inf(&tension);
+            }
+            let keep = advancing & !step.failed;
+            state = state.zip_map(&step.next, |old, new| F64x4::select(keep, new, old));
+        }
+        // 3. Each lane ends its control step.
+        for (l, slot) in lanes.iter_mut().enumerate() {
+            let (Some(b), Some(lane)) = (&begun[l], slot.as_mut()) else {
+                continue;
+            };
+            let ended = match failed[l].take() {
+                Some(e) => Err(e),
+                None => {
+                    let x = SVector::<f64, 8>::from_fn(|r, _| state[r].lane(l));
+                    let tick = Tick {
+                        control: b.out,
+                        alpha: b.alpha,
+                        next: State::from_vector(&x),
+                        min_tension: min_tension[l],
+                    };
+                    check_plant_state(&tick.next, b.t + b.dt).and_then(|()| {
+                        let model = lane.run.control.controller().model();
+                        lane.run.book.end_step(&tick, model)
+                    })
+                }
+            };
+            if let Err(e) = ended {
+                out[slot.take().expect("matched Some").index] = settle(Err(e));
+            }
+        }
+    }
+    out
+    }}
+}
+
+/// Lane `l` of a vector of lanes.
+#[inline(always)]
+fn lane_of(v: &Vector4<F64x4>, l: usize) -> Vector4<f64> {
+    v.map(|x| x.lane(l))
+}
+
+/// The run of `prepare`, kept in `cell`, at its first step.
+fn start<'j, 'a>(
+    robot: &Robot,
+    cell: &'j OnceCell<Prepared<'a>>,
+    prepare: impl FnOnce() -> Result<Prepared<'a>>,
+    log_share: usize,
+) -> Result<RunState<'j, RunReference<'a>>> {
+    if cell.set(prepare()?).is_err() {
+        unreachable!("each run of a chunk is started once");
+    }
+    let p = cell.get().expect("set above");
+    let x = initial_state(robot, &p.reference, &p.options)?;
+    crate::limits::with_log_limit(log_share, || {
+        RunState::new(x, &p.reference, &p.controller, &p.options)
+    })
+}
+
+/// Begins the next control step of `run` on the rigid plant `robot`: the
+/// drum measurement and the controller, as [`crate::sim::tick_plant`]
+/// does; `None` when the run is over.
+#[inline]
+fn begin(robot: &Robot, run: &mut RunState<'_, RunReference<'_>>) -> Result<Option<Begun>> {
+    let Some(t) = run.book.next_step()? else {
+        return Ok(None);
+    };
+    let (alpha, alpha_d) = RigidPlant::new(robot, run.book.x).drums()?;
+    let out = *run.control.update(t, &alpha, &alpha_d)?;
+    Ok(Some(Begun {
+        t,
+        dt: run.book.dt(),
+        substeps: run.book.substeps(),
+        out,
+        alpha,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use nalgebra::Vector4;
+
+    use crate::batch::{
+        simulate_batch_with, BatchControl, ControllerSpec, ModelError, Outcome, Run, Source,
+    };
+    use crate::control::ControllerConfig;
+    use crate::robot::Robot;
+    use crate::scenario::Scenario;
+    use crate::sim::OnSlack;
+
+    const SHORT: &str = include_str!("../../../../scenarios/short.toml");
+
+    /// A Monte Carlo batch of `n` runs of the short scenario: payloads,
+    /// model errors, gains and initial offsets drawn from a fixed
+    /// generator; every fifth run stops on slack (a high slack threshold
+    /// makes some stop early), one in seven has two substeps.
+    fn monte_carlo(n: usize) -> Vec<Run> {
+        let scenario = Arc::new(Scenario::from_toml_str(SHORT).unwrap());
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|k| {
+                let mut run = Run {
+                    source: Source::Scenario(Arc::clone(&scenario)),
+                    payloads: Some(vec![0.4 * uniform()]),
+                    model_error: ModelError {
+                        mass: 0.2 * uniform() - 0.1,
+                        inertia: 0.2 * uniform() - 0.1,
+                        friction: 0.4 * uniform() - 0.2,
+                    },
+                    controller: ControllerSpec::Config(ControllerConfig {
+                        crossover: 200.0 + 100.0 * uniform(),
+                        phase_margin_deg: 60.0 + 20.0 * uniform(),
+                        ..Default::default()
+                    }),
+                    q0_offset: Vector4::new(0.004 * uniform() - 0.002, 0.0, 0.004 * uniform(), 0.0),
+                    ..Default::default()
+                };
+                if k % 5 == 3 {
+                    run.options.on_slack = OnSlack::Stop;
+                    run.options.slack_threshold = 2.5 + 2.0 * uniform();
+                }
+                if k % 7 == 2 {
+                    run.options.substeps = 2;
+                }
+                run
+            })
+            .collect()
+    }
+
+    fn batch(runs: &[Run], threads: usize, lanes: bool) -> Vec<Outcome> {
+        simulate_batch_with(
+            &Robot::paper(),
+            runs,
+            Some(threads),
+            &BatchControl::default(),
+            lanes,
+        )
+        .unwrap()
+    }
+
+    /// The outcomes are equal, every float bit for bit.
+    fn assert_same(a: &[Outcome], b: &[Outcome]) {
+        assert_eq!(a.len(), b.len());
+        for (k, (a, b)) in a.iter().zip(b).enumerate() {
+            match (a, b) {
+                (Some(Ok(a)), Some(Ok(b))) => {
+                    let json = |r: &crate::SimResult| {
+                        serde_json::to_string(&(&r.summary, &r.log, r.final_time)).unwrap()
+                    };
+                    assert_eq!(json(a), json(b), "run {k}");
+                    let bits = |r: &crate::SimResult| r.final_state.to_vector().map(f64::to_bits);
+                    assert_eq!(bits(a), bits(b), "run {k}");
+                }
+                (Some(Err(a)), Some(Err(b))) => assert_eq!(a, b, "run {k}"),
+                (a, b) => panic!(
+                    "run {k}: {:?} against {:?}",
+                    a.as_ref().map(|r| r.as_ref().map(|_| ())),
+                    b.as_ref().map(|r| r.as_ref().map(|_| ()))
+                ),
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_equal_the_scalar_path_bit_for_bit() {
+        let runs = monte_carlo(11);
+        let scalar = batch(&runs, 1, false);
+        let stopped = scalar
+            .iter()
+            .filter(|o| matches!(o, Some(Ok(r)) if r.summary.stopped.is_some()))
+            .count();
+        assert!(stopped >= 1, "some runs must stop on slack early");
+        assert!(scalar.iter().all(|o| matches!(o, Some(Ok(_)))));
+        assert_same(&batch(&runs, 1, true), &scalar);
+        assert_same(&batch(&runs, 2, true), &scalar);
+        // Another order of the runs: the same outcome per run.
+        let mut reversed = runs.clone();
+        reversed.reverse();
+        let mut back = batch(&reversed, 2, true);
+        back.reverse();
+        assert_same(&back, &scalar);
+    }
+
+    #[test]
+    fn logs_and_counts_not_a_multiple_of_four() {
+        for n in [0, 1, 2, 5] {
+            let mut runs = monte_carlo(n);
+            for r in runs.iter_mut().step_by(2) {
+                r.options.keep_log = true;
+            }
+            let lanes = batch(&runs, 1, true);
+            assert_eq!(lanes.len(), n);
+            assert_same(&lanes, &batch(&runs, 1, false));
+        }
+    }
+
+    #[test]
+    fn an_error_in_one_lane_leaves_the_others() {
+        let mut runs = monte_carlo(9);
+        // Bad options: an error before the run starts.
+        runs[1].options.substeps = 0;
+        // Starting outside the frame.
+        runs[2].q0_offset = Vector4::new(5.0, 0.0, 0.0, 0.0);
+        // A kick that throws the end-effector out of the frame mid-run.
+        runs[4].options.initial = Some(crate::State {
+            q: Vector4::new(0.6, 0.6, 0.5, 0.0),
+            qd: Vector4::new(0.0, 0.0, 2000.0, 0.0),
+        });
+        // A yaw rate that winds the cables round: the lever angle runs
+        // far, the run fails later.
+        runs[6].options.initial = Some(crate::State {
+            q: Vector4::new(0.6, 0.6, 0.5, 0.0),
+            qd: Vector4::new(0.0, 0.0, 0.0, 300.0),
+        });
+        let scalar = batch(&runs, 1, false);
+        let errors = scalar.iter().filter(|o| matches!(o, Some(Err(_)))).count();
+        assert!(
+            errors >= 3,
+            "{errors} errors: {:?}",
+            scalar
+                .iter()
+                .map(|o| o.as_ref().map(|r| r.as_ref().err().map(|e| e.to_string())))
+                .collect::<Vec<_>>()
+        );
+        assert!(matches!(scalar[0], Some(Ok(_))) && matches!(scalar[8], Some(Ok(_))));
+        assert_same(&batch(&runs, 1, true), &scalar);
+        assert_same(&batch(&runs, 2, true), &scalar);
+    }
+
+    #[test]
+    fn cancel_skips_the_runs_not_started() {
+        let runs = monte_carlo(6);
+        let control = BatchControl::default();
+        control.cancel();
+        let out = simulate_batch_with(&Robot::paper(), &runs, Some(1), &control, true).unwrap();
+        assert!(out.iter().all(Option::is_none));
+        assert_eq!(control.finished(), 0);
+    }
+}
