@@ -89,8 +89,10 @@ pub fn min_tension(tension: &Vector4<f64>) -> (usize, f64) {
 /// `m diag(s)`: column `i` of `m` scaled by `s[i]`, without a matrix product.
 #[inline(always)]
 fn scale_columns<T: Lane>(mut m: Matrix4<T>, s: &Vector4<T>) -> Matrix4<T> {
-    for (mut col, &k) in m.column_iter_mut().zip(s.iter()) {
-        col *= k;
+    for j in 0..4 {
+        for i in 0..4 {
+            m[(i, j)] *= s[j];
+        }
     }
     m
 }
@@ -100,15 +102,31 @@ fn scale_columns<T: Lane>(mut m: Matrix4<T>, s: &Vector4<T>) -> Matrix4<T> {
 /// instruction-set copy of [`Robot::accel`] (see `crate::simd`).
 #[inline(always)]
 fn mul_tr<T: Lane>(a: &Matrix4<T>, b: &Matrix4<T>) -> Matrix4<T> {
-    let mut m = Matrix4::zeros();
+    let mut m = Matrix4::from([[T::zero(); 4]; 4]);
     for j in 0..4 {
-        let col = a.column(0) * b[(j, 0)]
-            + a.column(1) * b[(j, 1)]
-            + a.column(2) * b[(j, 2)]
-            + a.column(3) * b[(j, 3)];
-        m.set_column(j, &col);
+        for i in 0..4 {
+            m[(i, j)] = a[(i, 0)] * b[(j, 0)]
+                + a[(i, 1)] * b[(j, 1)]
+                + a[(i, 2)] * b[(j, 2)]
+                + a[(i, 3)] * b[(j, 3)];
+        }
     }
     m
+}
+
+/// `m^T v`, each entry summed from the first term (written out: a hot path
+/// at [`crate::lanes::F64x4`] must be one function).
+#[inline(always)]
+fn tr_mul<T: Lane>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
+    let dot = |j| m[(0, j)] * v[0] + m[(1, j)] * v[1] + m[(2, j)] * v[2] + m[(3, j)] * v[3];
+    Vector4::new(dot(0), dot(1), dot(2), dot(3))
+}
+
+/// `m v`, each entry summed from the first term, as [`tr_mul`].
+#[inline(always)]
+fn mul<T: Lane>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
+    let dot = |i| m[(i, 0)] * v[0] + m[(i, 1)] * v[1] + m[(i, 2)] * v[2] + m[(i, 3)] * v[3];
+    Vector4::new(dot(0), dot(1), dot(2), dot(3))
 }
 
 /// Solves `s x = rhs` for a symmetric positive definite 4x4 `s` by an
@@ -122,7 +140,7 @@ fn mul_tr<T: Lane>(a: &Matrix4<T>, b: &Matrix4<T>) -> Matrix4<T> {
 #[inline(always)]
 fn ldlt_solve<T: Lane>(s: &Matrix4<T>, rhs: &Vector4<T>) -> (Vector4<T>, T::Mask) {
     // Unit lower triangle L (below the diagonal) and 1 / D.
-    let mut l = Matrix4::<T>::zeros();
+    let mut l = Matrix4::<T>::from([[T::zero(); 4]; 4]);
     let mut d = [T::zero(); 4];
     let mut inv_d = [T::zero(); 4];
     let mut failed = T::none();
@@ -300,27 +318,35 @@ impl Robot {
     ) -> (Accel<T>, T::Mask) {
         let c = self.cables(q);
         let min_length = T::splat(MIN_CABLE_LENGTH);
-        let short = c
-            .length
-            .iter()
-            .fold(T::none(), |m, &l| m | l.lt(min_length));
-        let splat = |v: &Vector4<f64>| v.map(T::splat);
-        let (inertia, friction) = (splat(&self.inertia), splat(&self.friction));
-        let inv_r = self.radius.map(|r| T::splat(1.0 / r));
+        let l = &c.length;
+        let short =
+            l[0].lt(min_length) | l[1].lt(min_length) | l[2].lt(min_length) | l[3].lt(min_length);
+        // Entry by entry, written out (a hot path at `F64x4` must be one
+        // function, and nalgebra's element-wise operators are iterators).
+        let v = |f: &dyn Fn(usize) -> T| Vector4::new(f(0), f(1), f(2), f(3));
+        let (inertia, friction) = (&self.inertia, &self.friction);
+        let (j, nu) = (v(&|i| T::splat(inertia[i])), v(&|i| T::splat(friction[i])));
+        let inv_r = v(&|i| T::splat(1.0 / self.radius[i]));
         // B = A / r (columns scaled), B' = A' / r.
         let b = scale_columns(structure_from(&c), &inv_r);
-        let alpha_d = -b.tr_mul(qd);
+        let bt_qd = tr_mul(&b, qd);
+        let alpha_d = v(&|i| -bt_qd[i]);
         // alpha'' = -(B^T Q'' + bias), bias = B'^T Q' = (A'^T Q') / r.
-        let bias = structure_dot_tr_mul_from(&c, qd).component_mul(&inv_r);
+        let bias_a = structure_dot_tr_mul_from(&c, qd);
+        let bias = v(&|i| bias_a[i] * inv_r[i]);
         // M_eff = M + B J B^T = M + sum_i J_i b_i b_i^T.
-        let mut meff = mul_tr(&scale_columns(b, &inertia), &b);
-        meff.set_diagonal(&(meff.diagonal() + self.mass_diagonal_in(mass, inertia_z)));
-        let drive = tau - inertia.component_mul(&bias) + friction.component_mul(&alpha_d);
-        let rhs = b * drive + self.gravity_wrench_in(mass);
+        let mut meff = mul_tr(&scale_columns(b, &j), &b);
+        let md = self.mass_diagonal_in(mass, inertia_z);
+        for i in 0..4 {
+            meff[(i, i)] += md[i];
+        }
+        let drive = v(&|i| tau[i] - j[i] * bias[i] + nu[i] * alpha_d[i]);
+        let (b_drive, g) = (mul(&b, &drive), self.gravity_wrench_in(mass));
+        let rhs = v(&|i| b_drive[i] + g[i]);
         let (qdd, singular) = ldlt_solve(&meff, &rhs);
-        let alpha_dd = -(b.tr_mul(&qdd) + bias);
-        let tension = (tau + inertia.component_mul(&alpha_dd) + friction.component_mul(&alpha_d))
-            .component_mul(&inv_r);
+        let bt_qdd = tr_mul(&b, &qdd);
+        let alpha_dd = v(&|i| -(bt_qdd[i] + bias[i]));
+        let tension = v(&|i| (tau[i] + j[i] * alpha_dd[i] + nu[i] * alpha_d[i]) * inv_r[i]);
         (
             Accel {
                 qdd,

@@ -58,7 +58,7 @@ impl State {
 /// ```
 #[inline]
 pub fn rk4_step<T: Lane, const N: usize, E, F>(
-    mut f: F,
+    f: F,
     t: T,
     x: &SVector<T, N>,
     h: T,
@@ -66,12 +66,53 @@ pub fn rk4_step<T: Lane, const N: usize, E, F>(
 where
     F: FnMut(T, &SVector<T, N>) -> Result<SVector<T, N>, E>,
 {
+    rk4(&mut Closure(f), t, x, h)
+}
+
+/// The right-hand side `f(t, x)` of an ODE, for [`rk4`].
+pub(crate) trait Rhs<T: Lane, const N: usize> {
+    /// The error of an evaluation.
+    type Error;
+    /// `x' = f(t, x)`.
+    fn eval(&mut self, t: T, x: &SVector<T, N>) -> Result<SVector<T, N>, Self::Error>;
+}
+
+/// A closure as an [`Rhs`].
+struct Closure<F>(F);
+
+impl<T: Lane, const N: usize, E, F> Rhs<T, N> for Closure<F>
+where
+    F: FnMut(T, &SVector<T, N>) -> Result<SVector<T, N>, E>,
+{
+    type Error = E;
+    #[inline(always)]
+    fn eval(&mut self, t: T, x: &SVector<T, N>) -> Result<SVector<T, N>, E> {
+        (self.0)(t, x)
+    }
+}
+
+/// The classical RK4 step of [`rk4_step`], over an [`Rhs`]: a hot path
+/// whose right-hand side is an always-inlined method rather than a
+/// closure, so that the whole step is compiled as one function.
+#[inline(always)]
+pub(crate) fn rk4<T: Lane, const N: usize, F: Rhs<T, N>>(
+    f: &mut F,
+    t: T,
+    x: &SVector<T, N>,
+    h: T,
+) -> Result<SVector<T, N>, F::Error> {
+    // Entry by entry, written out: nalgebra's element-wise operators are
+    // iterators, which a hot path at `F64x4` does not afford.
+    let along = |k: &SVector<T, N>, s: T| SVector::<T, N>::from_fn(|i, _| x[i] + k[i] * s);
     let half = T::splat(0.5) * h;
-    let k1 = f(t, x)?;
-    let k2 = f(t + half, &(x + k1 * half))?;
-    let k3 = f(t + half, &(x + k2 * half))?;
-    let k4 = f(t + h, &(x + k3 * h))?;
-    Ok(x + (k1 + (k2 + k3) * T::splat(2.0) + k4) * (h / T::splat(6.0)))
+    let k1 = f.eval(t, x)?;
+    let k2 = f.eval(t + half, &along(&k1, half))?;
+    let k3 = f.eval(t + half, &along(&k2, half))?;
+    let k4 = f.eval(t + h, &along(&k3, h))?;
+    let (two, sixth) = (T::splat(2.0), h / T::splat(6.0));
+    Ok(SVector::<T, N>::from_fn(|i, _| {
+        x[i] + (k1[i] + (k2[i] + k3[i]) * two + k4[i]) * sixth
+    }))
 }
 
 /// One RK4 step of the rigid plant, as [`Robot::rk4_in`] returns it.
@@ -144,38 +185,60 @@ impl Robot {
         inertia_z: T,
         h: T,
     ) -> Rk4<T> {
-        let mut tension = None;
-        let mut failed = T::none();
-        let mut failed_at = Vector4::zeros();
-        let f = |_t: T, v: &SVector<T, 8>| {
-            let q = v.fixed_rows::<4>(0).into_owned();
-            let qd = v.fixed_rows::<4>(4).into_owned();
-            let (a, bad) = self.accel_in(&q, &qd, tau, mass, inertia_z);
-            if T::any(bad) {
-                let new = bad & !failed;
-                failed_at = failed_at.zip_map(&q, |at, q| T::select(new, q, at));
-                failed = failed | bad;
-            }
-            // The first stage of an RK4 step is evaluated at the step's start.
-            tension.get_or_insert(a.tension);
-            Ok::<_, std::convert::Infallible>(SVector::<T, 8>::from_fn(|i, _| {
-                if i < 4 {
-                    qd[i]
-                } else {
-                    a.qdd[i - 4]
-                }
-            }))
+        let mut stage = Stage {
+            robot: self,
+            tau,
+            mass,
+            inertia_z,
+            tension: None,
+            failed: T::none(),
+            failed_at: Vector4::from([T::zero(); 4]),
         };
-        let next = match rk4_step(f, T::zero(), x, h) {
+        let next = match rk4(&mut stage, T::zero(), x, h) {
             Ok(next) => next,
             Err(never) => match never {},
         };
         Rk4 {
             next,
-            tension: tension.unwrap_or_else(Vector4::zeros),
-            failed,
-            failed_at,
+            tension: stage.tension.unwrap_or_else(Vector4::zeros),
+            failed: stage.failed,
+            failed_at: stage.failed_at,
         }
+    }
+}
+
+/// The stages of [`Robot::rk4_in`]: the derivative `(Q', Q'')` and what
+/// the step reports.
+struct Stage<'a, T: Lane> {
+    robot: &'a Robot,
+    tau: &'a Vector4<T>,
+    mass: T,
+    inertia_z: T,
+    tension: Option<Vector4<T>>,
+    failed: T::Mask,
+    failed_at: Vector4<T>,
+}
+
+impl<T: Lane> Rhs<T, 8> for Stage<'_, T> {
+    type Error = std::convert::Infallible;
+    #[inline(always)]
+    fn eval(&mut self, _t: T, v: &SVector<T, 8>) -> Result<SVector<T, 8>, Self::Error> {
+        let q = Vector4::new(v[0], v[1], v[2], v[3]);
+        let qd = Vector4::new(v[4], v[5], v[6], v[7]);
+        let (a, bad) = self
+            .robot
+            .accel_in(&q, &qd, self.tau, self.mass, self.inertia_z);
+        if T::any(bad) {
+            let new = bad & !self.failed;
+            self.failed_at = self.failed_at.zip_map(&q, |at, q| T::select(new, q, at));
+            self.failed = self.failed | bad;
+        }
+        // The first stage of an RK4 step is evaluated at the step's start.
+        self.tension.get_or_insert(a.tension);
+        let d = &a.qdd;
+        Ok(SVector::<T, 8>::from([
+            qd[0], qd[1], qd[2], qd[3], d[0], d[1], d[2], d[3],
+        ]))
     }
 }
 

@@ -128,9 +128,17 @@ impl Robot {
     pub fn cables<T: Lane>(&self, q: &Vector4<T>) -> Cables<T> {
         let lever = self.levers(q.w);
         let l = self.vectors_from_levers(q, &lever);
-        let length = per_pair(|i| (l[i].x * l[i].x + l[i].y * l[i].y + l[i].z * l[i].z).sqrt());
-        let inv_length = length.map(|x| T::one() / x);
-        let unit = [0, 1, 2, 3].map(|i| l[i] * inv_length[i]);
+        let length = Vector4::new(norm(&l[0]), norm(&l[1]), norm(&l[2]), norm(&l[3]));
+        let inv_length = Vector4::new(
+            T::one() / length[0],
+            T::one() / length[1],
+            T::one() / length[2],
+            T::one() / length[3],
+        );
+        let unit = each_pair(|i| {
+            let k = inv_length[i];
+            Vector3::new(l[i].x * k, l[i].y * k, l[i].z * k)
+        });
         Cables {
             unit,
             length,
@@ -149,7 +157,8 @@ impl Robot {
     #[inline(always)]
     fn levers<T: Lane>(&self, delta: T) -> [Vector3<T>; 4] {
         let (s, c) = sin_cos(delta);
-        self.attach.map(|b| {
+        each_pair(|i| {
+            let b = &self.attach[i];
             let (bx, by) = (T::splat(b.x), T::splat(b.y));
             Vector3::new(c * bx - s * by, s * bx + c * by, T::splat(b.z))
         })
@@ -162,8 +171,14 @@ impl Robot {
         q: &Vector4<T>,
         lever: &[Vector3<T>; 4],
     ) -> [Vector3<T>; 4] {
-        let p = q.xyz();
-        std::array::from_fn(|i| self.exits[i].map(T::splat) - p - lever[i])
+        each_pair(|i| {
+            let (f, b) = (&self.exits[i], &lever[i]);
+            Vector3::new(
+                T::splat(f.x) - q.x - b.x,
+                T::splat(f.y) - q.y - b.y,
+                T::splat(f.z) - q.z - b.z,
+            )
+        })
     }
 
     /// Cable lengths L_i at pose `q`, m.
@@ -283,11 +298,19 @@ pub(crate) fn check_rcond(what: &'static str, q: &Vector4<f64>, a: &Matrix4<f64>
 #[inline(always)]
 pub(crate) fn structure_from<T: Lane>(c: &Cables<T>) -> Matrix4<T> {
     // Column-major: entry i is column i, [u_i ; (b_i x u_i) . z].
-    Matrix4::from(std::array::from_fn(|i| {
+    Matrix4::from(each_pair(|i| {
         let u = &c.unit[i];
         let b = &c.lever[i];
         [u.x, u.y, u.z, b.x * u.y - b.y * u.x]
     }))
+}
+
+/// `[f(0), f(1), f(2), f(3)]`, one entry per pair, written out (not
+/// `std::array::from_fn` or `map`, which the compiler may leave as calls:
+/// a hot path at [`crate::lanes::F64x4`] must be one function).
+#[inline(always)]
+pub(crate) fn each_pair<V>(f: impl Fn(usize) -> V) -> [V; 4] {
+    [f(0), f(1), f(2), f(3)]
 }
 
 /// dA/dt from precomputed cable geometry and the pose rate.
@@ -321,27 +344,32 @@ pub(crate) fn structure_dot_from(c: &Cables, qd: &Vector4<f64>) -> Matrix4<f64> 
 /// l'' = delta'^2 (R b)_xy: L'' = (|l'|^2 - (u . l')^2) / L + u . l''.
 #[inline(always)]
 pub(crate) fn structure_dot_tr_mul_from<T: Lane>(c: &Cables<T>, qd: &Vector4<T>) -> Vector4<T> {
-    let pd = qd.xyz();
-    let wd = qd.w;
-    per_pair(|i| {
-        let u = &c.unit[i];
-        let b = &c.lever[i];
-        let ld = Vector3::new(-pd.x + wd * b.y, -pd.y - wd * b.x, -pd.z);
-        let ul = u.x * ld.x + u.y * ld.y + u.z * ld.z;
-        let ldd_along = wd * wd * (u.x * b.x + u.y * b.y);
-        let ld2 = ld.x * ld.x + ld.y * ld.y + ld.z * ld.z;
-        -((ld2 - ul * ul) / c.length[i] + ldd_along)
-    })
+    let pair = |i| velocity_product(c, qd, i);
+    Vector4::new(pair(0), pair(1), pair(2), pair(3))
 }
 
-/// The vector `(f(0), f(1), f(2), f(3))`, one entry per pair.
-///
-/// Written out rather than through a generic constructor, so that `f` is
-/// always inlined into the hot paths whatever the inlining budget of the
-/// caller.
+/// Entry `i` of [`structure_dot_tr_mul_from`].
 #[inline(always)]
-fn per_pair<T: Lane>(mut f: impl FnMut(usize) -> T) -> Vector4<T> {
-    Vector4::new(f(0), f(1), f(2), f(3))
+fn velocity_product<T: Lane>(c: &Cables<T>, qd: &Vector4<T>, i: usize) -> T {
+    let (pd, wd) = (Vector3::new(qd.x, qd.y, qd.z), qd.w);
+    let u = &c.unit[i];
+    let b = &c.lever[i];
+    let ld = Vector3::new(-pd.x + wd * b.y, -pd.y - wd * b.x, -pd.z);
+    let ul = u.x * ld.x + u.y * ld.y + u.z * ld.z;
+    let ldd_along = wd * wd * (u.x * b.x + u.y * b.y);
+    -((norm_squared(&ld) - ul * ul) / c.length[i] + ldd_along)
+}
+
+/// `|v|^2`, summed in the order of nalgebra's `norm_squared`.
+#[inline(always)]
+fn norm_squared<T: Lane>(v: &Vector3<T>) -> T {
+    v.x * v.x + v.y * v.y + v.z * v.z
+}
+
+/// `|v|`, as nalgebra's `norm`.
+#[inline(always)]
+fn norm<T: Lane>(v: &Vector3<T>) -> T {
+    norm_squared(v).sqrt()
 }
 
 #[cfg(test)]

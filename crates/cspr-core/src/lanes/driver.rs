@@ -23,7 +23,7 @@ use super::{F64x4, Lane, Mask4};
 use crate::batch::{Outcome, Prepared, RunReference};
 use crate::control::ControlOutput;
 use crate::error::{Error, Result};
-use crate::integrate::State;
+use crate::integrate::{Rk4, State};
 use crate::robot::Robot;
 use crate::sim::{check_plant_state, initial_state, Plant, RigidPlant, RunState, SimResult, Tick};
 
@@ -135,7 +135,7 @@ pub(crate) fn simulate_lanes<'a>(
         for j in 0..substeps {
             let advancing =
                 Mask4(std::array::from_fn(|l| begun[l].is_some_and(|b| j < b.substeps) && failed[l].is_none()));
-            let step = robot.rk4_in(&state, &tau, mass, inertia_z, h);
+            let step = lane_step(robot, &state, &tau, mass, inertia_z, h);
             for l in (0..4).filter(|&l| advancing.0[l]) {
                 let (Some(b), Some(lane)) = (&begun[l], &mut lanes[l]) else {
                     continue;
@@ -180,6 +180,58 @@ pub(crate) fn simulate_lanes<'a>(
     }
     out
     }}
+}
+
+/// [`Robot::rk4_in`] on four lanes, compiled for the instruction-set
+/// level in use ([`crate::simd`]): AVX2 (one instruction per lane
+/// operation) at x86-64-v3, SSE2 (two) at the baseline. Each copy is a
+/// function of its own with the whole step inlined in it.
+#[inline]
+fn lane_step(
+    robot: &Robot,
+    x: &SVector<F64x4, 8>,
+    tau: &Vector4<F64x4>,
+    mass: F64x4,
+    inertia_z: F64x4,
+    h: F64x4,
+) -> Rk4<F64x4> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::use_v3() {
+        // SAFETY: `use_v3` is true only when the CPU supports x86-64-v3.
+        return unsafe { lane_step_v3(robot, x, tau, mass, inertia_z, h) };
+    }
+    lane_step_baseline(robot, x, tau, mass, inertia_z, h)
+}
+
+#[inline(never)]
+fn lane_step_baseline(
+    robot: &Robot,
+    x: &SVector<F64x4, 8>,
+    tau: &Vector4<F64x4>,
+    mass: F64x4,
+    inertia_z: F64x4,
+    h: F64x4,
+) -> Rk4<F64x4> {
+    robot.rk4_in(x, tau, mass, inertia_z, h)
+}
+
+/// # Safety
+///
+/// The CPU must support x86-64-v3.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(
+    enable = "avx,avx2,fma,bmi1,bmi2,f16c,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2"
+)]
+#[inline(never)]
+unsafe fn lane_step_v3(
+    robot: &Robot,
+    x: &SVector<F64x4, 8>,
+    tau: &Vector4<F64x4>,
+    mass: F64x4,
+    inertia_z: F64x4,
+    h: F64x4,
+) -> Rk4<F64x4> {
+    robot.rk4_in(x, tau, mass, inertia_z, h)
 }
 
 /// Lane `l` of a vector of lanes.
