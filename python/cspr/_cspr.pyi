@@ -734,6 +734,7 @@ def simulate_batch(
     threads: Optional[int] = None,
     progress: _Progress = True,
     logs: bool = False,
+    lanes: bool = True,
 ) -> Dict[str, Any]:
     """Many closed-loop runs of robot (the plant, rigid model) in parallel,
     without the GIL. Each run is a dict of simulate() keyword arguments
@@ -749,7 +750,9 @@ def simulate_batch(
     threads: worker threads (None: one per core); the results do not depend
     on it. progress: as in simulate(): True (a line on stderr), False/None,
     or a callable taking the fraction done. logs: also return "logs", a
-    list of SimResult (None for a failed run).
+    list of SimResult (None for a failed run). lanes: True (default)
+    advances four runs at once per thread, one per SIMD lane; False one
+    run at a time; the results are the same bit for bit.
 
     Returns arrays with one row per run: max_error (N, 4), max_error_3d,
     min_tension, max_tension, slack_time, slack_intervals, steps, stopped,

@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use cspr_core::batch::{simulate_batch as run_batch, BatchControl, ControllerSpec, Outcome};
+use cspr_core::batch::{simulate_batch_with as run_batch, BatchControl, ControllerSpec, Outcome};
 use cspr_core::control::CascadePd;
 use cspr_core::sim::SimOptions;
 use cspr_core::{ControllerConfig, ModelError, Reference, Robot, Run, Scenario, Source};
@@ -325,11 +325,12 @@ fn run_all(
     runs: &[Run],
     threads: Option<usize>,
     progress: &Progress,
+    lanes: bool,
 ) -> PyResult<Vec<Outcome>> {
     let control = BatchControl::default();
     let total = runs.len();
     let (outcomes, stop) = std::thread::scope(|s| {
-        let worker = s.spawn(|| run_batch(robot, runs, threads, &control));
+        let worker = s.spawn(|| run_batch(robot, runs, threads, &control, lanes));
         let mut stop: Option<PyErr> = None;
         let mut shown = Instant::now();
         while !worker.is_finished() {
@@ -467,7 +468,9 @@ fn results<'py>(
 ///
 /// threads: worker threads (None: one per core). progress: True (a line on
 /// stderr), False, or a callable taking (finished, total). logs: also
-/// return "logs", a list of SimResult (None for a failed run).
+/// return "logs", a list of SimResult (None for a failed run). lanes: True
+/// (default) advances four runs at once per thread, one per SIMD lane;
+/// False one run at a time. The results are the same bit for bit.
 ///
 /// Keys of the result: max_error (N, 4: x, y, z m, delta rad),
 /// max_error_3d (m), min_tension and max_tension (N), slack_time (s),
@@ -479,8 +482,8 @@ fn results<'py>(
 /// Ctrl-C stops the batch after the runs under way and raises
 /// KeyboardInterrupt saying how many runs finished.
 #[pyfunction]
-#[pyo3(signature = (robot, runs, threads = None, progress = Some(ProgressArg::Flag(true)), logs = false),
-       text_signature = "(robot, runs, threads=None, progress=True, logs=False)")]
+#[pyo3(signature = (robot, runs, threads = None, progress = Some(ProgressArg::Flag(true)), logs = false, lanes = true),
+       text_signature = "(robot, runs, threads=None, progress=True, logs=False, lanes=True)")]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
     robot: PyRef<'_, PyRobot>,
@@ -488,6 +491,7 @@ pub fn simulate_batch<'py>(
     threads: Option<Obj<'py>>,
     progress: Option<ProgressArg>,
     logs: bool,
+    lanes: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let threads = match threads.filter(|t| !t.is_none()) {
         None => None,
@@ -519,6 +523,6 @@ pub fn simulate_batch<'py>(
     for (i, ob) in runs.try_iter()?.enumerate() {
         core.push(parser.parse(py, i, &ob?)?);
     }
-    let outcomes = run_all(py, robot, &core, threads, &progress)?;
+    let outcomes = run_all(py, robot, &core, threads, &progress, lanes)?;
     results(py, outcomes, logs)
 }
