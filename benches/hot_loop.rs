@@ -5,6 +5,9 @@
 //! valgrind --tool=callgrind target/release/deps/hot_loop-<hash> accel 100000
 //! ```
 //!
+//! `batch_lanes N` and `batch_scalar N` run a batch of N runs of
+//! `scenarios/short.toml` on one thread with and without SIMD lanes.
+//!
 //! Divide the total by the count; the fixed start-up cost is measured by
 //! running the same binary with the count 0. Under `cargo bench` it runs
 //! every path a few times as a smoke test.
@@ -16,6 +19,7 @@
 use std::hint::black_box;
 
 use common::{reference_sample, setup};
+use cspr::batch::{simulate_batch_with, BatchControl, Run, Source};
 use cspr::control::{CascadePd, ControlLoop};
 use cspr::nalgebra::Vector4;
 use cspr::{
@@ -129,6 +133,32 @@ fn simulate(s: &Inputs, count: usize) -> f64 {
         .sum()
 }
 
+/// A batch of `count` runs of `scenarios/short.toml` (2 s each), payloads
+/// 0 to 0.3 kg, on one thread, with or without SIMD lanes.
+#[inline(never)]
+fn batch(s: &Inputs, count: usize, lanes: bool) -> f64 {
+    let short = include_str!("../scenarios/short.toml");
+    let scenario = std::sync::Arc::new(Scenario::from_toml_str(short).expect("short.toml"));
+    let runs: Vec<Run> = (0..count)
+        .map(|k| Run {
+            source: Source::Scenario(std::sync::Arc::clone(&scenario)),
+            payloads: Some(vec![0.3 * k as f64 / count.max(1) as f64]),
+            ..Default::default()
+        })
+        .collect();
+    let out = simulate_batch_with(&s.robot, &runs, Some(1), &BatchControl::default(), lanes)
+        .expect("batch");
+    out.iter()
+        .map(|o| {
+            o.as_ref()
+                .expect("run")
+                .as_ref()
+                .expect("run ok")
+                .final_time
+        })
+        .sum()
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -168,6 +198,8 @@ fn main() {
             "tick10" => tick(&s, count, 10),
             "plan" => plan(&s, count),
             "simulate" => simulate(&s, count),
+            "batch_lanes" => batch(&s, count, true),
+            "batch_scalar" => batch(&s, count, false),
             other => {
                 panic!("unknown path {other}: cables, accel, rk4, step, tick1, tick10 or plan")
             }

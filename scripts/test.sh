@@ -40,6 +40,7 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 # Every docs script, in --check mode: the generated blocks of its page are up to date.
 "$PY" scripts/paper_table.py --check
 "$PY" scripts/bench_table.py --check
+"$PY" scripts/lanes_doc.py --check
 "$PY" scripts/validate_mujoco.py --check
 "$PY" scripts/options_page.py --check
 # The stub matches the compiled module (names, signatures, defaults).
