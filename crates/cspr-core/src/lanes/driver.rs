@@ -4,10 +4,10 @@
 //! Per control step, each lane's run does its scalar part on its own: the
 //! interrupt poll, the drum measurement, the controller
 //! ([`crate::control::ControlLoop::update`]) and, after the plant step, its
-//! figures, slack record and log ([`crate::sim::Book`]), exactly as
+//! figures, slack record and log (`sim::Book`), exactly as
 //! [`crate::sim::simulate`] does. The plant step, the RK4 substeps of the
 //! rigid dynamics, runs on the four lanes at once
-//! ([`crate::Robot::rk4_in`] at [`F64x4`]), each lane with its own state,
+//! (`Robot::rk4_in` at [`F64x4`]), each lane with its own state,
 //! torques, payload, step size and number of substeps. A lane whose run
 //! fails, stops on slack or ends leaves; the others are not disturbed,
 //! since every lane operation reads only its own lane. Each run's outcome
