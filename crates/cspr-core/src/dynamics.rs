@@ -275,8 +275,11 @@ impl Robot {
     }
 
     /// [`Robot::motor_rates`] from the cable geometry `c` of the pose.
-    pub(crate) fn motor_rates_from(&self, c: &Cables, qd: &Vector4<f64>) -> Vector4<f64> {
-        -(structure_from(c).tr_mul(qd)).component_div(&self.radius)
+    #[inline(always)]
+    pub(crate) fn motor_rates_from<T: Lane>(&self, c: &Cables<T>, qd: &Vector4<T>) -> Vector4<T> {
+        let at_qd = tr_mul(&structure_from(c), qd);
+        let rate = |i: usize| -at_qd[i] / T::splat(self.radius[i]);
+        Vector4::new(rate(0), rate(1), rate(2), rate(3))
     }
 
     /// Forward dynamics with all intermediate terms: Q'', pair tensions,

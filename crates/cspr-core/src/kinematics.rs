@@ -193,9 +193,11 @@ impl Robot {
     }
 
     /// [`Robot::motor_angles`] from the cable geometry `c` of the pose.
-    #[inline]
-    pub(crate) fn motor_angles_from(&self, c: &Cables) -> Vector4<f64> {
-        (c.length - self.home_lengths).component_div(&self.radius)
+    #[inline(always)]
+    pub(crate) fn motor_angles_from<T: Lane>(&self, c: &Cables<T>) -> Vector4<T> {
+        let (l, home, r) = (&c.length, &self.home_lengths, &self.radius);
+        let angle = |i: usize| (l[i] - T::splat(home[i])) / T::splat(r[i]);
+        Vector4::new(angle(0), angle(1), angle(2), angle(3))
     }
 
     /// Structure matrix A(q): column i is `[u_i ; (R_z(delta) b_i x u_i) . z]`,

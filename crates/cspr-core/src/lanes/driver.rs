@@ -25,7 +25,7 @@ use crate::control::ControlOutput;
 use crate::error::{Error, Result};
 use crate::integrate::{Rk4, State};
 use crate::robot::Robot;
-use crate::sim::{check_plant_state, initial_state, Plant, RigidPlant, RunState, SimResult, Tick};
+use crate::sim::{check_plant_state, initial_state, RunState, SimResult, Tick};
 
 /// Runs per chunk of a batch of `runs` runs on `threads` threads: about
 /// four chunks per thread (for balance), at least one lane-full.
@@ -70,7 +70,7 @@ pub(crate) fn simulate_lanes<'a>(
     loop {
         // 1. Each lane begins the next control step of its run, or takes
         //    the next run of the chunk when its run is over.
-        let mut begun: [Option<Begun>; 4] = [None; 4];
+        let mut starts: [Option<f64>; 4] = [None; 4];
         for (l, slot) in lanes.iter_mut().enumerate() {
             loop {
                 if slot.is_none() {
@@ -97,9 +97,9 @@ pub(crate) fn simulate_lanes<'a>(
                     }
                 }
                 let lane = slot.as_mut().expect("filled above");
-                match begin(robot, &mut lane.run) {
-                    Ok(Some(b)) => {
-                        begun[l] = Some(b);
+                match lane.run.book.next_step() {
+                    Ok(Some(t)) => {
+                        starts[l] = Some(t);
                         break;
                     }
                     Ok(None) => {
@@ -110,6 +110,28 @@ pub(crate) fn simulate_lanes<'a>(
                         out[slot.take().expect("filled above").index] = settle(Err(e));
                     }
                 }
+            }
+        }
+        // The drums of the four lanes at once (as `RigidPlant::drums`),
+        // then each lane's controller.
+        let (alpha, alpha_d) = lane_drums(robot, &state);
+        let mut begun: [Option<Begun>; 4] = [None; 4];
+        for (l, slot) in lanes.iter_mut().enumerate() {
+            let (Some(t), Some(lane)) = (starts[l], slot.as_mut()) else {
+                continue;
+            };
+            let (a, ad) = (lane_of(&alpha, l), lane_of(&alpha_d, l));
+            match lane.run.control.update(t, &a, &ad) {
+                Ok(out) => {
+                    begun[l] = Some(Begun {
+                        t,
+                        dt: lane.run.book.dt(),
+                        substeps: lane.run.book.substeps(),
+                        out: *out,
+                        alpha: a,
+                    })
+                }
+                Err(e) => out[slot.take().expect("matched Some").index] = settle(Err(e)),
             }
         }
         if begun.iter().all(Option::is_none) {
@@ -234,6 +256,44 @@ unsafe fn lane_step_v3(
     robot.rk4_in(x, tau, mass, inertia_z, h)
 }
 
+/// Drum angles and rates of the four lanes of `x = (Q, Q')`, as
+/// `RigidPlant::drums` measures them; compiled per instruction-set level
+/// as [`lane_step`].
+#[inline]
+fn lane_drums(robot: &Robot, x: &SVector<F64x4, 8>) -> (Vector4<F64x4>, Vector4<F64x4>) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::use_v3() {
+        // SAFETY: `use_v3` is true only when the CPU supports x86-64-v3.
+        return unsafe { lane_drums_v3(robot, x) };
+    }
+    lane_drums_baseline(robot, x)
+}
+
+#[inline(always)]
+fn drums_in<T: Lane>(robot: &Robot, x: &SVector<T, 8>) -> (Vector4<T>, Vector4<T>) {
+    let q = Vector4::new(x[0], x[1], x[2], x[3]);
+    let qd = Vector4::new(x[4], x[5], x[6], x[7]);
+    let c = robot.cables(&q);
+    (robot.motor_angles_from(&c), robot.motor_rates_from(&c, &qd))
+}
+
+#[inline(never)]
+fn lane_drums_baseline(robot: &Robot, x: &SVector<F64x4, 8>) -> (Vector4<F64x4>, Vector4<F64x4>) {
+    drums_in(robot, x)
+}
+
+/// # Safety
+///
+/// The CPU must support x86-64-v3.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(
+    enable = "avx,avx2,fma,bmi1,bmi2,f16c,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2"
+)]
+#[inline(never)]
+unsafe fn lane_drums_v3(robot: &Robot, x: &SVector<F64x4, 8>) -> (Vector4<F64x4>, Vector4<F64x4>) {
+    drums_in(robot, x)
+}
+
 /// Lane `l` of a vector of lanes.
 #[inline(always)]
 fn lane_of(v: &Vector4<F64x4>, l: usize) -> Vector4<f64> {
@@ -255,25 +315,6 @@ fn start<'j, 'a>(
     crate::limits::with_log_limit(log_share, || {
         RunState::new(x, &p.reference, &p.controller, &p.options)
     })
-}
-
-/// Begins the next control step of `run` on the rigid plant `robot`: the
-/// drum measurement and the controller, as [`crate::sim::tick_plant`]
-/// does; `None` when the run is over.
-#[inline]
-fn begin(robot: &Robot, run: &mut RunState<'_, RunReference<'_>>) -> Result<Option<Begun>> {
-    let Some(t) = run.book.next_step()? else {
-        return Ok(None);
-    };
-    let (alpha, alpha_d) = RigidPlant::new(robot, run.book.x).drums()?;
-    let out = *run.control.update(t, &alpha, &alpha_d)?;
-    Ok(Some(Begun {
-        t,
-        dt: run.book.dt(),
-        substeps: run.book.substeps(),
-        out,
-        alpha,
-    }))
 }
 
 #[cfg(test)]
