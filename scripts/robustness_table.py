@@ -8,7 +8,8 @@ The bounds come from crates/cspr-core/src/limits.rs (and the interrupt
 interval from crates/cspr-core/src/interrupt.rs, the MuJoCo time steps from
 python/cspr/mujoco.py), read as source text; the fuzzing record from
 fuzz/runs.tsv, one line per measured run of a target (written by
-``scripts/fuzz.sh --record``). Only the blocks between
+``scripts/fuzz.sh --record``); the Ctrl-C latencies from
+docs/data/interrupt.tsv (written by ``scripts/interrupt_latency.py --record``). Only the blocks between
 ``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->`` are rewritten.
 """
 
@@ -30,6 +31,7 @@ LIMITS = os.path.join(ROOT, "crates", "cspr-core", "src", "limits.rs")
 INTERRUPT = os.path.join(ROOT, "crates", "cspr-core", "src", "interrupt.rs")
 MUJOCO = os.path.join(ROOT, "python", "cspr", "mujoco.py")
 RUNS = os.path.join(ROOT, "fuzz", "runs.tsv")
+LATENCY = os.path.join(ROOT, "docs", "data", "interrupt.tsv")
 
 
 def rust_constants(path: str) -> Dict[str, float]:
@@ -119,8 +121,10 @@ def bounds() -> str:
         ["numbers (poses, payloads, options)", "int or float, numpy integer or float dtypes; "
          "no str, bytes, bool, complex, datetime, object or masked arrays", "TypeError naming "
          "the argument"],
-        ["Ctrl-C during `simulate`, `track`, FK and batches of rows, each run of "
-         "`simulate_batch`", f"checked every {count(every)} steps (`interrupt::EVERY`)",
+        ["Ctrl-C during `simulate`, `track` (rigid and elastic plants), FK and batches of "
+         "rows, each run of `simulate_batch`, `ElasticPlant.step`, the planner, the "
+         "workspace map and the waypoint repair", f"checked every {count(every)} steps or "
+         "units of work (`interrupt::EVERY`), and once per candidate duration of the planner",
          "KeyboardInterrupt"],
         ["a Rust panic (a bug)", "caught at the boundary of the bindings",
          "InternalError (CsprError): \"internal error, please report\""],
@@ -151,6 +155,21 @@ def fuzz_runs() -> str:
     return summary + "\n\nEach run:\n\n" + table(["target", "commit", "seconds", "inputs", "result"], rows)
 
 
+def latency() -> str:
+    if not os.path.exists(LATENCY):
+        return "No measurement recorded yet."
+    with open(LATENCY, encoding="utf-8", newline="") as f:
+        rows = list(csv.DictReader(f, delimiter="\t"))
+    last = max(r["date"] for r in rows)
+    rows = [r for r in rows if r["date"] == last]
+    head = (f"Measured {last} UTC at commit {rows[0]['commit']}, load average "
+            f"{rows[0]['load']} on this machine, {rows[0]['repeats']} signals per call:\n\n")
+    return head + table(
+        ["call", "median latency", "largest latency"],
+        [[r["call"], f"{float(r['median_ms']):.1f} ms", f"{float(r['largest_ms']):.1f} ms"]
+         for r in rows],
+    )
+
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -158,7 +177,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = ap.parse_args(argv)
     with open(DOC, encoding="utf-8") as f:
         old = f.read()
-    new = docblocks.fill(old, {"bounds": bounds(), "fuzz": fuzz_runs()}, "docs/robustness.md")
+    new = docblocks.fill(old, {"bounds": bounds(), "fuzz": fuzz_runs(), "interrupt": latency()}, "docs/robustness.md")
     if args.check:
         if new != old:
             print("docs/robustness.md is out of date: run python scripts/robustness_table.py",

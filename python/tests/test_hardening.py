@@ -6,13 +6,12 @@ subprocess under a memory cap."""
 import pathlib
 
 import datetime
+import importlib.util
 import json
 import math
-import signal
 import subprocess
 import sys
 import textwrap
-import time
 
 import numpy as np
 import pytest
@@ -165,51 +164,26 @@ def test_file_size_is_bounded(tmp_path):
 
 # ---- Ctrl-C and panics ----
 
-def interrupt_after(body: str, delay: float) -> tuple[str, float]:
-    """Runs `body` (which prints "ready" first, then starts the long call)
-    in a subprocess, sends SIGINT `delay` s after "ready", and returns the
-    output and the time from the signal to the process's exit."""
-    script = "import cspr, numpy as np, time, sys\n" + textwrap.dedent(body)
-    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
-    assert p.stdout.readline().strip() == "ready"
-    time.sleep(delay)
-    sent = time.monotonic()
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
-    took = time.monotonic() - sent
-    assert p.returncode == 0, (out, err)
-    return out, took
+def _latency_script():
+    path = pathlib.Path(__file__).resolve().parents[2] / "scripts" / "interrupt_latency.py"
+    spec = importlib.util.spec_from_file_location("interrupt_latency", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
-LONG_RUN = """
-robot = cspr.Robot.paper()
-n = 200_000
-q = np.tile([0.6, 0.6, 0.6, 0.0], (n, 1))
-print("ready", flush=True)
-try:
-    {call}
-    print("finished")
-except KeyboardInterrupt as e:
-    print("interrupted", type(e).__name__)
-except BaseException as e:
-    print("wrong", type(e).__name__, e)
-"""
+LATENCY = _latency_script()
 
 
-@pytest.mark.parametrize("call", [
-    # The first simulate of the process (numpy's API loaded at import).
-    "cspr.track(robot, q, np.zeros((n, 4)), np.zeros((n, 4)), 0.0, None, substeps=200)",
-    "cspr.simulate(robot, cspr.Scenario.paper(), dt=2e-5)",
-    "robot.forward_kinematics(robot.motor_angles(np.tile(q * [0.5, 4 / 3, 2 / 3, 1] + [0, 0, 0, 0.2], (20, 1))))",
-    "cspr.simulate_batch(robot, [{'dt': 2e-5}], threads=1, progress=False)",
-])
-def test_ctrl_c_stops_the_work_quickly(call):
+@pytest.mark.parametrize("name", list(LATENCY.CALLS))
+def test_ctrl_c_stops_the_work_quickly(name):
     # Each call runs for many seconds: it must stop on the signal, with a
     # KeyboardInterrupt, not finish. (How often the hook is asked is tested
-    # in the core: interrupt::tests; the time it takes is not asserted here.)
-    out, _ = interrupt_after(LONG_RUN.format(call=call), delay=0.5)
-    assert out.strip().splitlines()[-1].startswith("interrupted KeyboardInterrupt"), out
+    # in the core: interrupt::tests; the time it takes is measured by
+    # scripts/interrupt_latency.py, not asserted here.)
+    last, took = LATENCY.interrupt_after(LATENCY.CALLS[name], delay=0.5)
+    assert took is not None, last
+    assert last.startswith("interrupted KeyboardInterrupt"), last
 
 
 @pytest.mark.parametrize("detached", [True, False])

@@ -184,3 +184,61 @@ mod tests {
         });
     }
 }
+
+/// The planner, the workspace map and the waypoint repair stop on the hook.
+#[cfg(test)]
+mod planner_tests {
+    use super::with_hook;
+    use crate::nalgebra::Vector4;
+    use crate::trajectory::{DurationRule, PlannerOptions, Segment};
+    use crate::workspace::{workspace, StaticBounds};
+    use crate::{Error, Robot, Scenario};
+
+    fn interrupted<T: std::fmt::Debug>(f: impl FnOnce() -> crate::Result<T>) -> bool {
+        let yes = || true;
+        let r = with_hook(&yes, f);
+        assert!(matches!(r, Err(Error::Interrupted { .. })), "{r:?}");
+        true
+    }
+
+    #[test]
+    fn planning_stops_for_every_rule() {
+        let robot = Robot::paper();
+        let a = Vector4::new(0.5, 0.5, 0.3, 0.0);
+        let b = Vector4::new(0.7, 0.6, 0.35, 0.1);
+        for rule in [
+            DurationRule::Az,
+            DurationRule::Tension,
+            DurationRule::Optimal,
+            DurationRule::Taut,
+        ] {
+            let o = PlannerOptions {
+                rule,
+                ..Default::default()
+            };
+            assert!(Segment::plan(&robot, &a, &b, 0.1.into(), &o).is_ok());
+            assert!(interrupted(|| Segment::plan(
+                &robot,
+                &a,
+                &b,
+                0.1.into(),
+                &o
+            )));
+        }
+        assert!(interrupted(|| Scenario::paper().plan(&robot)));
+    }
+
+    #[test]
+    fn workspace_and_repair_stop() {
+        let robot = Robot::paper();
+        let b = StaticBounds::default();
+        assert!(interrupted(|| workspace(
+            &robot,
+            &[0.3, 0.6],
+            &[0.6],
+            &[0.3],
+            &b
+        )));
+        assert!(interrupted(|| Scenario::paper().repaired(&robot, 0.5)));
+    }
+}

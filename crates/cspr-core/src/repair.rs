@@ -142,6 +142,7 @@ impl Scenario {
         let mut changes = Vec::new();
         let held = held_payloads(self);
         for (i, payloads) in held.iter().enumerate() {
+            crate::interrupt::check("repair")?;
             let w = if i == 0 {
                 &self.start
             } else {

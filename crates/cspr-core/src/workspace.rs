@@ -250,9 +250,11 @@ pub fn workspace(
     }
     let mut yaw_width = Vec::with_capacity(n);
     let mut feasible_at_zero = Vec::with_capacity(n);
+    let mut poller = crate::interrupt::Poller::default();
     for &xi in x {
         for &yj in y {
             for &zk in z {
+                poller.tick(YAW_BRACKETS, "workspace")?;
                 let r = yaw_range(robot, [xi, yj, zk], bounds)?;
                 yaw_width.push(r.iter().map(|(a, b)| b - a).sum());
                 feasible_at_zero

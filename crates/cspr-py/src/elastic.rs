@@ -118,12 +118,13 @@ impl PyElasticPlant {
         }
         let h = self.timestep;
         let plant = &mut self.plant;
-        py.detach(|| {
-            for _ in 0..n {
+        crate::guard::detached(py, || {
+            for k in 0..n {
+                cspr_core::interrupt::poll(k as usize, "ElasticPlant.step")?;
                 plant.step(&tau, h)?;
             }
             Ok::<_, Error>(())
-        })
+        })?
         .map_err(to_py)
     }
 
@@ -330,10 +331,10 @@ pub fn run<R: cspr_core::Reference + Sync + ?Sized>(
             "plant='elastic' starts at the elastic equilibrium of the first reference pose: leave q0 and qd0 as None".into(),
         ));
     }
-    Ok(py.detach(|| {
+    crate::guard::detached(py, || {
         let progress = progress.map(|p| p as &mut dyn FnMut(f64));
         cspr_core::elastic::simulate_elastic(robot, reference, controller, options, progress)
-    }))
+    })
 }
 
 /// Registers `cspr.ElasticPlant` (the Robot and SimResult methods come

@@ -252,9 +252,10 @@ pub fn plan_pick_place(
     )?;
     let robot = robot.robot();
     let c = controller.map(|c| c.build(robot)).transpose()?;
-    let inner = py
-        .detach(|| Segment::plan_with(robot, &a, &b, Payload::point(payload), &o, c.as_ref()))
-        .map_err(to_py)?;
+    let inner = crate::guard::detached(py, || {
+        Segment::plan_with(robot, &a, &b, Payload::point(payload), &o, c.as_ref())
+    })?
+    .map_err(to_py)?;
     Ok(PySegment { inner })
 }
 
@@ -382,7 +383,9 @@ impl PyPlan {
                 planner_options,
             )?;
             let c = controller.map(|c| c.build(robot)).transpose()?;
-            py.detach(|| self.inner.feasibility_with_rules(robot, &o, c.as_ref()))
+            crate::guard::detached(py, || {
+                self.inner.feasibility_with_rules(robot, &o, c.as_ref())
+            })?
         } else {
             self.inner.feasibility(robot)
         };

@@ -51,13 +51,16 @@ impl PyRobot {
         let b = bounds(payload, tension_min, tension_max, search)?;
         let (flat, rows) = parse("xyz", xyz, 3, check_finite)?;
         let robot = self.robot();
-        let ranges = py
-            .detach(|| {
-                flat.chunks_exact(3)
-                    .map(|p| ws::yaw_range(robot, [p[0], p[1], p[2]], &b))
-                    .collect::<cspr_core::Result<Vec<_>>>()
-            })
-            .map_err(to_py)?;
+        let ranges = crate::guard::detached(py, || {
+            let mut poller = cspr_core::interrupt::Poller::default();
+            flat.chunks_exact(3)
+                .map(|p| {
+                    poller.tick(ws::YAW_BRACKETS, "yaw_range")?;
+                    ws::yaw_range(robot, [p[0], p[1], p[2]], &b)
+                })
+                .collect::<cspr_core::Result<Vec<_>>>()
+        })?
+        .map_err(to_py)?;
         let lists = ranges
             .into_iter()
             .map(|r| PyList::new(py, r))
@@ -92,9 +95,8 @@ pub fn workspace<'py>(
     let (y, _) = parse("y", y, 0, check_finite)?;
     let (z, _) = parse("z", z, 0, check_finite)?;
     let robot = robot.robot();
-    let map = py
-        .detach(|| ws::workspace(robot, &x, &y, &z, &b))
-        .map_err(to_py)?;
+    let map =
+        crate::guard::detached(py, || ws::workspace(robot, &x, &y, &z, &b))?.map_err(to_py)?;
     let shape = [map.x.len(), map.y.len(), map.z.len()];
     let d = PyDict::new(py);
     d.set_item("feasible_fraction", map.feasible_fraction())?;
@@ -133,9 +135,8 @@ impl PyScenario {
     ) -> PyResult<(PyScenario, Bound<'py, PyList>)> {
         let robot = robot.robot();
         let s = self.scenario();
-        let (fixed, changes) = py
-            .detach(|| s.repaired(robot, tension_min))
-            .map_err(to_py)?;
+        let (fixed, changes) =
+            crate::guard::detached(py, || s.repaired(robot, tension_min))?.map_err(to_py)?;
         let list = PyList::empty(py);
         for c in &changes {
             let d = PyDict::new(py);

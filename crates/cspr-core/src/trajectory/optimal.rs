@@ -368,7 +368,11 @@ pub fn optimal_profile(
     let s: Vec<f64> = (0..=n).map(|i| big_s * (i as f64 / n as f64)).collect();
     let stages = s
         .iter()
-        .map(|&si| stage(robot, path, si, payload))
+        .enumerate()
+        .map(|(k, &si)| {
+            crate::interrupt::poll(k, "planning")?;
+            stage(robot, path, si, payload)
+        })
         .collect::<Result<Vec<_>>>()?;
     let floors: Vec<Vector4<f64>> = stages
         .iter()
@@ -383,6 +387,7 @@ pub fn optimal_profile(
     let mut speed = vec![0.0; n + 1];
     let mut profile = None;
     for _ in 0..passes {
+        crate::interrupt::check("planning")?;
         let x = reachability(&s, &stages, &floors, bounds, &speed)?;
         speed = x.iter().map(|v| v.max(0.0).sqrt()).collect();
         profile = Some(Profile::new(s.clone(), &x)?);

@@ -125,6 +125,8 @@ impl Segment {
             seg.min_az().1
         };
         let mut passes = |n: u64| -> Result<bool> {
+            // Each candidate samples the whole segment: ask for Ctrl-C once each.
+            crate::interrupt::check("planning")?;
             seg.duration = n as f64 * opts.grid;
             Ok(match opts.rule {
                 DurationRule::Tension => seg.min_tension(robot)?.2 >= opts.tension_min,

@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""Measures how fast Ctrl-C stops each long call of cspr.
+
+    python scripts/interrupt_latency.py            # measure and print a table
+    python scripts/interrupt_latency.py --record   # also append to docs/data/interrupt.tsv
+
+Each call of :data:`CALLS` runs for many seconds in a child process. The
+parent sends SIGINT ``--delay`` s after the child says "ready"; the child
+catches the KeyboardInterrupt and prints the time it caught it on the
+system's monotonic clock (which is shared between processes on Linux). The
+latency is that time minus the time the signal was sent: the time the core
+takes to reach its next interrupt check (every ``interrupt::EVERY`` steps
+or units of work) plus the time Python's signal handler takes. The process's
+exit is not counted.
+
+``--record`` appends one line per call to docs/data/interrupt.tsv (date,
+commit, call, repeats, median and largest latency); docs/robustness.md
+shows that file through ``scripts/robustness_table.py``. The test suite
+(python/tests/test_hardening.py) runs the same calls and checks that each
+stops with KeyboardInterrupt, without asserting a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import textwrap
+import time
+from typing import Dict, List, Optional, Sequence, Tuple
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RECORD = os.path.join(ROOT, "docs", "data", "interrupt.tsv")
+
+# name -> a call that runs for many seconds (the names are the table's rows);
+# the arrays they use are made before the signal can come (CHILD).
+CALLS: Dict[str, str] = {
+    # The first simulate of the process (numpy's API loaded at import).
+    "track, 200 substeps": (
+        "cspr.track(robot, q, zeros, zeros, 0.0, None, substeps=200)"
+    ),
+    "simulate, dt = 2e-5 s": "cspr.simulate(robot, cspr.Scenario.paper(), dt=2e-5, substeps=10)",
+    "simulate, elastic plant": "cspr.simulate(robot, cspr.Scenario.paper(), plant='elastic', dt=1e-5)",
+    "forward_kinematics": "robot.forward_kinematics(alpha)",
+    "simulate_batch": "cspr.simulate_batch(robot, [{'dt': 2e-5, 'substeps': 10}], threads=1, progress=False)",
+    "plan, rule tension": (
+        "cspr.Scenario.paper().repaired(robot)[0].plan("
+        "robot, rule='tension', grid=1e-8, samples=100_000)"
+    ),
+    "workspace": "cspr.workspace(robot, np.linspace(0.1, 1.1, 150), np.linspace(0.1, 1.1, 150), [0.3, 0.5])",
+}
+
+CHILD = """
+import cspr, numpy as np, time, sys
+robot = cspr.Robot.paper()
+n = 2_000_000
+q = np.tile([0.6, 0.6, 0.6, 0.0], (n, 1))
+alpha = robot.motor_angles(q * [0.5, 4 / 3, 2 / 3, 1] + [0, 0, 0, 0.2])
+zeros = np.zeros((n, 4))
+print("ready", flush=True)
+try:
+    {call}
+    print("finished")
+except KeyboardInterrupt as e:
+    print("interrupted", type(e).__name__, repr(time.monotonic()))
+except BaseException as e:
+    print("wrong", type(e).__name__, e)
+"""
+
+
+def interrupt_after(call: str, delay: float) -> Tuple[str, Optional[float]]:
+    """Runs `call` in a child, sends SIGINT `delay` s after "ready", and
+    returns the child's last line and the latency (s), or None if the child
+    did not stop with KeyboardInterrupt."""
+    script = textwrap.dedent(CHILD).format(call=call)
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    assert p.stdout is not None
+    first = p.stdout.readline().strip()
+    if first != "ready":
+        out, err = p.communicate(timeout=60)
+        return f"no ready: {first} {out} {err}", None
+    time.sleep(delay)
+    sent = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    lines = out.strip().splitlines()
+    last = lines[-1] if lines else f"(no output; exit {p.returncode}; {err.strip()})"
+    if p.returncode != 0 or not last.startswith("interrupted KeyboardInterrupt"):
+        return last, None
+    return last, float(last.split()[-1]) - sent
+
+
+def measure(repeats: int, delay: float) -> List[Tuple[str, float, float]]:
+    rows = []
+    for name, call in CALLS.items():
+        took = []
+        for _ in range(repeats):
+            last, t = interrupt_after(call, delay)
+            if t is None:
+                raise SystemExit(f"{name}: did not stop with KeyboardInterrupt: {last}")
+            took.append(t)
+        rows.append((name, statistics.median(took), max(took)))
+    return rows
+
+
+def commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, text=True,
+                              capture_output=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5, help="signals per call")
+    ap.add_argument("--delay", type=float, default=1.0, help="s from ready to the signal")
+    ap.add_argument("--record", action="store_true", help=f"append to {os.path.relpath(RECORD, ROOT)}")
+    args = ap.parse_args(argv)
+    rows = measure(args.repeats, args.delay)
+    load = os.getloadavg()[0]
+    print(f"load average {load:.1f}; latency from SIGINT to KeyboardInterrupt, {args.repeats} signals each")
+    for name, med, worst in rows:
+        print(f"{name:28s} median {med * 1e3:7.2f} ms   largest {worst * 1e3:7.2f} ms")
+    if args.record:
+        os.makedirs(os.path.dirname(RECORD), exist_ok=True)
+        new = not os.path.exists(RECORD)
+        when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M")
+        with open(RECORD, "a", encoding="utf-8") as f:
+            if new:
+                f.write("date\tcommit\tload\tcall\trepeats\tmedian_ms\tlargest_ms\n")
+            for name, med, worst in rows:
+                f.write(f"{when}\t{commit()}\t{load:.1f}\t{name}\t{args.repeats}\t"
+                        f"{med * 1e3:.2f}\t{worst * 1e3:.2f}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
