@@ -279,12 +279,56 @@ def waypoints_block(robot, runs: Runs) -> str:
     return table(["waypoint", "t [s]", "reference pose", "payload [kg]"] + STATICS_HEAD, lines)
 
 
+def grid_poses():
+    return [(x, y, z, 0.0) for z in GRID_Z for x, y in GRID_XY]
+
+
 def grid_block(robot) -> str:
-    lines = []
-    for z in GRID_Z:
-        for x, y in GRID_XY:
-            lines.append([pose((x, y, z, 0.0))] + statics_row(robot, (x, y, z, 0.0), 0.0))
+    lines = [[pose(q)] + statics_row(robot, q, 0.0) for q in grid_poses()]
     return table(["pose, payload 0"] + STATICS_HEAD, lines)
+
+
+def statics_findings_block(robot, runs: Runs) -> str:
+    """The statics tables in sentences: the centre, the off-centre pose
+    (0.3, 0.3, 0.3, 0), and the poses of both tables grouped by whether a
+    taut level split exists."""
+    cases = [(runs.names[k], np.asarray(w["q"]), w["payload"])
+             for k, w in enumerate(runs.es["elastic"]["waypoint_frequencies"][:-1])]
+    cases += [(pose(q), np.asarray(q), 0.0) for q in grid_poses()]
+    st = [(name, elastic_statics.statics(robot, q, m)) for name, q, m in cases]
+    centre = elastic_statics.statics(robot, (0.6, 0.6, 0.6, 0.0))
+    off = elastic_statics.statics(robot, (0.3, 0.3, 0.3, 0.0))
+    level = [s for _, s in st if s["split"].lowest > 0.0]
+    tilted = [s for _, s in st if s["split"].lowest <= 0.0]
+    loose = [n for n, s in st if s["split"].lowest > 0.0 and s["slack"]]
+    dead = [(n, s) for n, s in st if s["lowest_frequency"] == 0.0]
+    span = lambda xs, f: f"{f(min(xs))} - {f(max(xs))}"  # noqa: E731
+    degf = lambda v: f"{math.degrees(v):.2f}"  # noqa: E731
+    lines = [
+        f"- At the centre (0.60, 0.60, 0.60) the lowest cable of the best level split carries "
+        f"{centre['split'].lowest:.3f} N, the elastic equilibrium tilts {degf(centre['tilt'])} deg with "
+        f"{len(centre['slack'])} cables slack, lowest natural frequency "
+        f"{centre['lowest_frequency']:.2f} Hz.",
+        f"- At (0.30, 0.30, 0.30, 0) the best level split needs a cable at {off['split'].lowest:.3f} N: "
+        f"no taut split exists. The elastic equilibrium tilts {degf(off['tilt'])} deg with cables "
+        f"{', '.join(off['slack'])} slack, its centre {off['offset'] * 1e3:.1f} mm from the commanded "
+        f"position, lowest natural frequency {off['lowest_frequency']:.2f} Hz.",
+        f"- Of the {len(st)} poses of the two tables, {len(level)} have a taut level split; their "
+        f"elastic tilt is {span([s['tilt'] for s in level], degf)} deg and their lowest frequency "
+        f"{span([s['lowest_frequency'] for s in level], lambda v: f'{v:.2f}')} Hz. The {len(tilted)} "
+        f"without one tilt {span([s['tilt'] for s in tilted], degf)} deg, move "
+        f"{span([s['offset'] for s in tilted], lambda v: f'{v * 1e3:.1f}')} mm, and have lowest "
+        f"frequencies {span([s['lowest_frequency'] for s in tilted], lambda v: f'{v:.2f}')} Hz.",
+        f"- A taut level split exists but the elastic equilibrium still has a slack cable at: "
+        f"{', '.join(loose) or 'none'}.",
+    ]
+    for n, s in dead:
+        lines.append(
+            f"- At {n} the lowest natural frequency is 0 with {len(s['slack'])} of the 8 cables slack: "
+            "the stiffness matrix there has a zero or negative eigenvalue (reported as 0), a neutral "
+            "or unstable direction."
+        )
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------- figures
@@ -404,6 +448,7 @@ def build(args) -> dict:
         "segments": segments_block(runs),
         "waypoints": waypoints_block(robot, runs),
         "grid": grid_block(robot),
+        "statics": statics_findings_block(robot, runs),
     }
 
 

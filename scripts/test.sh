@@ -50,3 +50,4 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/robustness_table.py --check
 scripts/fuzz.sh
 "$PY" scripts/planning_page.py --check
+"$PY" scripts/elastic_page.py --check
