@@ -75,6 +75,9 @@ class Runs:
         self.z_elastic = self.elastic.q[:, 2] - self.elastic.q_ref[:, 2]
         self.roll_pitch = np.asarray(self.elastic.roll_pitch)
 
+    def segment_name(self, k: int) -> str:
+        return f"{self.names[k]} -> {self.names[k + 1]}"
+
     def window(self, a: float, b: float) -> np.ndarray:
         return (self.t >= a - 1e-9) & (self.t <= b + 1e-9)
 
@@ -95,7 +98,11 @@ def summary_block(robot, runs: Runs) -> str:
     lowest = el["lowest_frequency"]
     cable_seconds = sum(c["end"] - c["start"] for c in runs.cables)
     rows = [
-        ["max 3D tracking error [mm]", f"{ro['max_error_3d'] * 1e3:.2f}", f"{eo['max_error_3d'] * 1e3:.2f}"],
+        [
+            "max 3D tracking error [mm]",
+            f"{ro['max_error_3d'] * 1e3:.2f}",
+            f"{eo['max_error_3d'] * 1e3:.2f}",
+        ],
         [
             "lowest / highest z - z* [mm]",
             f"{runs.z_rigid.min() * 1e3:.2f} / {runs.z_rigid.max() * 1e3:.2f}",
@@ -125,7 +132,8 @@ def summary_block(robot, runs: Runs) -> str:
         ["highest natural frequency at the start [Hz]; RK4 timestep [ms]", "-",
          f"{el['highest_frequency']:.1f}; {el['timestep'] * 1e3:.1f}"],
     ]
-    return table(["paper scenario", "rigid (`plant=\"cspr\"`)", "elastic (`plant=\"elastic\"`)"], rows)
+    head = ["paper scenario", 'rigid (`plant="cspr"`)', 'elastic (`plant="elastic"`)']
+    return table(head, rows)
 
 
 def interval_rows(runs: Runs) -> List[Dict[str, object]]:
@@ -151,7 +159,7 @@ def interval_rows(runs: Runs) -> List[Dict[str, object]]:
             "roll": float(np.abs(runs.roll_pitch[w, 0]).max()),
             "pitch": float(np.abs(runs.roll_pitch[w, 1]).max()),
             "peak_rigid": float(runs.rigid.tension[snap, p].max()),
-            "peak_elastic": float(np.asarray(runs.elastic.cable_tension)[snap, p].sum(axis=1).max()),
+            "peak_elastic": float(runs.elastic.cable_tension[snap, p].sum(axis=1).max()),
         })
     return out
 
@@ -166,7 +174,7 @@ def intervals_block(runs: Runs, rows: List[Dict[str, object]]) -> str:
             own = f"{r['own_start']:.4f} - {r['own_end']:.4f}"
             late = f"{r['own_end'] - iv['end']:+.3f}"
         lines.append([
-            str(k + 1), str(iv["pair"] + 1), runs.names[iv["segment"]] + " -> " + runs.names[iv["segment"] + 1],
+            str(k + 1), str(iv["pair"] + 1), runs.segment_name(iv["segment"]),
             f"{iv['start']:.3f} - {iv['end']:.3f}", f"{iv['end'] - iv['start']:.3f}",
             f"{iv['min_tension']:.3f}", own, late, str(len(r["others"])),
             f"{r['z_rigid'] * 1e3:.2f} / {r['z_elastic'] * 1e3:.2f}", f"{r['dz'] * 1e3:.2f}",
@@ -190,13 +198,13 @@ def segments_block(runs: Runs) -> str:
     lines = []
     for k, (rseg, eseg) in enumerate(zip(runs.rs["segments"], runs.es["segments"])):
         w = seg == k
-        n_cable = sum(1 for c in runs.cables if seg[min(int(round(c["start"] / dt)), len(seg) - 1)] == k)
+        n_cable = sum(1 for c in runs.cables if seg[min(round(c["start"] / dt), len(seg) - 1)] == k)
         lines.append([
-            f"{k}: {runs.names[k]} -> {runs.names[k + 1]}",
+            f"{k}: {runs.segment_name(k)}",
             f"{len(rseg['slack_intervals'])} / {rseg['slack_time']:.3f}",
             f"{len(eseg['slack_intervals'])} / {eseg['slack_time']:.3f}",
             f"{n_cable} / {np.count_nonzero(cable_slack[w].any(axis=1)) * dt:.3f}",
-            f"{deg(np.abs(runs.roll_pitch[w, 0]).max())} / {deg(np.abs(runs.roll_pitch[w, 1]).max())}",
+            " / ".join(deg(np.abs(runs.roll_pitch[w, k]).max()) for k in (0, 1)),
             f"{rseg['max_error_3d'] * 1e3:.2f} / {eseg['max_error_3d'] * 1e3:.2f}",
         ])
     return table(
@@ -218,10 +226,12 @@ def findings_block(runs: Runs, rows: List[Dict[str, object]]) -> str:
     iv, dv, sv = longest["iv"], deepest["iv"], snap["iv"]
     tilted = [r for r in rows if max(r["roll"], r["pitch"]) > math.radians(1.0)]
     rigid = runs.rs["overall"]["slack_intervals"]
-    unseen = [c for c in runs.cables if not any(
-        r["pair"] == c["pair"] and c["end"] >= r["start"] and c["start"] <= r["end"] for r in rigid)]
+    unseen = [
+        c for c in runs.cables
+        if not any(r["pair"] == c["pair"] and c["end"] >= r["start"] and c["start"] <= r["end"]
+                   for r in rigid)
+    ]
     mins = sorted({c["min_tension"] for c in runs.cables})
-    seg = lambda v: f"{runs.names[v['segment']]} -> {runs.names[v['segment'] + 1]}"  # noqa: E731
     return "\n".join([
         f"- {len(matched)} of the {len(rows)} rigid slack intervals fall inside slack of the same "
         f"pair's cables on the elastic plant. Those cables go slack {np.median(early) * 1e3:.0f} ms "
@@ -232,11 +242,13 @@ def findings_block(runs: Runs, rows: List[Dict[str, object]]) -> str:
         f"{' or '.join(f'{m:g}' for m in mins)} N (the cables only pull); the rigid model integrates "
         f"through pair tensions down to {runs.rs['overall']['min_tension']:.3f} N instead.",
         f"- The longest rigid interval (pair {iv['pair'] + 1}, {iv['start']:.3f} - {iv['end']:.3f} s, "
-        f"{seg(iv)}): on the elastic plant the end-effector drops {-longest['dz'] * 1e3:.2f} mm "
+        f"{runs.segment_name(iv['segment'])}): on the elastic plant the end-effector drops "
+        f"{-longest['dz'] * 1e3:.2f} mm "
         f"below the rigid run, rolls {deg(longest['roll'])} deg and pitches {deg(longest['pitch'])} "
         f"deg, and {len(longest['others'])} cables of the other pairs go slack in that window.",
         f"- The deepest drop below the rigid run is {-deepest['dz'] * 1e3:.2f} mm (interval "
-        f"{rows.index(deepest) + 1}, pair {dv['pair'] + 1} at {dv['start']:.3f} s, {seg(dv)}). In "
+        f"{rows.index(deepest) + 1}, pair {dv['pair'] + 1} at {dv['start']:.3f} s, "
+        f"{runs.segment_name(dv['segment'])}). In "
         f"{len(tilted)} of the {len(rows)} windows roll or pitch exceeds 1 deg, a motion the 4-DOF "
         "model has no coordinate for.",
         f"- The re-tension is a snap: the pair's two cables together peak at "
@@ -274,7 +286,7 @@ def waypoints_block(robot, runs: Runs) -> str:
     for k, w in enumerate(runs.es["elastic"]["waypoint_frequencies"]):
         q = np.asarray(w["q"])
         row = statics_row(robot, q, w["payload"])
-        assert abs(float(row[-1]) - w["frequency"]) < 1e-3, "summary frequency = natural_frequencies"
+        assert abs(float(row[-1]) - w["frequency"]) < 1e-3, "summary = natural_frequencies"
         lines.append([names[k], f"{w['time']:.3f}", pose(q), f"{w['payload']:.2f}"] + row)
     return table(["waypoint", "t [s]", "reference pose", "payload [kg]"] + STATICS_HEAD, lines)
 

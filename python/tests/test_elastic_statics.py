@@ -36,9 +36,8 @@ def test_centre_hangs_level_on_eight_taut_cables(robot):
     u = robot.cable_vectors(CENTRE)
     uz = u[:, 2] / np.linalg.norm(u, axis=1)
     split = s["split"]
-    np.testing.assert_allclose(
-        split.tensions, np.repeat(robot.mass * robot.gravity / (8 * uz), 2).reshape(4, 2), rtol=1e-12
-    )
+    expected = np.repeat(robot.mass * robot.gravity / (8 * uz), 2).reshape(4, 2)
+    np.testing.assert_allclose(split.tensions, expected, rtol=1e-12)
     assert split.lowest > 0.0
 
 
