@@ -184,7 +184,8 @@ def study(args, docs: str) -> dict:
         "- each object's payload uniform in [0.5, 1.5] x its Table 3 mass;",
         "- the controller's end-effector mass error uniform in [-10 %, +10 %], drum inertia J in",
         "  [-20 %, +20 %], drum friction nu in [-30 %, +30 %] (one error for all four drums);",
-        "- the controller is the scenario's default: eq (26) gains (260 rad/s, 72 deg) tuned on its",
+        f"- the controller is the scenario's default: eq (26) gains ({cspr.paper.CROSSOVER:g} rad/s, "
+        f"{cspr.paper.PHASE_MARGIN_DEG:g} deg) tuned on its",
         "  own erroneous model, paper feedforward, damping on the measured drum rate, mass model",
         "  `known` (it knows the drawn payload, not the true end-effector mass or drums);",
         "- the plant is the rigid-cable model with the true values, RK4 with the default substeps.",

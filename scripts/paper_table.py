@@ -29,9 +29,9 @@ DOC = os.path.join(ROOT, "docs", "paper.md")
 IMG = os.path.join(ROOT, "docs", "img")
 G = 9.81
 #: Gains printed in the paper as eq (30), N m/rad and N m s/rad.
-PAPER_GAINS = (40.46, 0.1537)
+PAPER_GAINS = (cspr.paper.EQ30_KP, cspr.paper.EQ30_KD)
 #: The paper's tuning: gain crossover (rad/s) and phase margin (deg).
-PAPER_TUNING = (260.0, 72.0)
+PAPER_TUNING = (cspr.paper.CROSSOVER, cspr.paper.PHASE_MARGIN_DEG)
 
 
 def mm(v: Optional[float]) -> str:

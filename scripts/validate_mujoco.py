@@ -45,8 +45,13 @@ import docblocks  # noqa: E402
 import cspr  # noqa: E402
 from cspr.mujoco import DEFAULT_SOLIMP, MujocoPlant, MujocoUnstableError, default_solref  # noqa: E402
 
-FIG6_Q0 = np.array([0.6, 0.6, 0.2, 0.0])
-FIG6_TAU = 0.4956 + 0.1 * np.arange(4)
+FIG6_Q0 = cspr.paper.FIG6_Q0
+FIG6_TAU = cspr.paper.FIG6_TAU
+
+
+def pose(q) -> str:
+    """A pose as the paper writes it: (0.6, 0.6, 0.2, 0)."""
+    return "(" + ", ".join(f"{v:g}" for v in q) + ")"
 STEP_Q0 = np.array([0.5, 0.7, 0.4, 0.1])
 STEP_DTAU = np.array([0.02, -0.01, 0.01, -0.02])
 STEP_PAYLOAD = 0.25  # kg, the heaviest object of Table 3
@@ -584,7 +589,7 @@ def report(img: Path) -> Page:
     w.block("validation-statics")
     w("## Statics and tension sign")
     w("")
-    w(f"At (0.6, 0.6, 0.2, 0) under cspr's holding torques ({hold[0]:.6f} N m each), after 1 s the MuJoCo")
+    w(f"At {pose(FIG6_Q0)} under cspr's holding torques ({hold[0]:.6f} N m each), after 1 s the MuJoCo")
     w(f"end-effector has moved {fmt(drift)} m; its pair tensions are {np.array2string(static_t, precision=6)} N,")
     w(f"cspr's {np.array2string(static_c, precision=6)} N (difference {fmt(np.abs(static_t - static_c).max())} N).")
     w("")
@@ -603,9 +608,9 @@ def report(img: Path) -> Page:
     w("holds almost nothing, which both models report alike.")
     w("")
     w.block("validation-fig6")
-    w("## Fig. 6: step torques from (0.6, 0.6, 0.2, 0)")
+    w(f"## Fig. 6: step torques from {pose(FIG6_Q0)}")
     w("")
-    w("tau_i = 0.4956 + 0.1 (i - 1) N m, from rest. cspr: `robot.rk4_step` at 1e-4 s; MuJoCo: default settings;")
+    w(f"tau_i = {cspr.paper.FIG6_TAU0:g} + {cspr.paper.FIG6_TAU_STEP:g} (i - 1) N m, from rest. cspr: `robot.rk4_step` at 1e-4 s; MuJoCo: default settings;")
     w(f"both sampled at every 1e-4 s step. Run: {fig6.stop}.")
     w("")
     w("| quantity | max difference MuJoCo - cspr |")

@@ -254,9 +254,9 @@ def test_scenario_file_equals_builtin(tmp_path):
 
 def test_controller_options_change_the_run(tmp_path):
     base = ["simulate", *FAST]
-    assert cli.main([*base, "--out", str(tmp_path / "a"), "--kp", "40.46", "--kd", "0.1537"]) == 0
+    assert cli.main([*base, "--out", str(tmp_path / "a"), "--kp", str(cspr.paper.EQ30_KP), "--kd", str(cspr.paper.EQ30_KD)]) == 0
     robot = cspr.Robot.paper()
-    expect = cspr.simulate(robot, cspr.Scenario.paper(), controller=cspr.CascadePD(40.46, 0.1537))
+    expect = cspr.simulate(robot, cspr.Scenario.paper(), controller=cspr.CascadePD(cspr.paper.EQ30_KP, cspr.paper.EQ30_KD))
     _, data = read_csv(tmp_path / "a" / "log.csv")
     np.testing.assert_array_equal(data[:, 1:5], expect.q)
     with open(tmp_path / "a" / "summary.json", encoding="utf-8") as f:

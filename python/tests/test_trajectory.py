@@ -133,7 +133,7 @@ def test_paper_scenario_plan(robot):
     assert len(scenario) == 11
     assert scenario.names[:3] == ["Q0", "1a", "1b"] and scenario.names[-1] == "Q0"
     assert scenario.planner["time_law"] == "cubic"
-    assert scenario.controller["crossover"] == 260.0
+    assert scenario.controller["crossover"] == cspr.paper.CROSSOVER
     plan = scenario.plan(robot)
     assert len(plan) == 11 and len(plan.segments) == 11
     durations = np.array([s.duration for s in plan.segments])

@@ -83,18 +83,19 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def planner_choices(name: str) -> Sequence[str]:
-    """The choices of planner option `name`, from the core's schema."""
-    return tuple(cspr.option_schema()["planner"][name]["choices"])
+def choices(group: str, name: str) -> Sequence[str]:
+    """The choices of option `name` of `group` ("planner", "controller",
+    "simulation"), from the core's schema."""
+    return tuple(cspr.option_schema()[group][name]["choices"])
 
 
 #: Options of the planner (keywords of ``Scenario.plan``).
 PLANNER = (
-    option("--time-law", "time_law", choices=planner_choices("time_law"), help="time law s(t)"),
+    option("--time-law", "time_law", choices=choices("planner", "time_law"), help="time law s(t)"),
     option(
         "--rule",
         "rule",
-        choices=planner_choices("rule"),
+        choices=choices("planner", "rule"),
         help="duration rule: reference z'' >= az-min (paper), planned tensions >= tension-min, "
         "time-optimal under the tension bounds (optimal), or the shortest plan whose "
         "closed-loop tensions stay above tension-min (taut, docs/planning.md)",

@@ -6,7 +6,7 @@ import argparse
 
 import cspr
 
-from .common import UsageError, add_options, finite_float, option, positive_float
+from .common import UsageError, add_options, choices, finite_float, option, positive_float
 
 #: Controller options; the three modes are keywords of ``CascadePD``.
 GAINS = (
@@ -24,14 +24,17 @@ GAINS = (
     ),
 )
 MODES = (
-    option("--feedforward", "feedforward", choices=("paper", "full"), help="feedforward term"),
-    option("--damping", "damping", choices=("measured", "error"), help="damping mode"),
-    option("--mass", "mass", choices=("known", "nominal"), help="controller's mass model"),
+    option("--feedforward", "feedforward", choices=choices("controller", "feedforward"), help="feedforward term"),
+    option("--damping", "damping", choices=choices("controller", "damping"), help="damping mode"),
+    option("--mass", "mass", choices=choices("controller", "mass"), help="controller's mass model"),
 )
 
 
 def add_controller_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("controller (default: gains of eq (26) at 260 rad/s, 72 deg)")
+    g = p.add_argument_group(
+        f"controller (default: gains of eq (26) at {cspr.paper.CROSSOVER:g} rad/s, "
+        f"{cspr.paper.PHASE_MARGIN_DEG:g} deg)"
+    )
     add_options(g, GAINS + MODES)
 
 

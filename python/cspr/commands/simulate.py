@@ -22,6 +22,7 @@ from .common import (
     add_model_options,
     add_options,
     add_planner_options,
+    choices,
     keywords,
     load_robot,
     load_scenario,
@@ -52,7 +53,7 @@ SIMULATION = (
     option(
         "--on-slack",
         "on_slack",
-        choices=("flag", "stop"),
+        choices=choices("simulation", "on_slack"),
         default="flag",
         help="on a slack pair: record it and go on (flag), or stop the run",
     ),
