@@ -52,6 +52,9 @@ __all__ = [
     "workspace",
     "ElasticPlant",
     "ElasticEquilibrium",
+    "Sample",
+    "PathPoint",
+    "Repaired",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -234,8 +237,8 @@ class Robot:
         """Mechanical energy 1/2 q'^T M q' + 1/2 J |alpha'|^2 + m g z, J: a float or (N,)."""
     def rk4_step(
         self, q: _Array, qd: _Array, tau: _Array, h: float, payload: _Payload = 0.0
-    ) -> Tuple[_F64, _F64]:
-        """One classical RK4 step of size h (s) with tau held constant: (q_next, qd_next)."""
+    ) -> State:
+        """One classical RK4 step of size h (s) with tau held constant: State(q_next, qd_next)."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
     def __reduce__(self) -> Tuple[Any, Tuple[str]]: ...
@@ -255,6 +258,26 @@ class State(NamedTuple):
 
     q: _F64
     qd: _F64
+
+class Sample(NamedTuple):
+    """A reference sample: pose q (m, rad), rate qd (m/s, rad/s) and acceleration qdd (m/s^2, rad/s^2); (4,) each for one time, (N, 4) each for N times."""
+
+    q: _F64
+    qd: _F64
+    qdd: _F64
+
+class PathPoint(NamedTuple):
+    """A point of a geometric path: pose q (m, rad) and its first (1, rad/m) and second (1/m, rad/m^2) derivatives in the path variable s; (4,) each for one s, (N, 4) each for N values."""
+
+    q: _F64
+    dq_ds: _F64
+    d2q_ds2: _F64
+
+class Repaired(NamedTuple):
+    """A repaired scenario and the list of its changes (dicts: index, name, field, old, new, reason, text)."""
+
+    scenario: Scenario
+    changes: List[Dict[str, Any]]
 
 def tune_cascade_pd(
     robot: Robot, crossover: float = 260.0, phase_margin_deg: float = 72.0
@@ -347,10 +370,10 @@ class Segment:
     def taut(self) -> Optional[Dict[str, float]]:
         """Rule taut's choice: floor_cap (N), window (s), closed_loop_min (N),
         optimal_duration (s); None for other rules."""
-    def path(self, s: _Times) -> Tuple[_F64, _F64, _F64]:
+    def path(self, s: _Times) -> PathPoint:
         """(Q, dQ/ds, d2Q/ds2) of the geometric path at s in [0, length] (m):
         (4,) each for a float, (N, 4) each for N values."""
-    def at(self, t: _Times) -> Tuple[_F64, _F64, _F64]:
+    def at(self, t: _Times) -> Sample:
         """(q, qd, qdd) at time t (s from the segment start): (4,) each for a
         float, (N, 4) each for N times. Before 0 the start pose is held at
         rest, after T the end pose."""
@@ -366,7 +389,7 @@ class Segment:
     @property
     def corners(self) -> Optional[_F64]:
         """Corner poses P1..P4, (4, 4), or None for a straight vertical move."""
-    def sample(self, t: _Times) -> Tuple[_F64, _F64, _F64]:
+    def sample(self, t: _Times) -> Sample:
         """The old name of at(t)."""
 
 def plan_pick_place(
@@ -483,7 +506,7 @@ class Scenario:
         planner_options (as in plan_pick_place); controller for rule taut."""
     def repaired(
         self, robot: Robot, tension_min: float = 0.5
-    ) -> Tuple[Scenario, List[Dict[str, Any]]]:
+    ) -> Repaired:
         """A copy whose every waypoint holds at rest with static tensions >=
         tension_min (N), and the changes (index, name, field, old, new,
         reason, text)."""

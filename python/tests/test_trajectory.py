@@ -376,3 +376,27 @@ def test_planner_schema_is_the_one_source(robot):
         cspr.plan_pick_place(robot, QA, QB, rule=3)
     with pytest.raises(TypeError):
         cspr.plan_pick_place(robot, QA, QB, h3=0.1)
+
+
+def test_results_are_named_tuples(robot):
+    seg = cspr.plan_pick_place(robot, QA, QB)
+    t = np.array([0.0, 0.3 * seg.duration, seg.duration])
+    s = seg.at(t)
+    assert type(s) is cspr.Sample and s._fields == ("q", "qd", "qdd")
+    q, qd, qdd = s  # unpacks as the tuple it replaces
+    np.testing.assert_array_equal(s.q, q)
+    np.testing.assert_array_equal(s.qdd, qdd)
+    assert s.q.shape == (3, 4)
+    np.testing.assert_array_equal(seg.sample(t).qd, qd)
+    p = seg.path(0.5 * seg.length)
+    assert type(p) is cspr.PathPoint and p._fields == ("q", "dq_ds", "d2q_ds2")
+    # dQ/ds against a central difference of the path.
+    h = 1e-6
+    fd = (seg.path(0.5 * seg.length + h).q - seg.path(0.5 * seg.length - h).q) / (2 * h)
+    np.testing.assert_allclose(p.dq_ds, fd, atol=1e-8)
+    fixed = cspr.Scenario.paper().repaired(robot)
+    assert type(fixed) is cspr.Repaired and fixed._fields == ("scenario", "changes")
+    assert isinstance(fixed.scenario, cspr.Scenario) and fixed.changes
+    step = robot.rk4_step(QA, np.zeros(4), robot.holding_torques(QA), 1e-3)
+    assert type(step) is cspr.State
+    np.testing.assert_allclose(step.q, QA, atol=1e-9)

@@ -1,6 +1,8 @@
 //! Named tuples of results: `cspr.Gains(kp, kd)` from `tune_cascade_pd`,
-//! `cspr.State(q, qd)` from `SimResult.final_state` and
-//! `cspr.ElasticEquilibrium` from `Robot.elastic_equilibrium`. They unpack as
+//! `cspr.State(q, qd)` from `SimResult.final_state` and `Robot.rk4_step`,
+//! `cspr.ElasticEquilibrium` from `Robot.elastic_equilibrium`,
+//! `cspr.Sample(q, qd, qdd)` from `Segment.at`, `cspr.PathPoint` from
+//! `Segment.path` and `cspr.Repaired` from `Scenario.repaired`. They unpack as
 //! the bare tuples they replace (`kp, kd = tune_cascade_pd(robot)`) and
 //! name their fields (`tune_cascade_pd(robot).kp`).
 
@@ -9,7 +11,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyTuple, PyType};
 
 /// The named tuple classes: (name, fields, doc).
-const CLASSES: [(&str, &str, &str); 3] = [
+const CLASSES: [(&str, &str, &str); 6] = [
     (
         "Gains",
         "kp kd",
@@ -26,6 +28,25 @@ const CLASSES: [(&str, &str, &str); 3] = [
         "Elastic equilibrium: position (3,) m, rotation (3, 3) EE to world, cable \
          tensions (4, 2) N (pair, [upper, lower]), holding torques (4,) N m.",
     ),
+    (
+        "Sample",
+        "q qd qdd",
+        "A reference sample: pose q (m, rad), rate qd (m/s, rad/s) and acceleration \
+         qdd (m/s^2, rad/s^2); (4,) each for one time, (N, 4) each for N times.",
+    ),
+    (
+        "PathPoint",
+        "q dq_ds d2q_ds2",
+        "A point of a geometric path: pose q (m, rad) and its first (1, rad/m) and \
+         second (1/m, rad/m^2) derivatives in the path variable s; (4,) each for \
+         one s, (N, 4) each for N values.",
+    ),
+    (
+        "Repaired",
+        "scenario changes",
+        "A repaired scenario and the list of its changes (dicts: index, name, field, \
+         old, new, reason, text).",
+    ),
 ];
 
 /// One of the classes of `CLASSES`.
@@ -37,6 +58,12 @@ pub enum Named {
     State = 1,
     /// `ElasticEquilibrium(position, rotation, tensions, torques)`.
     ElasticEquilibrium = 2,
+    /// `Sample(q, qd, qdd)`.
+    Sample = 3,
+    /// `PathPoint(q, dq_ds, d2q_ds2)`.
+    PathPoint = 4,
+    /// `Repaired(scenario, changes)`.
+    Repaired = 5,
 }
 
 impl Named {
@@ -71,9 +98,16 @@ impl Named {
 
 /// Adds the classes to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    for (k, named) in [Named::Gains, Named::State, Named::ElasticEquilibrium]
-        .into_iter()
-        .enumerate()
+    for (k, named) in [
+        Named::Gains,
+        Named::State,
+        Named::ElasticEquilibrium,
+        Named::Sample,
+        Named::PathPoint,
+        Named::Repaired,
+    ]
+    .into_iter()
+    .enumerate()
     {
         m.add(CLASSES[k].0, named.class(m.py())?)?;
     }

@@ -7,7 +7,6 @@ use cspr_core::error::{check_non_negative, check_positive};
 use cspr_core::nalgebra::Vector4;
 use cspr_core::{Error, FkOptions, Payload, Robot, State};
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
 
 use crate::convert::{
     common_rows, evaluate, finite, map_rows, scalar_or, to_numpy, vec4, vec4_or, Arg, Integer,
@@ -453,7 +452,7 @@ impl PyRobot {
         tau: &Obj<'py>,
         h: Real,
         payload: Option<&Obj<'py>>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
+    ) -> PyResult<Obj<'py>> {
         let h = h.0;
         let s = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
         let h = check_positive("h", h).map_err(to_py)?;
@@ -471,9 +470,9 @@ impl PyRobot {
             ))
         })?;
         let (q_next, qd_next): (Vec<_>, Vec<_>) = next.into_iter().unzip();
-        PyTuple::new(
+        crate::results::Named::State.make(
             py,
-            [to_numpy(py, rows, &q_next)?, to_numpy(py, rows, &qd_next)?],
+            vec![to_numpy(py, rows, &q_next)?, to_numpy(py, rows, &qd_next)?],
         )
     }
 

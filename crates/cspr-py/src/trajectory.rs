@@ -7,11 +7,12 @@ use cspr_core::trajectory::{Feasibility, Plan, PlannerOptions, Segment};
 use cspr_core::{Payload, RefSample, Reference};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::types::{PyDict, PyList};
 
 use crate::control::{pose, Obj, PyCascadePd};
 use crate::convert::{scalar, to_numpy, Rows};
 use crate::errors::to_py;
+use crate::results::Named;
 use crate::robot::PyRobot;
 use crate::schema::{self, OptionSet};
 
@@ -66,17 +67,18 @@ fn serde_name<T: serde::Serialize>(v: T) -> String {
     }
 }
 
-/// `(q, qd, qdd)` of `samples` as numpy arrays, (4,) each for a single
+/// `as_(q, qd, qdd)` of `samples` as numpy arrays, (4,) each for a single
 /// time or (N, 4) each.
 fn sample_tuple<'py>(
     py: Python<'py>,
+    as_: Named,
     rows: Rows,
     samples: &[RefSample],
-) -> PyResult<Bound<'py, PyTuple>> {
+) -> PyResult<Obj<'py>> {
     let pick = |f: fn(&RefSample) -> Vector4<f64>| samples.iter().map(f).collect::<Vec<_>>();
-    PyTuple::new(
+    as_.make(
         py,
-        [
+        vec![
             to_numpy(py, rows, &pick(|s| s.q))?,
             to_numpy(py, rows, &pick(|s| s.qd))?,
             to_numpy(py, rows, &pick(|s| s.qdd))?,
@@ -138,7 +140,7 @@ impl PySegment {
     /// The geometric path at path variable s (m, in [0, length]; clamped):
     /// (Q, dQ/ds, d2Q/ds2), (4,) each for a float, (N, 4) each for an array
     /// of N values. This is the path that every rule times.
-    fn path<'py>(&self, py: Python<'py>, s: &Obj<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    fn path<'py>(&self, py: Python<'py>, s: &Obj<'py>) -> PyResult<Obj<'py>> {
         let s = scalar("s", s, check_finite)?;
         let rows = s.shape().1;
         let pts: Vec<RefSample> = (0..rows.unwrap_or(1))
@@ -152,7 +154,7 @@ impl PySegment {
                 }
             })
             .collect();
-        sample_tuple(py, rows, &pts)
+        sample_tuple(py, Named::PathPoint, rows, &pts)
     }
 
     /// Start pose a, (4,).
@@ -187,18 +189,18 @@ impl PySegment {
     /// (4,) each for a float, (N, 4) each for an array of N times. Before 0
     /// the start pose is held at rest, after the duration the end pose.
     /// (Plan.sample_every(dt) samples a whole plan on a time step instead.)
-    fn at<'py>(&self, py: Python<'py>, t: &Obj<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    fn at<'py>(&self, py: Python<'py>, t: &Obj<'py>) -> PyResult<Obj<'py>> {
         self.sample(py, t)
     }
 
     /// The old name of Segment.at(t), kept working.
-    fn sample<'py>(&self, py: Python<'py>, t: &Obj<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    fn sample<'py>(&self, py: Python<'py>, t: &Obj<'py>) -> PyResult<Obj<'py>> {
         let t = scalar("t", t, check_finite)?;
         let rows = t.shape().1;
         let samples: Vec<RefSample> = (0..rows.unwrap_or(1))
             .map(|k| self.inner.sample(t.at(k)))
             .collect();
-        sample_tuple(py, rows, &samples)
+        sample_tuple(py, Named::Sample, rows, &samples)
     }
 
     fn __repr__(&self) -> String {
@@ -336,7 +338,8 @@ impl PyPlan {
         let n = samples.len();
         let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
         let d = PyDict::new(py);
-        let (q, qd, qdd) = sample_tuple(py, Some(n), &samples)?.extract::<(Obj, Obj, Obj)>()?;
+        let (q, qd, qdd) =
+            sample_tuple(py, Named::Sample, Some(n), &samples)?.extract::<(Obj, Obj, Obj)>()?;
         d.set_item("t", t.into_pyarray(py))?;
         d.set_item("q", q)?;
         d.set_item("qd", qd)?;

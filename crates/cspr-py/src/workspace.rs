@@ -132,7 +132,7 @@ impl PyScenario {
         py: Python<'py>,
         robot: PyRef<'_, PyRobot>,
         tension_min: f64,
-    ) -> PyResult<(PyScenario, Bound<'py, PyList>)> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let robot = robot.robot();
         let s = self.scenario();
         let (fixed, changes) =
@@ -149,6 +149,7 @@ impl PyScenario {
             d.set_item("text", c.to_string())?;
             list.append(d)?;
         }
-        Ok((PyScenario::from(fixed), list))
+        let fixed = Bound::new(py, PyScenario::from(fixed))?.into_any();
+        crate::results::Named::Repaired.make(py, vec![fixed, list.into_any()])
     }
 }
