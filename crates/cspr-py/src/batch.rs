@@ -28,7 +28,8 @@ use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
 use crate::schema;
 use crate::sim::PySimResult;
-use crate::trajectory::{with_planner_options, PyPlan, PLANNER_OPTIONS};
+use crate::trajectory::{with_planner_options, PyPlan};
+use cspr_core::trajectory::PlannerOptions;
 
 /// Run keys besides the option sets' fields (simulation, controller and
 /// planner options).
@@ -73,7 +74,7 @@ fn group_of(key: &str) -> PyResult<Option<Group>> {
         Some(Group::Simulation)
     } else if schema::names::<ControllerConfig>()?.contains(&key) {
         Some(Group::Controller)
-    } else if PLANNER_OPTIONS.contains(&key) {
+    } else if schema::names::<PlannerOptions>()?.contains(&key) {
         Some(Group::Planner)
     } else {
         None
@@ -85,7 +86,7 @@ fn allowed_keys() -> PyResult<String> {
     let mut keys: Vec<&str> = RUN_KEYS.to_vec();
     keys.extend(schema::names::<SimOptions>()?);
     keys.extend(schema::names::<ControllerConfig>()?);
-    keys.extend(PLANNER_OPTIONS);
+    keys.extend(schema::names::<PlannerOptions>()?);
     keys.sort_unstable();
     keys.dedup();
     Ok(keys.join(", "))

@@ -16,25 +16,6 @@ use crate::results::Named;
 use crate::robot::PyRobot;
 use crate::schema::{self, OptionSet};
 
-/// The planner option names, in the schema's order ([`PlannerOptions`];
-/// a test checks that the two agree).
-pub const PLANNER_OPTIONS: [&str; 14] = [
-    "h0",
-    "h1",
-    "b0",
-    "b1",
-    "b2",
-    "time_law",
-    "rule",
-    "az_min",
-    "tension_min",
-    "grid",
-    "samples",
-    "max_duration",
-    "tension_max",
-    "torque_max",
-];
-
 impl OptionSet for PlannerOptions {
     const GROUP: &'static str = "planner";
     fn check(&self) -> cspr_core::Result<()> {
@@ -213,19 +194,6 @@ impl PySegment {
             self.rule(),
             self.time_law()
         )
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn option_names_are_the_schemas() {
-        assert_eq!(
-            schema::names::<PlannerOptions>().unwrap(),
-            PLANNER_OPTIONS.to_vec()
-        );
     }
 }
 
