@@ -21,7 +21,7 @@ import csv
 import os
 import re
 import sys
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Sequence
 
 import docblocks
 
@@ -171,23 +171,9 @@ def latency() -> str:
     )
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="fail if docs/robustness.md is out of date")
-    args = ap.parse_args(argv)
-    with open(DOC, encoding="utf-8") as f:
-        old = f.read()
-    new = docblocks.fill(old, {"bounds": bounds(), "fuzz": fuzz_runs(), "interrupt": latency()}, "docs/robustness.md")
-    if args.check:
-        if new != old:
-            print("docs/robustness.md is out of date: run python scripts/robustness_table.py",
-                  file=sys.stderr)
-            return 1
-        return 0
-    with open(DOC, "w", encoding="utf-8") as f:
-        f.write(new)
-    return 0
+def build(args: argparse.Namespace) -> Dict[str, str]:
+    return {"bounds": bounds(), "fuzz": fuzz_runs(), "interrupt": latency()}
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(docblocks.main("docs/robustness.md", build, __doc__))

@@ -184,13 +184,15 @@ def render(d: dict) -> Dict[str, str]:
 
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="fail if docs/scale.md is out of date")
+def arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--render", action="store_true", help="render from docs/data/scale.json")
     ap.add_argument("--runs", type=int, default=200, help="runs of the throughput table")
     ap.add_argument("--example-runs", type=int, default=100_000, help="runs of the example")
-    args = ap.parse_args(argv)
+
+
+def build(args: argparse.Namespace) -> dict:
+    """The page's blocks: from docs/data/scale.json with --check or --render,
+    else measured now (and the file rewritten)."""
     if args.check or args.render:
         with open(DATA, encoding="utf-8") as f:
             data = json.load(f)
@@ -199,18 +201,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         with open(DATA, "w", encoding="utf-8") as f:
             json.dump(data, f, indent=1)
             f.write("\n")
-    with open(DOC, encoding="utf-8") as f:
-        old = f.read()
-    new = docblocks.fill(old, render(data), "docs/scale.md")
-    if args.check:
-        if new != old:
-            print("docs/scale.md is out of date: run python scripts/scale_doc.py --render",
-                  file=sys.stderr)
-            return 1
-        return 0
-    with open(DOC, "w", encoding="utf-8") as f:
-        f.write(new)
-    return 0
+    return render(data)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    return docblocks.main("docs/scale.md", build, __doc__, argv, add_arguments=arguments)
 
 
 if __name__ == "__main__":
