@@ -192,7 +192,17 @@ impl<'py> FromPyObject<'_, 'py> for Integer {
                 ob.repr().map(|r| r.to_string()).unwrap_or_default()
             )));
         }
-        ob.extract::<i64>().map(Integer)
+        ob.extract::<i64>().map(Integer).map_err(|_| {
+            crate::errors::new_error(
+                crate::errors::Kind::InvalidInput,
+                format!(
+                    "integer {} is out of range (beyond 64 bits)",
+                    ob.repr().map(|r| r.to_string()).unwrap_or_default()
+                ),
+                None,
+                None,
+            )
+        })
     }
 }
 

@@ -106,8 +106,9 @@ impl PyElasticPlant {
     /// `n` RK4 steps of `timestep` with drum torques `tau` (4,) (N m, > 0
     /// reels in) held. Errors: a non-finite state, a cable attachment
     /// leaving the frame (with the time and the cable).
-    #[pyo3(signature = (tau, n = 1))]
-    fn step(&mut self, py: Python<'_>, tau: &Obj<'_>, n: i64) -> PyResult<()> {
+    #[pyo3(signature = (tau, n = crate::convert::Integer(1)))]
+    fn step(&mut self, py: Python<'_>, tau: &Obj<'_>, n: crate::convert::Integer) -> PyResult<()> {
+        let n = n.0;
         let tau = pose("tau", tau)?;
         if n < 1 {
             return Err(to_py(Error::InvalidArgument {

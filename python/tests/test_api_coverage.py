@@ -1,0 +1,258 @@
+"""Every public function and method of ``cspr._cspr`` on hostile input.
+
+:data:`CALLS` holds one valid call of each public callable, by name. For
+each of its arguments, hypothesis replaces that one argument with a value of
+a bad input class (NaN, inf, negative, zero, huge, tiny; strings, bytes,
+bools, complex, containers, objects; wrong shapes) and the call must either
+return finite numbers or raise a typed error (TypeError, ValueError or a
+cspr.CsprError) with a message, never another exception, a crash or a NaN.
+``test_every_public_callable_is_covered`` fails when a public callable has no
+entry, so that a new binding cannot escape the check. (Inputs that could make
+a call allocate without bound run under a memory cap in test_api_fuzz.py.)
+"""
+
+import inspect
+import math
+import pathlib
+
+import numpy as np
+import pytest
+
+hypothesis = pytest.importorskip("hypothesis")
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+import cspr  # noqa: E402
+
+SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
+ROBOT = cspr.Robot.paper()
+Q = np.array([0.6, 0.6, 0.5, 0.0])
+TAU = ROBOT.holding_torques(Q)
+SCENARIO = cspr.Scenario.from_toml_str(SHORT)
+PLAN = SCENARIO.plan(ROBOT)
+SEGMENT = cspr.plan_pick_place(ROBOT, [0.55, 0.6, 0.45, 0.05], [0.65, 0.62, 0.47, -0.05])
+RESULT = cspr.simulate(ROBOT, SCENARIO)
+REF = PLAN.sample_every(1e-3)
+N = len(REF["t"])
+
+#: The typed errors a bad input may raise.
+TYPED = (TypeError, ValueError, cspr.CsprError)
+
+#: One value of each bad input class.
+BAD = [
+    math.nan, math.inf, -math.inf, -1.0, 0.0, 1e308, -1e-300, 5e-324, 10**30, -(10**30),
+    "0.1", "q", b"1", True, False, 1 + 2j, None, [], [1.0], [math.nan] * 4, {"a": 1}, object(),
+    np.full(4, np.nan), np.zeros(3), np.zeros((2, 3)), np.zeros((1, 1, 4)), np.array(["a"] * 4),
+    np.ma.masked_array(np.zeros(4), mask=[1, 0, 0, 0]), np.datetime64("2026-01-01"),
+]
+
+
+def elastic_plant():
+    return cspr.ElasticPlant(ROBOT, Q)
+
+
+#: name -> (a factory of the callable, the keyword arguments of a valid call).
+#: Factories make a fresh object where the call changes its state.
+CALLS = {
+    "Robot.paper": (lambda: cspr.Robot.paper, {}),
+    "Robot.from_toml": (lambda: cspr.Robot.from_toml, {"path": "robot.toml"}),
+    "Robot.from_json": (lambda: cspr.Robot.from_json, {"path": "robot.json"}),
+    "Robot.from_toml_str": (lambda: cspr.Robot.from_toml_str, {"text": ROBOT.to_toml()}),
+    "Robot.from_json_str": (lambda: cspr.Robot.from_json_str, {"text": ROBOT.to_json()}),
+    "Robot.from_dict": (lambda: cspr.Robot.from_dict, {"params": ROBOT.to_dict()}),
+    "Robot.to_toml": (lambda: ROBOT.to_toml, {}),
+    "Robot.to_json": (lambda: ROBOT.to_json, {}),
+    "Robot.to_dict": (lambda: ROBOT.to_dict, {}),
+    "Robot.to_file": (lambda: ROBOT.to_file, {"path": "out.toml", "overwrite": True}),
+    "Robot.cable_vectors": (lambda: ROBOT.cable_vectors, {"q": Q}),
+    "Robot.cable_lengths": (lambda: ROBOT.cable_lengths, {"q": Q}),
+    "Robot.motor_angles": (lambda: ROBOT.motor_angles, {"q": Q}),
+    "Robot.structure_matrix": (lambda: ROBOT.structure_matrix, {"q": Q}),
+    "Robot.motor_rates": (lambda: ROBOT.motor_rates, {"q": Q, "qd": np.ones(4)}),
+    "Robot.structure_matrix_dot": (lambda: ROBOT.structure_matrix_dot, {"q": Q, "qd": np.ones(4)}),
+    "Robot.forward_kinematics": (
+        lambda: ROBOT.forward_kinematics,
+        {"alpha": ROBOT.motor_angles(Q), "guess": Q, "tol": 1e-12, "max_iter": 50},
+    ),
+    "Robot.forward_dynamics": (
+        lambda: ROBOT.forward_dynamics, {"q": Q, "qd": np.zeros(4), "tau": TAU, "payload": 0.1}
+    ),
+    "Robot.cable_tensions": (
+        lambda: ROBOT.cable_tensions, {"q": Q, "qd": np.zeros(4), "tau": TAU, "payload": 0.1}
+    ),
+    "Robot.pair_tensions": (
+        lambda: ROBOT.pair_tensions, {"q": Q, "qd": np.zeros(4), "tau": TAU, "payload": 0.1}
+    ),
+    "Robot.holding_torques": (lambda: ROBOT.holding_torques, {"q": Q, "payload": 0.1}),
+    "Robot.inverse_dynamics": (
+        lambda: ROBOT.inverse_dynamics, {"q": Q, "qd": np.zeros(4), "qdd": np.ones(4), "payload": 0.1}
+    ),
+    "Robot.energy": (lambda: ROBOT.energy, {"q": Q, "qd": np.ones(4), "payload": 0.1}),
+    "Robot.rk4_step": (
+        lambda: ROBOT.rk4_step, {"q": Q, "qd": np.zeros(4), "tau": TAU, "h": 1e-3, "payload": 0.0}
+    ),
+    "Robot.yaw_range": (
+        lambda: ROBOT.yaw_range,
+        {"xyz": Q[:3], "payload": 0.1, "tension_min": 0.0, "tension_max": 20.0, "search": (-1.0, 1.0)},
+    ),
+    "Robot.elastic_equilibrium": (lambda: ROBOT.elastic_equilibrium, {"q": Q, "payload": 0.1}),
+    "Robot.natural_frequencies": (lambda: ROBOT.natural_frequencies, {"q": Q, "payload": 0.1}),
+    "tune_cascade_pd": (
+        lambda: cspr.tune_cascade_pd, {"robot": ROBOT, "crossover": 260.0, "phase_margin_deg": 72.0}
+    ),
+    "CascadePD": (
+        lambda: cspr.CascadePD,
+        {"kp": 40.0, "kd": 0.15, "feedforward": "full", "damping": "error", "mass": "nominal",
+         "model": ROBOT},
+    ),
+    "CascadePD.tuned": (
+        lambda: cspr.CascadePD.tuned,
+        {"robot": ROBOT, "crossover": 200.0, "phase_margin_deg": 60.0, "feedforward": "paper",
+         "damping": "measured", "mass": "known", "model": ROBOT},
+    ),
+    "plan_pick_place": (
+        lambda: cspr.plan_pick_place,
+        {"robot": ROBOT, "qa": [0.55, 0.6, 0.45, 0.05], "qb": [0.65, 0.62, 0.47, -0.05],
+         "payload": 0.1, "controller": None, "h0": 0.02, "b1": 0.02, "rule": "tension",
+         "grid": 1e-3, "samples": 200, "time_law": "quintic"},
+    ),
+    "Segment.path": (lambda: SEGMENT.path, {"s": 0.5 * SEGMENT.length}),
+    "Segment.at": (lambda: SEGMENT.at, {"t": np.array([0.0, 0.1])}),
+    "Segment.sample": (lambda: SEGMENT.sample, {"t": 0.1}),
+    "Scenario.paper": (lambda: cspr.Scenario.paper, {}),
+    "Scenario.from_toml": (lambda: cspr.Scenario.from_toml, {"path": "scenario.toml"}),
+    "Scenario.from_toml_str": (lambda: cspr.Scenario.from_toml_str, {"text": SHORT}),
+    "Scenario.plan": (lambda: SCENARIO.plan, {"robot": ROBOT, "controller": None, "samples": 200}),
+    "Scenario.repaired": (lambda: SCENARIO.repaired, {"robot": ROBOT, "tension_min": 0.2}),
+    "Plan.sample_every": (lambda: PLAN.sample_every, {"dt": 1e-2}),
+    "Plan.sample": (lambda: PLAN.sample, {"dt": 1e-2}),
+    "Plan.feasibility": (lambda: PLAN.feasibility, {"robot": ROBOT, "rules": False}),
+    "Feasibility.to_dict": (lambda: PLAN.feasibility(ROBOT).to_dict, {}),
+    "workspace": (
+        lambda: cspr.workspace,
+        {"robot": ROBOT, "x": [0.4, 0.6], "y": [0.6], "z": [0.3], "payload": 0.1,
+         "tension_min": 0.0, "tension_max": 20.0, "search": (-1.0, 1.0)},
+    ),
+    "simulate": (
+        lambda: cspr.simulate,
+        {"robot": ROBOT, "scenario": SCENARIO, "controller": None, "dt": 1e-3, "substeps": 2,
+         "on_slack": "flag", "slack_threshold": 0.0, "progress": None, "plant": "cspr"},
+    ),
+    "track": (
+        lambda: cspr.track,
+        {"robot": ROBOT, "q_ref": REF["q"], "qd_ref": REF["qd"], "qdd_ref": REF["qdd"],
+         "payload": 0.2, "controller": None, "dt": 1e-3, "substeps": 1, "q0": REF["q"][0],
+         "qd0": np.zeros(4), "on_slack": "flag", "slack_threshold": 0.0, "progress": None,
+         "plant": "cspr", "segment": np.zeros(N, dtype=np.int64)},
+    ),
+    "simulate_batch": (
+        lambda: cspr.simulate_batch,
+        {"robot": ROBOT, "runs": [{"scenario": SCENARIO, "payloads": [0.1]}], "threads": 1,
+         "progress": False, "logs": False},
+    ),
+    "SimResult.summary": (lambda: RESULT.summary, {}),
+    "SimResult.report": (lambda: RESULT.report, {"names": SCENARIO.names}),
+    "ElasticPlant": (
+        lambda: cspr.ElasticPlant,
+        {"robot": ROBOT, "q0": Q, "payload": 0.1, "timestep": 1e-4, "settle": True},
+    ),
+    "ElasticPlant.state": (lambda: elastic_plant().state, {}),
+    "ElasticPlant.set_state": (lambda: elastic_plant().set_state, {"x": elastic_plant().state()}),
+    "ElasticPlant.step": (lambda: elastic_plant().step, {"tau": TAU, "n": 3}),
+    "ElasticPlant.pose": (lambda: elastic_plant().pose, {}),
+    "ElasticPlant.drums": (lambda: elastic_plant().drums, {}),
+    "ElasticPlant.tensions": (lambda: elastic_plant().tensions, {"tau": TAU}),
+    "ElasticPlant.set_payload": (lambda: elastic_plant().set_payload, {"kg": 0.1}),
+    "ElasticPlant.hold_drums": (lambda: elastic_plant().hold_drums, {"hold": True}),
+    "ElasticPlant.holding_torques": (lambda: elastic_plant().holding_torques, {}),
+    "ElasticPlant.energy": (lambda: elastic_plant().energy, {}),
+    "ElasticPlant.highest_frequency": (lambda: elastic_plant().highest_frequency, {}),
+    "simd": (lambda: cspr.simd, {}),
+    "option_schema": (lambda: cspr.option_schema, {}),
+}
+
+#: Arguments that take any object and are not numbers (a file name, a
+#: report's names) are still fed the bad values; these take any Python
+#: value by design, so only "no crash and typed or finite" is checked.
+CASES = [(name, arg) for name, (_, kw) in CALLS.items() for arg in kw]
+
+
+def finite(x):
+    """Whether every number in a result (array, tuple, dict, list) is finite."""
+    if isinstance(x, (tuple, list)):
+        return all(finite(v) for v in x)
+    if isinstance(x, dict):
+        if "stop_time" in x and "stopped" in x:
+            # simulate_batch's table: stop_time is NaN exactly for the runs
+            # that did not stop (numpy's missing value), finite for the others.
+            stop, stopped = np.asarray(x["stop_time"]), np.asarray(x["stopped"])
+            if not np.array_equal(np.isnan(stop), ~stopped):
+                return False
+            x = {k: v for k, v in x.items() if k != "stop_time"}
+        return all(finite(v) for v in x.values())
+    if x is None or isinstance(x, (str, bytes, bool)):
+        return True
+    try:
+        a = np.asarray(x)
+    except Exception:  # an object of cspr: checked by its own methods
+        return True
+    return a.dtype.kind not in "fc" or bool(np.isfinite(a).all())
+
+
+def public_callables():
+    """Qualified names of the public functions, classes and methods."""
+    out = set()
+    for name in cspr._cspr.__all__:
+        if name.startswith("_"):
+            continue
+        obj = getattr(cspr._cspr, name)
+        if inspect.isclass(obj):
+            if issubclass(obj, (BaseException, tuple)):
+                continue  # exceptions and named tuples of results
+            if obj.__text_signature__ is not None:
+                out.add(name)  # constructible from Python
+            out |= {f"{name}.{k}" for k, v in vars(obj).items()
+                    if not k.startswith("_") and callable(v)}
+        elif callable(obj):
+            out.add(name)
+    return out
+
+
+@pytest.fixture(autouse=True, scope="module")
+def in_a_scratch_folder(tmp_path_factory):
+    """File-taking calls read and write in a folder of their own."""
+    folder = tmp_path_factory.mktemp("api")
+    (folder / "robot.toml").write_text(ROBOT.to_toml())
+    (folder / "robot.json").write_text(ROBOT.to_json())
+    (folder / "scenario.toml").write_text(SHORT)
+    mp = pytest.MonkeyPatch()
+    mp.chdir(folder)
+    yield folder
+    mp.undo()
+
+
+def test_every_public_callable_is_covered():
+    missing = public_callables() - set(CALLS)
+    assert not missing, f"no entry in CALLS for {sorted(missing)}"
+    assert not set(CALLS) - public_callables()
+
+
+@pytest.mark.parametrize("name", list(CALLS))
+def test_the_valid_call_works(name):
+    make, kw = CALLS[name]
+    out = make()(**kw)
+    assert finite(out), f"{name} returned non-finite {out!r}"
+
+
+@pytest.mark.parametrize("name, arg", CASES)
+@settings(max_examples=len(BAD), deadline=None, suppress_health_check=list(HealthCheck))
+@given(bad=st.sampled_from(BAD))
+def test_each_bad_class_gives_a_typed_error_or_finite_output(name, arg, bad):
+    make, kw = CALLS[name]
+    f = make()
+    try:
+        out = f(**{**kw, arg: bad})
+    except TYPED as e:
+        assert str(e), f"{name}({arg}={bad!r}): {type(e).__name__} without a message"
+        return
+    assert finite(out), f"{name}({arg}={bad!r}) returned non-finite {out!r}"
