@@ -734,6 +734,7 @@ def simulate_batch(
     threads: Optional[int] = None,
     progress: _Progress = True,
     logs: bool = False,
+    plant: Optional[str] = "cspr",
 ) -> Dict[str, Any]:
     """Many closed-loop runs of robot (the plant, rigid model) in parallel,
     without the GIL. Each run is a dict of simulate() keyword arguments
@@ -756,7 +757,14 @@ def simulate_batch(
     stop_time, final_time, error (message of a failed run, else ""); NaN
     where a run failed. A bad run dict raises before anything runs, naming
     runs[i] and the key. Ctrl-C stops after the runs under way and raises
-    KeyboardInterrupt saying how many runs finished."""
+    KeyboardInterrupt saying how many runs finished.
+
+    plant: "cspr" (rigid, default) or "elastic" (the 6-DOF elastic-cable
+    plant from the elastic equilibrium of the first reference pose; no
+    q0_offset), for the runs without their own "plant" key. Also returned:
+    plant per run, max_roll and max_pitch (rad), lowest_frequency (Hz),
+    cable_slack_intervals; NaN and 0 for the rigid runs. Logs of elastic
+    runs have roll_pitch and cable_tension."""
 
 def simd() -> str:
     """The instruction-set level of the hot paths: "baseline" or

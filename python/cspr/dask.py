@@ -98,7 +98,7 @@ def _failed(template, n, message):
             continue
         shape = (n,) + value.shape[1:]
         if value.dtype.kind == "U":
-            out[key] = np.full(shape, message)
+            out[key] = np.full(shape, message if key == "error" else "")
         elif value.dtype.kind == "f":
             out[key] = np.full(shape, np.nan, dtype=value.dtype)
         else:

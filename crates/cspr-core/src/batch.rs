@@ -169,6 +169,20 @@ pub enum ControllerSpec {
     Given(Arc<CascadePd>),
 }
 
+/// The plant a run drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum PlantKind {
+    /// The rigid-cable model ([`simulate`]).
+    #[default]
+    Rigid,
+    /// The 6-DOF elastic-cable plant ([`crate::elastic::simulate_elastic`]):
+    /// it starts at the elastic equilibrium of the first reference pose, so
+    /// `q0_offset` must be zero and `options.initial` `None`; the result
+    /// carries [`SimResult::elastic`].
+    Elastic,
+}
+
 /// One run of a batch.
 #[derive(Debug, Clone)]
 pub struct Run {
@@ -189,6 +203,8 @@ pub struct Run {
     /// Simulation options. Default [`SimOptions::default`] without the log
     /// (`keep_log: false`).
     pub options: SimOptions,
+    /// The plant. Default [`PlantKind::Rigid`].
+    pub plant: PlantKind,
 }
 
 impl Default for Run {
@@ -203,6 +219,7 @@ impl Default for Run {
                 keep_log: false,
                 ..SimOptions::default()
             },
+            plant: PlantKind::Rigid,
         }
     }
 }
@@ -225,6 +242,20 @@ impl Run {
     fn prepare(&self, robot: &Robot) -> Result<CascadePd> {
         check_all_finite("q0_offset", self.q0_offset.as_slice())?;
         self.options.validate()?;
+        if self.plant == PlantKind::Elastic {
+            let why =
+                "the elastic plant starts at the elastic equilibrium of the first reference pose";
+            if self.q0_offset != Vector4::zeros() {
+                return Err(Error::invalid(
+                    "q0_offset",
+                    format!("{:?}", self.q0_offset.as_slice()),
+                    why,
+                ));
+            }
+            if self.options.initial.is_some() {
+                return Err(Error::invalid("initial", "given", why));
+            }
+        }
         let scenario =
             match (&self.source, &self.payloads) {
                 (Source::Scenario(s), Some(m)) => {
@@ -298,6 +329,16 @@ impl Run {
         controller: &CascadePd,
         reference: &R,
     ) -> Result<SimResult> {
+        if self.plant == PlantKind::Elastic {
+            let run = crate::elastic::simulate_elastic(
+                robot,
+                reference,
+                controller,
+                &self.options,
+                None,
+            )?;
+            return Ok(run.into());
+        }
         let mut options = self.options;
         let mut x = options
             .initial
@@ -578,6 +619,7 @@ mod tests {
                     keep_log: k == 2,
                     ..Default::default()
                 },
+                ..Default::default()
             });
         }
         runs.push(Run {
@@ -938,5 +980,105 @@ mod tests {
         assert_eq!(done, control.finished());
         assert!(done >= 3 && done < runs.len(), "{done} finished");
         assert!(out.iter().flatten().all(Result::is_ok));
+    }
+
+    /// [`bits`] and the elastic log and summary as JSON, whose floats are
+    /// written shortest-round-trip (equal text, equal bits).
+    fn elastic_bits(r: &SimResult) -> Vec<u64> {
+        let e = r.elastic.as_ref().expect("an elastic run");
+        let mut out = bits(r);
+        let text = serde_json::to_string(&(&e.summary, &e.log)).unwrap();
+        out.extend(text.bytes().map(u64::from));
+        out
+    }
+
+    #[test]
+    fn elastic_runs_in_a_batch_equal_simulate_elastic() {
+        let robot = Robot::paper();
+        let options = SimOptions {
+            substeps: 10,
+            keep_log: true,
+            ..Default::default()
+        };
+        let elastic = |source: Source, payloads: Option<Vec<f64>>| Run {
+            source,
+            payloads,
+            options,
+            plant: PlantKind::Elastic,
+            ..Default::default()
+        };
+        let runs = vec![
+            elastic(Source::Scenario(short_scenario()), None),
+            elastic(Source::Scenario(short_scenario()), Some(vec![0.5])),
+            elastic(hold(200), None),
+            Run {
+                source: hold(200),
+                options,
+                ..Default::default()
+            },
+        ];
+        let out: Vec<Vec<Vec<u64>>> = [1, 2, 3]
+            .iter()
+            .map(|&n| {
+                let out = simulate_batch(&robot, &runs, Some(n), &BatchControl::default()).unwrap();
+                out.iter()
+                    .zip(&runs)
+                    .map(|(o, run)| {
+                        let r = o.as_ref().unwrap().as_ref().unwrap();
+                        match run.plant {
+                            PlantKind::Elastic => elastic_bits(r),
+                            PlantKind::Rigid => {
+                                assert!(r.elastic.is_none());
+                                bits(r)
+                            }
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        assert_eq!(out[0], out[1]);
+        assert_eq!(out[0], out[2]);
+        // Each elastic run equals simulate_elastic on the run's own plan.
+        let c = CascadePd::new(&robot, &ControllerConfig::default()).unwrap();
+        let plan = carrying(&short_scenario(), &[0.5])
+            .unwrap()
+            .plan(&robot)
+            .unwrap();
+        let direct: SimResult = crate::elastic::simulate_elastic(&robot, &plan, &c, &options, None)
+            .unwrap()
+            .into();
+        assert_eq!(elastic_bits(&direct), out[0][1]);
+        let e = direct.elastic.as_ref().unwrap();
+        let n = direct.log.as_ref().unwrap().len();
+        assert_eq!(e.log.as_ref().unwrap().cable_tension.len(), 8 * n);
+        // The elastic plant differs from the rigid one on the same hold.
+        assert_ne!(bits(&runs[2].simulate(&robot).unwrap()), out[0][3]);
+    }
+
+    #[test]
+    fn an_elastic_run_refuses_a_start_off_its_equilibrium() {
+        let robot = Robot::paper();
+        let run = Run {
+            source: hold(20),
+            q0_offset: Vector4::new(0.0, 0.0, 1e-3, 0.0),
+            plant: PlantKind::Elastic,
+            ..Default::default()
+        };
+        match run.validate(&robot) {
+            Err(Error::InvalidArgument { field, .. }) => assert_eq!(field, "q0_offset"),
+            other => panic!("{other:?}"),
+        }
+        let run = Run {
+            q0_offset: Vector4::zeros(),
+            options: SimOptions {
+                initial: Some(State::at_rest(CENTRE)),
+                ..run.options
+            },
+            ..run
+        };
+        match run.simulate(&robot) {
+            Err(Error::InvalidArgument { field, .. }) => assert_eq!(field, "initial"),
+            other => panic!("{other:?}"),
+        }
     }
 }

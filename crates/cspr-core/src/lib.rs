@@ -40,7 +40,9 @@ pub mod simd;
 pub mod trajectory;
 pub mod workspace;
 
-pub use batch::{simulate_batch, BatchControl, ControllerSpec, ModelError, Outcome, Run, Source};
+pub use batch::{
+    simulate_batch, BatchControl, ControllerSpec, ModelError, Outcome, PlantKind, Run, Source,
+};
 pub use control::{
     tune_cascade_pd, CascadePd, ControlLoop, ControlOutput, ControllerConfig, Damping, Feedforward,
     Gains, MassModel,

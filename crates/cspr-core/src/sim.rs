@@ -289,6 +289,9 @@ pub struct SimResult {
     pub final_state: State,
     /// End of the last control step run, s.
     pub final_time: f64,
+    /// What a run on the elastic plant adds (roll, pitch, cable tensions,
+    /// slack per cable); `None` on other plants.
+    pub elastic: Option<Box<crate::elastic::ElasticParts>>,
 }
 
 /// One control period, as [`tick`] returns it.
@@ -791,6 +794,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
         log,
         final_state: x,
         final_time: t,
+        elastic: None,
     })
     }}
 }

@@ -1,5 +1,5 @@
 //! `cspr.simulate_batch`: many closed-loop runs in parallel on the rigid
-//! plant, without the GIL, with progress and Ctrl-C.
+//! or the elastic plant, without the GIL, with progress and Ctrl-C.
 //!
 //! Each run is a dict of `cspr.simulate` keyword arguments plus the
 //! variations of [`cspr_core::batch::Run`]. `RunParser` turns the list
@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use cspr_core::batch::{simulate_batch as run_batch, BatchControl, ControllerSpec, Outcome};
 use cspr_core::control::CascadePd;
 use cspr_core::sim::SimOptions;
-use cspr_core::{ControllerConfig, ModelError, Reference, Robot, Run, Scenario, Source};
+use cspr_core::{ControllerConfig, ModelError, PlantKind, Reference, Robot, Run, Scenario, Source};
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError};
@@ -32,13 +32,29 @@ use crate::trajectory::{with_planner_options, PyPlan, PLANNER_OPTIONS};
 
 /// Run keys besides the option sets' fields (simulation, controller and
 /// planner options).
-const RUN_KEYS: [&str; 5] = [
+const RUN_KEYS: [&str; 6] = [
     "scenario",
     "controller",
     "payloads",
     "model_error",
     "q0_offset",
+    "plant",
 ];
+
+/// The `plant` of a batch or a run: "cspr" (rigid) or "elastic".
+fn plant_kind(ob: &Obj<'_>) -> PyResult<PlantKind> {
+    match ob.extract::<String>().as_deref() {
+        Ok("cspr") => Ok(PlantKind::Rigid),
+        Ok("elastic") => Ok(PlantKind::Elastic),
+        _ => Err(invalid_input(
+            "plant",
+            format!(
+                "invalid `plant` = {}: simulate_batch runs 'cspr' (rigid) or 'elastic'",
+                repr(ob)
+            ),
+        )),
+    }
+}
 
 /// `err` with its message prefixed by `runs[i]: `, of the same class, with
 /// the same `field` and with `row = i`.
@@ -96,6 +112,8 @@ fn allowed_keys() -> PyResult<String> {
 struct RunParser<'r> {
     robot: &'r Robot,
     keep_log: bool,
+    /// The batch's plant, for runs without a `plant` key.
+    plant: PlantKind,
     paper: Arc<Scenario>,
     /// By (scenario object id, 0 for the paper's; planner options).
     scenarios: HashMap<(usize, String), Arc<Scenario>>,
@@ -109,10 +127,11 @@ struct RunParser<'r> {
 }
 
 impl<'r> RunParser<'r> {
-    fn new(robot: &'r Robot, keep_log: bool) -> Self {
+    fn new(robot: &'r Robot, keep_log: bool, plant: PlantKind) -> Self {
         RunParser {
             robot,
             keep_log,
+            plant,
             paper: Arc::new(Scenario::paper()),
             scenarios: HashMap::new(),
             plans: HashMap::new(),
@@ -211,6 +230,11 @@ impl<'r> RunParser<'r> {
             controller,
             q0_offset,
             options,
+            plant: keys
+                .get("plant")
+                .map(plant_kind)
+                .transpose()?
+                .unwrap_or(self.plant),
         };
         run.validate(self.robot).map_err(to_py)?;
         Ok(run)
@@ -374,6 +398,7 @@ fn run_all(
 fn results<'py>(
     py: Python<'py>,
     outcomes: Vec<Outcome>,
+    plants: &[PlantKind],
     logs: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let n = outcomes.len();
@@ -388,6 +413,16 @@ fn results<'py>(
         vec![nan; n],
     );
     let (mut intervals, mut steps) = (vec![0i64; n], vec![0i64; n]);
+    // What only an elastic run has: NaN and 0 for the other runs.
+    let (mut max_roll, mut max_pitch, mut lowest) = (vec![nan; n], vec![nan; n], vec![nan; n]);
+    let mut cable_slack = vec![0i64; n];
+    let plant: Vec<&str> = plants
+        .iter()
+        .map(|p| match p {
+            PlantKind::Rigid => "cspr",
+            PlantKind::Elastic => "elastic",
+        })
+        .collect();
     let mut stopped = vec![false; n];
     let errors = PyList::empty(py);
     let log_list = PyList::empty(py);
@@ -424,6 +459,12 @@ fn results<'py>(
             stop_time[k] = s.time;
         }
         final_time[k] = r.final_time;
+        if let Some(e) = &r.elastic {
+            let s = &e.summary;
+            (max_roll[k], max_pitch[k]) = (s.max_roll, s.max_pitch);
+            lowest[k] = s.lowest_frequency.map_or(nan, |w| w.frequency);
+            cable_slack[k] = s.cable_slack.len() as i64;
+        }
         if logs {
             log_list.append(Py::new(py, PySimResult::new(py, r)?)?)?;
         }
@@ -437,12 +478,20 @@ fn results<'py>(
         ("slack_time", slack),
         ("stop_time", stop_time),
         ("final_time", final_time),
+        ("max_roll", max_roll),
+        ("max_pitch", max_pitch),
+        ("lowest_frequency", lowest),
     ] {
         d.set_item(key, v.into_pyarray(py))?;
     }
     d.set_item("slack_intervals", intervals.into_pyarray(py))?;
     d.set_item("steps", steps.into_pyarray(py))?;
     d.set_item("stopped", stopped.into_pyarray(py))?;
+    d.set_item("cable_slack_intervals", cable_slack.into_pyarray(py))?;
+    d.set_item(
+        "plant",
+        py.import("numpy")?.call_method1("array", (plant, "U"))?,
+    )?;
     d.set_item(
         "error",
         py.import("numpy")?.call_method1("array", (errors, "U"))?,
@@ -475,12 +524,21 @@ fn results<'py>(
 /// final_time (s), error (the message of a failed run, else ""). NaN
 /// where a run failed. The results do not depend on `threads`.
 ///
+/// plant: "cspr" (the rigid model, default) or "elastic" (the 6-DOF
+/// elastic-cable plant, from the elastic equilibrium of the first
+/// reference pose: no q0_offset), for the runs without their own "plant"
+/// key. Keys of the elastic runs: plant ("cspr" or "elastic" per run),
+/// max_roll and max_pitch (rad), lowest_frequency (Hz, over the
+/// waypoints), cable_slack_intervals (slack intervals of single cables);
+/// NaN and 0 for the other runs. Their logs have roll_pitch and
+/// cable_tension.
+///
 /// A bad run dict raises before anything runs, naming `runs[i]` and the key.
 /// Ctrl-C stops the batch after the runs under way and raises
 /// KeyboardInterrupt saying how many runs finished.
 #[pyfunction]
-#[pyo3(signature = (robot, runs, threads = None, progress = Some(ProgressArg::Flag(true)), logs = false),
-       text_signature = "(robot, runs, threads=None, progress=True, logs=False)")]
+#[pyo3(signature = (robot, runs, threads = None, progress = Some(ProgressArg::Flag(true)), logs = false, plant = None),
+       text_signature = "(robot, runs, threads=None, progress=True, logs=False, plant='cspr')")]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
     robot: PyRef<'_, PyRobot>,
@@ -488,7 +546,13 @@ pub fn simulate_batch<'py>(
     threads: Option<Obj<'py>>,
     progress: Option<ProgressArg>,
     logs: bool,
+    plant: Option<Obj<'py>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let plant = plant
+        .filter(|p| !p.is_none())
+        .map(|p| plant_kind(&p))
+        .transpose()?
+        .unwrap_or_default();
     let threads = match threads.filter(|t| !t.is_none()) {
         None => None,
         Some(t) => Some(
@@ -514,11 +578,12 @@ pub fn simulate_batch<'py>(
         Some(ProgressArg::Other(f)) => Progress::parse("simulate_batch", Some(f.bind(py)))?,
     };
     let robot = robot.robot();
-    let mut parser = RunParser::new(robot, logs);
+    let mut parser = RunParser::new(robot, logs, plant);
     let mut core = Vec::new();
     for (i, ob) in runs.try_iter()?.enumerate() {
         core.push(parser.parse(py, i, &ob?)?);
     }
     let outcomes = run_all(py, robot, &core, threads, &progress)?;
-    results(py, outcomes, logs)
+    let plants: Vec<PlantKind> = core.iter().map(|r| r.plant).collect();
+    results(py, outcomes, &plants, logs)
 }

@@ -2,7 +2,9 @@
 //! `Robot.natural_frequencies` and the elastic parts of `cspr.SimResult`:
 //! the 6-DOF elastic-cable plant of `cspr_core::elastic` from Python.
 
-use cspr_core::elastic::{ElasticPlant, ElasticRun, ElasticState, ElasticSummary, STATE_LEN};
+use cspr_core::elastic::{
+    ElasticParts, ElasticPlant, ElasticRun, ElasticState, ElasticSummary, STATE_LEN,
+};
 use cspr_core::error::{check_non_negative, check_positive};
 use cspr_core::{Error, Payload, Robot};
 use numpy::ndarray::{Array2, Array3};
@@ -269,19 +271,23 @@ pub struct ElasticExtra {
 
 /// The SimResult of an elastic run, with roll_pitch and cable_tension.
 pub fn result(py: Python<'_>, run: ElasticRun) -> PyResult<PySimResult> {
-    let log = run.log.unwrap_or_default();
+    PySimResult::new(py, run.into())
+}
+
+/// The Python parts of an elastic run's [`ElasticParts`]: roll_pitch
+/// (N, 2) and cable_tension (N, 4, 2) arrays, moved, not copied.
+pub fn extra(py: Python<'_>, parts: ElasticParts) -> PyResult<ElasticExtra> {
+    let log = parts.log.unwrap_or_default();
     let n = log.roll_pitch.len() / 2;
     let rp = Array2::from_shape_vec((n, 2), log.roll_pitch)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     let ct = Array3::from_shape_vec((n, 4, 2), log.cable_tension)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    let mut r = PySimResult::new(py, run.result)?;
-    r.elastic = Some(ElasticExtra {
+    Ok(ElasticExtra {
         roll_pitch: rp.into_pyarray(py).into_any().unbind(),
         cable_tension: ct.into_pyarray(py).into_any().unbind(),
-        summary: run.summary,
-    });
-    Ok(r)
+        summary: parts.summary,
+    })
 }
 
 /// Adds the elastic summary to the summary dict `d` under "elastic":

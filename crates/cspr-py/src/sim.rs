@@ -291,7 +291,10 @@ impl PySimResult {
             rows: n,
             final_state: r.final_state,
             summary: r.summary,
-            elastic: None,
+            elastic: r
+                .elastic
+                .map(|e| crate::elastic::extra(py, *e))
+                .transpose()?,
         })
     }
 }

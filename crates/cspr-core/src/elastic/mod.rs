@@ -25,7 +25,8 @@ pub use equilibrium::ElasticEquilibrium;
 pub use params::{CableElasticity, PerCable, DEFAULT_CA, DEFAULT_EA};
 pub use plant::{CableTensions, ElasticModel, ElasticPlant, ElasticState, STATE_LEN};
 pub use run::{
-    simulate_elastic, CableSlack, ElasticLog, ElasticRun, ElasticSummary, WaypointFrequency,
+    simulate_elastic, CableSlack, ElasticLog, ElasticParts, ElasticRun, ElasticSummary,
+    WaypointFrequency,
 };
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 //! tracks slack per cable.
 
 use nalgebra::Vector4;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use super::cables::side;
 use super::plant::ElasticPlant;
@@ -15,13 +15,18 @@ use crate::reference::Reference;
 use crate::robot::Robot;
 use crate::sim::{simulate_plant, Plant, SimOptions, SimResult};
 
+/// `"upper"` or `"lower"` (an alias, so that serde does not borrow it
+/// from the input).
+pub type Side = &'static str;
+
 /// A time interval during which one cable was slack.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CableSlack {
     /// Pair index, 0-based.
     pub pair: usize,
     /// `"upper"` or `"lower"`.
-    pub side: &'static str,
+    #[serde(deserialize_with = "side_name")]
+    pub side: Side,
     /// First substep start at which the cable was slack, s.
     pub start: f64,
     /// First later substep start at which it was taut again, or the end of the run, s.
@@ -30,8 +35,19 @@ pub struct CableSlack {
     pub min_tension: f64,
 }
 
+/// `"upper"` or `"lower"`, read back as the names [`side`] gives.
+fn side_name<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<&'static str, D::Error> {
+    let name = String::deserialize(d)?;
+    [side(0), side(1)]
+        .into_iter()
+        .find(|s| *s == name)
+        .ok_or_else(|| {
+            serde::de::Error::custom(format!("side must be upper or lower, got {name:?}"))
+        })
+}
+
 /// Per-step log of what only the elastic plant has, one row per control step.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ElasticLog {
     /// Roll and pitch at the control instant, rad, 2 per row.
     pub roll_pitch: Vec<f64>,
@@ -40,8 +56,15 @@ pub struct ElasticLog {
     pub cable_tension: Vec<f64>,
 }
 
+impl ElasticLog {
+    /// Bytes of one row (roll, pitch and eight tensions), beside the
+    /// [`crate::Log::ROW_BYTES`] of the run's own log: both count against
+    /// the log limit ([`crate::limits::check_log`]).
+    pub const ROW_BYTES: usize = 10 * 8;
+}
+
 /// The lowest natural frequency at one waypoint of the run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WaypointFrequency {
     /// Time the reference reaches the waypoint, s.
     pub time: f64,
@@ -54,7 +77,7 @@ pub struct WaypointFrequency {
 }
 
 /// What an elastic run adds to the [`crate::Summary`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ElasticSummary {
     /// Slack intervals per cable, by start time then cable.
     pub cable_slack: Vec<CableSlack>,
@@ -81,6 +104,29 @@ pub struct ElasticRun {
     pub log: Option<ElasticLog>,
     /// Slack per cable, roll and pitch, natural frequencies.
     pub summary: ElasticSummary,
+}
+
+/// What an elastic run adds to its [`SimResult`] ([`SimResult::elastic`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElasticParts {
+    /// Roll, pitch and cable tensions per step, when the options keep the log.
+    pub log: Option<ElasticLog>,
+    /// Slack per cable, roll and pitch, natural frequencies.
+    pub summary: ElasticSummary,
+}
+
+impl From<ElasticRun> for SimResult {
+    /// The run's [`SimResult`] with the elastic log and summary in
+    /// [`SimResult::elastic`].
+    fn from(run: ElasticRun) -> SimResult {
+        SimResult {
+            elastic: Some(Box::new(ElasticParts {
+                log: run.log,
+                summary: run.summary,
+            })),
+            ..run.result
+        }
+    }
 }
 
 /// Wraps the plant to record what [`crate::sim::Log`] does not hold.
@@ -183,6 +229,11 @@ pub fn simulate_elastic<R: Reference + ?Sized>(
     plant.check_timestep("dt / substeps", h, false)?;
     let highest_frequency = plant.highest_frequency(false)?;
     let rows = crate::sim::step_count(reference.duration(), options.dt)?;
+    if options.keep_log {
+        // Both logs, checked before either is allocated.
+        let row_bytes = crate::Log::ROW_BYTES + ElasticLog::ROW_BYTES;
+        crate::limits::check_log("dt", options.dt, rows, row_bytes)?;
+    }
     let mut rec = Recorder {
         plant: &mut plant,
         log: options.keep_log.then(|| ElasticLog {
