@@ -142,3 +142,30 @@ def test_mujoco_agrees_through_slack():
     r = mod.compare()
     assert r["slack_time"] > 0.05, r
     assert r["gap_position"] < 1e-5, r
+
+
+def test_pickled_elastic_result_keeps_its_elastic_parts():
+    import pickle
+
+    robot = cspr.Robot.paper()
+    q0 = np.array([0.6, 0.6, 0.5, 0.0])
+    n = 300
+    t = np.arange(n) * 1e-3
+    q_ref = np.tile(q0, (n, 1))
+    # A drop faster than g: cables go slack.
+    q_ref[:, 2] += 0.01 * (1 - np.cos(2 * np.pi * t / 0.1))
+    qd = np.gradient(q_ref, 1e-3, axis=0)
+    qdd = np.gradient(qd, 1e-3, axis=0)
+    pd = cspr.CascadePD(*cspr.tune_cascade_pd(robot))
+    a = cspr.track(robot, q_ref, qd, qdd, 0.1, pd, substeps=10, plant="elastic")
+    assert a.summary()["elastic"]["cable_slack"], "the run must have slack cables"
+    b = pickle.loads(pickle.dumps(a, protocol=pickle.HIGHEST_PROTOCOL))
+    for name in ("t", "q", "tension", "roll_pitch", "cable_tension"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), name
+    assert b.summary() == a.summary()
+    # A rigid result stays rigid.
+    rigid = pickle.loads(pickle.dumps(cspr.track(robot, q_ref, qd, qdd, 0.1, pd)))
+    assert rigid.roll_pitch is None and "elastic" not in rigid.summary()
+    with pytest.raises(cspr.ParseError, match="elastic summary"):
+        cspr.SimResult._from_pickle(*a.__reduce__()[1][:5], (a.roll_pitch, a.cable_tension, "{}"))

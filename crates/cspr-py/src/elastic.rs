@@ -269,6 +269,30 @@ pub struct ElasticExtra {
     summary: ElasticSummary,
 }
 
+impl ElasticExtra {
+    /// roll_pitch, cable_tension (shared, not copied) and the summary, for pickling.
+    pub fn parts(&self, py: Python<'_>) -> (Py<PyAny>, Py<PyAny>, &ElasticSummary) {
+        (
+            self.roll_pitch.clone_ref(py),
+            self.cable_tension.clone_ref(py),
+            &self.summary,
+        )
+    }
+
+    /// The parts of [`ElasticExtra::parts`] put back together.
+    pub fn from_parts(
+        roll_pitch: Py<PyAny>,
+        cable_tension: Py<PyAny>,
+        summary: ElasticSummary,
+    ) -> Self {
+        ElasticExtra {
+            roll_pitch,
+            cable_tension,
+            summary,
+        }
+    }
+}
+
 /// The SimResult of an elastic run, with roll_pitch and cable_tension.
 pub fn result(py: Python<'_>, run: ElasticRun) -> PyResult<PySimResult> {
     PySimResult::new(py, run.into())

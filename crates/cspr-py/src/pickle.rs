@@ -8,7 +8,9 @@
 //! - `CascadePD`: its constructor with its own gains (numpy arrays),
 //!   modes and model (a `Robot`, which pickles itself);
 //! - `SimResult`: its numpy arrays as they are, the final state as floats
-//!   and the summary as serde JSON, rebuilt by `SimResult._from_pickle`.
+//!   and the summary as serde JSON, rebuilt by `SimResult._from_pickle`;
+//!   a result of the elastic plant adds its roll_pitch and cable_tension
+//!   arrays and its elastic summary (JSON).
 //!
 //! JSON floats are written shortest-round-trip and parsed exactly
 //! (serde_json's `float_roundtrip`), so a pickled object is bit-identical
@@ -20,6 +22,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::control::{Obj, PyCascadePd};
+use crate::elastic::ElasticExtra;
 use crate::errors::to_py;
 use crate::scenario::PyScenario;
 use crate::sim::{PySimResult, SimResultParts};
@@ -65,9 +68,21 @@ impl PyCascadePd {
     }
 }
 
+/// The elastic parts of a pickled SimResult: roll_pitch, cable_tension,
+/// the elastic summary as JSON.
+type ElasticState = (Py<PyAny>, Py<PyAny>, String);
+
 /// What `SimResult.__reduce__` passes to `SimResult._from_pickle`: the
-/// twelve log arrays, final_time, final q and qd, the summary as JSON.
-type SimResultState = (Vec<Py<PyAny>>, f64, [f64; 4], [f64; 4], String);
+/// twelve log arrays, final_time, final q and qd, the summary as JSON, and
+/// the elastic parts of a run on the elastic plant (else None).
+type SimResultState = (
+    Vec<Py<PyAny>>,
+    f64,
+    [f64; 4],
+    [f64; 4],
+    String,
+    Option<ElasticState>,
+);
 
 #[pymethods]
 impl PySimResult {
@@ -76,6 +91,10 @@ impl PySimResult {
         let p = slf.get().parts(py);
         let rebuild = slf.get_type().getattr("_from_pickle")?;
         let x = p.final_state;
+        let elastic = slf.get().elastic.as_ref().map(|e| {
+            let (rp, ct, summary) = e.parts(py);
+            (rp, ct, to_json(summary))
+        });
         Ok((
             rebuild,
             (
@@ -84,12 +103,14 @@ impl PySimResult {
                 x.q.into(),
                 x.qd.into(),
                 to_json(&p.summary),
+                elastic,
             ),
         ))
     }
 
     /// The result of `__reduce__`'s parts (for pickle).
     #[staticmethod]
+    #[pyo3(signature = (arrays, final_time, q, qd, summary, elastic = None))]
     fn _from_pickle(
         py: Python<'_>,
         arrays: Vec<Py<PyAny>>,
@@ -97,6 +118,7 @@ impl PySimResult {
         q: [f64; 4],
         qd: [f64; 4],
         summary: &str,
+        elastic: Option<ElasticState>,
     ) -> PyResult<Self> {
         let n = arrays.len();
         let arrays: [Py<PyAny>; 12] = arrays.try_into().map_err(|_| {
@@ -114,6 +136,13 @@ impl PySimResult {
             },
             summary: from_json::<Summary>("SimResult.summary", summary)?,
         };
-        Ok(PySimResult::from_parts(parts, rows))
+        let mut r = PySimResult::from_parts(parts, rows);
+        r.elastic = elastic
+            .map(|(rp, ct, s)| {
+                let summary = from_json("SimResult elastic summary", &s)?;
+                Ok::<_, PyErr>(ElasticExtra::from_parts(rp, ct, summary))
+            })
+            .transpose()?;
+        Ok(r)
     }
 }

@@ -759,7 +759,7 @@ impl PySimResult {
             rows,
             final_state: p.final_state,
             summary: p.summary,
-            // Pickling keeps the rigid parts only.
+            // Set by the caller for a result of the elastic plant.
             elastic: None,
         }
     }
