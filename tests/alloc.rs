@@ -16,25 +16,27 @@ struct Counting;
 
 thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+    static BYTES: Cell<usize> = const { Cell::new(0) };
 }
 
-fn count_one() {
+fn count_one(bytes: usize) {
     // `try_with`: the thread-local may be gone while a thread shuts down.
     let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    let _ = BYTES.try_with(|n| n.set(n.get() + bytes));
 }
 
 // SAFETY: every call is forwarded unchanged to the system allocator.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
+        count_one(layout.size());
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count_one();
+        count_one(layout.size());
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count_one();
+        count_one(new_size);
         unsafe { System.realloc(ptr, layout, new_size) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -162,4 +164,55 @@ fn elastic_step_and_tick_do_not_allocate() {
         t += 1e-3;
         out
     });
+}
+
+#[test]
+fn an_elastic_run_over_the_log_limit_is_refused_before_allocating() {
+    use cspr::control::CascadePd;
+    use cspr::elastic::{simulate_elastic, ElasticLog};
+    use cspr::{ControllerConfig, Error, Log, RefSample, Reference, SimOptions};
+    /// At rest at the fixture's pose for `duration` s, without storage.
+    struct Hold(RefSample, f64);
+    impl Reference for Hold {
+        fn duration(&self) -> f64 {
+            self.1
+        }
+        fn sample(&self, _t: f64) -> RefSample {
+            self.0
+        }
+    }
+    let (robot, x, payload, _) = setup();
+    let r = RefSample {
+        q: x.q,
+        qd: Vector4::zeros(),
+        qdd: Vector4::zeros(),
+        payload,
+        segment: 0,
+    };
+    // One row more than both logs fit in the limit of one run; the run's
+    // own log alone would fit (about 1.7 GB of it).
+    let dt = 1e-3;
+    let rows = cspr::limits::MAX_LOG_BYTES / (Log::ROW_BYTES + ElasticLog::ROW_BYTES) + 1;
+    assert!(rows * Log::ROW_BYTES < cspr::limits::MAX_LOG_BYTES);
+    let hold = Hold(r, (rows - 1) as f64 * dt);
+    let pd = CascadePd::new(&robot, &ControllerConfig::default()).unwrap();
+    let opts = SimOptions {
+        dt,
+        substeps: 10,
+        ..Default::default()
+    };
+    let before = BYTES.with(Cell::get);
+    let out = simulate_elastic(&robot, &hold, &pd, &opts, None);
+    let bytes = BYTES.with(Cell::get) - before;
+    match out {
+        Err(Error::TooLarge { unit, size, .. }) => {
+            assert_eq!(unit, "bytes of log");
+            assert!(size > cspr::limits::MAX_LOG_BYTES as f64);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(
+        bytes < 1 << 16,
+        "{bytes} bytes allocated before the refusal"
+    );
 }

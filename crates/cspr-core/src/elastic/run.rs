@@ -214,7 +214,10 @@ impl Plant for Recorder<'_> {
 /// natural frequency there ([`ElasticPlant::check_timestep`]).
 ///
 /// A cable attachment that leaves the frame stops the run with
-/// [`crate::Error::CableLeftFrame`] (the time and the cable).
+/// [`crate::Error::CableLeftFrame`] (the time and the cable). With the log
+/// kept, both logs ([`crate::Log::ROW_BYTES`] + [`ElasticLog::ROW_BYTES`]
+/// a row) must fit the log limit ([`crate::limits::check_log`]), checked
+/// before anything is allocated ([`crate::Error::TooLarge`]).
 pub fn simulate_elastic<R: Reference + ?Sized>(
     robot: &Robot,
     reference: &R,
@@ -223,17 +226,17 @@ pub fn simulate_elastic<R: Reference + ?Sized>(
     progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<ElasticRun> {
     options.validate()?;
+    let rows = crate::sim::step_count(reference.duration(), options.dt)?;
+    if options.keep_log {
+        // Both logs, checked before anything is allocated.
+        let row_bytes = crate::Log::ROW_BYTES + ElasticLog::ROW_BYTES;
+        crate::limits::check_log("dt", options.dt, rows, row_bytes)?;
+    }
     let first = reference.sample(0.0);
     let mut plant = ElasticPlant::new(robot, &first.q, first.payload, true)?;
     let h = options.dt / options.substeps as f64;
     plant.check_timestep("dt / substeps", h, false)?;
     let highest_frequency = plant.highest_frequency(false)?;
-    let rows = crate::sim::step_count(reference.duration(), options.dt)?;
-    if options.keep_log {
-        // Both logs, checked before either is allocated.
-        let row_bytes = crate::Log::ROW_BYTES + ElasticLog::ROW_BYTES;
-        crate::limits::check_log("dt", options.dt, rows, row_bytes)?;
-    }
     let mut rec = Recorder {
         plant: &mut plant,
         log: options.keep_log.then(|| ElasticLog {
@@ -396,5 +399,47 @@ mod tests {
             }
             e => panic!("{e:?}"),
         }
+    }
+
+    #[test]
+    fn the_log_limit_counts_the_elastic_log() {
+        let robot = Robot::paper();
+        let wave = Wave::demo(Payload::point(0.1));
+        let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
+        let opts = SimOptions {
+            substeps: 10,
+            ..Default::default()
+        };
+        let rows = crate::sim::step_count(wave.duration(), opts.dt).unwrap();
+        let both = rows * (crate::Log::ROW_BYTES + ElasticLog::ROW_BYTES);
+        // One byte short of both logs: refused, though the run's own log fits.
+        let short = crate::limits::with_log_limit(both - 1, || {
+            assert!(crate::sim::simulate(&robot, &wave, &c, &opts, None).is_ok());
+            simulate_elastic(&robot, &wave, &c, &opts, None)
+        });
+        match short {
+            Err(crate::Error::TooLarge {
+                field,
+                size,
+                limit,
+                unit,
+                ..
+            }) => {
+                assert_eq!((field.as_str(), unit), ("dt", "bytes of log"));
+                assert_eq!((size, limit), (both as f64, (both - 1) as f64));
+            }
+            other => panic!("{other:?}"),
+        }
+        // Exactly both: runs; without the log nothing is counted.
+        crate::limits::with_log_limit(both, || {
+            simulate_elastic(&robot, &wave, &c, &opts, None).unwrap();
+        });
+        crate::limits::with_log_limit(0, || {
+            let opts = SimOptions {
+                keep_log: false,
+                ..opts
+            };
+            simulate_elastic(&robot, &wave, &c, &opts, None).unwrap();
+        });
     }
 }
