@@ -3,7 +3,7 @@
 //! tracks slack per cable.
 
 use nalgebra::Vector4;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use super::cables::side;
 use super::plant::ElasticPlant;
@@ -15,13 +15,18 @@ use crate::reference::Reference;
 use crate::robot::Robot;
 use crate::sim::{simulate_plant, Plant, SimOptions, SimResult};
 
+/// `"upper"` or `"lower"` (an alias, so that serde does not borrow it
+/// from the input).
+pub type Side = &'static str;
+
 /// A time interval during which one cable was slack.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CableSlack {
     /// Pair index, 0-based.
     pub pair: usize,
     /// `"upper"` or `"lower"`.
-    pub side: &'static str,
+    #[serde(deserialize_with = "side_name")]
+    pub side: Side,
     /// First substep start at which the cable was slack, s.
     pub start: f64,
     /// First later substep start at which it was taut again, or the end of the run, s.
@@ -30,8 +35,19 @@ pub struct CableSlack {
     pub min_tension: f64,
 }
 
+/// `"upper"` or `"lower"`, read back as the names [`side`] gives.
+fn side_name<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<&'static str, D::Error> {
+    let name = String::deserialize(d)?;
+    [side(0), side(1)]
+        .into_iter()
+        .find(|s| *s == name)
+        .ok_or_else(|| {
+            serde::de::Error::custom(format!("side must be upper or lower, got {name:?}"))
+        })
+}
+
 /// Per-step log of what only the elastic plant has, one row per control step.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ElasticLog {
     /// Roll and pitch at the control instant, rad, 2 per row.
     pub roll_pitch: Vec<f64>,
@@ -40,8 +56,15 @@ pub struct ElasticLog {
     pub cable_tension: Vec<f64>,
 }
 
+impl ElasticLog {
+    /// Bytes of one row (roll, pitch and eight tensions), beside the
+    /// [`crate::Log::ROW_BYTES`] of the run's own log: both count against
+    /// the log limit ([`crate::limits::check_log`]).
+    pub const ROW_BYTES: usize = 10 * 8;
+}
+
 /// The lowest natural frequency at one waypoint of the run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WaypointFrequency {
     /// Time the reference reaches the waypoint, s.
     pub time: f64,
@@ -54,7 +77,7 @@ pub struct WaypointFrequency {
 }
 
 /// What an elastic run adds to the [`crate::Summary`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ElasticSummary {
     /// Slack intervals per cable, by start time then cable.
     pub cable_slack: Vec<CableSlack>,
@@ -81,6 +104,29 @@ pub struct ElasticRun {
     pub log: Option<ElasticLog>,
     /// Slack per cable, roll and pitch, natural frequencies.
     pub summary: ElasticSummary,
+}
+
+/// What an elastic run adds to its [`SimResult`] ([`SimResult::elastic`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElasticParts {
+    /// Roll, pitch and cable tensions per step, when the options keep the log.
+    pub log: Option<ElasticLog>,
+    /// Slack per cable, roll and pitch, natural frequencies.
+    pub summary: ElasticSummary,
+}
+
+impl From<ElasticRun> for SimResult {
+    /// The run's [`SimResult`] with the elastic log and summary in
+    /// [`SimResult::elastic`].
+    fn from(run: ElasticRun) -> SimResult {
+        SimResult {
+            elastic: Some(Box::new(ElasticParts {
+                log: run.log,
+                summary: run.summary,
+            })),
+            ..run.result
+        }
+    }
 }
 
 /// Wraps the plant to record what [`crate::sim::Log`] does not hold.
@@ -168,7 +214,10 @@ impl Plant for Recorder<'_> {
 /// natural frequency there ([`ElasticPlant::check_timestep`]).
 ///
 /// A cable attachment that leaves the frame stops the run with
-/// [`crate::Error::CableLeftFrame`] (the time and the cable).
+/// [`crate::Error::CableLeftFrame`] (the time and the cable). With the log
+/// kept, both logs ([`crate::Log::ROW_BYTES`] + [`ElasticLog::ROW_BYTES`]
+/// a row) must fit the log limit ([`crate::limits::check_log`]), checked
+/// before anything is allocated ([`crate::Error::TooLarge`]).
 pub fn simulate_elastic<R: Reference + ?Sized>(
     robot: &Robot,
     reference: &R,
@@ -177,12 +226,17 @@ pub fn simulate_elastic<R: Reference + ?Sized>(
     progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<ElasticRun> {
     options.validate()?;
+    let rows = crate::sim::step_count(reference.duration(), options.dt)?;
+    if options.keep_log {
+        // Both logs, checked before anything is allocated.
+        let row_bytes = crate::Log::ROW_BYTES + ElasticLog::ROW_BYTES;
+        crate::limits::check_log("dt", options.dt, rows, row_bytes)?;
+    }
     let first = reference.sample(0.0);
     let mut plant = ElasticPlant::new(robot, &first.q, first.payload, true)?;
     let h = options.dt / options.substeps as f64;
     plant.check_timestep("dt / substeps", h, false)?;
     let highest_frequency = plant.highest_frequency(false)?;
-    let rows = crate::sim::step_count(reference.duration(), options.dt)?;
     let mut rec = Recorder {
         plant: &mut plant,
         log: options.keep_log.then(|| ElasticLog {
@@ -345,5 +399,47 @@ mod tests {
             }
             e => panic!("{e:?}"),
         }
+    }
+
+    #[test]
+    fn the_log_limit_counts_the_elastic_log() {
+        let robot = Robot::paper();
+        let wave = Wave::demo(Payload::point(0.1));
+        let c = pd(Feedforward::Paper, Damping::Measured, MassModel::Known);
+        let opts = SimOptions {
+            substeps: 10,
+            ..Default::default()
+        };
+        let rows = crate::sim::step_count(wave.duration(), opts.dt).unwrap();
+        let both = rows * (crate::Log::ROW_BYTES + ElasticLog::ROW_BYTES);
+        // One byte short of both logs: refused, though the run's own log fits.
+        let short = crate::limits::with_log_limit(both - 1, || {
+            assert!(crate::sim::simulate(&robot, &wave, &c, &opts, None).is_ok());
+            simulate_elastic(&robot, &wave, &c, &opts, None)
+        });
+        match short {
+            Err(crate::Error::TooLarge {
+                field,
+                size,
+                limit,
+                unit,
+                ..
+            }) => {
+                assert_eq!((field.as_str(), unit), ("dt", "bytes of log"));
+                assert_eq!((size, limit), (both as f64, (both - 1) as f64));
+            }
+            other => panic!("{other:?}"),
+        }
+        // Exactly both: runs; without the log nothing is counted.
+        crate::limits::with_log_limit(both, || {
+            simulate_elastic(&robot, &wave, &c, &opts, None).unwrap();
+        });
+        crate::limits::with_log_limit(0, || {
+            let opts = SimOptions {
+                keep_log: false,
+                ..opts
+            };
+            simulate_elastic(&robot, &wave, &c, &opts, None).unwrap();
+        });
     }
 }
