@@ -108,7 +108,7 @@ impl PyElasticPlant {
     /// `n` RK4 steps of `timestep` with drum torques `tau` (4,) (N m, > 0
     /// reels in) held. Errors: a non-finite state, a cable attachment
     /// leaving the frame (with the time and the cable).
-    #[pyo3(signature = (tau, n = crate::convert::Integer(1)))]
+    #[pyo3(signature = (tau, n = crate::convert::Integer(1)), text_signature = "(self, /, tau, n=1)")]
     fn step(&mut self, py: Python<'_>, tau: &Obj<'_>, n: crate::convert::Integer) -> PyResult<()> {
         let n = n.0;
         let tau = pose("tau", tau)?;
