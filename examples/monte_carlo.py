@@ -33,6 +33,7 @@ import time
 import numpy as np
 
 import cspr
+from cspr import machine
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "scripts"))
@@ -77,18 +78,6 @@ def histogram(values, nominal, xlabel, title, path, zero_line=False):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def cpu_name() -> str:
-    """The CPU model from /proc/cpuinfo, where there is one."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def segment_rows(robot) -> list[str]:
@@ -213,7 +202,7 @@ def study(args, docs: str) -> dict:
         f"- batch wall time: {wall:.1f} s for {args.n} runs ({steps / 1e6:.1f} M control steps),",
         f"  {args.n / wall:.0f} runs/s, {steps / wall / 1e6:.2f} M steps/s;",
         f"- threads: {threads} (`cspr.simulate_batch(..., threads={args.threads})`), on "
-        f"{platform.machine()} with {os.cpu_count()} logical CPUs ({cpu_name()}),",
+        f"{platform.machine()} with {os.cpu_count()} logical CPUs ({machine.cpu_name()}),",
         f"  a machine shared with other work while it ran: the process used {cpu:.1f} s of CPU time,",
         f"  {cpu / wall:.2f} cores on average, so the wall time is an upper bound.",
     ]

@@ -26,6 +26,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 import cspr
+from cspr import machine
 
 import docblocks
 
@@ -103,21 +104,10 @@ def measure(runs_n: int, example_n: int) -> dict:
                 )
     return {
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "cpu": cpu_name(), "cpus": os.cpu_count(), "machine": platform.machine(),
+        "cpu": machine.cpu_name(), "cpus": os.cpu_count(), "machine": platform.machine(),
         "runs": runs_n, "rows": rows, "example": example,
         "simd": getattr(cspr, "simd", lambda: "baseline")(),
     }
-
-
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
