@@ -30,11 +30,21 @@ pub fn side(j: usize) -> &'static str {
 /// assert_eq!(tension(1e4, 10.0, -1e-3, 5.0), 0.0); // slack
 /// assert_eq!(tension(1e4, 10.0, 1e-3, -0.5), 5.0);
 /// ```
-#[inline]
+#[inline(always)]
 pub fn tension(k: f64, c: f64, e: f64, ed: f64) -> f64 {
+    let spring = k * e;
+    // `clamp(c ed, -spring, spring)`, written as selects (no branch, no
+    // panic when a slack cable's spring is negative; discarded then).
+    let d = c * ed;
+    let d = if d < -spring {
+        -spring
+    } else if d > spring {
+        spring
+    } else {
+        d
+    };
     if e > 0.0 {
-        let spring = k * e;
-        spring + (c * ed).clamp(-spring, spring)
+        spring + d
     } else {
         0.0
     }
@@ -105,6 +115,72 @@ impl CableSet {
         }
     }
 
+    /// The error of a rest length `rest` of cable `j` that is not positive.
+    #[cold]
+    fn wound_past_exit(j: usize, rest: f64) -> Error {
+        Error::invalid(
+            format!("rest length of cable {j} (pair {} {})", j / 2, side(j)),
+            rest,
+            "must be > 0: the drum has wound the cable past its frame exit",
+        )
+    }
+
+    /// The net force and moment about the EE centre (world axes) of the
+    /// eight cables, and their tensions, at the state of
+    /// [`CableSet::cable`] (drum angles and rates of the four pairs): the
+    /// sums over [`CableSet::cable`] of `T u` and `lever x T u`, computed
+    /// for the eight cables at once (a loop the compiler vectorises), with
+    /// one division per cable. Errors as [`CableSet::cable`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn wrench(
+        &self,
+        p: &Vector3<f64>,
+        r: &Matrix3<f64>,
+        v: &Vector3<f64>,
+        omega: &Vector3<f64>,
+        alpha: &Vector4<f64>,
+        alpha_d: &Vector4<f64>,
+    ) -> Result<(Vector3<f64>, Vector3<f64>, [f64; 8])> {
+        let rest: [f64; 8] =
+            std::array::from_fn(|j| self.home_length[j] + self.radius[j / 2] * alpha[j / 2]);
+        if let Some(j) = rest.iter().position(|&s| s <= 0.0) {
+            return Err(Self::wound_past_exit(j, rest[j]));
+        }
+        let mut tension_of = [0.0; 8];
+        let mut f = [[0.0; 8]; 3];
+        let mut m = [[0.0; 8]; 3];
+        for j in 0..8 {
+            let lever = r * self.attach[j];
+            let l = self.exit[j] - p - lever;
+            let length = l.norm();
+            let inv_length = 1.0 / length;
+            let w = v + omega.cross(&lever);
+            let length_d = -l.dot(&w) * inv_length;
+            let inv_rest = 1.0 / rest[j];
+            let rad_d = self.radius[j / 2] * alpha_d[j / 2];
+            let t = tension(
+                self.ea[j] * inv_rest,
+                self.ca[j] * inv_rest,
+                length - rest[j],
+                length_d - rad_d,
+            );
+            let fj = l * (t * inv_length);
+            let mj = lever.cross(&fj);
+            tension_of[j] = t;
+            for a in 0..3 {
+                f[a][j] = fj[a];
+                m[a][j] = mj[a];
+            }
+        }
+        let sum = |x: &[f64; 8]| x.iter().fold(0.0, |s, v| s + v);
+        Ok((
+            Vector3::new(sum(&f[0]), sum(&f[1]), sum(&f[2])),
+            Vector3::new(sum(&m[0]), sum(&m[1]), sum(&m[2])),
+            tension_of,
+        ))
+    }
+
     /// Cable `j` at position `p`, rotation `r`, velocity `v`, angular
     /// velocity `omega` (world), drum angle `alpha` and rate `alpha_d` of its
     /// pair. Errors when the rest length is not positive (the drum has wound
@@ -124,11 +200,7 @@ impl CableSet {
         let rad = self.radius[j / 2];
         let rest = self.home_length[j] + rad * alpha;
         if rest <= 0.0 {
-            return Err(Error::invalid(
-                format!("rest length of cable {j} (pair {} {})", j / 2, side(j)),
-                rest,
-                "must be > 0: the drum has wound the cable past its frame exit",
-            ));
+            return Err(Self::wound_past_exit(j, rest));
         }
         let lever = r * self.attach[j];
         let l = self.exit[j] - p - lever;
@@ -183,5 +255,45 @@ mod tests {
             assert!(c.stretch.abs() < 1e-12, "{j}: {c:?}");
             assert_eq!(c.tension, 0.0);
         }
+    }
+
+    #[test]
+    fn wrench_is_the_sum_over_the_cables() {
+        let robot = Robot::paper();
+        let set = CableSet::new(&robot);
+        let r = crate::elastic::body::exp_rotation(&Vector3::new(0.03, -0.02, 0.4));
+        let p = Vector3::new(0.55, 0.62, 0.58);
+        let v = Vector3::new(0.2, -0.1, 0.3);
+        let omega = Vector3::new(0.5, -0.4, 0.9);
+        let alpha_d = Vector4::new(1.0, -2.0, 0.5, 3.0);
+        // Drum angles that stretch some cables and leave others slack.
+        let base = robot.motor_angles(&Vector4::new(p.x, p.y, p.z, 0.4));
+        for da in [0.0, -0.02, 0.02] {
+            let alpha = base + Vector4::new(da, -da, 0.5 * da, -0.01);
+            let (f, m, t) = set.wrench(&p, &r, &v, &omega, &alpha, &alpha_d).unwrap();
+            let (mut f1, mut m1) = (Vector3::zeros(), Vector3::zeros());
+            for (j, &tj) in t.iter().enumerate() {
+                let i = j / 2;
+                let c = set
+                    .cable(j, &p, &r, &v, &omega, alpha[i], alpha_d[i])
+                    .unwrap();
+                assert!(
+                    (tj - c.tension).abs() <= 1e-12 * c.tension.abs().max(1.0),
+                    "{j}"
+                );
+                f1 += c.unit * c.tension;
+                m1 += c.lever.cross(&(c.unit * c.tension));
+            }
+            assert!((f - f1).amax() <= 1e-12 * f1.amax().max(1.0), "{f} {f1}");
+            assert!((m - m1).amax() <= 1e-12 * m1.amax().max(1.0), "{m} {m1}");
+            assert!(t.iter().any(|&x| x > 0.0), "{t:?}");
+            assert!(t.contains(&0.0) || da == 0.0, "{t:?}");
+        }
+        // A cable wound past its exit is refused, naming it.
+        let alpha = Vector4::new(-1e3, 0.0, 0.0, 0.0);
+        let e = set
+            .wrench(&p, &r, &v, &omega, &alpha, &alpha_d)
+            .unwrap_err();
+        assert!(e.to_string().contains("cable 0 (pair 0 upper)"), "{e}");
     }
 }

@@ -96,20 +96,8 @@ impl ElasticModel {
     /// eight tensions, at a body state.
     #[inline(always)]
     pub(crate) fn cable_wrench(&self, b: &Body) -> Result<(Vector3<f64>, Vector3<f64>, [f64; 8])> {
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
-        let mut t = [0.0; 8];
-        for (j, tj) in t.iter_mut().enumerate() {
-            let i = j / 2;
-            let c = self
-                .cables
-                .cable(j, &b.p, &b.r, &b.v, &b.omega, b.alpha[i], b.alpha_d[i])?;
-            let f = c.unit * c.tension;
-            force += f;
-            moment += c.lever.cross(&f);
-            *tj = c.tension;
-        }
-        Ok((force, moment, t))
+        self.cables
+            .wrench(&b.p, &b.r, &b.v, &b.omega, &b.alpha, &b.alpha_d)
     }
 
     /// The eight cable tensions at state `x`, N.
@@ -128,6 +116,7 @@ impl ElasticModel {
         payload: Payload,
         hold_drums: bool,
     ) -> Result<(ElasticState, [f64; 8])> {
+        crate::simd::dispatch! {{
         let b = Body::of(x);
         let (force, moment, t) = self.cable_wrench(&b)?;
         let m = self.mass + payload.mass;
@@ -157,6 +146,7 @@ impl ElasticModel {
         d.fixed_rows_mut::<4>(13).copy_from(&b.alpha_d);
         d.fixed_rows_mut::<4>(17).copy_from(&alpha_dd);
         Ok((d, t))
+        }}
     }
 
     /// Total energy at `x`, J: kinetic (EE and drums) + m g z + the elastic
@@ -359,6 +349,7 @@ impl ElasticPlant {
     /// (with the time and the cable), a cable wound past its exit.
     #[inline]
     pub fn step(&mut self, tau: &Vector4<f64>, h: f64) -> Result<[f64; 8]> {
+        crate::simd::dispatch! {{
         let mut start = [0.0; 8];
         let (model, payload, hold) = (&self.model, self.payload, self.hold_drums);
         let mut first = true;
@@ -384,6 +375,7 @@ impl ElasticPlant {
         self.x = next;
         self.t = t_next;
         Ok(start)
+        }}
     }
 
     /// [`Plant::advance`] with the eight cable tensions at each substep's
