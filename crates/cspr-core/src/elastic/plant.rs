@@ -174,28 +174,37 @@ impl ElasticModel {
 
     /// Checks that every cable attachment lies in the frame box; the error
     /// names the time `t` and the first cable outside.
+    #[inline]
     pub fn check_in_frame(&self, x: &ElasticState, t: f64) -> Result<()> {
         let p: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
         let r = rotation(&x.fixed_rows::<4>(3).into_owned());
         let [w, l, h] = self.frame;
-        for j in 0..8 {
-            let a = p + r * self.cables.attach[j];
-            let inside =
-                (0.0..=w).contains(&a.x) && (0.0..=l).contains(&a.y) && (0.0..=h).contains(&a.z);
-            if !inside {
-                return Err(Error::CableLeftFrame {
-                    time: t,
-                    cable: j,
-                    pair: j / 2,
-                    side: side(j),
-                    point: a.into(),
-                    width: w,
-                    length: l,
-                    height: h,
-                });
-            }
+        let a: [Vector3<f64>; 8] = std::array::from_fn(|j| p + r * self.cables.attach[j]);
+        let inside = |a: &Vector3<f64>| {
+            (0.0..=w).contains(&a.x) && (0.0..=l).contains(&a.y) && (0.0..=h).contains(&a.z)
+        };
+        // All eight at once (no early exit: selects, not branches).
+        if a.iter().fold(true, |ok, a| ok & inside(a)) {
+            return Ok(());
         }
-        Ok(())
+        let j = a.iter().position(|a| !inside(a)).expect("one is outside");
+        Err(self.left_frame(t, j, &a[j]))
+    }
+
+    /// The error of cable `j` whose attachment `a` left the frame at `t`.
+    #[cold]
+    fn left_frame(&self, t: f64, j: usize, a: &Vector3<f64>) -> Error {
+        let [width, length, height] = self.frame;
+        Error::CableLeftFrame {
+            time: t,
+            cable: j,
+            pair: j / 2,
+            side: side(j),
+            point: (*a).into(),
+            width,
+            length,
+            height,
+        }
     }
 }
 
