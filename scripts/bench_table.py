@@ -7,8 +7,9 @@ CRITERION_DIR defaults to target/criterion, the baseline to "new" (the last
 run). Each block of :data:`BLOCKS` lists the benches whose name starts with
 one of its prefixes. ``--print`` prints every bench found instead.
 ``--check`` compares the blocks with the criterion results on this machine;
-where those lack a bench of a block (no ``cargo bench`` run here, as on a
-fresh clone) the check is skipped with that reason.
+a block whose benches have no results here is left as it is (its benches
+were not run), and where no block has results (no ``cargo bench`` run
+here, as on a fresh clone) the check is skipped with that reason.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import docblocks
 #: Generated block of docs/performance.md -> bench name prefixes it shows.
 BLOCKS: Dict[str, Tuple[str, ...]] = {
     "bench-closed-loop": ("batch/", "scenario/"),
+    "bench-elastic": ("elastic/",),
 }
 
 
@@ -66,15 +68,18 @@ def build(args) -> Dict[str, str]:
     if args.print:
         print(table(rows))
         raise SystemExit(0)
-    blocks = {}
+    blocks, missing = {}, []
     for name, prefixes in BLOCKS.items():
         mine = [r for r in rows if r[0].startswith(prefixes)]
-        if not mine:
-            raise docblocks.Skip(
-                f"no criterion results for {', '.join(prefixes)} in {os.path.relpath(root)} "
-                "(run cargo bench first)"
-            )
-        blocks[name] = table(mine)
+        if mine:
+            blocks[name] = table(mine)
+        else:
+            missing.append(", ".join(prefixes))
+    where = f"in {os.path.relpath(root)} (run cargo bench first)"
+    if not blocks:
+        raise docblocks.Skip(f"no criterion results for {'; '.join(missing)} {where}")
+    for prefixes in missing:
+        print(f"left as it is: no criterion results for {prefixes} {where}", file=sys.stderr)
     return blocks
 
 
