@@ -7,10 +7,10 @@
 
 use std::hint::black_box;
 
-use common::{bench, reference_sample, setup};
+use common::{bench, bench_rigid_tick, reference_sample, setup};
 use criterion::{criterion_group, criterion_main, Criterion};
-use cspr::control::{CascadePd, ControlLoop};
-use cspr::{ControllerConfig, SampledReference};
+use cspr::control::CascadePd;
+use cspr::ControllerConfig;
 
 mod common;
 
@@ -26,27 +26,8 @@ fn controller(c: &mut Criterion) {
 }
 
 fn ticks(c: &mut Criterion) {
-    let (robot, x, _, _) = setup();
-    let pd = CascadePd::new(&robot, &ControllerConfig::default()).expect("controller");
-    let reference = SampledReference::new(1e-3, vec![reference_sample()]).expect("reference");
-    let dt = 1e-3;
     for substeps in [1, 10] {
-        let mut control = ControlLoop::new(&pd, &reference, dt).expect("control loop");
-        // Each call is a new control instant, so the controller runs every time.
-        let mut t = 0.0;
-        bench(c, &format!("tick/{substeps} substeps"), || {
-            let out = cspr::sim::tick(
-                &robot,
-                &mut control,
-                t,
-                black_box(&x),
-                dt,
-                substeps,
-                |_, _, _| {},
-            );
-            t += dt;
-            out
-        });
+        bench_rigid_tick(c, &format!("tick/{substeps} substeps"), substeps);
     }
 }
 

@@ -9,7 +9,7 @@
 
 use std::hint::black_box;
 
-use common::{bench, reference_sample, setup};
+use common::{bench, bench_rigid_tick, reference_sample, setup};
 use criterion::{criterion_group, criterion_main, Criterion};
 use cspr::control::{CascadePd, ControlLoop};
 use cspr::{ControllerConfig, ElasticPlant, SampledReference};
@@ -52,21 +52,7 @@ fn ticks(c: &mut Criterion) {
         t += dt;
         out
     });
-    let mut control = ControlLoop::new(&pd, &reference, dt).expect("control loop");
-    let mut t = 0.0;
-    bench(c, "elastic/rigid tick 10 substeps", || {
-        let out = cspr::sim::tick(
-            &robot,
-            &mut control,
-            t,
-            black_box(&x),
-            dt,
-            substeps,
-            |_, _, _| {},
-        );
-        t += dt;
-        out
-    });
+    bench_rigid_tick(c, "elastic/rigid tick 10 substeps", substeps);
 }
 
 criterion_group!(benches, step, ticks);

@@ -70,6 +70,17 @@ fn setup() -> (Robot, State, Payload, Vector4<f64>) {
     (f.robot, f.state, f.payload, f.tau)
 }
 
+/// The reference sample at rest on `q` carrying `payload`.
+fn at_rest(q: &Vector4<f64>, payload: Payload) -> cspr::RefSample {
+    cspr::RefSample {
+        q: *q,
+        qd: Vector4::zeros(),
+        qdd: Vector4::zeros(),
+        payload,
+        segment: 0,
+    }
+}
+
 #[test]
 fn the_counter_sees_allocations() {
     // The proof is only as good as the counter: it must see a Vec.
@@ -140,20 +151,14 @@ fn controller_step_and_tick_do_not_allocate() {
 #[test]
 fn elastic_step_and_tick_do_not_allocate() {
     use cspr::control::{CascadePd, ControlLoop};
-    use cspr::{ControllerConfig, ElasticPlant, RefSample, SampledReference};
+    use cspr::{ControllerConfig, ElasticPlant, SampledReference};
     let (robot, x, payload, tau) = setup();
     let mut plant = ElasticPlant::new(&robot, &x.q, payload, true).unwrap();
     assert_no_alloc("ElasticPlant::step", 1000, || {
         plant.step(&tau, 1e-4).unwrap()
     });
     let pd = CascadePd::new(&robot, &ControllerConfig::default()).unwrap();
-    let r = RefSample {
-        q: x.q,
-        qd: Vector4::zeros(),
-        qdd: Vector4::zeros(),
-        payload,
-        segment: 0,
-    };
+    let r = at_rest(&x.q, payload);
     let reference = SampledReference::new(1e-3, vec![r]).unwrap();
     let mut control = ControlLoop::new(&pd, &reference, 1e-3).unwrap();
     let mut plant = ElasticPlant::new(&robot, &x.q, payload, true).unwrap();
@@ -182,13 +187,7 @@ fn an_elastic_run_over_the_log_limit_is_refused_before_allocating() {
         }
     }
     let (robot, x, payload, _) = setup();
-    let r = RefSample {
-        q: x.q,
-        qd: Vector4::zeros(),
-        qdd: Vector4::zeros(),
-        payload,
-        segment: 0,
-    };
+    let r = at_rest(&x.q, payload);
     // One row more than both logs fit in the limit of one run; the run's
     // own log alone would fit (about 1.7 GB of it).
     let dt = 1e-3;

@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use cspr::batch::{simulate_batch, BatchControl, Run, Source};
+use cspr::batch::{simulate_batch, BatchControl, PlantKind, Run, Source};
 use cspr::simd::set_simd_level;
 use cspr::{Scenario, SimdLevel};
 
@@ -16,7 +16,7 @@ const SHORT: &str = include_str!("../scenarios/short.toml");
 
 fn runs() -> Vec<Run> {
     let scenario = Arc::new(Scenario::from_toml_str(SHORT).unwrap());
-    [0.0, 0.1, 0.3]
+    let mut runs: Vec<Run> = [0.0, 0.1, 0.3]
         .iter()
         .enumerate()
         .map(|(k, &m)| {
@@ -29,7 +29,13 @@ fn runs() -> Vec<Run> {
             run.options.keep_log = true;
             run
         })
-        .collect()
+        .collect();
+    // The elastic plant's derivative and RK4 step are dispatched too.
+    let mut elastic = runs[2].clone();
+    elastic.plant = PlantKind::Elastic;
+    elastic.options.substeps = 10;
+    runs.push(elastic);
+    runs
 }
 
 /// Every logged value and summary figure of the batch, in order.
@@ -50,6 +56,12 @@ fn values(threads: usize) -> Vec<f64> {
             s.max_tension.unwrap(),
         ]);
         v.extend(r.final_state.q.iter());
+        if let Some(e) = r.elastic {
+            let log = e.log.unwrap();
+            v.extend_from_slice(&log.roll_pitch);
+            v.extend_from_slice(&log.cable_tension);
+            v.extend([e.summary.max_roll, e.summary.max_pitch]);
+        }
     }
     v
 }

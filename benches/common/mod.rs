@@ -67,3 +67,30 @@ pub fn bench<R>(c: &mut Criterion, name: &str, mut f: impl FnMut() -> R) {
         }
     });
 }
+
+/// Benches the rigid closed-loop tick (`cspr::sim::tick`: the default
+/// controller and `substeps` RK4 substeps of the plant) at the fixture's
+/// state under `name`; each call is a new control instant, so the
+/// controller runs every time.
+pub fn bench_rigid_tick(c: &mut Criterion, name: &str, substeps: usize) {
+    use cspr::control::{CascadePd, ControlLoop};
+    let (robot, x, _, _) = setup();
+    let pd = CascadePd::new(&robot, &cspr::ControllerConfig::default()).expect("controller");
+    let reference = cspr::SampledReference::new(1e-3, vec![reference_sample()]).expect("reference");
+    let dt = 1e-3;
+    let mut control = ControlLoop::new(&pd, &reference, dt).expect("control loop");
+    let mut t = 0.0;
+    bench(c, name, || {
+        let out = cspr::sim::tick(
+            &robot,
+            &mut control,
+            t,
+            black_box(&x),
+            dt,
+            substeps,
+            |_, _, _| {},
+        );
+        t += dt;
+        out
+    });
+}

@@ -106,15 +106,21 @@ def test_leaving_the_frame_names_time_and_cable():
         plant.step(np.full(4, 3.0), n=20000)
 
 
-def test_simulate_on_the_elastic_plant():
-    robot = cspr.Robot.paper()
+def rise(height, period, n=300):
+    """q_ref, qd_ref, qdd_ref (n, 4) at 1 kHz: a rise of `height` m and back
+    down over `period` s, from (0.6, 0.6, 0.5, 0); and q0 there."""
     q0 = np.array([0.6, 0.6, 0.5, 0.0])
-    n = 300
     t = np.arange(n) * 1e-3
     q_ref = np.tile(q0, (n, 1))
-    q_ref[:, 2] += 0.02 * (1 - np.cos(2 * np.pi * t / 0.3)) / 2
+    q_ref[:, 2] += height * (1 - np.cos(2 * np.pi * t / period)) / 2
     qd = np.gradient(q_ref, 1e-3, axis=0)
-    qdd = np.gradient(qd, 1e-3, axis=0)
+    return q_ref, qd, np.gradient(qd, 1e-3, axis=0), q0
+
+
+def test_simulate_on_the_elastic_plant():
+    robot = cspr.Robot.paper()
+    n = 300
+    q_ref, qd, qdd, q0 = rise(0.02, 0.3, n)
     pd = cspr.CascadePD(*cspr.tune_cascade_pd(robot))
     res = cspr.track(robot, q_ref, qd, qdd, 0.1, pd, substeps=10, plant="elastic")
     rigid = cspr.track(robot, q_ref, qd, qdd, 0.1, pd, substeps=10)
@@ -148,14 +154,8 @@ def test_pickled_elastic_result_keeps_its_elastic_parts():
     import pickle
 
     robot = cspr.Robot.paper()
-    q0 = np.array([0.6, 0.6, 0.5, 0.0])
-    n = 300
-    t = np.arange(n) * 1e-3
-    q_ref = np.tile(q0, (n, 1))
-    # A drop faster than g: cables go slack.
-    q_ref[:, 2] += 0.01 * (1 - np.cos(2 * np.pi * t / 0.1))
-    qd = np.gradient(q_ref, 1e-3, axis=0)
-    qdd = np.gradient(qd, 1e-3, axis=0)
+    # A fall faster than g: cables go slack.
+    q_ref, qd, qdd, _ = rise(0.02, 0.1)
     pd = cspr.CascadePD(*cspr.tune_cascade_pd(robot))
     a = cspr.track(robot, q_ref, qd, qdd, 0.1, pd, substeps=10, plant="elastic")
     assert a.summary()["elastic"]["cable_slack"], "the run must have slack cables"
