@@ -130,7 +130,8 @@ impl CableSet {
     /// [`CableSet::cable`] (drum angles and rates of the four pairs): the
     /// sums over [`CableSet::cable`] of `T u` and `lever x T u`, computed
     /// for the eight cables at once (a loop the compiler vectorises), with
-    /// one division per cable. Errors as [`CableSet::cable`].
+    /// one division for `1 / length` and one for `1 / rest` per cable.
+    /// Errors as [`CableSet::cable`].
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn wrench(
