@@ -87,7 +87,8 @@ def bounds() -> str:
          "(`MAX_STEPS`), counted in floating point before any cast",
          "`TooLarge` (InvalidInputError, `field='dt'`)"],
         ["the log of one run", f"at most {size(c['MAX_LOG_BYTES'])} (`MAX_LOG_BYTES`), "
-         "38 floats and an index a row, checked before it is reserved",
+         "38 floats and an index a row (10 floats more on the elastic plant: roll, pitch and "
+         "the eight cable tensions), checked before it is reserved",
          "`TooLarge` (InvalidInputError, `field='dt'`)"],
         ["the logs of `simulate_batch(logs=True)`", f"{size(c['MAX_LOG_BYTES'])} shared: "
          "each of n logged runs may use 1/n", "`TooLarge` as that run's error"],

@@ -147,8 +147,9 @@ CALLS = {
     ),
     "simulate_batch": (
         lambda: cspr.simulate_batch,
-        {"robot": ROBOT, "runs": [{"scenario": SCENARIO, "payloads": [0.1]}], "threads": 1,
-         "progress": False, "logs": False},
+        {"robot": ROBOT, "runs": [{"scenario": SCENARIO, "payloads": [0.1]},
+                                  {"scenario": SCENARIO, "plant": "elastic"}],
+         "threads": 1, "progress": False, "logs": False, "plant": "cspr"},
     ),
     "SimResult.summary": (lambda: RESULT.summary, {}),
     "SimResult.report": (lambda: RESULT.report, {"names": SCENARIO.names}),
@@ -189,6 +190,13 @@ def finite(x):
             if not np.array_equal(np.isnan(stop), ~stopped):
                 return False
             x = {k: v for k, v in x.items() if k != "stop_time"}
+        if "plant" in x:
+            # ... and the elastic plant's columns are NaN exactly for rigid runs.
+            rigid = np.asarray(x["plant"]) != "elastic"
+            for k in ("max_roll", "max_pitch", "lowest_frequency"):
+                if not np.array_equal(np.isnan(np.asarray(x[k])), rigid):
+                    return False
+            x = {k: v for k, v in x.items() if k not in ("max_roll", "max_pitch", "lowest_frequency")}
         return all(finite(v) for v in x.values())
     if x is None or isinstance(x, (str, bytes, bool)):
         return True
