@@ -46,6 +46,10 @@ def test_batch_equals_simulate_whatever_the_thread_count(short):
             assert value.tobytes() == outs[1][key].tobytes(), key
     for x, y in zip(outs[0]["logs"], outs[1]["logs"]):
         assert_same_result(x, y)
+    # Without logs the table is the same (the waypoints come from the plan).
+    bare = cspr.simulate_batch(robot, runs, threads=2, progress=False, plant="elastic")
+    for key, value in bare.items():
+        assert value.tobytes() == outs[0][key].tobytes(), key
     out = outs[0]
     assert list(out["plant"]) == ["elastic"] * 3
     assert np.all(out["error"] == "")

@@ -288,18 +288,23 @@ pub fn simulate_elastic<R: Reference + ?Sized>(
 }
 
 /// The lowest natural frequency at the reference's waypoints: at each
-/// segment start (from the log, or t = 0 without one) and at the end.
+/// segment start the run reached (the control instants `k dt` where the
+/// reference's segment changes) and at the end. Read from the reference,
+/// so that a run without its log reports the same waypoints.
 fn waypoints<R: Reference + ?Sized>(
     robot: &Robot,
     reference: &R,
     result: &SimResult,
 ) -> Result<Vec<WaypointFrequency>> {
+    let dt = result.summary.dt;
     let mut times = vec![0.0];
-    if let Some(log) = &result.log {
-        for k in 1..log.len() {
-            if log.segment[k] != log.segment[k - 1] {
-                times.push(log.t[k]);
-            }
+    let mut seg = reference.sample(0.0).segment;
+    for k in 1..result.summary.overall.steps {
+        let t = k as f64 * dt;
+        let s = reference.sample(t).segment;
+        if s != seg {
+            times.push(t);
+            seg = s;
         }
     }
     times.push(reference.duration());
@@ -321,6 +326,30 @@ fn waypoints<R: Reference + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn waypoints_do_not_depend_on_the_log() {
+        let robot = Robot::paper();
+        let scenario =
+            crate::Scenario::from_toml_str(include_str!("../../../../scenarios/short.toml"))
+                .unwrap();
+        let plan = scenario.plan(&robot).unwrap();
+        let c = CascadePd::new(&robot, &crate::ControllerConfig::default()).unwrap();
+        let run = |keep_log| {
+            let o = SimOptions {
+                keep_log,
+                substeps: 10,
+                ..Default::default()
+            };
+            simulate_elastic(&robot, &plan, &c, &o, None)
+                .unwrap()
+                .summary
+        };
+        let (with, without) = (run(true), run(false));
+        assert_eq!(with.waypoint_frequencies.len(), plan.segments().len() + 1);
+        assert_eq!(with.waypoint_frequencies, without.waypoint_frequencies);
+        assert_eq!(with.lowest_frequency, without.lowest_frequency);
+    }
     use crate::sim::testing::{pd, Wave};
     use crate::{Damping, Feedforward, MassModel};
 
