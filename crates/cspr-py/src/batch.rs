@@ -543,6 +543,7 @@ fn results<'py>(
 #[pyfunction]
 #[pyo3(signature = (robot, runs, threads = None, progress = Some(ProgressArg::Flag(true)), logs = false, plant = None, lanes = true),
        text_signature = "(robot, runs, threads=None, progress=True, logs=False, plant='cspr', lanes=True)")]
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
     robot: PyRef<'_, PyRobot>,
