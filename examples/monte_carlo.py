@@ -33,6 +33,7 @@ import time
 import numpy as np
 
 import cspr
+from cspr import machine
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "scripts"))
@@ -77,18 +78,6 @@ def histogram(values, nominal, xlabel, title, path, zero_line=False):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def cpu_name() -> str:
-    """The CPU model from /proc/cpuinfo, where there is one."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def segment_rows(robot) -> list[str]:
@@ -184,7 +173,8 @@ def study(args, docs: str) -> dict:
         "- each object's payload uniform in [0.5, 1.5] x its Table 3 mass;",
         "- the controller's end-effector mass error uniform in [-10 %, +10 %], drum inertia J in",
         "  [-20 %, +20 %], drum friction nu in [-30 %, +30 %] (one error for all four drums);",
-        "- the controller is the scenario's default: eq (26) gains (260 rad/s, 72 deg) tuned on its",
+        f"- the controller is the scenario's default: eq (26) gains ({cspr.paper.CROSSOVER:g} rad/s, "
+        f"{cspr.paper.PHASE_MARGIN_DEG:g} deg) tuned on its",
         "  own erroneous model, paper feedforward, damping on the measured drum rate, mass model",
         "  `known` (it knows the drawn payload, not the true end-effector mass or drums);",
         "- the plant is the rigid-cable model with the true values, RK4 with the default substeps.",
@@ -212,7 +202,7 @@ def study(args, docs: str) -> dict:
         f"- batch wall time: {wall:.1f} s for {args.n} runs ({steps / 1e6:.1f} M control steps),",
         f"  {args.n / wall:.0f} runs/s, {steps / wall / 1e6:.2f} M steps/s;",
         f"- threads: {threads} (`cspr.simulate_batch(..., threads={args.threads})`), on "
-        f"{platform.machine()} with {os.cpu_count()} logical CPUs ({cpu_name()}),",
+        f"{platform.machine()} with {os.cpu_count()} logical CPUs ({machine.cpu_name()}),",
         f"  a machine shared with other work while it ran: the process used {cpu:.1f} s of CPU time,",
         f"  {cpu / wall:.2f} cores on average, so the wall time is an upper bound.",
     ]

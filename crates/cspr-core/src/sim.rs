@@ -289,6 +289,9 @@ pub struct SimResult {
     pub final_state: State,
     /// End of the last control step run, s.
     pub final_time: f64,
+    /// What a run on the elastic plant adds (roll, pitch, cable tensions,
+    /// slack per cable); `None` on other plants.
+    pub elastic: Option<Box<crate::elastic::ElasticParts>>,
 }
 
 /// One control period, as [`tick`] returns it.
@@ -904,6 +907,7 @@ impl Book {
             log: self.log,
             final_state: self.x,
             final_time: self.t,
+            elastic: None,
         }
     }
 }

@@ -2,7 +2,9 @@
 //! `Robot.natural_frequencies` and the elastic parts of `cspr.SimResult`:
 //! the 6-DOF elastic-cable plant of `cspr_core::elastic` from Python.
 
-use cspr_core::elastic::{ElasticPlant, ElasticRun, ElasticState, ElasticSummary, STATE_LEN};
+use cspr_core::elastic::{
+    ElasticParts, ElasticPlant, ElasticRun, ElasticState, ElasticSummary, STATE_LEN,
+};
 use cspr_core::error::{check_non_negative, check_positive};
 use cspr_core::{Error, Payload, Robot};
 use numpy::ndarray::{Array2, Array3};
@@ -106,8 +108,9 @@ impl PyElasticPlant {
     /// `n` RK4 steps of `timestep` with drum torques `tau` (4,) (N m, > 0
     /// reels in) held. Errors: a non-finite state, a cable attachment
     /// leaving the frame (with the time and the cable).
-    #[pyo3(signature = (tau, n = 1))]
-    fn step(&mut self, py: Python<'_>, tau: &Obj<'_>, n: i64) -> PyResult<()> {
+    #[pyo3(signature = (tau, n = crate::convert::Integer(1)), text_signature = "(self, /, tau, n=1)")]
+    fn step(&mut self, py: Python<'_>, tau: &Obj<'_>, n: crate::convert::Integer) -> PyResult<()> {
+        let n = n.0;
         let tau = pose("tau", tau)?;
         if n < 1 {
             return Err(to_py(Error::InvalidArgument {
@@ -118,12 +121,13 @@ impl PyElasticPlant {
         }
         let h = self.timestep;
         let plant = &mut self.plant;
-        py.detach(|| {
-            for _ in 0..n {
+        crate::guard::detached(py, || {
+            for k in 0..n {
+                cspr_core::interrupt::poll(k as usize, "ElasticPlant.step")?;
                 plant.step(&tau, h)?;
             }
             Ok::<_, Error>(())
-        })
+        })?
         .map_err(to_py)
     }
 
@@ -267,21 +271,49 @@ pub struct ElasticExtra {
     summary: ElasticSummary,
 }
 
+impl ElasticExtra {
+    /// roll_pitch, cable_tension (shared, not copied) and the summary, for pickling.
+    pub fn parts(&self, py: Python<'_>) -> (Py<PyAny>, Py<PyAny>, &ElasticSummary) {
+        (
+            self.roll_pitch.clone_ref(py),
+            self.cable_tension.clone_ref(py),
+            &self.summary,
+        )
+    }
+
+    /// The parts of [`ElasticExtra::parts`] put back together.
+    pub fn from_parts(
+        roll_pitch: Py<PyAny>,
+        cable_tension: Py<PyAny>,
+        summary: ElasticSummary,
+    ) -> Self {
+        ElasticExtra {
+            roll_pitch,
+            cable_tension,
+            summary,
+        }
+    }
+}
+
 /// The SimResult of an elastic run, with roll_pitch and cable_tension.
 pub fn result(py: Python<'_>, run: ElasticRun) -> PyResult<PySimResult> {
-    let log = run.log.unwrap_or_default();
+    PySimResult::new(py, run.into())
+}
+
+/// The Python parts of an elastic run's [`ElasticParts`]: roll_pitch
+/// (N, 2) and cable_tension (N, 4, 2) arrays, moved, not copied.
+pub fn extra(py: Python<'_>, parts: ElasticParts) -> PyResult<ElasticExtra> {
+    let log = parts.log.unwrap_or_default();
     let n = log.roll_pitch.len() / 2;
     let rp = Array2::from_shape_vec((n, 2), log.roll_pitch)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     let ct = Array3::from_shape_vec((n, 4, 2), log.cable_tension)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    let mut r = PySimResult::new(py, run.result)?;
-    r.elastic = Some(ElasticExtra {
+    Ok(ElasticExtra {
         roll_pitch: rp.into_pyarray(py).into_any().unbind(),
         cable_tension: ct.into_pyarray(py).into_any().unbind(),
-        summary: run.summary,
-    });
-    Ok(r)
+        summary: parts.summary,
+    })
 }
 
 /// Adds the elastic summary to the summary dict `d` under "elastic":
@@ -330,10 +362,10 @@ pub fn run<R: cspr_core::Reference + Sync + ?Sized>(
             "plant='elastic' starts at the elastic equilibrium of the first reference pose: leave q0 and qd0 as None".into(),
         ));
     }
-    Ok(py.detach(|| {
+    crate::guard::detached(py, || {
         let progress = progress.map(|p| p as &mut dyn FnMut(f64));
         cspr_core::elastic::simulate_elastic(robot, reference, controller, options, progress)
-    }))
+    })
 }
 
 /// Registers `cspr.ElasticPlant` (the Robot and SimResult methods come

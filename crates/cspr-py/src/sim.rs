@@ -291,7 +291,10 @@ impl PySimResult {
             rows: n,
             final_state: r.final_state,
             summary: r.summary,
-            elastic: None,
+            elastic: r
+                .elastic
+                .map(|e| crate::elastic::extra(py, *e))
+                .transpose()?,
         })
     }
 }
@@ -756,7 +759,7 @@ impl PySimResult {
             rows,
             final_state: p.final_state,
             summary: p.summary,
-            // Pickling keeps the rigid parts only.
+            // Set by the caller for a result of the elastic plant.
             elastic: None,
         }
     }

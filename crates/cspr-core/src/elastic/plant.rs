@@ -96,20 +96,8 @@ impl ElasticModel {
     /// eight tensions, at a body state.
     #[inline(always)]
     pub(crate) fn cable_wrench(&self, b: &Body) -> Result<(Vector3<f64>, Vector3<f64>, [f64; 8])> {
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
-        let mut t = [0.0; 8];
-        for (j, tj) in t.iter_mut().enumerate() {
-            let i = j / 2;
-            let c = self
-                .cables
-                .cable(j, &b.p, &b.r, &b.v, &b.omega, b.alpha[i], b.alpha_d[i])?;
-            let f = c.unit * c.tension;
-            force += f;
-            moment += c.lever.cross(&f);
-            *tj = c.tension;
-        }
-        Ok((force, moment, t))
+        self.cables
+            .wrench(&b.p, &b.r, &b.v, &b.omega, &b.alpha, &b.alpha_d)
     }
 
     /// The eight cable tensions at state `x`, N.
@@ -128,6 +116,7 @@ impl ElasticModel {
         payload: Payload,
         hold_drums: bool,
     ) -> Result<(ElasticState, [f64; 8])> {
+        crate::simd::dispatch! {{
         let b = Body::of(x);
         let (force, moment, t) = self.cable_wrench(&b)?;
         let m = self.mass + payload.mass;
@@ -157,6 +146,7 @@ impl ElasticModel {
         d.fixed_rows_mut::<4>(13).copy_from(&b.alpha_d);
         d.fixed_rows_mut::<4>(17).copy_from(&alpha_dd);
         Ok((d, t))
+        }}
     }
 
     /// Total energy at `x`, J: kinetic (EE and drums) + m g z + the elastic
@@ -184,28 +174,37 @@ impl ElasticModel {
 
     /// Checks that every cable attachment lies in the frame box; the error
     /// names the time `t` and the first cable outside.
+    #[inline]
     pub fn check_in_frame(&self, x: &ElasticState, t: f64) -> Result<()> {
         let p: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
         let r = rotation(&x.fixed_rows::<4>(3).into_owned());
         let [w, l, h] = self.frame;
-        for j in 0..8 {
-            let a = p + r * self.cables.attach[j];
-            let inside =
-                (0.0..=w).contains(&a.x) && (0.0..=l).contains(&a.y) && (0.0..=h).contains(&a.z);
-            if !inside {
-                return Err(Error::CableLeftFrame {
-                    time: t,
-                    cable: j,
-                    pair: j / 2,
-                    side: side(j),
-                    point: a.into(),
-                    width: w,
-                    length: l,
-                    height: h,
-                });
-            }
+        let a: [Vector3<f64>; 8] = std::array::from_fn(|j| p + r * self.cables.attach[j]);
+        let inside = |a: &Vector3<f64>| {
+            (0.0..=w).contains(&a.x) && (0.0..=l).contains(&a.y) && (0.0..=h).contains(&a.z)
+        };
+        // All eight at once (no early exit: selects, not branches).
+        if a.iter().fold(true, |ok, a| ok & inside(a)) {
+            return Ok(());
         }
-        Ok(())
+        let j = a.iter().position(|a| !inside(a)).expect("one is outside");
+        Err(self.left_frame(t, j, &a[j]))
+    }
+
+    /// The error of cable `j` whose attachment `a` left the frame at `t`.
+    #[cold]
+    fn left_frame(&self, t: f64, j: usize, a: &Vector3<f64>) -> Error {
+        let [width, length, height] = self.frame;
+        Error::CableLeftFrame {
+            time: t,
+            cable: j,
+            pair: j / 2,
+            side: side(j),
+            point: (*a).into(),
+            width,
+            length,
+            height,
+        }
     }
 }
 
@@ -359,6 +358,7 @@ impl ElasticPlant {
     /// (with the time and the cable), a cable wound past its exit.
     #[inline]
     pub fn step(&mut self, tau: &Vector4<f64>, h: f64) -> Result<[f64; 8]> {
+        crate::simd::dispatch! {{
         let mut start = [0.0; 8];
         let (model, payload, hold) = (&self.model, self.payload, self.hold_drums);
         let mut first = true;
@@ -384,6 +384,7 @@ impl ElasticPlant {
         self.x = next;
         self.t = t_next;
         Ok(start)
+        }}
     }
 
     /// [`Plant::advance`] with the eight cable tensions at each substep's
