@@ -18,14 +18,21 @@ import json
 import os
 import pathlib
 import sys
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import docblocks
 
-#: Generated block of docs/performance.md -> bench name prefixes it shows.
-BLOCKS: Dict[str, Tuple[str, ...]] = {
-    "bench-closed-loop": ("batch/", "scenario/"),
-    "bench-elastic": ("elastic/",),
+HOT = ("ik/", "dynamics/", "rk4/", "control/", "tick/")
+
+#: Generated block of docs/performance.md -> (bench name prefixes it shows,
+#: the criterion baseline it reads: None for --baseline). The two "hot"
+#: blocks are the dynamics and control benches at each instruction-set
+#: level, saved as named baselines (see the Reproduce part of the page).
+BLOCKS: Dict[str, Tuple[Tuple[str, ...], Optional[str]]] = {
+    "bench-closed-loop": (("batch/", "scenario/"), None),
+    "bench-elastic": (("elastic/",), None),
+    "bench-hot-baseline": (HOT, "simd-baseline"),
+    "bench-hot-v3": (HOT, "simd-v3"),
 }
 
 
@@ -69,8 +76,9 @@ def build(args) -> Dict[str, str]:
         print(table(rows))
         raise SystemExit(0)
     blocks, missing = {}, []
-    for name, prefixes in BLOCKS.items():
-        mine = [r for r in rows if r[0].startswith(prefixes)]
+    for name, (prefixes, baseline) in BLOCKS.items():
+        mine = [r for r in (rows if baseline is None else results(root, baseline))
+                if r[0].startswith(prefixes)]
         if mine:
             blocks[name] = table(mine)
         else:

@@ -142,11 +142,12 @@ def fuzz_runs() -> str:
     for r in runs:
         t = totals.setdefault(r["target"], [0.0, 0.0, 0.0, 0.0])
         t[0] += float(r["seconds"])
-        t[1] += float(r["executions"])
+        t[1] += 0.0 if r["executions"] == "-" else float(r["executions"])
         t[2] += 1
         # Seconds without a crash since the last crash (fixed since).
         t[3] = t[3] + float(r["seconds"]) if r["result"] == "no crash" else 0.0
-    rows = [[f"`{r['target']}`", r["commit"], r["seconds"], f"{int(r['executions']):,}".replace(",", " "),
+    rows = [[f"`{r['target']}`", r["commit"], r["seconds"],
+             "-" if r["executions"] == "-" else f"{int(r['executions']):,}".replace(",", " "),
              r["result"]] for r in runs]
     summary = table(
         ["target", "runs", "seconds in all", "inputs in all", "seconds without a crash since the last one"],

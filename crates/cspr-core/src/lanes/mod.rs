@@ -64,6 +64,9 @@ pub trait Lane:
     fn any(m: Self::Mask) -> bool;
     /// The all-false mask.
     fn none() -> Self::Mask;
+    /// `f64::sin_cos` (the platform's), lane by lane: the fallback of
+    /// [`trig::sin_cos`] for arguments beyond its reduction's range.
+    fn std_sin_cos(self) -> (Self, Self);
 }
 
 impl Lane for f64 {
@@ -104,6 +107,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn none() -> bool {
         false
+    }
+    #[inline(never)]
+    fn std_sin_cos(self) -> (Self, Self) {
+        self.sin_cos()
     }
 }
 
@@ -254,6 +261,11 @@ impl Lane for F64x4 {
     #[inline(always)]
     fn none() -> Mask4 {
         Mask4([false; 4])
+    }
+    #[inline(never)]
+    fn std_sin_cos(self) -> (Self, Self) {
+        let sc = self.0.map(f64::sin_cos);
+        (F64x4(sc.map(|p| p.0)), F64x4(sc.map(|p| p.1)))
     }
 }
 

@@ -8,7 +8,10 @@
 //! `__kernel_cos`), and the quadrant `n mod 4` picks and signs them with
 //! lane selects. No branch, no table: the same IEEE operations in every
 //! lane. Accurate to 1 ulp against `f64::sin_cos` for `|x| <= 1e5` (tested);
-//! the lever angles of a run stay within a few radians.
+//! the lever angles of a run stay within a few radians. Lanes beyond
+//! [`REDUCED`] (where the three-part reduction loses its digits and, for
+//! huge arguments, gives NaN) take `f64::sin_cos` instead, in the scalar
+//! path and in the lanes alike, so both still give the same bits.
 
 // The constants are fdlibm's, as published (more digits than a double holds).
 #![allow(clippy::excessive_precision)]
@@ -22,6 +25,8 @@ const PIO2_2: f64 = 6.077_100_506_303_965_976_6e-11;
 const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
 /// 1.5 * 2^52: adding it rounds to an integer, held in the low mantissa bits.
 const ROUND: f64 = 6_755_399_441_055_744.0;
+/// Largest |x| reduced here, rad; beyond it `f64::sin_cos` is used.
+pub const REDUCED: f64 = 1e5;
 
 const S1: f64 = -1.666_666_666_666_663_243_48e-1;
 const S2: f64 = 8.333_333_333_322_489_461_24e-3;
@@ -61,7 +66,13 @@ pub fn sin_cos<T: Lane>(x: T) -> (T, T) {
     let sin = T::select(odd, c, s);
     let cos = T::select(odd, s, c);
     let neg_cos = (odd | second) & !(odd & second);
-    (T::select(second, -sin, sin), T::select(neg_cos, -cos, cos))
+    let (sin, cos) = (T::select(second, -sin, sin), T::select(neg_cos, -cos, cos));
+    let far = x.gt(k(REDUCED)) | x.lt(k(-REDUCED));
+    if T::any(far) {
+        let (s, c) = x.std_sin_cos();
+        return (T::select(far, s, sin), T::select(far, c, cos));
+    }
+    (sin, cos)
 }
 
 /// sin(x + y) for |x + y| <= pi/4, y the tail of x (fdlibm `__kernel_sin`).
@@ -153,6 +164,32 @@ mod tests {
                 let (ws, wc) = sin_cos(xi);
                 proptest::prop_assert_eq!(s.lane(i).to_bits(), ws.to_bits());
                 proptest::prop_assert_eq!(c.lane(i).to_bits(), wc.to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn far_arguments_are_the_platforms_in_every_lane() {
+        // Beyond REDUCED the reduction would lose its digits (and give NaN
+        // for huge arguments): those lanes are f64::sin_cos, bit for bit,
+        // next to reduced lanes that keep the polynomial.
+        for far in [1.000_001e5, -3.7e7, 1e22, -1e300, f64::MAX] {
+            let (s, c) = sin_cos(far);
+            let (ws, wc) = far.sin_cos();
+            assert_eq!(
+                (s.to_bits(), c.to_bits()),
+                (ws.to_bits(), wc.to_bits()),
+                "{far}"
+            );
+            let x = F64x4([0.3, far, -2.0, REDUCED]);
+            let (ls, lc) = sin_cos(x);
+            for i in 0..4 {
+                let (a, b) = sin_cos(x.lane(i));
+                assert_eq!(
+                    (ls.lane(i).to_bits(), lc.lane(i).to_bits()),
+                    (a.to_bits(), b.to_bits())
+                );
+                assert!(a.is_finite() && b.is_finite());
             }
         }
     }
