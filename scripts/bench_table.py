@@ -33,6 +33,8 @@ BLOCKS: Dict[str, Tuple[Tuple[str, ...], Optional[str]]] = {
     "bench-elastic": (("elastic/",), None),
     "bench-hot-baseline": (HOT, "simd-baseline"),
     "bench-hot-v3": (HOT, "simd-v3"),
+    "bench-hot-before-baseline": (HOT, "before-baseline"),
+    "bench-hot-before-v3": (HOT, "before-x86-64-v3"),
 }
 
 
