@@ -13,8 +13,13 @@
 //! - [`scenario`]: pick-and-place scenarios and their files;
 //! - [`control`]: feedforward + cascade PD, its tuning and its loop;
 //! - [`sim`]: closed-loop simulation over a plant, its log and summary;
-//! - [`batch`]: many runs in parallel;
-//! - [`error`]: the error type.
+//! - [`elastic`]: the 6-DOF plant on elastic, tension-only cables;
+//! - [`workspace`] and [`repair`]: static workspace maps and waypoint repair;
+//! - [`batch`]: many runs in parallel; [`lanes`]: four runs per SIMD register;
+//! - [`simd`]: the instruction set of the hot paths, chosen at run time;
+//! - [`limits`], [`interrupt`]: bounds checked before work, Ctrl-C;
+//! - [`paper`], [`fixture`]: the paper's constants, the benches' state;
+//! - [`report`]: the text tables of results; [`error`]: the error type.
 //!
 //! Units are SI throughout; poses are `q = [x, y, z, delta]` in m and rad.
 #![warn(missing_docs)]
