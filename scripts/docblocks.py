@@ -107,3 +107,25 @@ def main(
 class Skip(Exception):
     """Raised by a build function that cannot run here (a missing tool or
     data): the check is skipped with this reason."""
+
+
+def timing_main(page: str, name: str, measure: Callable[[int], str], doc: str,
+                repeats: int) -> int:
+    """The command line of a timing script: measures with
+    ``measure(repeats)``, prints the text and writes it into block `name`
+    of `page` (``--print``: print only). The block holds timings of this
+    machine, so ``--check`` does not compare it."""
+
+    def options(ap: argparse.ArgumentParser) -> None:
+        ap.add_argument("--repeats", type=int, default=repeats,
+                        help=f"timed runs (default {repeats})")
+        ap.add_argument("--print", action="store_true", help="print the table, change nothing")
+
+    def build(args: argparse.Namespace) -> Dict[str, str]:
+        text = measure(args.repeats)
+        print(text)
+        if args.print:
+            raise SystemExit(0)
+        return {name: text}
+
+    return main(page, build, doc, add_arguments=options, unchecked=(name,))

@@ -60,19 +60,5 @@ def measure(repeats: int) -> str:
     return "\n".join(lines)
 
 
-def options(ap) -> None:
-    ap.add_argument("--repeats", type=int, default=7, help="timed runs per plant (default 7)")
-    ap.add_argument("--print", action="store_true", help="print the table, change nothing")
-
-
-def build(args) -> dict:
-    text = measure(args.repeats)
-    print(text)
-    if args.print:
-        raise SystemExit(0)
-    return {"elastic-python": text}
-
-
 if __name__ == "__main__":
-    sys.exit(docblocks.main("docs/performance.md", build, __doc__, add_arguments=options,
-                            unchecked=("elastic-python",)))
+    sys.exit(docblocks.timing_main("docs/performance.md", "elastic-python", measure, __doc__, 7))

@@ -64,19 +64,5 @@ def measure(n: int) -> str:
     ])
 
 
-def options(ap) -> None:
-    ap.add_argument("--repeats", type=int, default=10, help="timed runs (default 10)")
-    ap.add_argument("--print", action="store_true", help="print the table, change nothing")
-
-
-def build(args) -> dict:
-    text = measure(args.repeats)
-    print(text)
-    if args.print:
-        raise SystemExit(0)
-    return {"scenario-python": text}
-
-
 if __name__ == "__main__":
-    sys.exit(docblocks.main("docs/performance.md", build, __doc__, add_arguments=options,
-                            unchecked=("scenario-python",)))
+    sys.exit(docblocks.timing_main("docs/performance.md", "scenario-python", measure, __doc__, 10))

@@ -1,5 +1,7 @@
 """Shared fixtures and the hypothesis profile of the cspr tests."""
 
+import pathlib
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
@@ -34,3 +36,20 @@ def states():
     qd = rng.uniform(-1.0, 1.0, (n, 4))
     tau = rng.uniform(0.1, 0.6, (n, 4))
     return q, qd, tau
+
+
+#: The 2 s scenario fixture (scenarios/short.toml) of the batch, lanes, Dask,
+#: hardening and API tests, as text.
+SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
+
+#: The per-run arrays of a simulate_batch result that every run has.
+BATCH_ARRAYS = (
+    "max_error", "max_error_3d", "min_tension", "max_tension", "slack_time",
+    "stop_time", "final_time", "slack_intervals", "steps", "stopped", "error",
+)
+
+
+@pytest.fixture(scope="session")
+def short():
+    """The scenario of scenarios/short.toml."""
+    return cspr.Scenario.from_toml_str(SHORT)

@@ -13,7 +13,6 @@ a call allocate without bound run under a memory cap in test_api_fuzz.py.)
 
 import inspect
 import math
-import pathlib
 
 import numpy as np
 import pytest
@@ -24,7 +23,7 @@ from hypothesis import strategies as st  # noqa: E402
 
 import cspr  # noqa: E402
 
-SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
+from conftest import SHORT  # noqa: E402
 ROBOT = cspr.Robot.paper()
 Q = np.array([0.6, 0.6, 0.5, 0.0])
 TAU = ROBOT.holding_torques(Q)

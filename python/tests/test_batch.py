@@ -1,7 +1,6 @@
 """cspr.simulate_batch: defaults, determinism across threads, variations,
 per-run errors, progress and Ctrl-C."""
 
-import pathlib
 
 import signal
 import subprocess
@@ -13,23 +12,14 @@ import pytest
 
 import cspr
 
-# One object moved by about 0.1 m with short rises and blends: a 2 s scenario.
-SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
+from conftest import SHORT, BATCH_ARRAYS  # noqa: E402
 
-ARRAYS = (
-    "max_error", "max_error_3d", "min_tension", "max_tension", "slack_time",
-    "stop_time", "final_time", "slack_intervals", "steps", "stopped", "error",
-)
 
 
 @pytest.fixture(scope="module")
 def robot():
     return cspr.Robot.paper()
 
-
-@pytest.fixture(scope="module")
-def short():
-    return cspr.Scenario.from_toml_str(SHORT)
 
 
 def overall(out, k):
@@ -92,7 +82,7 @@ def test_bit_identical_whatever_the_thread_count(robot, short):
         cspr.simulate_batch(robot, runs, threads=n, progress=False, logs=True) for n in (1, 2, 3)
     ]
     for out in outs[1:]:
-        for key in ARRAYS:
+        for key in BATCH_ARRAYS:
             assert out[key].dtype == outs[0][key].dtype, key
             assert out[key].tobytes() == outs[0][key].tobytes(), key
         for a, b in zip(out["logs"], outs[0]["logs"]):

@@ -3,7 +3,6 @@ worker processes: the same results as the local batch bit for bit, in
 input order, whatever the chunking; a killed worker loses no run; failed
 runs and failed chunks are reported by index; bad input raises."""
 
-import pathlib
 
 import operator
 import os
@@ -18,8 +17,6 @@ distributed = pytest.importorskip(
     "distributed", reason="dask.distributed is not installed (pip install cspr[dask])"
 )
 
-# One object moved by about 0.1 m with short rises and blends: a 2 s scenario.
-SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
 
 
 @pytest.fixture(scope="module")
@@ -32,10 +29,6 @@ def client():
     c.close()
     cluster.close()
 
-
-@pytest.fixture(scope="module")
-def short():
-    return cspr.Scenario.from_toml_str(SHORT)
 
 
 def sweep(short, n, seed=7):

@@ -4,20 +4,15 @@ count, and the figures only an elastic run has (docs/elastic.md)."""
 
 from __future__ import annotations
 
-import pathlib
 
 import numpy as np
 import pytest
 
 import cspr
 
-SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
+from conftest import SHORT  # noqa: E402
 ARRAYS = ("t", "q", "tau", "tension", "roll_pitch", "cable_tension")
 
-
-@pytest.fixture(scope="module")
-def short():
-    return cspr.Scenario.from_toml_str(SHORT)
 
 
 def runs_of(short):

@@ -22,8 +22,7 @@ import cspr
 # would need (tens to hundreds of GB), above what an import and a short run use.
 MEMORY_CAP = 3 << 30
 
-# One object moved by about 0.1 m with short rises and blends: a 2 s scenario.
-SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
+from conftest import SHORT  # noqa: E402
 
 
 @pytest.fixture(scope="module")

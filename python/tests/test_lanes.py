@@ -3,24 +3,15 @@ against lanes=False, one run at a time: the same results bit for bit on a
 Monte Carlo batch (random payloads, model errors, gains, initial offsets,
 runs that stop on slack early, failing runs), whatever the thread count."""
 
-import pathlib
 
 import numpy as np
 import pytest
 
 import cspr
 
-SHORT = (pathlib.Path(__file__).parents[2] / "scenarios" / "short.toml").read_text()
-
-ARRAYS = (
-    "max_error", "max_error_3d", "min_tension", "max_tension", "slack_time",
-    "stop_time", "final_time", "slack_intervals", "steps", "stopped", "error",
-)
+from conftest import BATCH_ARRAYS  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def short():
-    return cspr.Scenario.from_toml_str(SHORT)
 
 
 def monte_carlo(short, n, seed=11):
@@ -49,7 +40,7 @@ def monte_carlo(short, n, seed=11):
 
 
 def assert_identical(a, b):
-    for key in ARRAYS:
+    for key in BATCH_ARRAYS:
         x, y = np.asarray(a[key]), np.asarray(b[key])
         if x.dtype.kind == "f":
             # Bit for bit, NaN where a run failed included.
