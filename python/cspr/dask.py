@@ -35,6 +35,11 @@ MAX_CHUNK = 1000
 def default_chunk_size(runs: int, worker_threads: int) -> int:
     """About four chunks per worker thread (so that a slow or lost worker
     delays little), at most :data:`MAX_CHUNK` runs per chunk."""
+    for name, v in (("runs", runs), ("worker_threads", worker_threads)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"{name}: expected an integer, got {v!r}")
+        if v < 0:
+            raise ValueError(f"{name}: expected an integer >= 0, got {v!r}")
     return max(1, min(MAX_CHUNK, math.ceil(runs / (4 * max(1, worker_threads)))))
 
 

@@ -78,8 +78,22 @@ def default_solref(timestep: float = 1e-4) -> tuple[float, float]:
     2.8 (docs/validation.md measures both). A longer step gets a softer
     constraint, so that it stays stable, and a stretch that grows as timestep^2.
     """
-    k = 1e7 * (1e-4 / timestep) ** 2
+    k = 1e7 * (1e-4 / _check_timestep(timestep)) ** 2
     return (-k, -2.0 * math.sqrt(k))
+
+
+def _check_timestep(timestep: Any) -> float:
+    """`timestep` (s) as a float in :data:`TIMESTEP_RANGE`: TypeError for a
+    non-number, ValueError outside the range."""
+    if isinstance(timestep, bool) or not isinstance(timestep, (int, float, np.integer, np.floating)):
+        raise TypeError(f"timestep: expected a real number, got {timestep!r}")
+    lo, hi = TIMESTEP_RANGE
+    if not (math.isfinite(timestep) and lo <= timestep <= hi):
+        raise ValueError(
+            f"timestep: expected a finite value in [{lo:g}, {hi:g}] s (the range in which the "
+            f"default cable constraint stays finite and stable), got {timestep!r}"
+        )
+    return float(timestep)
 
 
 #: Default ``solimp`` of the cable constraints: impedance 0.9999 (MuJoCo's
@@ -133,6 +147,22 @@ def _check_vector(name: str, value: Any, n: int) -> np.ndarray:
     return arr
 
 
+#: Most control steps of one :meth:`MujocoPlant.run` (its log is Python
+#: lists, and each step calls Python: about 0.3 ms, so 10^6 steps take
+#: minutes and hold about a gigabyte).
+MAX_RUN_TICKS = 1_000_000
+
+
+def _check_count(name: str, value: Any, most: int = 2**31 - 1) -> int:
+    """`value` as an integer in [1, most] (MuJoCo's step counts are C ints):
+    TypeError for a bool, float or other non-integer, ValueError out of range."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name}: expected an integer, got {value!r}")
+    if not 1 <= value <= most:
+        raise ValueError(f"{name}: expected an integer in [1, {most}], got {value!r}")
+    return int(value)
+
+
 def _check_non_negative(name: str, value: Any) -> float:
     v = float(value)
     if not math.isfinite(v) or v < 0.0:
@@ -164,14 +194,8 @@ def model_xml(
         iterations: maximum solver iterations (default 100).
     """
     p = robot_params(robot)
-    if isinstance(timestep, bool) or not isinstance(timestep, (int, float, np.integer, np.floating)):
-        raise TypeError(f"timestep: expected a real number, got {timestep!r}")
-    lo, hi = TIMESTEP_RANGE
-    if not (math.isfinite(timestep) and lo <= timestep <= hi):
-        raise ValueError(
-            f"timestep: expected a finite value in [{lo:g}, {hi:g}] s (the range in which the "
-            f"default cable constraint stays finite and stable), got {timestep!r}"
-        )
+    _check_timestep(timestep)
+    iterations = _check_count("iterations", iterations, 1_000_000)
     if integrator not in _INTEGRATORS:
         raise ValueError(f"integrator: expected one of {_INTEGRATORS}, got {integrator!r}")
     solref = _check_vector("solref", default_solref(timestep) if solref is None else solref, 2)
@@ -217,7 +241,7 @@ def model_xml(
     return f"""<mujoco model="cspr">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{_num(timestep)}" integrator="{integrator}" gravity="0 0 {_num(-g)}"
-          solver="Newton" tolerance="{_num(tolerance)}" ls_tolerance="1e-12" iterations="{int(iterations)}"
+          solver="Newton" tolerance="{_num(tolerance)}" ls_tolerance="1e-12" iterations="{iterations}"
           jacobian="dense">
     <flag contact="disable" warmstart="enable"/>
   </option>
@@ -357,8 +381,7 @@ class MujocoPlant:
 
         Raises :class:`MujocoUnstableError` if MuJoCo's accelerations blow up."""
         tau = _check_vector("tau", tau, 4)
-        if int(n) != n or n < 1:
-            raise ValueError(f"n: expected an integer >= 1, got {n!r}")
+        n = _check_count("n", n)
         d = self.data
         d.ctrl[:] = tau
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
@@ -388,10 +411,16 @@ class MujocoPlant:
         ``tension`` (pair tensions under ``tau``) and ``payload``.
         """
         per = dt / self.model.opt.timestep
-        if not (math.isfinite(dt) and dt > 0.0 and abs(per - round(per)) < 1e-9 and round(per) >= 1):
+        if not (math.isfinite(dt) and dt > 0.0 and math.isfinite(per)
+                and abs(per - round(per)) < 1e-9 and round(per) >= 1):
             raise ValueError(f"dt: expected a positive multiple of the time step {self.model.opt.timestep}, got {dt!r}")
         if not (math.isfinite(duration) and duration >= 0.0):
             raise ValueError(f"duration: expected a finite value >= 0, got {duration!r}")
+        if duration / dt > MAX_RUN_TICKS:
+            raise ValueError(
+                f"duration: {duration!r} s at dt = {dt!r} s is {duration / dt:.3g} control steps, "
+                f"more than the {MAX_RUN_TICKS} a Python closed loop is allowed (MAX_RUN_TICKS)"
+            )
         n = int(round(duration / dt))
         log: dict[str, list] = {
             k: [] for k in ("t", "q", "roll_pitch", "alpha", "alpha_dot", "tau", "tension", "payload")

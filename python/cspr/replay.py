@@ -24,6 +24,7 @@ from typing import IO, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from . import _cspr
 from .replay_frames import (  # noqa: F401  (re-exported: the frame data)
     CABLE_NAMES,
     Frames,
@@ -467,6 +468,17 @@ def replay(
     """
     if not have_plotly():
         raise ImportError(PLOTLY_HINT)
+    if not isinstance(robot, _cspr.Robot):
+        raise TypeError(f"robot: expected a cspr.Robot, got {type(robot).__name__}")
+    if not isinstance(result, (_cspr.SimResult, Mapping)):
+        raise TypeError(f"result: expected a cspr.SimResult or a mapping of its arrays, "
+                        f"got {type(result).__name__}")
+    if isinstance(result, Mapping):
+        missing = [k for k in ("t", "q") if k not in result]
+        if missing:
+            raise ValueError(f"result: the mapping has no {', '.join(missing)} (a SimResult's log arrays)")
+    if not isinstance(overwrite, (bool, np.bool_)):
+        raise TypeError(f"overwrite: expected True or False, got {overwrite!r}")
     text = html(robot, result, fps, plan=plan, summary=summary)
     if hasattr(path, "write"):
         path.write(text)
