@@ -244,22 +244,33 @@ def test_every_public_callable_is_covered():
     assert not set(CALLS) - public_callables()
 
 
-@pytest.mark.parametrize("name", list(CALLS))
-def test_the_valid_call_works(name):
-    make, kw = CALLS[name]
+def valid_call(calls, name):
+    """Makes the valid call `name` of `calls`: its output is finite."""
+    make, kw = calls[name]
     out = make()(**kw)
     assert finite(out), f"{name} returned non-finite {out!r}"
+
+
+def hostile_call(calls, name, arg, bad, typed=TYPED):
+    """The call `name` of `calls` with argument `arg` replaced by `bad`:
+    a typed error with a message, or finite output."""
+    make, kw = calls[name]
+    f = make()
+    try:
+        out = f(**{**kw, arg: bad})
+    except typed as e:
+        assert str(e), f"{name}({arg}={bad!r}): {type(e).__name__} without a message"
+        return
+    assert finite(out), f"{name}({arg}={bad!r}) returned non-finite {out!r}"
+
+
+@pytest.mark.parametrize("name", list(CALLS))
+def test_the_valid_call_works(name):
+    valid_call(CALLS, name)
 
 
 @pytest.mark.parametrize("name, arg", CASES)
 @settings(max_examples=len(BAD), deadline=None, suppress_health_check=list(HealthCheck))
 @given(bad=st.sampled_from(BAD))
 def test_each_bad_class_gives_a_typed_error_or_finite_output(name, arg, bad):
-    make, kw = CALLS[name]
-    f = make()
-    try:
-        out = f(**{**kw, arg: bad})
-    except TYPED as e:
-        assert str(e), f"{name}({arg}={bad!r}): {type(e).__name__} without a message"
-        return
-    assert finite(out), f"{name}({arg}={bad!r}) returned non-finite {out!r}"
+    hostile_call(CALLS, name, arg, bad)

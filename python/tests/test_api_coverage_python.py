@@ -13,7 +13,7 @@ from hypothesis import strategies as st  # noqa: E402
 
 import cspr  # noqa: E402
 from conftest import SHORT  # noqa: E402
-from test_api_coverage import BAD, TYPED, finite  # noqa: E402
+from test_api_coverage import BAD, TYPED, hostile_call, valid_call  # noqa: E402
 
 #: ... and the refusal to replace a file without overwrite=True.
 TYPED = TYPED + (FileExistsError,)
@@ -89,20 +89,11 @@ def in_a_scratch_folder(tmp_path_factory):
 
 @pytest.mark.parametrize("name", list(CALLS))
 def test_the_valid_call_works(name):
-    make, kw = CALLS[name]
-    out = make()(**kw)
-    assert finite(out), f"{name} returned non-finite {out!r}"
+    valid_call(CALLS, name)
 
 
 @pytest.mark.parametrize("name, arg", CASES)
 @settings(max_examples=len(BAD), deadline=None, suppress_health_check=list(HealthCheck))
 @given(bad=st.sampled_from(BAD))
 def test_each_bad_class_gives_a_typed_error_or_finite_output(name, arg, bad):
-    make, kw = CALLS[name]
-    f = make()
-    try:
-        out = f(**{**kw, arg: bad})
-    except TYPED as e:
-        assert str(e), f"{name}({arg}={bad!r}): {type(e).__name__} without a message"
-        return
-    assert finite(out), f"{name}({arg}={bad!r}) returned non-finite {out!r}"
+    hostile_call(CALLS, name, arg, bad, TYPED)
