@@ -10,11 +10,13 @@
 //! The model holds only while every `T_i > 0`; tensions are returned with
 //! every evaluation so that slack is always visible ([`slack_mask`]).
 
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::{Matrix4, SMatrix, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_all_finite, check_non_negative, check_result, Error, Result};
-use crate::kinematics::{check_rcond, structure_dot_tr_mul_from, structure_from, Cables};
+use crate::kinematics::{
+    check_rcond_from, structure_dot_tr_mul_from, structure_from, Cables, IDENTITY_ROWS,
+};
 use crate::lanes::Lane;
 use crate::limits::MIN_CABLE_LENGTH;
 use crate::robot::Robot;
@@ -181,48 +183,94 @@ fn ldlt_solve<T: Lane>(s: &Matrix4<T>, rhs: &Vector4<T>) -> (Vector4<T>, T::Mask
     (x, failed)
 }
 
-/// Solves `a x = rhs` for a general 4x4 `a` by Gaussian elimination with
-/// partial pivoting; `None` when a pivot is zero (singular `a`) or not a
-/// number.
+/// Solves `a X = B` for the `C` columns of `B` (given by rows) at once, by
+/// Gaussian elimination with partial pivoting; `None` when a pivot is zero
+/// (singular `a`) or not a number.
 ///
 /// Hand-written for the fixed size, like [`ldlt_solve`]: the loops unroll,
-/// each pivot is inverted once, and no permutation is stored.
-pub(crate) fn solve4(a: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
-    // Rows of the augmented system [a | rhs].
-    let mut m: [[f64; 5]; 4] =
-        std::array::from_fn(|i| [a[(i, 0)], a[(i, 1)], a[(i, 2)], a[(i, 3)], rhs[i]]);
+/// each pivot is inverted once, and no permutation is stored. Each column
+/// of `B` goes through the same operations as if it were solved alone, so
+/// the solution of `[w | I]` is [`solve4`]'s `x` for `w`, bit for bit, and
+/// the inverse of `a` beside it (as [`rcond`](crate::kinematics::rcond) and
+/// the inverse dynamics use it).
+#[inline(always)]
+pub(crate) fn solve4_columns<const C: usize>(
+    a: &Matrix4<f64>,
+    b: &[[f64; C]; 4],
+) -> Option<SMatrix<f64, 4, C>> {
+    let mut m: [[f64; 4]; 4] =
+        std::array::from_fn(|i| [a[(i, 0)], a[(i, 1)], a[(i, 2)], a[(i, 3)]]);
+    let mut r = *b;
     let mut inv_pivot = [0.0; 4];
-    for j in 0..4 {
-        let mut p = j;
-        for i in j + 1..4 {
-            if m[i][j].abs() > m[p][j].abs() {
-                p = i;
-            }
-        }
-        m.swap(j, p);
-        let pivot = m[j][j];
-        // `pivot != 0` is true for NaN: reject it explicitly.
-        if pivot == 0.0 || pivot.is_nan() {
-            return None;
-        }
-        inv_pivot[j] = 1.0 / pivot;
-        let row = m[j];
-        for r in &mut m[j + 1..] {
-            let f = r[j] * inv_pivot[j];
-            for (v, p) in r[j + 1..].iter_mut().zip(&row[j + 1..]) {
-                *v -= f * p;
-            }
-        }
+    // One elimination step per column, each with constant row indices so
+    // that the whole elimination unrolls into straight-line code.
+    let ok = eliminate::<0, C>(&mut m, &mut r, &mut inv_pivot)
+        & eliminate::<1, C>(&mut m, &mut r, &mut inv_pivot)
+        & eliminate::<2, C>(&mut m, &mut r, &mut inv_pivot)
+        & eliminate::<3, C>(&mut m, &mut r, &mut inv_pivot);
+    if !ok {
+        return None;
     }
-    let mut x = Vector4::zeros();
+    // Back substitution, row by row on all columns at once.
+    let mut x = [[0.0; C]; 4];
     for i in (0..4).rev() {
-        let mut v = m[i][4];
+        let mut v = r[i];
         for k in i + 1..4 {
-            v -= m[i][k] * x[k];
+            let (f, xk) = (m[i][k], x[k]);
+            for (v, xk) in v.iter_mut().zip(&xk) {
+                *v -= f * xk;
+            }
         }
-        x[i] = v * inv_pivot[i];
+        for v in &mut v {
+            *v *= inv_pivot[i];
+        }
+        x[i] = v;
     }
-    Some(x)
+    Some(SMatrix::from_fn(|i, c| x[i][c]))
+}
+
+/// Column `J` of [`solve4_columns`]'s elimination: picks the first row of
+/// largest magnitude in column `J` (at or below row `J`) as the pivot,
+/// swaps it into row `J`, and eliminates column `J` below it. False when
+/// the pivot is zero or not a number.
+#[inline(always)]
+fn eliminate<const J: usize, const C: usize>(
+    m: &mut [[f64; 4]; 4],
+    r: &mut [[f64; C]; 4],
+    inv_pivot: &mut [f64; 4],
+) -> bool {
+    let mut p = J;
+    for i in J + 1..4 {
+        if m[i][J].abs() > m[p][J].abs() {
+            p = i;
+        }
+    }
+    // Rows J and p swapped, by selects on constant indices (no indexing by
+    // the pivot's row).
+    let (mj, rj) = (m[J], r[J]);
+    for i in J + 1..4 {
+        if p == i {
+            m[J] = m[i];
+            r[J] = r[i];
+            m[i] = mj;
+            r[i] = rj;
+        }
+    }
+    let pivot = m[J][J];
+    // `pivot != 0` is true for NaN: reject it explicitly.
+    let ok = pivot != 0.0 && !pivot.is_nan();
+    inv_pivot[J] = 1.0 / pivot;
+    let (row, rhs) = (m[J], r[J]);
+    for i in J + 1..4 {
+        let f = m[i][J] * inv_pivot[J];
+        for k in J + 1..4 {
+            m[i][k] -= f * row[k];
+        }
+        for (v, p) in r[i].iter_mut().zip(&rhs) {
+            *v -= f * p;
+        }
+    }
+    ok
 }
 
 /// Inverse dynamics terms at one reference state: [`Robot::inverse_dynamics_from`].
@@ -431,12 +479,23 @@ impl Robot {
     ) -> Result<InverseDynamics> {
         self.check_cable_lengths(q, c)?;
         let a = structure_from(c);
-        check_rcond("structure matrix", q, &a)?;
         let wrench = self.mass_diagonal(payload).component_mul(qdd) - self.gravity_wrench(payload);
-        let tension = solve4(&a, &wrench).ok_or(Error::Singular {
-            what: "structure matrix",
-            q: (*q).into(),
-        })?;
+        // One elimination gives the tensions and A^-1 for the condition
+        // check: the rows of [wrench | I].
+        let rhs: [[f64; 5]; 4] = std::array::from_fn(|i| {
+            let e = IDENTITY_ROWS[i];
+            [wrench[i], e[0], e[1], e[2], e[3]]
+        });
+        let solved = solve4_columns(&a, &rhs);
+        let inv = solved.map(|x| x.fixed_columns::<4>(1).into_owned());
+        check_rcond_from("structure matrix", q, &a, inv.as_ref())?;
+        let tension: Vector4<f64> = solved
+            .ok_or(Error::Singular {
+                what: "structure matrix",
+                q: (*q).into(),
+            })?
+            .column(0)
+            .into();
         let alpha_d = -a.tr_mul(qd).component_div(&self.radius);
         let alpha_dd =
             -(a.tr_mul(qdd) + structure_dot_tr_mul_from(c, qd)).component_div(&self.radius);
@@ -671,6 +730,13 @@ mod tests {
         }
     }
 
+    /// Solves `a x = rhs` for a general 4x4 `a` by Gaussian elimination with
+    /// partial pivoting; `None` when a pivot is zero (singular `a`) or not a
+    /// number. [`solve4_columns`] with one column.
+    fn solve4(a: &Matrix4<f64>, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
+        solve4_columns(a, &[[rhs[0]], [rhs[1]], [rhs[2]], [rhs[3]]]).map(|x| x.column(0).into())
+    }
+
     proptest::proptest! {
         #[test]
         fn solve4_matches_lu(g in proptest::array::uniform16(-1.0..1.0f64),
@@ -686,6 +752,34 @@ mod tests {
                 let tol = 1e-14 * cond * (1.0 + x.amax());
                 proptest::prop_assert!((ours - x).amax() < tol, "{ours:?} {x:?}");
                 proptest::prop_assert!((ours - lu).amax() < tol, "{ours:?} {lu:?}");
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn solve4_columns_gives_the_solution_and_the_inverse(
+            g in proptest::array::uniform16(-1.0..1.0f64),
+            w in proptest::array::uniform4(-10.0..10.0f64),
+        ) {
+            // The rows of [w | I], as the inverse dynamics solve them.
+            let a = Matrix4::from_column_slice(&g);
+            let rhs: [[f64; 5]; 4] = std::array::from_fn(|i| {
+                let e = crate::kinematics::IDENTITY_ROWS[i];
+                [w[i], e[0], e[1], e[2], e[3]]
+            });
+            let both = solve4_columns(&a, &rhs);
+            let alone = solve4(&a, &Vector4::from(w));
+            proptest::prop_assert_eq!(both.is_some(), alone.is_some());
+            if let (Some(both), Some(alone)) = (both, alone) {
+                // Column 0 is the one-column solve, bit for bit.
+                proptest::prop_assert_eq!(Vector4::from(both.column(0)), alone);
+                let inv: Matrix4<f64> = both.fixed_columns::<4>(1).into_owned();
+                let reference = a.try_inverse().unwrap();
+                let cond = a.norm() * reference.norm();
+                let tol = 1e-14 * cond * reference.amax();
+                proptest::prop_assert!((inv - reference).amax() <= tol, "{inv} {reference}");
+                proptest::prop_assert!((a * inv - Matrix4::identity()).amax() <= 1e-14 * cond);
             }
         }
     }

@@ -8,6 +8,7 @@
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
+use crate::dynamics::solve4_columns;
 use crate::error::{check_all_finite, check_at_most, check_positive, Error, Result};
 use crate::lanes::{trig::sin_cos, Lane};
 use crate::limits::{MAX_FK_ITERATIONS, MIN_CABLE_LENGTH, MIN_RCOND};
@@ -72,16 +73,31 @@ impl FkOptions {
 
 /// Reciprocal condition number of `a` in the 1-norm,
 /// `1 / (|a|_1 |a^-1|_1)`: 1 for an orthogonal matrix, 0 for a singular
-/// one (or one with a non-finite entry).
+/// one (or one with a non-finite entry). The inverse is the one of
+/// [`solve4_columns`], Gaussian elimination with partial pivoting.
 pub fn rcond(a: &Matrix4<f64>) -> f64 {
+    rcond_from(a, solve4_columns(a, &IDENTITY_ROWS).as_ref())
+}
+
+/// The rows of the 4x4 identity, the right-hand side that makes
+/// [`solve4_columns`] give the inverse.
+pub(crate) const IDENTITY_ROWS: [[f64; 4]; 4] = [
+    [1.0, 0.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0, 0.0],
+    [0.0, 0.0, 1.0, 0.0],
+    [0.0, 0.0, 0.0, 1.0],
+];
+
+/// [`rcond`] of `a` from its inverse `inv` (`None`: `a` is singular).
+#[inline(always)]
+fn rcond_from(a: &Matrix4<f64>, inv: Option<&Matrix4<f64>>) -> f64 {
     let norm1 = |m: &Matrix4<f64>| {
-        m.column_iter()
-            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max)
+        let col = |j: usize| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs() + m[(3, j)].abs();
+        col(0).max(col(1)).max(col(2).max(col(3)))
     };
-    match a.try_inverse() {
+    match inv {
         Some(inv) => {
-            let r = 1.0 / (norm1(a) * norm1(&inv));
+            let r = 1.0 / (norm1(a) * norm1(inv));
             if r.is_finite() {
                 r
             } else {
@@ -283,7 +299,18 @@ impl Robot {
 /// [`Error::IllConditioned`] naming `what` when [`rcond`] of `a` is below
 /// [`MIN_RCOND`].
 pub(crate) fn check_rcond(what: &'static str, q: &Vector4<f64>, a: &Matrix4<f64>) -> Result<()> {
-    let r = rcond(a);
+    check_rcond_from(what, q, a, solve4_columns(a, &IDENTITY_ROWS).as_ref())
+}
+
+/// [`check_rcond`] with the inverse `inv` of `a` already computed.
+#[inline(always)]
+pub(crate) fn check_rcond_from(
+    what: &'static str,
+    q: &Vector4<f64>,
+    a: &Matrix4<f64>,
+    inv: Option<&Matrix4<f64>>,
+) -> Result<()> {
+    let r = rcond_from(a, inv);
     if r >= MIN_RCOND {
         Ok(())
     } else {
