@@ -775,8 +775,9 @@ def simulate_batch(
     on it. progress: as in simulate(): True (a line on stderr), False/None,
     or a callable taking the fraction done. logs: also return "logs", a
     list of SimResult (None for a failed run). lanes: True (default)
-    advances four runs at once per thread, one per SIMD lane; False one
-    run at a time; the results are the same bit for bit.
+    advances four runs at once per thread, one per SIMD lane (runs on the
+    rigid plant; elastic runs go one at a time beside them); False one run
+    at a time; the results are the same bit for bit.
 
     Returns arrays with one row per run: max_error (N, 4), max_error_3d,
     min_tension, max_tension, slack_time, slack_intervals, steps, stopped,

@@ -500,8 +500,8 @@ pub fn simulate_batch(
 ///
 /// With `lanes`, each thread advances four runs at once, one per SIMD
 /// lane ([`crate::lanes::driver`]); without, one run at a time. The
-/// outcomes are the same bit for bit. Lanes drive the rigid plant: a batch
-/// with a run on the elastic plant runs each run alone.
+/// outcomes are the same bit for bit. Lanes drive the rigid plant: the
+/// runs on the elastic plant run each alone, beside the lanes.
 ///
 /// Each distinct scenario (by `Arc`) is planned once, by the first run that
 /// needs it. `control` counts the finished runs and carries the
@@ -562,45 +562,54 @@ pub fn simulate_batch_with(
         control.finished.fetch_add(1, Ordering::Relaxed);
         Some(out)
     };
-    // Lanes advance the rigid plant only: a batch with an elastic run
-    // runs each run alone.
-    let lanes = lanes && runs.iter().all(|r| r.plant == PlantKind::Rigid);
-    let outcomes = pool.install(|| {
-        if lanes {
-            let chunk = crate::lanes::driver::chunk_len(runs.len(), threads);
-            let chunks: Vec<Vec<Outcome>> = runs
-                .par_chunks(chunk)
-                .zip(slot.par_chunks(chunk))
-                .map(|(runs, slot)| {
-                    crate::interrupt::with_hook(&cancelled, || {
-                        crate::lanes::driver::simulate_lanes(
-                            robot,
-                            runs.len(),
-                            |i| runs[i].prepared(robot, shared(&slot[i])),
-                            log_share,
-                            &cancelled,
-                            &settle,
-                        )
-                    })
-                })
-                .collect();
-            chunks.into_iter().flatten().collect()
-        } else {
-            runs.par_iter()
-                .zip(slot.par_iter())
-                .map(|(run, slot)| {
-                    if control.is_cancelled() {
-                        return None;
-                    }
-                    let out = crate::interrupt::with_hook(&cancelled, || {
-                        crate::limits::with_log_limit(log_share, || {
-                            run.simulate_with(robot, shared(slot))
-                        })
-                    });
-                    settle(out)
-                })
-                .collect()
+    // One run alone, on the scalar path.
+    let alone = |i: usize| {
+        if control.is_cancelled() {
+            return None;
         }
+        let out = crate::interrupt::with_hook(&cancelled, || {
+            crate::limits::with_log_limit(log_share, || {
+                runs[i].simulate_with(robot, shared(&slot[i]))
+            })
+        });
+        settle(out)
+    };
+    let outcomes = pool.install(|| {
+        if !lanes {
+            return (0..runs.len()).into_par_iter().map(alone).collect();
+        }
+        // Lanes advance the rigid plant only: the rigid runs go four at a
+        // time, the elastic runs each alone, at the same time on the pool.
+        let (rigid, elastic): (Vec<usize>, Vec<usize>) =
+            (0..runs.len()).partition(|&i| runs[i].plant == PlantKind::Rigid);
+        let chunk = crate::lanes::driver::chunk_len(rigid.len(), threads);
+        let (in_lanes, elastic_out): (Vec<Vec<Outcome>>, Vec<Outcome>) = rayon::join(
+            || {
+                rigid
+                    .par_chunks(chunk)
+                    .map(|index| {
+                        crate::interrupt::with_hook(&cancelled, || {
+                            crate::lanes::driver::simulate_lanes(
+                                robot,
+                                index.len(),
+                                |k| runs[index[k]].prepared(robot, shared(&slot[index[k]])),
+                                log_share,
+                                &cancelled,
+                                &settle,
+                            )
+                        })
+                    })
+                    .collect()
+            },
+            || elastic.par_iter().map(|&i| alone(i)).collect(),
+        );
+        // Back in input order.
+        let mut outcomes: Vec<Outcome> = (0..runs.len()).map(|_| None).collect();
+        let placed = rigid.iter().zip(in_lanes.into_iter().flatten());
+        for (&i, out) in placed.chain(elastic.iter().zip(elastic_out)) {
+            outcomes[i] = out;
+        }
+        outcomes
     });
     Ok(outcomes)
 }
@@ -1142,6 +1151,63 @@ mod tests {
         assert_eq!(e.log.as_ref().unwrap().cable_tension.len(), 8 * n);
         // The elastic plant differs from the rigid one on the same hold.
         assert_ne!(bits(&runs[2].simulate(&robot).unwrap()), out[0][3]);
+    }
+
+    #[test]
+    fn a_mixed_batch_runs_its_rigid_runs_in_lanes_and_keeps_the_order() {
+        // Rigid and elastic runs interleaved, of different lengths: the
+        // rigid ones go through the lanes, the elastic ones alone, and each
+        // outcome lands at its run's index, equal to the run alone.
+        let robot = Robot::paper();
+        let runs: Vec<Run> = (0..7)
+            .map(|i| Run {
+                source: hold(30 + 7 * i),
+                plant: if i % 3 == 1 {
+                    PlantKind::Elastic
+                } else {
+                    PlantKind::Rigid
+                },
+                options: SimOptions {
+                    keep_log: true,
+                    ..Default::default()
+                },
+                ..Default::default()
+            })
+            .collect();
+        let alone: Vec<Vec<u64>> = runs
+            .iter()
+            .map(|run| {
+                let r = run.simulate(&robot).unwrap();
+                match run.plant {
+                    PlantKind::Elastic => elastic_bits(&r),
+                    PlantKind::Rigid => bits(&r),
+                }
+            })
+            .collect();
+        for lanes in [true, false] {
+            for threads in [1, 2] {
+                let out = simulate_batch_with(
+                    &robot,
+                    &runs,
+                    Some(threads),
+                    &BatchControl::default(),
+                    lanes,
+                )
+                .unwrap();
+                let got: Vec<Vec<u64>> = out
+                    .iter()
+                    .zip(&runs)
+                    .map(|(o, run)| {
+                        let r = o.as_ref().unwrap().as_ref().unwrap();
+                        match run.plant {
+                            PlantKind::Elastic => elastic_bits(r),
+                            PlantKind::Rigid => bits(r),
+                        }
+                    })
+                    .collect();
+                assert_eq!(got, alone, "lanes = {lanes}, threads = {threads}");
+            }
+        }
     }
 
     #[test]

@@ -519,7 +519,8 @@ fn results<'py>(
 /// threads: worker threads (None: one per core). progress: True (a line on
 /// stderr), False, or a callable taking (finished, total). logs: also
 /// return "logs", a list of SimResult (None for a failed run). lanes: True
-/// (default) advances four runs at once per thread, one per SIMD lane;
+/// (default) advances four runs at once per thread, one per SIMD lane
+/// (runs on the rigid plant; elastic runs go one at a time beside them);
 /// False one run at a time. The results are the same bit for bit.
 ///
 /// Keys of the result: max_error (N, 4: x, y, z m, delta rad),
