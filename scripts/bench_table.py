@@ -35,7 +35,25 @@ BLOCKS: Dict[str, Tuple[Tuple[str, ...], Optional[str]]] = {
     "bench-hot-v3": (HOT, "simd-v3"),
     "bench-hot-before-baseline": (HOT, "before-baseline"),
     "bench-hot-before-v3": (HOT, "before-x86-64-v3"),
+    "bench-hot-fma": (HOT, "fma-contract"),
 }
+
+#: The speed targets of issue 11 (bench, target in ns) and the columns of
+#: the generated ``bench-targets`` block of docs/performance.md: (heading,
+#: the criterion baselines of its rounds). The first column is the one
+#: judged against the target (its best round).
+TARGETS: Tuple[Tuple[str, float], ...] = (
+    ("tick/10 substeps", 2300.0),
+    ("tick/1 substeps", 320.0),
+    ("control/step", 90.0),
+)
+TARGET_COLUMNS: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
+    ("now, x86-64-v3", ("simd-v3", "simd-v3-r2")),
+    ("before, x86-64-v3", ("before-x86-64-v3", "before-x86-64-v3-r2")),
+    ("now, baseline", ("simd-baseline", "simd-baseline-r2")),
+    ("before, baseline", ("before-baseline", "before-baseline-r2")),
+    ("FMA-contraction build", ("fma-contract", "fma-contract-r2")),
+)
 
 
 def fmt(ns: float) -> str:
@@ -63,6 +81,30 @@ def table(rows) -> str:
     return "\n".join(lines)
 
 
+def targets(root: pathlib.Path) -> Optional[str]:
+    """The ``bench-targets`` table: each target bench's median in each
+    round of each column of :data:`TARGET_COLUMNS`, and whether the best
+    round of the first column meets the target; None when a round has no
+    results here."""
+    medians: Dict[Tuple[str, str], float] = {}
+    for _, rounds in TARGET_COLUMNS:
+        for b in rounds:
+            for name, med, _, _ in results(root, b):
+                medians[(name, b)] = med
+    head = "| target | " + " | ".join(h for h, _ in TARGET_COLUMNS) + " | met? |"
+    lines = [head, "|---" * (len(TARGET_COLUMNS) + 2) + "|"]
+    for name, goal in TARGETS:
+        cells = []
+        for _, rounds in TARGET_COLUMNS:
+            if any((name, b) not in medians for b in rounds):
+                return None
+            cells.append(" / ".join(fmt(medians[(name, b)]) for b in rounds))
+        best = min(medians[(name, b)] for b in TARGET_COLUMNS[0][1])
+        met = "yes" if best <= goal else "no"
+        lines.append(f"| `{name}` <= {fmt(goal)} | " + " | ".join(cells) + f" | {met} |")
+    return "\n".join(lines)
+
+
 def options(ap) -> None:
     ap.add_argument("criterion", nargs="?", default="target/criterion", help="criterion folder")
     ap.add_argument("--baseline", default="new", help='criterion baseline (default "new")')
@@ -85,6 +127,11 @@ def build(args) -> Dict[str, str]:
             blocks[name] = table(mine)
         else:
             missing.append(", ".join(prefixes))
+    goal = targets(root)
+    if goal is not None:
+        blocks["bench-targets"] = goal
+    else:
+        missing.append("the rounds of the target table")
     where = f"in {os.path.relpath(root)} (run cargo bench first)"
     if not blocks:
         raise docblocks.Skip(f"no criterion results for {'; '.join(missing)} {where}")
