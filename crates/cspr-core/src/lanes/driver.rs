@@ -156,13 +156,13 @@ pub(crate) fn simulate_lanes<'a>(
         let mut failed: [Option<Error>; 4] = [None, None, None, None];
         for j in 0..substeps {
             let advancing =
-                Mask4(std::array::from_fn(|l| begun[l].is_some_and(|b| j < b.substeps) && failed[l].is_none()));
+                Mask4::from_bools(std::array::from_fn(|l| begun[l].is_some_and(|b| j < b.substeps) && failed[l].is_none()));
             let step = lane_step(robot, &state, &tau, mass, inertia_z, h);
-            for l in (0..4).filter(|&l| advancing.0[l]) {
+            for l in (0..4).filter(|&l| advancing.get(l)) {
                 let (Some(b), Some(lane)) = (&begun[l], &mut lanes[l]) else {
                     continue;
                 };
-                if step.failed.0[l] {
+                if step.failed.get(l) {
                     failed[l] = Some(robot.accel_error(&lane_of(&step.failed_at, l)));
                     continue;
                 }

@@ -121,9 +121,31 @@ impl Lane for f64 {
 #[repr(C, align(32))]
 pub struct F64x4(pub [f64; 4]);
 
-/// A per-lane boolean of [`F64x4`].
+/// A per-lane boolean of [`F64x4`]: all 64 bits of a lane set for true,
+/// none for false, as a vector compare gives it, so that
+/// [`Lane::select`] is a bitwise blend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Mask4(pub [bool; 4]);
+pub struct Mask4([u64; 4]);
+
+impl Mask4 {
+    /// The mask of the four booleans.
+    #[inline(always)]
+    pub fn from_bools(b: [bool; 4]) -> Mask4 {
+        Mask4(b.map(bits_of))
+    }
+
+    /// Lane `i`.
+    #[inline(always)]
+    pub fn get(self, i: usize) -> bool {
+        self.0[i] != 0
+    }
+}
+
+/// All bits set for true, none for false.
+#[inline(always)]
+fn bits_of(b: bool) -> u64 {
+    (b as u64).wrapping_neg()
+}
 
 impl F64x4 {
     /// Lane `i`.
@@ -150,7 +172,7 @@ impl F64x4 {
 
     #[inline(always)]
     fn test(self, f: impl Fn(f64) -> bool) -> Mask4 {
-        Mask4([f(self.0[0]), f(self.0[1]), f(self.0[2]), f(self.0[3])])
+        Mask4(self.0.map(|a| bits_of(f(a))))
     }
 }
 
@@ -238,17 +260,17 @@ impl Lane for F64x4 {
     }
     #[inline(always)]
     fn gt(self, o: Self) -> Mask4 {
-        Mask4(std::array::from_fn(|i| self.0[i] > o.0[i]))
+        Mask4(std::array::from_fn(|i| bits_of(self.0[i] > o.0[i])))
     }
     #[inline(always)]
     fn lt(self, o: Self) -> Mask4 {
-        Mask4(std::array::from_fn(|i| self.0[i] < o.0[i]))
+        Mask4(std::array::from_fn(|i| bits_of(self.0[i] < o.0[i])))
     }
     #[inline(always)]
     fn select(m: Mask4, a: Self, b: Self) -> Self {
-        F64x4(std::array::from_fn(
-            |i| if m.0[i] { a.0[i] } else { b.0[i] },
-        ))
+        F64x4(std::array::from_fn(|i| {
+            f64::from_bits((a.0[i].to_bits() & m.0[i]) | (b.0[i].to_bits() & !m.0[i]))
+        }))
     }
     #[inline(always)]
     fn has_bit(self, bit: u64) -> Mask4 {
@@ -256,11 +278,11 @@ impl Lane for F64x4 {
     }
     #[inline(always)]
     fn any(m: Mask4) -> bool {
-        m.0.iter().any(|&b| b)
+        (m.0[0] | m.0[1] | m.0[2] | m.0[3]) != 0
     }
     #[inline(always)]
     fn none() -> Mask4 {
-        Mask4([false; 4])
+        Mask4([0; 4])
     }
     #[inline(never)]
     fn std_sin_cos(self) -> (Self, Self) {
@@ -293,7 +315,8 @@ mod tests {
             ] {
                 assert_eq!(v.to_bits(), w.to_bits());
             }
-            assert_eq!(a.lt(b).0[i], x < y);
+            assert_eq!(a.lt(b).get(i), x < y);
+            assert_eq!(Mask4::from_bools([x < y; 4]).get(i), x < y);
         }
         assert!(!F64x4::any(Mask4::default()));
         assert!(F64x4::any(a.gt(b) | a.lt(b)));
