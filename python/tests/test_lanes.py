@@ -98,3 +98,21 @@ def test_the_default_is_lanes(robot, short):
 def test_lanes_must_be_a_bool(robot):
     with pytest.raises(TypeError):
         cspr.simulate_batch(robot, [{}], progress=False, lanes="yes")
+
+
+def test_elastic_runs_go_beside_the_lanes(robot, short):
+    # Rigid runs in lanes, elastic runs alone beside them: each result at
+    # its run's index, the same as one run at a time.
+    runs = monte_carlo(short, 6, seed=13)
+    for k in (1, 4):
+        runs[k].update(plant="elastic", q0_offset=[0.0, 0.0, 0.0, 0.0])
+    scalar = batch(robot, runs, lanes=False)
+    for threads in (1, 2):
+        out = batch(robot, runs, threads=threads)
+        assert_identical(out, scalar)
+        for key in ("max_roll", "max_pitch", "lowest_frequency"):
+            np.testing.assert_array_equal(out[key], scalar[key])
+    rigid = [k for k in range(6) if k not in (1, 4)]
+    assert np.isnan(scalar["max_roll"][rigid]).all()
+    assert np.isfinite(scalar["max_roll"][[1, 4]]).all()
+    assert all(e == "" for e in scalar["error"])
