@@ -73,8 +73,9 @@ impl FkOptions {
 
 /// Reciprocal condition number of `a` in the 1-norm,
 /// `1 / (|a|_1 |a^-1|_1)`: 1 for an orthogonal matrix, 0 for a singular
-/// one (or one with a non-finite entry). The inverse is the one of
-/// [`solve4_columns`], Gaussian elimination with partial pivoting.
+/// one (or one with a non-finite entry). The inverse comes from Gaussian
+/// elimination with partial pivoting, the same one that solves for the
+/// tensions in the inverse dynamics.
 pub fn rcond(a: &Matrix4<f64>) -> f64 {
     rcond_from(a, solve4_columns(a, &IDENTITY_ROWS).as_ref())
 }
