@@ -1090,6 +1090,18 @@ mod tests {
         out
     }
 
+    /// The bits of a result of a run on `plant`: [`elastic_bits`] for the
+    /// elastic plant, [`bits`] (and no elastic summary) for the rigid one.
+    fn plant_bits(r: &SimResult, plant: PlantKind) -> Vec<u64> {
+        match plant {
+            PlantKind::Elastic => elastic_bits(r),
+            PlantKind::Rigid => {
+                assert!(r.elastic.is_none());
+                bits(r)
+            }
+        }
+    }
+
     #[test]
     fn elastic_runs_in_a_batch_equal_simulate_elastic() {
         let robot = Robot::paper();
@@ -1121,16 +1133,7 @@ mod tests {
                 let out = simulate_batch(&robot, &runs, Some(n), &BatchControl::default()).unwrap();
                 out.iter()
                     .zip(&runs)
-                    .map(|(o, run)| {
-                        let r = o.as_ref().unwrap().as_ref().unwrap();
-                        match run.plant {
-                            PlantKind::Elastic => elastic_bits(r),
-                            PlantKind::Rigid => {
-                                assert!(r.elastic.is_none());
-                                bits(r)
-                            }
-                        }
-                    })
+                    .map(|(o, run)| plant_bits(o.as_ref().unwrap().as_ref().unwrap(), run.plant))
                     .collect()
             })
             .collect();
@@ -1176,13 +1179,7 @@ mod tests {
             .collect();
         let alone: Vec<Vec<u64>> = runs
             .iter()
-            .map(|run| {
-                let r = run.simulate(&robot).unwrap();
-                match run.plant {
-                    PlantKind::Elastic => elastic_bits(&r),
-                    PlantKind::Rigid => bits(&r),
-                }
-            })
+            .map(|run| plant_bits(&run.simulate(&robot).unwrap(), run.plant))
             .collect();
         for lanes in [true, false] {
             for threads in [1, 2] {
@@ -1197,13 +1194,7 @@ mod tests {
                 let got: Vec<Vec<u64>> = out
                     .iter()
                     .zip(&runs)
-                    .map(|(o, run)| {
-                        let r = o.as_ref().unwrap().as_ref().unwrap();
-                        match run.plant {
-                            PlantKind::Elastic => elastic_bits(r),
-                            PlantKind::Rigid => bits(r),
-                        }
-                    })
+                    .map(|(o, run)| plant_bits(o.as_ref().unwrap().as_ref().unwrap(), run.plant))
                     .collect();
                 assert_eq!(got, alone, "lanes = {lanes}, threads = {threads}");
             }
