@@ -3,6 +3,9 @@
 
     python scripts/interrupt_latency.py            # measure and print a table
     python scripts/interrupt_latency.py --record   # also append to docs/data/interrupt.tsv
+    python scripts/interrupt_latency.py --group python --record
+                                                   # the calls written in Python (MujocoPlant),
+                                                   # to docs/data/interrupt_python.tsv
 
 Each call of :data:`CALLS` runs for many seconds in a child process. The
 parent sends SIGINT ``--delay`` s after the child says "ready"; the child
@@ -14,8 +17,9 @@ or units of work) plus the time Python's signal handler takes. The process's
 exit is not counted.
 
 ``--record`` appends one line per call to docs/data/interrupt.tsv (date,
-commit, call, repeats, median and largest latency); docs/robustness.md
-shows that file through ``scripts/robustness_table.py``. The test suite
+commit, call, repeats, median and largest latency), or, with ``--group
+python``, the calls of :data:`PYTHON_CALLS` to docs/data/interrupt_python.tsv;
+docs/robustness.md shows those files through ``scripts/robustness_table.py``. The test suite
 (python/tests/test_hardening.py) runs the same calls and checks that each
 stops with KeyboardInterrupt, without asserting a time.
 """
@@ -35,6 +39,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RECORD = os.path.join(ROOT, "docs", "data", "interrupt.tsv")
+RECORD_PYTHON = os.path.join(ROOT, "docs", "data", "interrupt_python.tsv")
 
 # name -> a call that runs for many seconds (the names are the table's rows);
 # the arrays they use are made before the signal can come (CHILD).
@@ -54,6 +59,22 @@ CALLS: Dict[str, str] = {
     "workspace": "cspr.workspace(robot, np.linspace(0.1, 1.1, 150), np.linspace(0.1, 1.1, 150), [0.3, 0.5])",
 }
 
+# The calls of the modules written in Python: name -> (set-up run before
+# "ready", the call). MujocoPlant.step gives MuJoCo its steps in slices.
+PYTHON_CALLS: Dict[str, Tuple[str, str]] = {
+    "MujocoPlant.step, 10^8 steps": (
+        "import cspr.mujoco; plant = cspr.mujoco.MujocoPlant(robot, [0.6, 0.6, 0.5, 0.0]); "
+        "tau = robot.holding_torques(np.array([0.6, 0.6, 0.5, 0.0]))",
+        "plant.step(tau, 10**8)",
+    ),
+}
+
+#: The groups of calls of ``--group``: (name -> (set-up, call), the record file).
+GROUPS = {
+    "core": ({name: ("", call) for name, call in CALLS.items()}, RECORD),
+    "python": (PYTHON_CALLS, RECORD_PYTHON),
+}
+
 CHILD = """
 import cspr, numpy as np, time, sys
 robot = cspr.Robot.paper()
@@ -61,6 +82,7 @@ n = 2_000_000
 q = np.tile([0.6, 0.6, 0.6, 0.0], (n, 1))
 alpha = robot.motor_angles(q * [0.5, 4 / 3, 2 / 3, 1] + [0, 0, 0, 0.2])
 zeros = np.zeros((n, 4))
+{setup}
 print("ready", flush=True)
 try:
     {call}
@@ -72,11 +94,11 @@ except BaseException as e:
 """
 
 
-def interrupt_after(call: str, delay: float) -> Tuple[str, Optional[float]]:
-    """Runs `call` in a child, sends SIGINT `delay` s after "ready", and
-    returns the child's last line and the latency (s), or None if the child
-    did not stop with KeyboardInterrupt."""
-    script = textwrap.dedent(CHILD).format(call=call)
+def interrupt_after(call: str, delay: float, setup: str = "") -> Tuple[str, Optional[float]]:
+    """Runs `call` in a child (after `setup`), sends SIGINT `delay` s after
+    "ready", and returns the child's last line and the latency (s), or None
+    if the child did not stop with KeyboardInterrupt."""
+    script = textwrap.dedent(CHILD).format(call=call, setup=setup)
     p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     assert p.stdout is not None
@@ -95,12 +117,12 @@ def interrupt_after(call: str, delay: float) -> Tuple[str, Optional[float]]:
     return last, float(last.split()[-1]) - sent
 
 
-def measure(repeats: int, delay: float) -> List[Tuple[str, float, float]]:
+def measure(repeats: int, delay: float, group: str = "core") -> List[Tuple[str, float, float]]:
     rows = []
-    for name, call in CALLS.items():
+    for name, (setup, call) in GROUPS[group][0].items():
         took = []
         for _ in range(repeats):
-            last, t = interrupt_after(call, delay)
+            last, t = interrupt_after(call, delay, setup)
             if t is None:
                 raise SystemExit(f"{name}: did not stop with KeyboardInterrupt: {last}")
             took.append(t)
@@ -120,18 +142,23 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5, help="signals per call")
     ap.add_argument("--delay", type=float, default=1.0, help="s from ready to the signal")
-    ap.add_argument("--record", action="store_true", help=f"append to {os.path.relpath(RECORD, ROOT)}")
+    ap.add_argument("--group", choices=sorted(GROUPS), default="core",
+                    help="the calls of the bindings (core) or those written in Python (python)")
+    ap.add_argument("--record", action="store_true",
+                    help=f"append to {os.path.relpath(RECORD, ROOT)} (core) or "
+                    f"{os.path.relpath(RECORD_PYTHON, ROOT)} (python)")
     args = ap.parse_args(argv)
-    rows = measure(args.repeats, args.delay)
+    record = GROUPS[args.group][1]
+    rows = measure(args.repeats, args.delay, args.group)
     load = os.getloadavg()[0]
     print(f"load average {load:.1f}; latency from SIGINT to KeyboardInterrupt, {args.repeats} signals each")
     for name, med, worst in rows:
         print(f"{name:28s} median {med * 1e3:7.2f} ms   largest {worst * 1e3:7.2f} ms")
     if args.record:
-        os.makedirs(os.path.dirname(RECORD), exist_ok=True)
-        new = not os.path.exists(RECORD)
+        os.makedirs(os.path.dirname(record), exist_ok=True)
+        new = not os.path.exists(record)
         when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M")
-        with open(RECORD, "a", encoding="utf-8") as f:
+        with open(record, "a", encoding="utf-8") as f:
             if new:
                 f.write("date\tcommit\tload\tcall\trepeats\tmedian_ms\tlargest_ms\n")
             for name, med, worst in rows:

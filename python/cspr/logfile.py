@@ -11,9 +11,14 @@ unit(s).
 from __future__ import annotations
 
 import json
+import math
+import zipfile
 from typing import IO, Any, Dict, List, Mapping, Optional
 
 import numpy as np
+
+from . import _cspr
+from ._check import invalid
 
 _POSE = ("x", "y", "z", "delta")
 _PAIRS = ("1", "2", "3", "4")
@@ -36,6 +41,57 @@ KEYS = (
     "payload",
     "segment",
 )
+
+#: The shape of one row of each array of :data:`KEYS` (a log array is
+#: (N,) + this, N the rows of ``t``).
+ROW_SHAPES: Dict[str, tuple] = {
+    **{k: (4,) for k in KEYS},
+    "t": (),
+    "roll_pitch": (2,),
+    "cable_tension": (4, 2),
+    "payload": (),
+    "segment": (),
+}
+
+#: Arrays every log has.
+REQUIRED = ("t", "q", "tension")
+
+
+def check_run(run: Any, where: str = "run") -> None:
+    """Checks a run's arrays (a mapping as :func:`run_arrays` gives or
+    :func:`read_npz` reads): the :data:`REQUIRED` ones present, ``t`` a
+    non-empty (N,) array of finite, non-decreasing times, and each array
+    of :data:`KEYS` it has of shape (N,) + :data:`ROW_SHAPES`, real and
+    finite. Raises ``cspr.InvalidInputError`` naming `where` and the key."""
+
+    def bad(key: str, why: str) -> _cspr.InvalidInputError:
+        return invalid(f"{where}[{key!r}]", why)
+
+    if not isinstance(run, Mapping):
+        raise _cspr.InvalidInputError(
+            f"{where}: expected a mapping of a run's arrays, got {type(run).__name__}"
+        )
+    for key in REQUIRED:
+        if key not in run:
+            raise bad(key, "missing (a log of cspr simulate has t, q and tension)")
+    n = None
+    for key in KEYS:
+        if key not in run:
+            continue
+        a = np.asarray(run[key])
+        if a.dtype.kind not in "iuf":
+            raise bad(key, f"expected real numbers, got dtype {a.dtype}")
+        want = ROW_SHAPES[key]
+        if n is None:  # t, the first key
+            if a.ndim != 1 or len(a) == 0:
+                raise bad(key, f"expected a non-empty (N,) array, got shape {a.shape}")
+            n = len(a)
+        if a.shape != (n, *want):
+            raise bad(key, f"expected shape {(n, *want)} (N = {n} rows of t), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise bad(key, "non-finite value")
+        if key == "t" and np.any(np.diff(a) < 0):
+            raise bad(key, "times must not decrease")
 
 
 def _columns(run: Mapping[str, np.ndarray]) -> List[tuple]:
@@ -109,11 +165,47 @@ def write_npz(
     np.savez(f, **{k: np.asarray(run[k]) for k in units}, **more, units=json.dumps(units))
 
 
+#: The first bytes of an NPZ file (a zip archive).
+_ZIP_MAGIC = b"PK\x03\x04"
+
+
 def read_npz(path: str) -> Dict[str, np.ndarray]:
     """The log written by :func:`write_npz`, as a dict of arrays (the
-    extras included, ``units`` left out)."""
-    with np.load(path, allow_pickle=False) as z:
-        return {k: np.asarray(z[k]) for k in z.files if k != "units"}
+    extras included, ``units`` left out), checked by :func:`check_run`.
+
+    A file that is not such a log raises ``cspr.ParseError`` naming `path`
+    (a file that cannot be opened, OSError)."""
+    with open(path, "rb") as f:
+        if f.read(len(_ZIP_MAGIC)) != _ZIP_MAGIC:
+            raise _cspr.ParseError(f"{path}: not an NPZ log of cspr (not a zip archive of arrays)")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            run = {k: np.asarray(z[k]) for k in z.files if k != "units"}
+    except (ValueError, EOFError, KeyError, zipfile.BadZipFile) as e:
+        raise _cspr.ParseError(f"{path}: not an NPZ log of cspr ({type(e).__name__}: {e})") from None
+    try:
+        check_run(run, where=str(path))
+    except _cspr.InvalidInputError as e:
+        raise _cspr.ParseError(f"{e} (not an NPZ log of cspr)") from None
+    return run
+
+
+def read_summary(path: str) -> Dict[str, Any]:
+    """A run summary written as JSON (``summary.json`` of ``cspr
+    simulate``), with its slack intervals and threshold checked
+    (:func:`slack_intervals`, :func:`slack_threshold`). A file that is not
+    such a summary raises ``cspr.ParseError`` naming `path`."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            summary = json.load(f)
+    except (ValueError, RecursionError) as e:
+        raise _cspr.ParseError(f"{path}: not a JSON run summary ({e})") from None
+    try:
+        slack_intervals(summary, where=str(path))
+        slack_threshold(summary, where=str(path))
+    except _cspr.InvalidInputError as e:
+        raise _cspr.ParseError(f"{e} (not a run summary of cspr)") from None
+    return summary
 
 
 def run_arrays(result, plan=None, dt: float = 1e-3) -> Dict[str, np.ndarray]:
@@ -134,7 +226,59 @@ def run_arrays(result, plan=None, dt: float = 1e-3) -> Dict[str, np.ndarray]:
     return run
 
 
-def slack_threshold(summary: Mapping[str, Any]) -> float:
+def _summary(summary: Any, where: str) -> Mapping[str, Any]:
+    if not isinstance(summary, Mapping):
+        raise _cspr.InvalidInputError(
+            f"{where}: expected a mapping (a run's summary()), got {type(summary).__name__}"
+        )
+    return summary
+
+
+def _number(value: Any, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise _cspr.InvalidInputError(f"{what}: expected a number, got {value!r:.60}")
+    if not math.isfinite(value):
+        raise _cspr.InvalidInputError(f"{what}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def slack_threshold(summary: Mapping[str, Any], where: str = "summary") -> float:
     """A run summary's slack threshold, N (``slack_threshold``, or
-    ``tension_min`` in the summaries of earlier versions; 0 if neither)."""
-    return float(summary.get("slack_threshold", summary.get("tension_min")) or 0.0)
+    ``tension_min`` in the summaries of earlier versions; 0 if neither).
+    Anything but a finite number (or None) raises ``cspr.InvalidInputError``."""
+    s = _summary(summary, where)
+    key = "slack_threshold" if "slack_threshold" in s else "tension_min"
+    value = s.get(key)
+    return 0.0 if value is None else _number(value, f"{where}[{key!r}]")
+
+
+def slack_intervals(summary: Mapping[str, Any], where: str = "summary") -> List[Dict[str, Any]]:
+    """The slack intervals of a run summary (``summary["overall"]
+    ["slack_intervals"]``, none if absent), each a mapping with ``pair``
+    (0 to 3), ``start`` and ``end`` (s). A malformed entry raises
+    ``cspr.InvalidInputError`` naming it."""
+    overall = _summary(summary, where).get("overall")
+    if overall is None:
+        return []
+    overall = _summary(overall, f"{where}['overall']")
+    intervals = overall.get("slack_intervals")
+    if intervals is None:
+        return []
+    what = f"{where}['overall']['slack_intervals']"
+    if not isinstance(intervals, list):
+        raise _cspr.InvalidInputError(f"{what}: expected a list, got {type(intervals).__name__}")
+    out = []
+    for k, iv in enumerate(intervals):
+        if not isinstance(iv, Mapping):
+            raise _cspr.InvalidInputError(f"{what}[{k}]: expected a mapping, got {iv!r:.60}")
+        for key in ("pair", "start", "end"):
+            if key not in iv:
+                raise _cspr.InvalidInputError(f"{what}[{k}]: no {key!r}")
+            _number(iv[key], f"{what}[{k}][{key!r}]")
+        pair = iv["pair"]
+        if not (isinstance(pair, (int, np.integer)) and 0 <= pair < len(_PAIRS)):
+            raise _cspr.InvalidInputError(
+                f"{what}[{k}]['pair']: expected an integer from 0 to {len(_PAIRS) - 1}, got {pair!r}"
+            )
+        out.append(dict(iv))
+    return out

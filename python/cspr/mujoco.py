@@ -40,13 +40,15 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from . import Robot
+from . import CsprError, Robot
+from ._check import invalid
 
 __all__ = [
     "default_solref",
@@ -58,6 +60,7 @@ __all__ = [
     "model_xml",
     "MujocoPlant",
     "MujocoUnstableError",
+    "MAX_TORQUE",
 ]
 
 
@@ -89,9 +92,10 @@ def _check_timestep(timestep: Any) -> float:
         raise TypeError(f"timestep: expected a real number, got {timestep!r}")
     lo, hi = TIMESTEP_RANGE
     if not (math.isfinite(timestep) and lo <= timestep <= hi):
-        raise ValueError(
-            f"timestep: expected a finite value in [{lo:g}, {hi:g}] s (the range in which the "
-            f"default cable constraint stays finite and stable), got {timestep!r}"
+        raise invalid(
+            "timestep",
+            f"expected a finite value in [{lo:g}, {hi:g}] s (the range in which the "
+            f"default cable constraint stays finite and stable), got {timestep:.6g}",
         )
     return float(timestep)
 
@@ -141,10 +145,33 @@ def _vec(v: Sequence[float]) -> str:
 def _check_vector(name: str, value: Any, n: int) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (n,):
-        raise ValueError(f"{name}: expected shape ({n},), got {arr.shape}")
+        raise invalid(name, f"expected shape ({n},), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: non-finite value {arr.tolist()}")
+        raise invalid(name, f"non-finite value {arr.tolist()}")
     return arr
+
+
+#: MuJoCo's ``mjMAXVAL``: a control, position or velocity of that size or
+#: more is "bad" to MuJoCo, which zeroes the controls (warning BADCTRL) or
+#: resets the state (BADQPOS, BADQVEL, BADQACC).
+MJ_MAXVAL = 1e10
+#: Largest drum torque the plant takes, N m (|tau| below it): MuJoCo would
+#: silently apply zero torque for a control of :data:`MJ_MAXVAL` or more.
+#: (A torque far below it can still make MuJoCo unstable:
+#: :class:`MujocoUnstableError`.)
+MAX_TORQUE = MJ_MAXVAL
+
+
+def _check_torque(name: str, value: Any) -> np.ndarray:
+    """Drum torques (4,), N m, finite and below :data:`MAX_TORQUE` in size."""
+    tau = _check_vector(name, value, 4)
+    if np.any(np.abs(tau) >= MAX_TORQUE):
+        raise invalid(
+            name,
+            f"drum torque {float(tau[np.argmax(np.abs(tau))]):.6g} N m is beyond the bound "
+            f"|tau| < {MAX_TORQUE:g} N m (MAX_TORQUE: MuJoCo would silently apply zero torque)",
+        )
+    return tau
 
 
 #: Most control steps of one :meth:`MujocoPlant.run` (its log is Python
@@ -157,16 +184,16 @@ def _check_count(name: str, value: Any, most: int = 2**31 - 1) -> int:
     """`value` as an integer in [1, most] (MuJoCo's step counts are C ints):
     TypeError for a bool, float or other non-integer, ValueError out of range."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name}: expected an integer, got {value!r}")
+        raise TypeError(f"{name}: expected an integer, got {value!r:.60}")
     if not 1 <= value <= most:
-        raise ValueError(f"{name}: expected an integer in [1, {most}], got {value!r}")
+        raise invalid(name, f"expected an integer in [1, {most}], got {value:.6g}")
     return int(value)
 
 
 def _check_non_negative(name: str, value: Any) -> float:
     v = float(value)
     if not math.isfinite(v) or v < 0.0:
-        raise ValueError(f"{name}: expected a finite value >= 0, got {value!r}")
+        raise invalid(name, f"expected a finite value >= 0, got {v:.6g}")
     return v
 
 
@@ -197,7 +224,7 @@ def model_xml(
     _check_timestep(timestep)
     iterations = _check_count("iterations", iterations, 1_000_000)
     if integrator not in _INTEGRATORS:
-        raise ValueError(f"integrator: expected one of {_INTEGRATORS}, got {integrator!r}")
+        raise invalid("integrator", f"expected one of {_INTEGRATORS}, got {integrator!r:.60}")
     solref = _check_vector("solref", default_solref(timestep) if solref is None else solref, 2)
     solimp = _check_vector("solimp", solimp, 5)
     ee = p["end_effector"]
@@ -269,8 +296,45 @@ def model_xml(
 """
 
 
-class MujocoUnstableError(RuntimeError):
-    """MuJoCo's integration blew up (it reset the state): the settings are too stiff for the step."""
+class MujocoUnstableError(CsprError, RuntimeError):
+    """MuJoCo's integration blew up: a position, velocity or acceleration
+    beyond MuJoCo's bound (warnings BADQPOS, BADQVEL, BADQACC; MuJoCo then
+    resets the state), or a control beyond it (BADCTRL; MuJoCo then applies
+    zero torque). Usually the settings are too stiff for the step or the
+    torques too large. A ``cspr.CsprError`` (and a RuntimeError)."""
+
+
+#: MuJoCo's warnings of a bad value, with what each means here.
+_BAD_VALUES = {
+    mujoco.mjtWarning.mjWARN_BADQPOS: "bad position",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "bad velocity",
+    mujoco.mjtWarning.mjWARN_BADQACC: "bad acceleration",
+    mujoco.mjtWarning.mjWARN_BADCTRL: "bad control",
+}
+
+
+def _bad_counts(d: mujoco.MjData) -> tuple:
+    """How many times MuJoCo has raised each warning of :data:`_BAD_VALUES` on `d`."""
+    return tuple(d.warning[w].number for w in _BAD_VALUES)
+
+
+def _check_bad_values(d: mujoco.MjData, before: tuple, t0: float) -> None:
+    """Raises :class:`MujocoUnstableError` if MuJoCo raised a bad-value
+    warning on `d` since the counts `before`, taken at time `t0` (s)."""
+    for (w, what), n in zip(_BAD_VALUES.items(), before):
+        if d.warning[w].number != n:
+            # MuJoCo resets the state (or zeroes the controls): never hand that back as a result.
+            raise MujocoUnstableError(
+                f"MuJoCo became unstable after t = {t0:.6g} s ({what} at index "
+                f"{d.warning[w].lastinfo}; solref, solimp or timestep too stiff for the "
+                "integrator, or torques too large); MuJoCo reset the state"
+            )
+
+
+#: Wall time of one slice of :meth:`MujocoPlant.step`, s: the steps go to
+#: MuJoCo in slices of about this length, and Ctrl-C is acted on between
+#: two slices.
+STEP_SLICE = 0.02
 
 
 def _quat_yaw(yaw: float) -> np.ndarray:
@@ -333,6 +397,8 @@ class MujocoPlant:
         self._mass0 = float(m.body_mass[self._ee])
         self._inertia0 = m.body_inertia[self._ee].copy()
         self.payload = 0.0
+        #: Time steps per slice of :meth:`step`, adapted to the measured speed.
+        self._slice = 16
         self.set_payload(payload)
         self.reset(q0, qd0)
 
@@ -340,10 +406,14 @@ class MujocoPlant:
     def reset(self, q0: Sequence[float], qd0: Sequence[float] | None = None) -> None:
         """Puts the end-effector at pose ``q0`` with rate ``qd0`` (default at
         rest), roll = pitch = 0, and the drums at the angles and rates that
-        keep every cable on its constraint. Time restarts at 0; torques are zeroed."""
+        keep every cable on its constraint. Time restarts at 0; torques are
+        zeroed. A rate that would give MuJoCo a velocity beyond its bound
+        :data:`MJ_MAXVAL` (a drum rate of r^-1 L') is refused
+        (``cspr.InvalidInputError`` naming ``qd0``), the plant unchanged."""
         q0 = _check_vector("q0", q0, 4)
         qd0 = np.zeros(4) if qd0 is None else _check_vector("qd0", qd0, 4)
-        m, d = self.model, self.data
+        # Set up on the scratch data, copied to the plant's once accepted.
+        m, d = self.model, self._scratch
         mujoco.mj_resetData(m, d)
         a, b = self._ee_qpos, self._ee_dof
         d.qpos[a : a + 3] = q0[:3]
@@ -356,12 +426,26 @@ class MujocoPlant:
         rate = d.ten_velocity[self._cable[:, 0]]
         d.qpos[self._drum_qpos] = length / self.radius
         d.qvel[self._drum_dof] = rate / self.radius
+        if not np.all(np.abs(d.qvel) < MJ_MAXVAL):
+            raise invalid(
+                "qd0",
+                f"the rate {qd0.tolist()} gives MuJoCo velocities up to "
+                f"{np.max(np.abs(d.qvel)):.6g}, beyond its bound {MJ_MAXVAL:g} (it would reset them)",
+            )
         mujoco.mj_forward(m, d)
+        mujoco.mj_copyData(self.data, m, d)
 
     @property
     def time(self) -> float:
         """Simulated time since the last reset, s."""
         return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        """MuJoCo's time step, s (``model.opt.timestep``): the time of one
+        :meth:`step`. A closed loop (``cspr.simulate(plant=...)``) checks
+        that it is ``dt / substeps``."""
+        return float(self.model.opt.timestep)
 
     def set_payload(self, kg: float, inertia_z: float = 0.0) -> None:
         """Sets the payload: ``kg`` kg at the EE centre, with ``inertia_z``
@@ -377,22 +461,29 @@ class MujocoPlant:
         self.payload = kg
 
     def step(self, tau: Sequence[float], n: int = 1) -> None:
-        """Holds drum torques ``tau`` (N m, > 0 reels in) for ``n`` time steps.
+        """Holds drum torques ``tau`` (N m, > 0 reels in, each below
+        :data:`MAX_TORQUE` in size) for ``n`` time steps.
 
-        Raises :class:`MujocoUnstableError` if MuJoCo's accelerations blow up."""
-        tau = _check_vector("tau", tau, 4)
+        The steps go to MuJoCo in slices of about :data:`STEP_SLICE` s of
+        wall time: Ctrl-C is acted on between two slices (KeyboardInterrupt,
+        the plant left at the end of the last whole slice), and MuJoCo's
+        warnings are checked after each. Raises :class:`MujocoUnstableError`
+        if MuJoCo's positions, velocities or accelerations blow up."""
+        tau = _check_torque("tau", tau)
         n = _check_count("n", n)
         d = self.data
         d.ctrl[:] = tau
-        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
-        before, t0 = bad.number, d.time
-        mujoco.mj_step(self.model, d, nstep=int(n))
-        if bad.number != before:
-            # MuJoCo resets the state when its accelerations blow up: never hand that back as a result.
-            raise MujocoUnstableError(
-                f"MuJoCo became unstable after t = {t0:.6g} s (bad acceleration at DOF {bad.lastinfo}; "
-                f"solref, solimp or timestep too stiff for the integrator); the state was reset"
-            )
+        left = n
+        while left:
+            k = min(left, self._slice)
+            before, t0 = _bad_counts(d), d.time
+            start = time.perf_counter()
+            mujoco.mj_step(self.model, d, nstep=k)
+            took = time.perf_counter() - start
+            _check_bad_values(d, before, t0)
+            left -= k
+            if k == self._slice:
+                self._slice = max(1, min(4 * k, int(k * STEP_SLICE / max(took, 1e-9))))
 
     def run(
         self,
@@ -413,13 +504,14 @@ class MujocoPlant:
         per = dt / self.model.opt.timestep
         if not (math.isfinite(dt) and dt > 0.0 and math.isfinite(per)
                 and abs(per - round(per)) < 1e-9 and round(per) >= 1):
-            raise ValueError(f"dt: expected a positive multiple of the time step {self.model.opt.timestep}, got {dt!r}")
+            raise invalid("dt", f"expected a positive multiple of the time step {self.timestep:g} s, got {dt:.6g}")
         if not (math.isfinite(duration) and duration >= 0.0):
-            raise ValueError(f"duration: expected a finite value >= 0, got {duration!r}")
+            raise invalid("duration", f"expected a finite value >= 0, got {duration:.6g}")
         if duration / dt > MAX_RUN_TICKS:
-            raise ValueError(
-                f"duration: {duration!r} s at dt = {dt!r} s is {duration / dt:.3g} control steps, "
-                f"more than the {MAX_RUN_TICKS} a Python closed loop is allowed (MAX_RUN_TICKS)"
+            raise invalid(
+                "duration",
+                f"{duration:.6g} s at dt = {dt:.6g} s is {duration / dt:.3g} control steps, "
+                f"more than the {MAX_RUN_TICKS} a Python closed loop is allowed (MAX_RUN_TICKS)",
             )
         n = int(round(duration / dt))
         log: dict[str, list] = {
@@ -433,7 +525,7 @@ class MujocoPlant:
                 if kg != self.payload:
                     self.set_payload(kg)
             alpha, alpha_dot = self.drums()
-            tau = _check_vector("controller output", controller(t, alpha, alpha_dot), 4)
+            tau = _check_torque("controller output", controller(t, alpha, alpha_dot))
             q, rp = self.pose()
             for key, value in zip(log, (t, q, rp, alpha, alpha_dot, tau, self.tensions(tau), self.payload)):
                 log[key].append(value)
@@ -452,7 +544,9 @@ class MujocoPlant:
         s.qvel[:] = d.qvel
         s.ctrl[:] = d.ctrl if tau is None else tau
         s.qacc_warmstart[:] = d.qacc_warmstart
+        before = _bad_counts(s)
         mujoco.mj_forward(self.model, s)
+        _check_bad_values(s, before, d.time)
         return s
 
     def pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -482,7 +576,7 @@ class MujocoPlant:
         current state under ``tau`` (as in :meth:`tensions`). How a pair's tension splits between its two
         cables is not fixed by rigid-body mechanics (the parallelogram is
         statically indeterminate); MuJoCo's regularisation chooses it."""
-        m, d = self.model, self._evaluate(None if tau is None else _check_vector("tau", tau, 4))
+        m, d = self.model, self._evaluate(None if tau is None else _check_torque("tau", tau))
         force = np.zeros(m.neq)
         rows = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
         force[d.efc_id[: d.nefc][rows]] = d.efc_force[: d.nefc][rows]

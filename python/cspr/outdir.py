@@ -13,13 +13,20 @@ name with their SHA-256. The rules:
   unless ``force`` is given. With ``force`` such files are left alone, except
   those with the name of an output, which are replaced: a symlink is replaced
   by the new file, never written through.
-- Each output is written to a temporary file in the same folder (its name
+- Each output is written to a temporary file in the same folder, named
+  ``.<output>.<8 hex digits>.part`` (:func:`temporary_name`; its name
   recorded in the manifest first), then renamed over the target with
   ``os.replace``, so a reader sees the old file or the new one, never a part.
   The manifest itself is written the same way. A run interrupted at any point
   (Ctrl-C, a kill) leaves a folder the next run accepts: a left-over
   temporary file is listed in the manifest and removed, and an output caught
   between its rename and the manifest update is listed with both digests.
+  The manifest's ``partial`` list may name only such temporary names: a
+  manifest whose list names anything else (``victim.txt``) is not trusted,
+  and nothing it lists is removed, with ``force`` or without.
+- One run writes each output name once: a second :meth:`OutputDir.open` of
+  a name already written in the run raises :class:`OutputDirError`, so that
+  one output never silently replaces another (two plots named alike).
 - At the end of a run, :meth:`OutputDir.finish` removes what an earlier run
   wrote and this one did not (a stale plot), if it is unchanged.
 
@@ -41,6 +48,9 @@ from typing import IO, Dict, Iterator, List, Optional, Set
 MANIFEST = ".cspr-manifest.json"
 _MANIFEST_TMP = MANIFEST + ".tmp"
 _DIGEST = re.compile(r"[0-9a-f]{64}\Z")
+#: Hex digits of the random part of a temporary name.
+_TOKEN_BYTES = 4
+_TEMPORARY = re.compile(r"\.(.+)\.[0-9a-f]{%d}\.part\Z" % (2 * _TOKEN_BYTES), re.S)
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 _BINARY = getattr(os, "O_BINARY", 0)
 
@@ -59,6 +69,20 @@ def is_plain_name(name: object) -> bool:
         and os.path.basename(name) == name
         and not os.path.isabs(name)
     )
+
+
+def temporary_name(name: str) -> str:
+    """A fresh temporary name for output `name`: ``.<name>.<8 hex>.part``."""
+    return f".{name}.{secrets.token_hex(_TOKEN_BYTES)}.part"
+
+
+def is_temporary_name(name: object) -> bool:
+    """True if `name` has the form of :func:`temporary_name` for a plain
+    output name (the only names a manifest's ``partial`` list may hold)."""
+    if not is_plain_name(name):
+        return False
+    m = _TEMPORARY.match(name)  # type: ignore[arg-type]
+    return m is not None and is_plain_name(m.group(1)) and m.group(1) not in (MANIFEST, _MANIFEST_TMP)
 
 
 def digest(path: str) -> str:
@@ -147,7 +171,7 @@ class OutputDir:
             fd = os.open(path, os.O_RDONLY | _NOFOLLOW | _BINARY)
             with os.fdopen(fd, "rb") as f:
                 data = json.loads(f.read().decode("utf-8"))
-        except (OSError, ValueError) as e:
+        except (OSError, ValueError, RecursionError) as e:
             return f"unreadable: {e}"
         files = data.get("files", {}) if isinstance(data, dict) else None
         partial = data.get("partial", []) if isinstance(data, dict) else None
@@ -160,6 +184,12 @@ class OutputDir:
                     "inside the folder; cspr will not remove or overwrite anything on its word. "
                     f"Remove that entry (or the manifest) and run again"
                 )
+        strange = [n for n in partial if not is_temporary_name(n)]
+        if strange:
+            return (
+                f"its partial list names {strange[0]!r}, which is not a temporary name of cspr "
+                "(.<output>.<8 hex digits>.part); nothing it lists is removed"
+            )
         known: Dict[str, List[str]] = {}
         for name, value in files.items():
             digests = value if isinstance(value, list) else [value]
@@ -233,8 +263,13 @@ class OutputDir:
             raise OutputDirError(f"output name {name!r} is not a plain file name")
         if mode not in ("w", "wb"):
             raise ValueError(f"mode must be 'w' or 'wb', got {mode!r}")
+        if name in self.written:
+            raise OutputDirError(
+                f"--out {self.path}: {name} was already written by this run; cspr does not "
+                "replace one output by another of the same name"
+            )
         self._begin()
-        tmp = f".{name}.{secrets.token_hex(4)}.part"
+        tmp = temporary_name(name)
         tmp_path, path = os.path.join(self.path, tmp), os.path.join(self.path, name)
         self.partial.add(tmp)
         self._save()

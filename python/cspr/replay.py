@@ -10,7 +10,13 @@ a tension-against-time panel beside it has a cursor at the frame's time.
 
 Frames are taken every ``1/fps`` s of run time, so that the file's size
 depends on the run's duration, not on its control rate; what each frame
-shows is computed by :mod:`cspr.replay_frames` (:func:`frames`).
+shows is computed by :mod:`cspr.replay_frames` (:func:`frames`). The file
+is bounded whatever the duration: at most ``MAX_FRAMES`` frames (a long run
+is shown at a lower frame rate, with a note on the page and returned by
+:func:`replay`), at most :data:`MAX_POINTS` points per drawn curve (the
+tension panel keeps each bucket's lowest and highest value, so a dip
+stays visible), and slack intervals of a pair closer than
+1 / :data:`MAX_SLACK_SHAPES` of the run drawn as one.
 
 plotly is an optional dependency (``pip install cspr[viz]``); everything
 but writing the HTML works without it.
@@ -24,13 +30,16 @@ from typing import IO, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from . import _cspr
+from . import _cspr, logfile
 from .replay_frames import (  # noqa: F401  (re-exported: the frame data)
     CABLE_NAMES,
+    DEFAULT_FPS,
+    MAX_FRAMES,
     Frames,
     box_corners,
     box_corners_at,
     exits_and_attachments,
+    frame_rate,
     frames,
     log_slack,
     rotation,
@@ -83,6 +92,11 @@ _BOX_TRIANGLES = (
 DIGITS = 5
 #: Sampling period of the reference and travelled paths drawn, s.
 PATH_STEP = 0.005
+#: Most points of one curve drawn (a path, a tension of the panel).
+MAX_POINTS = 20_000
+#: Slack intervals of one pair closer than the run's duration over this are
+#: drawn as one (so at most this many shapes per pair).
+MAX_SLACK_SHAPES = 1000
 
 
 def _round(a: np.ndarray) -> np.ndarray:
@@ -94,15 +108,47 @@ def _untyped(d: dict) -> dict:
 
 
 def _path(t: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """`rows` every :data:`PATH_STEP` s (and the last one), float32, for
-    drawing."""
-    step = max(1, int(round(PATH_STEP / (t[1] - t[0])))) if len(t) > 1 else 1
+    """`rows` every :data:`PATH_STEP` s (and the last one), at most about
+    :data:`MAX_POINTS` of them, float32, for drawing."""
+    step = max(1, int(round(PATH_STEP / (t[1] - t[0])))) if len(t) > 1 and t[1] > t[0] else 1
+    step = max(step, -(-len(t) // MAX_POINTS))
     keep = (
         np.r_[np.arange(0, len(t), step), len(t) - 1]
         if (len(t) - 1) % step
         else np.arange(0, len(t), step)
     )
     return rows[keep].astype(np.float32)
+
+
+def _envelope(t: np.ndarray, y: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """At most :data:`MAX_POINTS` points (t, y) of the curve, float32: all of
+    them if there are few enough, else the lowest and the highest row of
+    each of ``MAX_POINTS / 2`` buckets of consecutive rows, in time order."""
+    n = len(t)
+    if n <= MAX_POINTS:
+        return t.astype(np.float32), y.astype(np.float32)
+    size = -(-n // (MAX_POINTS // 2))
+    rows = -(-n // size)
+    padded = np.concatenate([y, np.full(rows * size - n, y[-1])]).reshape(rows, size)
+    base = np.arange(rows) * size
+    keep = np.unique(np.minimum(np.concatenate([
+        base + np.argmin(padded, axis=1), base + np.argmax(padded, axis=1)]), n - 1))
+    return t[keep].astype(np.float32), y[keep].astype(np.float32)
+
+
+def _merged(intervals: Sequence[Mapping], gap: float) -> list:
+    """The slack intervals with those of one pair less than `gap` s apart
+    joined."""
+    out: list = []
+    last: dict = {}
+    for iv in sorted(intervals, key=lambda iv: (iv["pair"], iv["start"])):
+        prev = last.get(iv["pair"])
+        if prev is not None and iv["start"] - prev["end"] < gap:
+            prev["end"] = max(prev["end"], iv["end"])
+            continue
+        last[iv["pair"]] = dict(pair=iv["pair"], start=iv["start"], end=iv["end"])
+        out.append(last[iv["pair"]])
+    return out
 
 
 def _edges(points: np.ndarray, edges) -> Tuple[list, list, list]:
@@ -136,7 +182,7 @@ def cable_colors(fr: Frames, tmax: float) -> list:
 def figure_dict(
     robot,
     run: Mapping[str, np.ndarray],
-    fps: float = 30,
+    fps: float = DEFAULT_FPS,
     *,
     waypoints: Optional[Tuple[Sequence[str], np.ndarray]] = None,
     slack_intervals: Sequence[Mapping] = (),
@@ -266,15 +312,16 @@ def figure_dict(
     else:
         series = [(f"T{i + 1}", pair_tension[:, i], PAIR_COLORS[i]) for i in range(4)]
     for name, y, color in series:
+        xs, ys = _envelope(t, y)
         fig.add_trace(
-            go.Scatter(x=t.astype(np.float32), y=y.astype(np.float32), mode="lines", name=name,
-                       line=dict(color=color, width=1)),
+            go.Scatter(x=xs, y=ys, mode="lines", name=name, line=dict(color=color, width=1)),
             **panel,
         )  # fmt: skip
     lo, hi = float(np.min(shown)), float(np.max(shown))
     pad = 0.05 * (hi - lo) if hi > lo else 1.0
     y_range = [lo - pad, hi + pad]
-    for iv in slack_intervals:
+    duration = float(t[-1] - t[0])
+    for iv in _merged(slack_intervals, duration / MAX_SLACK_SHAPES):
         fig.add_vrect(
             x0=iv["start"], x1=max(iv["end"], iv["start"]), fillcolor=PAIR_COLORS[iv["pair"] % 4],
             opacity=0.18, line_width=0, **panel,
@@ -297,10 +344,13 @@ def figure_dict(
 
     names = [f"{ft:.3f}" for ft in fr.t]
     period_ms = 1000.0 / fr.fps
+    caption = "cables coloured by tension; magenta dashed: slack" + (
+        f"<br>{fr.note}" if fr.note else ""
+    )
     fig.update_layout(
         title=dict(text=title or "cspr replay", x=0.02),
         annotations=[
-            dict(text="cables coloured by tension; magenta dashed: slack", showarrow=False,
+            dict(text=caption, showarrow=False,
                  xref="paper", yref="paper", x=0.3, y=1.0, xanchor="center", yanchor="bottom",
                  font=dict(size=12, color="#333333"))
         ] + list(fig.layout.annotations or ()),
@@ -355,7 +405,7 @@ def figure_dict(
     return out
 
 
-def figure(robot, run: Mapping[str, np.ndarray], fps: float = 30, **kwargs):
+def figure(robot, run: Mapping[str, np.ndarray], fps: float = DEFAULT_FPS, **kwargs):
     """The replay as a ``plotly.graph_objects.Figure`` (keywords of
     :func:`figure_dict`)."""
     import plotly.graph_objects as go
@@ -369,25 +419,44 @@ Dest = Union[str, "os.PathLike[str]", IO[str]]
 
 
 def _waypoints_of(plan) -> Optional[Tuple[Sequence[str], np.ndarray]]:
+    """``(names, poses)`` of `plan` (a Plan, a Scenario or the pair itself),
+    poses (n, 4) finite and one name each; ``cspr.InvalidInputError``
+    naming `plan` otherwise."""
     if plan is None:
         return None
     if isinstance(plan, tuple):
-        return plan
-    names, poses = getattr(plan, "names", None), getattr(plan, "waypoints", None)
-    names = names() if callable(names) else names
-    poses = poses() if callable(poses) else poses
-    return None if names is None or poses is None else (list(names), np.asarray(poses, float))
+        if len(plan) != 2:
+            raise _cspr.InvalidInputError(f"plan: expected (names, poses), got {len(plan)} items")
+        names, poses = plan
+    else:
+        names, poses = getattr(plan, "names", None), getattr(plan, "waypoints", None)
+        names = names() if callable(names) else names
+        poses = poses() if callable(poses) else poses
+        if names is None or poses is None:
+            return None
+    try:
+        poses = np.asarray(poses, dtype=float)
+        names = [str(n) for n in names]
+    except (TypeError, ValueError) as e:
+        raise _cspr.InvalidInputError(f"plan: waypoints must be (names, (n, 4) poses): {e}") from None
+    if poses.ndim != 2 or poses.shape[1] != 4 or len(names) != len(poses):
+        raise _cspr.InvalidInputError(
+            f"plan: expected n names and (n, 4) poses, got {len(names)} names and poses of "
+            f"shape {poses.shape}"
+        )
+    if not np.all(np.isfinite(poses)):
+        raise _cspr.InvalidInputError("plan: non-finite waypoint pose")
+    return names, poses
 
 
-def html(robot, result, fps: float = 30, *, plan=None, summary: Optional[Mapping] = None) -> str:
+def html(robot, result, fps: float = DEFAULT_FPS, *, plan=None, summary: Optional[Mapping] = None) -> str:
     """The replay HTML of `result` (see :func:`replay`), as a string."""
-    from . import logfile
-
     run = result if isinstance(result, Mapping) else logfile.run_arrays(result)
+    logfile.check_run(run, "result")
     if summary is None and hasattr(result, "summary"):
         summary = result.summary()
-    summary = summary or {}
-    intervals = (summary.get("overall") or {}).get("slack_intervals", [])
+    summary = {} if summary is None else summary
+    intervals = logfile.slack_intervals(summary)
     slack_threshold = logfile.slack_threshold(summary)
     n = len(intervals)
     title = f"cspr replay: {float(run['t'][-1] - run['t'][0]):.2f} s, {n} slack interval" + (
@@ -443,12 +512,12 @@ def replay(
     robot,
     result,
     path: Dest,
-    fps: float = 30,
+    fps: float = DEFAULT_FPS,
     *,
     plan=None,
     summary: Optional[Mapping] = None,
     overwrite: bool = False,
-) -> None:
+) -> str:
     """Writes the 3D replay of `result` to `path`: one self-contained HTML
     file (plotly.js embedded; opens offline).
 
@@ -457,7 +526,10 @@ def replay(
     optionally ``roll_pitch`` (N, 2) and ``cable_tension`` (N, 4, 2)).
     `plan` (a Plan or Scenario, or ``(names, poses)``) gives the named
     waypoints; `summary` (default ``result.summary()``) the slack
-    intervals and threshold. One frame per ``1/fps`` s of the run.
+    intervals and threshold. One frame per ``1/fps`` s of the run, at most
+    ``MAX_FRAMES`` frames: for a longer run the frame rate is lowered, and
+    the note saying so (shown on the page too) is returned; it is empty
+    when the replay has `fps` frames per second.
 
     `path` is a file name or an open text file. An existing file is not
     replaced unless `overwrite` (``FileExistsError``); the file is written
@@ -480,9 +552,10 @@ def replay(
     if not isinstance(overwrite, (bool, np.bool_)):
         raise TypeError(f"overwrite: expected True or False, got {overwrite!r}")
     text = html(robot, result, fps, plan=plan, summary=summary)
+    note = frame_note(result, fps)
     if hasattr(path, "write"):
         path.write(text)
-        return
+        return note
     path = os.fspath(path)
     if os.path.lexists(path) and not overwrite:
         raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
@@ -495,11 +568,22 @@ def replay(
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+    return note
+
+
+def frame_note(result, fps: float = DEFAULT_FPS) -> str:
+    """The note of a replay of `result` (a SimResult or its arrays) at
+    `fps`: why it has fewer frames per second (see
+    :func:`cspr.replay_frames.frame_rate`), or "" if it has `fps`."""
+    t = np.asarray(result["t"] if isinstance(result, Mapping) else result.t, dtype=float)
+    return frame_rate(float(t[-1] - t[0]), fps)[1] if len(t) else ""
 
 
 __all__ = [
     "replay",
     "frames",
+    "frame_rate",
+    "frame_note",
     "figure",
     "figure_dict",
     "html",

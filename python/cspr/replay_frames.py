@@ -2,7 +2,9 @@
 log and the robot's geometry (no plotting; :mod:`cspr.replay` draws them).
 
 - One frame every ``1/fps`` s of run time; each shows the log row nearest
-  its time.
+  its time. A replay has at most :data:`MAX_FRAMES` frames, whatever the
+  run's duration: for a longer run the frame rate is lowered to fit
+  (:func:`frame_rate`), and :attr:`Frames.note` says so.
 - Cable ends: the exit (world frame) and the attachment ``p + R a`` with
   R = R_z(delta), or R = R_z(yaw) R_y(pitch) R_x(roll) where the run has
   ``roll_pitch`` (N, 2).
@@ -20,8 +22,50 @@ from typing import Mapping, Optional, Tuple
 
 import numpy as np
 
+from ._check import invalid
+from .logfile import check_run
+
 #: Cable order in a frame: cable 2 i is pair i's upper cable, 2 i + 1 its lower one.
 CABLE_NAMES = tuple(f"cable {i + 1}{c}" for i in range(4) for c in ("u", "l"))
+
+
+#: Most frames of one replay (about 2.6 kB of HTML each): 100 s of run at
+#: 30 frames per second. A longer run is shown at a lower frame rate.
+MAX_FRAMES = 3000
+#: Highest frame rate, frames per second of run time.
+MAX_FPS = 1000.0
+#: Frame rate of a replay unless one is asked for, frames per second.
+DEFAULT_FPS = 30.0
+
+
+def _frame_count(duration: float, fps: float) -> int:
+    return int(math.floor(duration * fps + 1e-9)) + 1
+
+
+def frame_rate(duration: float, fps: float) -> Tuple[float, str]:
+    """The frame rate a replay of a run of `duration` s uses when
+    `fps` is asked for, and a note (empty if it is `fps`): `fps` itself,
+    or, where that would give more than :data:`MAX_FRAMES` frames, the
+    rate that gives :data:`MAX_FRAMES`.
+
+    >>> frame_rate(10.0, 30.0)
+    (30.0, '')
+    >>> frame_rate(7200.0, 30.0)[0] == (MAX_FRAMES - 1) / 7200.0
+    True
+    """
+    if isinstance(fps, (bool, np.bool_)) or not isinstance(fps, (int, float, np.integer, np.floating)):
+        raise TypeError(f"fps: expected a number, got {fps!r:.60}")
+    if not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
+        raise invalid("fps", f"expected a number in (0, {MAX_FPS:g}] frames per second, got {fps:.6g}")
+    fps = float(fps)
+    if _frame_count(duration, fps) <= MAX_FRAMES:
+        return fps, ""
+    lower = (MAX_FRAMES - 1) / duration
+    return lower, (
+        f"replay at {lower:.3g} frames per second instead of {fps:g}: a {duration:.6g} s run "
+        f"at {fps:g} would need {_frame_count(duration, fps)} frames, more than the "
+        f"{MAX_FRAMES} of a replay (MAX_FRAMES)"
+    )
 
 
 def rotation(q: np.ndarray, roll_pitch: Optional[np.ndarray] = None) -> np.ndarray:
@@ -79,7 +123,9 @@ class Frames:
     ``attachments`` (F, 8, 3), the two ends of each cable, m (world);
     ``box`` (F, 8, 3) the box corners, m; ``tension`` (F, 8) the tension
     each cable shows, N; ``slack`` (F, 8) bool; ``per_cable``: True if the
-    tensions are per cable, False if pair tensions."""
+    tensions are per cable, False if pair tensions. ``fps`` is the frame
+    rate used, ``note`` why it is lower than the one asked for (see
+    :func:`frame_rate`; empty if it is not)."""
 
     fps: float
     t: np.ndarray
@@ -92,6 +138,7 @@ class Frames:
     tension: np.ndarray
     slack: np.ndarray
     per_cable: bool
+    note: str = ""
 
     def __len__(self) -> int:
         return len(self.t)
@@ -108,18 +155,19 @@ def log_slack(run: Mapping[str, np.ndarray], slack_threshold: float = 0.0) -> np
 
 
 def frames(
-    robot, run: Mapping[str, np.ndarray], fps: float = 30, slack_threshold: float = 0.0
+    robot, run: Mapping[str, np.ndarray], fps: float = DEFAULT_FPS, slack_threshold: float = 0.0
 ) -> Frames:
     """The replay's frames of `run` (arrays ``t``, ``q``, ``tension``, and
     ``roll_pitch``, ``cable_tension`` where the plant has them) at `fps`
-    frames per second of run time: frame j is at ``t[0] + j / fps``."""
-    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 1000):
-        raise ValueError(f"fps must be a number in (0, 1000], got {fps!r}")
+    frames per second of run time: frame j is at ``t[0] + j / fps``, at
+    most :data:`MAX_FRAMES` frames (see :func:`frame_rate`). The arrays are
+    checked by :func:`cspr.logfile.check_run` (``cspr.InvalidInputError``
+    naming the key)."""
+    check_run(run)
     t = np.asarray(run["t"], dtype=float)
-    if t.ndim != 1 or len(t) == 0:
-        raise ValueError(f"run['t'] must be a non-empty (N,) array, got shape {t.shape}")
+    fps, note = frame_rate(float(t[-1] - t[0]), fps)
     q_all = np.asarray(run["q"], dtype=float)
-    n_frames = int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
+    n_frames = _frame_count(float(t[-1] - t[0]), fps)
     ft = t[0] + np.arange(n_frames) / fps
     # The log row nearest each frame time.
     k = np.clip(np.searchsorted(t, ft), 1, len(t) - 1) if len(t) > 1 else np.zeros(n_frames, int)
@@ -144,4 +192,4 @@ def frames(
     hi = np.maximum(hi, lo + 1)
     csum = np.vstack([np.zeros((1, 8), int), np.cumsum(slack_rows, axis=0)])
     slack = (csum[np.minimum(hi, len(t))] - csum[lo]) > 0
-    return Frames(float(fps), ft, k, q, rp, exits, world, box, tension, slack, per_cable)
+    return Frames(fps, ft, k, q, rp, exits, world, box, tension, slack, per_cable, note)

@@ -6,6 +6,9 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
+#: Fewest grid points on each axis of a map (a heat map needs two).
+MIN_GRID = 2
+
 
 def workspace_map(
     w: Mapping[str, np.ndarray],
@@ -16,7 +19,16 @@ def workspace_map(
     """A matplotlib figure (on an Agg canvas) of the feasible yaw-range
     width (deg) on the x-y slice of `w` (its first z), with the limit of
     the region where yaw 0 is feasible (white) and each waypoint (a red
-    cross, labelled)."""
+    cross, labelled). Each axis needs at least :data:`MIN_GRID` points
+    (``cspr.InvalidInputError`` naming it otherwise)."""
+    from . import _cspr
+
+    for axis in ("x", "y"):
+        n = np.size(w[axis])
+        if n < MIN_GRID:
+            raise _cspr.InvalidInputError(
+                f"w['{axis}']: a map needs at least {MIN_GRID} grid points on each axis, got {n}"
+            )
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

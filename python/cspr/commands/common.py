@@ -140,13 +140,24 @@ def planner_options(args: argparse.Namespace) -> Dict[str, Any]:
     return keywords(args, PLANNER)
 
 
+def _named(path: str, load):
+    """`load(path)`, its CsprError's message starting with `path` (a
+    CliError) where the message does not name the file already."""
+    try:
+        return load(path)
+    except cspr.CsprError as e:
+        if path in str(e):
+            raise
+        raise CliError(f"{path}: {e}") from None
+
+
 def load_robot(path: Optional[str]):
     if path is None:
         return cspr.Robot.paper()
     if path.lower().endswith(".json"):
-        return cspr.Robot.from_json(path)
-    return cspr.Robot.from_toml(path)
+        return _named(path, cspr.Robot.from_json)
+    return _named(path, cspr.Robot.from_toml)
 
 
 def load_scenario(path: Optional[str]):
-    return cspr.Scenario.paper() if path is None else cspr.Scenario.from_toml(path)
+    return cspr.Scenario.paper() if path is None else _named(path, cspr.Scenario.from_toml)

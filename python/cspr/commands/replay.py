@@ -4,7 +4,6 @@ folder or NPZ log."""
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from typing import TextIO
 
@@ -12,6 +11,7 @@ import cspr
 
 from .. import logfile
 from ..outdir import MANIFEST, OutputDir
+from ..replay_frames import DEFAULT_FPS, MAX_FPS, MAX_FRAMES
 from .common import CliError, load_robot, positive_float
 from .simulate import REPLAY
 
@@ -33,7 +33,13 @@ def register(sub) -> None:
         help=f"HTML file to write (default: {REPLAY} beside the log, through the folder's "
         f"{MANIFEST} when it has one)",
     )
-    p.add_argument("--fps", type=positive_float, default=30.0, help="frames per second of run time")
+    p.add_argument(
+        "--fps",
+        type=positive_float,
+        default=DEFAULT_FPS,
+        help=f"frames per second of run time (default {DEFAULT_FPS:g}, at most {MAX_FPS:g}; "
+        f"a run longer than {MAX_FRAMES} frames is shown at a lower rate, with a note)",
+    )
     p.add_argument(
         "--robot",
         metavar="FILE",
@@ -44,7 +50,7 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
-    from ..replay import PLOTLY_HINT, have_plotly, html, replay
+    from ..replay import PLOTLY_HINT, frame_note, have_plotly, html, replay
 
     if not have_plotly():
         raise CliError(PLOTLY_HINT)
@@ -54,38 +60,38 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     if not os.path.isfile(log_path):
         hint = " (cspr simulate writes it with --format npz or both)" if os.path.isdir(src) else ""
         raise CliError(f"{log_path}: no such file{hint}")
-    try:
-        log = logfile.read_npz(log_path)
-    except (OSError, ValueError) as e:
-        raise CliError(f"{log_path}: not an NPZ log of cspr simulate ({e})") from None
-    missing = [k for k in ("t", "q", "tension") if k not in log]
-    if missing:
-        raise CliError(f"{log_path}: not a log of cspr simulate (no {', '.join(missing)})")
+    log = logfile.read_npz(log_path)
     if args.robot is not None:
         robot = load_robot(args.robot)
     elif "robot" in log:
-        robot = cspr.Robot.from_json_str(str(log["robot"]))
+        try:
+            robot = cspr.Robot.from_json_str(str(log["robot"]))
+        except cspr.CsprError as e:
+            raise CliError(f"{log_path}: the robot stored in the log: {e}") from None
     else:
         robot = cspr.Robot.paper()
     summary = None
     summary_path = os.path.join(folder, "summary.json")
     if os.path.isfile(summary_path):
-        with open(summary_path, encoding="utf-8") as f:
-            summary = json.load(f)
+        summary = logfile.read_summary(summary_path)
     plan = None
     if "waypoints" in log and "waypoint_names" in log:
-        plan = ([str(n) for n in log["waypoint_names"]], log["waypoints"])
+        plan = (log["waypoint_names"], log["waypoints"])
     run_log = {k: v for k, v in log.items() if k not in logfile.EXTRAS}
     if args.out is None and os.path.isfile(os.path.join(folder, MANIFEST)):
         out = OutputDir(folder, args.force)
+        text = html(robot, run_log, args.fps, plan=plan, summary=summary)
         with out.open(REPLAY, "w") as f:
-            f.write(html(robot, run_log, args.fps, plan=plan, summary=summary))
+            f.write(text)
         dest = os.path.join(folder, REPLAY)
+        note = frame_note(run_log, args.fps)
     else:
         dest = args.out or os.path.join(folder, REPLAY)
         if os.path.lexists(dest) and not args.force:
             raise CliError(f"{dest} exists; pass --force to replace it")
-        replay(robot, run_log, dest, args.fps, plan=plan, summary=summary, overwrite=True)
+        note = replay(robot, run_log, dest, args.fps, plan=plan, summary=summary, overwrite=True)
+    if note:
+        print(f"Note: {note}", file=stdout)
     size = os.path.getsize(dest)
     print(f"Wrote {dest} ({size / 1e6:.1f} MB, {len(log['t'])} log rows)", file=stdout)
     return 0

@@ -166,13 +166,15 @@ def write_outputs(
             frequencies = robot.natural_frequencies(start, payload=float(run_log["payload"][0]))
             plots_elastic.save_figures(run_log, save, frequencies=frequencies)
     if not args.no_replay:
-        from ..replay import PLOTLY_HINT, have_plotly, html
+        from ..replay import PLOTLY_HINT, frame_note, have_plotly, html
 
         if have_plotly():
             text = html(robot, run_log, plan=plan, summary=summary)
             with out.open(REPLAY, "w") as f:
                 f.write(text)
             names.append(REPLAY)
+            if frame_note(run_log):
+                note(f"Note: {frame_note(run_log)}")
         else:
             note(f"No {REPLAY}: {PLOTLY_HINT}")
     return names

@@ -12,7 +12,22 @@ import numpy as np
 import cspr
 
 from ..outdir import OutputDir
-from .common import finite_float, load_robot, load_scenario, positive_int
+from ..workspace_plot import MIN_GRID, workspace_map
+from .common import CliError, finite_float, load_robot, load_scenario, positive_int
+
+
+def map_name(z: float) -> str:
+    """File name of the map at height `z` (m): three decimals where they
+    give `z` exactly (``workspace_z0.250.png``), else the shortest decimal
+    that reads back to `z` (``workspace_z0.2504.png``), so that two heights
+    never share a name.
+
+    >>> map_name(0.25), map_name(0.2504)
+    ('workspace_z0.250.png', 'workspace_z0.2504.png')
+    """
+    z = float(z) + 0.0  # -0.0 is 0.0
+    text = f"{z:.3f}"
+    return f"workspace_z{text if float(text) == z else repr(z)}.png"
 
 
 def register(sub) -> None:
@@ -40,13 +55,21 @@ def register(sub) -> None:
     p.add_argument(
         "--tension-max", type=float, default=math.inf, help="highest static tension, N"
     )
-    p.add_argument("--n", type=positive_int, default=41, help="grid points per axis")
+    p.add_argument(
+        "--n", type=positive_int, default=41, help=f"grid points per axis, at least {MIN_GRID}"
+    )
     p.add_argument("--out", default="out_workspace", metavar="DIR", help="output folder")
     p.add_argument("--force", action="store_true", help="as in cspr simulate")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    if args.n < MIN_GRID:
+        raise CliError(f"--n: a map needs at least {MIN_GRID} grid points per axis, got {args.n}")
+    names = [map_name(z) for z in args.z]
+    twice = sorted({z for z, name in zip(args.z, names) if names.count(name) > 1})
+    if twice:
+        raise CliError(f"--z: height {twice[0]} m given more than once")
     robot = load_robot(args.robot)
     scenario = load_scenario(args.scenario)
     out = OutputDir(args.out, args.force)
@@ -54,32 +77,30 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
         payload=args.payload, tension_min=args.tension_min, tension_max=args.tension_max
     )
     wp = np.asarray(scenario.waypoints)
-    names = scenario.names
+    labels = scenario.names
     print(
         f"Waypoints: feasible yaw ranges, deg (payload {args.payload} kg, "
         f"tensions in [{args.tension_min}, {args.tension_max}] N)",
         file=stdout,
     )
     ranges = robot.yaw_range(wp[:, :3], **bounds)
-    for name, q, r in zip(names, wp, ranges):
+    for label, q, r in zip(labels, wp, ranges):
         inside = any(lo <= q[3] <= hi for lo, hi in r)
         text = ", ".join(f"[{math.degrees(lo):.2f}, {math.degrees(hi):.2f}]" for lo, hi in r)
         print(
-            f"  {name:<4} delta {math.degrees(q[3]):6.2f}: {text or 'none'}"
+            f"  {label:<4} delta {math.degrees(q[3]):6.2f}: {text or 'none'}"
             f"{'' if inside else '  NOT FEASIBLE'}",
             file=stdout,
         )
-    from ..workspace_plot import workspace_map
 
     width, height = robot.frame_width, robot.frame_length
     margin = 0.02
     x = np.linspace(margin, width - margin, args.n)
     y = np.linspace(margin, height - margin, args.n)
     written = []
-    for z in args.z:
+    for z, name in zip(args.z, names):
         w = cspr.workspace(robot, x, y, z, **bounds)
-        fig = workspace_map(w, wp, names, title=f"z = {z} m, payload {args.payload} kg")
-        name = f"workspace_z{z:.3f}.png"
+        fig = workspace_map(w, wp, labels, title=f"z = {z} m, payload {args.payload} kg")
         with out.open(name) as f:
             fig.savefig(f, format="png", dpi=110)
         written.append(name)
