@@ -773,7 +773,9 @@ def simulate_batch(
 
     threads: worker threads (None: one per core); the results do not depend
     on it. progress: as in simulate(): True (a line on stderr), False/None,
-    or a callable taking the fraction done. logs: also return "logs", a
+    or a callable taking the fraction done (last 1.0); cspr.simulate_batch,
+    with or without client=, also calls a callable that requires two
+    positional arguments with (runs finished, total) (cspr.sim.takes_counts). logs: also return "logs", a
     list of SimResult (None for a failed run). lanes: True (default)
     advances four runs at once per thread, one per SIMD lane (runs on the
     rigid plant; elastic runs go one at a time beside them); False one run

@@ -25,6 +25,8 @@ import re
 import numpy as np
 
 from . import _cspr
+from ._check import invalid
+from .sim import progress_reporter
 
 __all__ = ["simulate_batch_on", "default_chunk_size"]
 
@@ -125,9 +127,25 @@ def _progress_arg(progress):
     if progress is None or isinstance(progress, bool) or callable(progress):
         return progress
     raise TypeError(
-        "progress must be True, False, None or a callable taking (finished, total), "
-        f"got {progress!r}"
+        "progress must be True, False, None or a callable taking the fraction done "
+        f"(or (finished, total)), got {progress!r:.60}"
     )
+
+
+def _check_client(client):
+    """`client` as a running dask.distributed Client: TypeError for another
+    object, ``cspr.InvalidInputError`` naming ``client`` for a client that
+    is closed or not connected."""
+    if not hasattr(client, "submit") or not hasattr(client, "nthreads"):
+        raise TypeError(f"client must be a dask.distributed Client, got {client!r:.80}")
+    status = getattr(client, "status", "running")
+    if status != "running":
+        raise invalid(
+            "client",
+            f"the Dask client is {status!r}, not running (it was closed, or never connected); "
+            "pass a connected Client",
+        )
+    return client
 
 
 def simulate_batch_on(client, robot, runs, threads=1, progress=True, logs=False, *,
@@ -136,22 +154,27 @@ def simulate_batch_on(client, robot, runs, threads=1, progress=True, logs=False,
 
     threads: Rust threads per chunk (default 1: the chunks themselves run
     in parallel on the workers' threads). progress: True shows dask's
-    progress bar, a callable gets (runs finished, total) as chunks finish,
-    False or None shows nothing. chunk_size: runs per chunk (None: see
+    progress bar, a callable gets the fraction of the runs finished as
+    chunks finish (last 1.0), or (runs finished, total) if it requires two
+    positional arguments (:func:`cspr.sim.takes_counts`), False or None
+    shows nothing. chunk_size: runs per chunk (None: see
     :func:`default_chunk_size`). Other arguments as ``cspr.simulate_batch``.
     """
     from distributed import as_completed
     from distributed import progress as dask_progress
 
-    if not hasattr(client, "submit") or not hasattr(client, "nthreads"):
-        raise TypeError(f"client must be a dask.distributed Client, got {client!r}")
+    _check_client(client)
     progress = _progress_arg(progress)
     runs = _check_runs(runs)
     n = len(runs)
+    report = progress_reporter(progress, n) if callable(progress) else None
     size = _chunk_size(client, n, chunk_size)
     starts = list(range(0, n, size))
     if not starts:
-        return run_chunk(robot, [], threads, logs, kwargs)
+        out = run_chunk(robot, [], threads, logs, kwargs)
+        if report is not None:
+            report(0)  # as the local batch: the last call says done
+        return out
     futures = [
         client.submit(run_chunk, robot, runs[s:s + size], threads, logs, kwargs, pure=False)
         for s in starts
@@ -173,8 +196,8 @@ def simulate_batch_on(client, robot, runs, threads=1, progress=True, logs=False,
             else:
                 results[s] = future.result()
             finished += min(size, n - s)
-            if callable(progress):
-                progress(finished, n)
+            if report is not None:
+                report(finished)
     except BaseException:
         client.cancel(futures)
         raise

@@ -371,3 +371,72 @@ def test_check_run_names_the_key():
     assert math.isfinite(logfile.slack_threshold({"slack_threshold": 0.5}))
     with pytest.raises(cspr.InvalidInputError, match="slack_threshold"):
         logfile.slack_threshold({"slack_threshold": "high"})
+
+
+# ---------------------------------------------------------------- progress
+
+
+@pytest.fixture(scope="module")
+def dask_client():
+    distributed = needs("distributed")
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                       dashboard_address=None)
+    client = distributed.Client(cluster)
+    yield client
+    client.close()
+    cluster.close()
+
+
+def batch_runs(n):
+    short = cspr.Scenario.from_toml_str(SHORT)
+    return [{"scenario": short, "payloads": [0.05 * k]} for k in range(n)]
+
+
+@pytest.mark.parametrize("where", ["local", "client"])
+def test_progress_has_one_contract_with_and_without_a_client(where, request):
+    client = request.getfixturevalue("dask_client") if where == "client" else None
+    extra = {"client": client, "chunk_size": 2} if client is not None else {}
+    runs = batch_runs(5)
+    fractions, counts, defaults = [], [], []
+    cspr.simulate_batch(ROBOT, runs, progress=fractions.append, **extra)
+    cspr.simulate_batch(ROBOT, runs, progress=lambda done, total: counts.append((done, total)),
+                        **extra)
+    cspr.simulate_batch(ROBOT, runs, None, lambda f, label="x": defaults.append(f), **extra)
+    for seen in (fractions, defaults):
+        assert seen and seen[-1] == 1.0 and seen == sorted(seen)
+        assert all(isinstance(f, float) and 0.0 <= f <= 1.0 for f in seen)
+    assert counts and counts[-1] == (5, 5) and counts == sorted(counts)
+    assert all(total == 5 and isinstance(done, int) for done, total in counts)
+    # An empty batch ends with "done" in both forms.
+    empty_f, empty_c = [], []
+    cspr.simulate_batch(ROBOT, [], progress=empty_f.append, **extra)
+    cspr.simulate_batch(ROBOT, [], progress=lambda d, t: empty_c.append((d, t)), **extra)
+    assert empty_f == [1.0] and empty_c == [(0, 0)]
+
+
+def test_which_callables_take_counts():
+    from cspr.sim import takes_counts
+
+    class Counter:
+        def __call__(self, finished, total):
+            pass
+
+    def keyword_total(finished, *, total=0):
+        pass
+
+    yes = [lambda a, b: None, Counter(), lambda a, b, c=1: None]
+    no = [lambda f: None, lambda *a: None, lambda f, g=1: None, keyword_total, print, [].append]
+    assert [takes_counts(f) for f in yes] == [True] * len(yes)
+    assert [takes_counts(f) for f in no] == [False] * len(no)
+
+
+def test_a_closed_client_is_refused_naming_it():
+    distributed = needs("distributed")
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                       dashboard_address=None)
+    client = distributed.Client(cluster)
+    client.close()
+    cluster.close()
+    with pytest.raises(cspr.InvalidInputError, match="client: the Dask client is 'closed'") as e:
+        cspr.simulate_batch(ROBOT, batch_runs(2), client=client)
+    assert e.value.field == "client"
