@@ -2,13 +2,13 @@
 //! results bit for bit.
 //!
 //! One test only: it switches the process-wide level
-//! (`cspr::simd::set_simd_level`), which other tests in the same process
+//! (`cspr::math::simd::set_simd_level`), which other tests in the same process
 //! would see.
 
 use std::sync::Arc;
 
 use cspr::batch::{simulate_batch_with, BatchControl, Outcome, Run, Source};
-use cspr::simd::set_simd_level;
+use cspr::math::simd::set_simd_level;
 use cspr::{OnSlack, Robot, Scenario, SimdLevel};
 
 const SHORT: &str = include_str!("../scenarios/short.toml");

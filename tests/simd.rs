@@ -2,13 +2,13 @@
 //! relative on whole runs, and each is bit-identical across thread counts.
 //!
 //! One test only: it switches the process-wide level
-//! (`cspr::simd::set_simd_level`), which other tests in the same process
+//! (`cspr::math::simd::set_simd_level`), which other tests in the same process
 //! would see.
 
 use std::sync::Arc;
 
 use cspr::batch::{simulate_batch, BatchControl, PlantKind, Run, Source};
-use cspr::simd::set_simd_level;
+use cspr::math::simd::set_simd_level;
 use cspr::{Scenario, SimdLevel};
 
 /// One object moved by about 0.1 m: a 2 s scenario.

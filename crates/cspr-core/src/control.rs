@@ -17,8 +17,8 @@ use crate::error::{
     check_all_finite, check_finite, check_non_negative, check_positive, Error, Result,
 };
 use crate::kinematics::Cables;
+use crate::model::robot::Robot;
 use crate::reference::{RefSample, Reference};
-use crate::robot::Robot;
 
 /// Which feedforward term the controller adds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
@@ -394,7 +394,7 @@ impl CascadePd {
         alpha: &Vector4<f64>,
         alpha_d: &Vector4<f64>,
     ) -> Result<ControlOutput> {
-        crate::simd::dispatch! {{
+        crate::math::simd::dispatch! {{
         let c = self.model.cables(&r.q);
         let id = self.reference_terms(&c, r)?;
         let tau_ff = id.tau;
@@ -667,13 +667,13 @@ mod tests {
     fn given_gains() {
         let robot = Robot::paper();
         let cfg = ControllerConfig {
-            kp: Some(crate::paper::EQ30_KP),
-            kd: Some(crate::paper::EQ30_KD),
+            kp: Some(crate::model::paper::EQ30_KP),
+            kd: Some(crate::model::paper::EQ30_KD),
             ..Default::default()
         };
         let c = CascadePd::new(&robot, &cfg).unwrap();
-        assert_eq!(c.gains().kp, Vector4::repeat(crate::paper::EQ30_KP));
-        assert_eq!(c.gains().kd, Vector4::repeat(crate::paper::EQ30_KD));
+        assert_eq!(c.gains().kp, Vector4::repeat(crate::model::paper::EQ30_KP));
+        assert_eq!(c.gains().kd, Vector4::repeat(crate::model::paper::EQ30_KD));
         let only_kp = ControllerConfig { kd: None, ..cfg };
         assert!(matches!(
             CascadePd::new(&robot, &only_kp),

@@ -17,9 +17,9 @@ use crate::error::{check_all_finite, check_non_negative, check_result, Error, Re
 use crate::kinematics::{
     check_rcond_from, structure_dot_tr_mul_from, structure_from, Cables, IDENTITY_ROWS,
 };
-use crate::lanes::Lane;
 use crate::limits::MIN_CABLE_LENGTH;
-use crate::robot::Robot;
+use crate::math::Lane;
+use crate::model::robot::Robot;
 
 /// An object carried by the end-effector: a point mass at the EE centre
 /// unless `inertia_z` is given.
@@ -62,7 +62,7 @@ impl From<f64> for Payload {
 }
 
 /// Everything one forward-dynamics evaluation computes (of one run, or of
-/// four runs in the lanes of [`crate::lanes::F64x4`]).
+/// four runs in the lanes of [`crate::math::F64x4`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Accel<T: Lane = f64> {
     /// Q'', m/s^2 and rad/s^2.
@@ -101,7 +101,7 @@ fn scale_columns<T: Lane>(mut m: Matrix4<T>, s: &Vector4<T>) -> Matrix4<T> {
 
 /// `a b^T`, summed in the order of nalgebra's product (bit-identical to
 /// `a * b.transpose()`), written out so that it is inlined into each
-/// instruction-set copy of [`Robot::accel`] (see `crate::simd`).
+/// instruction-set copy of [`Robot::accel`] (see `crate::math::simd`).
 #[inline(always)]
 fn mul_tr<T: Lane>(a: &Matrix4<T>, b: &Matrix4<T>) -> Matrix4<T> {
     let mut m = Matrix4::from([[T::zero(); 4]; 4]);
@@ -117,7 +117,7 @@ fn mul_tr<T: Lane>(a: &Matrix4<T>, b: &Matrix4<T>) -> Matrix4<T> {
 }
 
 /// `m^T v`, each entry summed from the first term (written out: a hot path
-/// at [`crate::lanes::F64x4`] must be one function).
+/// at [`crate::math::F64x4`] must be one function).
 #[inline(always)]
 fn tr_mul<T: Lane>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
     let dot = |j| m[(0, j)] * v[0] + m[(1, j)] * v[1] + m[(2, j)] * v[2] + m[(3, j)] * v[3];
@@ -343,7 +343,7 @@ impl Robot {
         tau: &Vector4<f64>,
         payload: Payload,
     ) -> Result<Accel> {
-        crate::simd::dispatch! {{
+        crate::math::simd::dispatch! {{
         let (a, failed) = self.accel_in(q, qd, tau, payload.mass, payload.inertia_z);
         if failed {
             return Err(self.accel_error(q));

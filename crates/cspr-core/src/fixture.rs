@@ -11,8 +11,8 @@ use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
 use crate::integrate::State;
+use crate::model::robot::Robot;
 use crate::reference::RefSample;
-use crate::robot::Robot;
 
 /// The pose, m and rad.
 pub const Q: [f64; 4] = [0.4, 0.7, 0.45, 0.2];

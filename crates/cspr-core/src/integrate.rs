@@ -5,8 +5,8 @@ use nalgebra::{SVector, Vector4};
 
 use crate::dynamics::{Accel, Payload};
 use crate::error::{check_result, Result};
-use crate::lanes::Lane;
-use crate::robot::Robot;
+use crate::math::Lane;
+use crate::model::robot::Robot;
 
 /// The robot's mechanical state. `Copy`, 64 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -161,7 +161,7 @@ impl Robot {
         h: f64,
         payload: Payload,
     ) -> Result<State> {
-        crate::simd::dispatch! {{
+        crate::math::simd::dispatch! {{
         let step = self.rk4_in(&x.to_vector(), tau, payload.mass, payload.inertia_z, h);
         if step.failed {
             return Err(self.accel_error(&step.failed_at));

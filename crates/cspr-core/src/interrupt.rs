@@ -190,8 +190,8 @@ mod tests {
 mod planner_tests {
     use super::with_hook;
     use crate::nalgebra::Vector4;
+    use crate::statics::workspace::{workspace, StaticBounds};
     use crate::trajectory::{DurationRule, PlannerOptions, Segment};
-    use crate::workspace::{workspace, StaticBounds};
     use crate::{Error, Robot, Scenario};
 
     fn interrupted<T: std::fmt::Debug>(f: impl FnOnce() -> crate::Result<T>) -> bool {

@@ -7,9 +7,9 @@ use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
 use crate::error::{check_finite, Error, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 use crate::scenario::Scenario;
-use crate::workspace::{intersect, nearest_in, static_tensions, yaw_range, StaticBounds};
+use crate::statics::workspace::{intersect, nearest_in, static_tensions, yaw_range, StaticBounds};
 
 /// Step of the upward search for a height that works, m.
 pub const REPAIR_Z_STEP: f64 = 1e-3;

@@ -1,7 +1,7 @@
 //! The paper's constants for `cspr.paper` (python/cspr/paper.py), from
-//! [`cspr_core::paper`].
+//! [`cspr_core::model::paper`].
 
-use cspr_core::paper;
+use cspr_core::model::paper;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 

@@ -49,7 +49,7 @@ impl From<Robot> for PyRobot {
 /// Reads a whole text file of at most
 /// `cspr_core::limits::MAX_FILE_BYTES` (InvalidInputError above).
 pub fn read_file(path: &Path) -> PyResult<String> {
-    cspr_core::robot::read_bounded(path)
+    cspr_core::model::robot::read_bounded(path)
         .map_err(|e| file_error(path, &e))?
         .map_err(to_py)
 }

@@ -1,6 +1,6 @@
 //! `cspr.simd()`: the instruction-set level of the hot paths.
 
-use cspr_core::simd::{check_env, simd_level};
+use cspr_core::math::simd::{check_env, simd_level};
 use pyo3::prelude::*;
 
 use crate::errors::to_py;

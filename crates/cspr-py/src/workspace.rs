@@ -4,7 +4,7 @@
 use std::f64::consts::FRAC_PI_4;
 
 use cspr_core::error::check_finite;
-use cspr_core::workspace::{self as ws, StaticBounds};
+use cspr_core::statics::workspace::{self as ws, StaticBounds};
 use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};

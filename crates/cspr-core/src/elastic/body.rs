@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector4};
 
 use crate::dynamics::Payload;
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// R of the quaternion `q` = (w, x, y, z), normalised first (the stages of
 /// an RK4 step carry a quaternion that is unit only to O(h^5)).

@@ -6,7 +6,7 @@
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 use crate::error::{Error, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// `"upper"` or `"lower"` for cable `j`.
 pub fn side(j: usize) -> &'static str {

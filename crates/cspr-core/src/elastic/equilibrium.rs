@@ -9,7 +9,7 @@ use super::plant::{by_pair, CableTensions, ElasticModel};
 use super::stiffness::{generalised_forces, stiffness};
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// Iteration cap of the Newton solve.
 const MAX_ITERATIONS: usize = 200;

@@ -9,7 +9,7 @@ use super::plant::{Body, ElasticModel, ElasticPlant};
 use super::stiffness::stiffness;
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// RK4's stability limit on the imaginary axis, |h w| <= 2 sqrt(2).
 pub const RK4_LIMIT: f64 = 2.0 * std::f64::consts::SQRT_2;

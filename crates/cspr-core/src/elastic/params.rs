@@ -12,7 +12,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_non_negative, check_positive, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// Default axial stiffness EA of a cable, N (1 mm braided UHMWPE at these loads).
 pub const DEFAULT_EA: f64 = 1.0e4;

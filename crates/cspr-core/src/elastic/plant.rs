@@ -12,7 +12,7 @@ use super::cables::{side, CableSet};
 use crate::dynamics::Payload;
 use crate::error::{check_all_finite, Error, Result};
 use crate::integrate::{rk4_step, State};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 use crate::sim::Plant;
 
 /// Length of the elastic state.
@@ -116,7 +116,7 @@ impl ElasticModel {
         payload: Payload,
         hold_drums: bool,
     ) -> Result<(ElasticState, [f64; 8])> {
-        crate::simd::dispatch! {{
+        crate::math::simd::dispatch! {{
         let b = Body::of(x);
         let (force, moment, t) = self.cable_wrench(&b)?;
         let m = self.mass + payload.mass;
@@ -358,7 +358,7 @@ impl ElasticPlant {
     /// (with the time and the cable), a cable wound past its exit.
     #[inline]
     pub fn step(&mut self, tau: &Vector4<f64>, h: f64) -> Result<[f64; 8]> {
-        crate::simd::dispatch! {{
+        crate::math::simd::dispatch! {{
         let mut start = [0.0; 8];
         let (model, payload, hold) = (&self.model, self.payload, self.hold_drums);
         let mut first = true;

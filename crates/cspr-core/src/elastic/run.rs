@@ -11,8 +11,8 @@ use crate::control::CascadePd;
 use crate::dynamics::Payload;
 use crate::error::Result;
 use crate::integrate::State;
+use crate::model::robot::Robot;
 use crate::reference::Reference;
-use crate::robot::Robot;
 use crate::sim::{simulate_plant, Plant, SimOptions, SimResult};
 
 /// `"upper"` or `"lower"` (an alias, so that serde does not borrow it

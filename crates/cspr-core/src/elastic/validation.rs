@@ -8,7 +8,7 @@ use super::plant::{Body, ElasticPlant};
 use super::CableElasticity;
 use crate::dynamics::Payload;
 use crate::integrate::State;
-use crate::robot::{Robot, RobotParams};
+use crate::model::robot::{Robot, RobotParams};
 
 fn fig6_torques() -> Vector4<f64> {
     Vector4::from_fn(|i, _| 0.4956 + 0.1 * i as f64)

@@ -7,7 +7,7 @@ use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
 use crate::error::Result;
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 use super::{DurationRule, Plan, PlannerOptions, Segment};
 use crate::control::CascadePd;

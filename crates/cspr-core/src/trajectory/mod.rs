@@ -53,7 +53,7 @@ use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
 use crate::error::Result;
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 pub use feasibility::{Feasibility, RuleDurations, SegmentReport, WaypointReport};
 pub use options::{DurationRule, PlannerOptions};
@@ -85,8 +85,8 @@ pub(crate) mod testing {
 
     pub use super::*;
     pub use crate::dynamics::Payload;
+    pub use crate::model::robot::Robot;
     pub use crate::reference::Reference;
-    pub use crate::robot::Robot;
 
     pub fn opts() -> PlannerOptions {
         PlannerOptions::default()

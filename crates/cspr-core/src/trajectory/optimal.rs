@@ -26,7 +26,7 @@ use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 use super::Path;
 

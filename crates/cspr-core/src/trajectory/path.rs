@@ -4,7 +4,7 @@
 use nalgebra::{Vector2, Vector4};
 
 use crate::error::{check_all_finite, Error, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 use super::time_law::quintic_step;
 use super::{PlannerOptions, SAME_POSITION};

@@ -7,8 +7,8 @@ use nalgebra::Vector4;
 use crate::control::CascadePd;
 use crate::dynamics::Payload;
 use crate::error::{check_positive, Error, Result};
+use crate::model::robot::Robot;
 use crate::reference::RefSample;
-use crate::robot::Robot;
 
 use super::optimal::{optimal_profile, OptimalBounds, Profile};
 use super::taut::TautChoice;

@@ -27,8 +27,8 @@ use nalgebra::Vector4;
 
 use crate::control::CascadePd;
 use crate::error::{Error, Result};
+use crate::model::robot::Robot;
 use crate::reference::{RefSample, Reference};
-use crate::robot::Robot;
 use crate::sim::{simulate, SimOptions};
 
 use super::optimal::{optimal_profile, OptimalBounds, Profile};

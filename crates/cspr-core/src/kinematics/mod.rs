@@ -10,12 +10,12 @@ use nalgebra::{Matrix4, Vector3, Vector4};
 
 use crate::dynamics::solve4_columns;
 use crate::error::{check_all_finite, check_at_most, check_positive, Error, Result};
-use crate::lanes::{trig::sin_cos, Lane};
 use crate::limits::{MAX_FK_ITERATIONS, MIN_CABLE_LENGTH, MIN_RCOND};
-use crate::robot::Robot;
+use crate::math::{trig::sin_cos, Lane};
+use crate::model::robot::Robot;
 
 /// Cable geometry of the four pairs at one pose (of one run, or of four
-/// runs in the lanes of [`crate::lanes::F64x4`]).
+/// runs in the lanes of [`crate::math::F64x4`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cables<T: Lane = f64> {
     /// Unit vectors u_i, from the end-effector to the frame.
@@ -337,7 +337,7 @@ pub(crate) fn structure_from<T: Lane>(c: &Cables<T>) -> Matrix4<T> {
 
 /// `[f(0), f(1), f(2), f(3)]`, one entry per pair, written out (not
 /// `std::array::from_fn` or `map`, which the compiler may leave as calls:
-/// a hot path at [`crate::lanes::F64x4`] must be one function).
+/// a hot path at [`crate::math::F64x4`] must be one function).
 #[inline(always)]
 pub(crate) fn each_pair<V>(f: impl Fn(usize) -> V) -> [V; 4] {
     [f(0), f(1), f(2), f(3)]

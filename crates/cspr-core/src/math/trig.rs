@@ -45,7 +45,7 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 /// `(sin x, cos x)`, lane-wise (see the [module docs](self)).
 ///
 /// ```
-/// let (s, c) = cspr_core::lanes::trig::sin_cos(0.3f64);
+/// let (s, c) = cspr_core::math::trig::sin_cos(0.3f64);
 /// assert!((s - 0.3f64.sin()).abs() <= 1e-16 && (c - 0.3f64.cos()).abs() <= 1e-16);
 /// ```
 #[inline(always)]
@@ -99,7 +99,7 @@ fn kernel_cos<T: Lane>(x: T, y: T) -> T {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lanes::F64x4;
+    use crate::math::F64x4;
 
     /// Distance from `want` in units of the spacing of doubles just above |want|.
     fn ulps(got: f64, want: f64) -> f64 {

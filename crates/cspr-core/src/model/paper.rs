@@ -2,7 +2,7 @@
 //! home for each (Python: `cspr.paper`).
 //!
 //! ```
-//! use cspr_core::paper;
+//! use cspr_core::model::paper;
 //! assert_eq!(paper::fig6_torques()[3], paper::FIG6_TAU0 + 3.0 * paper::FIG6_TAU_STEP);
 //! ```
 

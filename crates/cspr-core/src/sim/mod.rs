@@ -31,8 +31,8 @@ use crate::control::{CascadePd, ControlLoop, ControlOutput};
 use crate::dynamics::{slack_mask, Payload};
 use crate::error::{check_all_finite, check_non_negative, check_positive, Error, Result};
 use crate::integrate::State;
+use crate::model::robot::Robot;
 use crate::reference::{RefSample, Reference};
-use crate::robot::Robot;
 
 /// Default control period, s (the paper's 1 kHz).
 pub const DEFAULT_DT: f64 = 1e-3;
@@ -434,7 +434,7 @@ where
     R: Reference + ?Sized,
     F: FnMut(f64, &Vector4<f64>, usize),
 {
-    crate::simd::dispatch! {{
+    crate::math::simd::dispatch! {{
     tick_plant(
         &mut RigidPlant::new(plant, *x),
         control,
@@ -718,7 +718,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
     options: &SimOptions,
     mut progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<SimResult> {
-    crate::simd::dispatch! {{
+    crate::math::simd::dispatch! {{
     let mut run = RunState::new(plant.state()?, reference, controller, options)?;
     let (dt, substeps) = (options.dt, options.substeps);
     let steps = run.book.steps;
@@ -745,7 +745,7 @@ pub fn simulate_plant<P: Plant, R: Reference + ?Sized>(
 
 /// One run of [`simulate_plant`] under way: its control loop and its
 /// bookkeeping ([`Book`]), apart so that a plant can be advanced between
-/// the two. The lane driver ([`crate::lanes::driver`]) holds one per lane.
+/// the two. The lane driver ([`crate::batch::lanes`]) holds one per lane.
 pub(crate) struct RunState<'a, R: Reference + ?Sized> {
     /// The controller at its control period on the run's reference.
     pub control: ControlLoop<'a, R>,

@@ -26,7 +26,7 @@ use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
 use crate::error::{check_finite, check_non_negative, Error, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// Cells of the scan that brackets the edges of a yaw range. Two edges
 /// closer than one cell (pi/2 / 512 = 3 mrad for the default search) inside

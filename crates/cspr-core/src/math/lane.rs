@@ -1,5 +1,6 @@
-//! Many runs per core: the number type of the hot paths, and the batch
-//! driver that advances four runs at once, one per SIMD lane.
+//! Many runs per core: the number type of the hot paths, with which the
+//! batch driver ([`crate::batch::lanes`]) advances four runs at once, one
+//! per SIMD lane.
 //!
 //! The rigid dynamics, the RK4 stages and the lever sine and cosine are
 //! written once, generic over [`Lane`]: at `f64` they are the scalar path
@@ -12,11 +13,7 @@
 //! are lane masks: a lane that fails is latched and reported with the
 //! scalar path's error, and the others go on.
 //!
-//! - [`trig`]: the polynomial `sin_cos` of both paths;
-//! - [`driver`]: the batch driver, four runs in flight, refilled as they end.
-
-pub mod driver;
-pub mod trig;
+//! The polynomial `sin_cos` of both paths is [`crate::math::trig`].
 
 use std::fmt::Debug;
 use std::ops::{
@@ -65,7 +62,7 @@ pub trait Lane:
     /// The all-false mask.
     fn none() -> Self::Mask;
     /// `f64::sin_cos` (the platform's), lane by lane: the fallback of
-    /// [`trig::sin_cos`] for arguments beyond its reduction's range.
+    /// [`crate::math::trig::sin_cos`] for arguments beyond its reduction's range.
     fn std_sin_cos(self) -> (Self, Self);
 }
 

@@ -31,6 +31,11 @@
 //! let err: Vec<f64> = out.iter().map(|o| o.as_ref().unwrap().as_ref().unwrap().summary.overall.max_error_z).collect();
 //! assert!(err[0] < 1e-12 && (err[1] - 0.01).abs() < 1e-12);
 //! ```
+//!
+//! [`lanes`] is the driver that advances four rigid runs at once, one per
+//! SIMD lane.
+
+pub mod lanes;
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -44,8 +49,8 @@ use serde::{Deserialize, Serialize};
 use crate::control::{CascadePd, ControllerConfig};
 use crate::error::{check_all_finite, check_finite, check_non_negative, Error, Result};
 use crate::integrate::State;
+use crate::model::robot::Robot;
 use crate::reference::Reference;
-use crate::robot::Robot;
 use crate::scenario::Scenario;
 use crate::sim::{simulate, SimOptions, SimResult};
 use crate::trajectory::{DurationRule, Plan, Segment};
@@ -499,7 +504,7 @@ pub fn simulate_batch(
 /// [`Outcome`] per run, in input order.
 ///
 /// With `lanes`, each thread advances four runs at once, one per SIMD
-/// lane ([`crate::lanes::driver`]); without, one run at a time. The
+/// lane ([`crate::batch::lanes`]); without, one run at a time. The
 /// outcomes are the same bit for bit. Lanes drive the rigid plant: the
 /// runs on the elastic plant run each alone, beside the lanes.
 ///
@@ -582,14 +587,14 @@ pub fn simulate_batch_with(
         // time, the elastic runs each alone, at the same time on the pool.
         let (rigid, elastic): (Vec<usize>, Vec<usize>) =
             (0..runs.len()).partition(|&i| runs[i].plant == PlantKind::Rigid);
-        let chunk = crate::lanes::driver::chunk_len(rigid.len(), threads);
+        let chunk = crate::batch::lanes::chunk_len(rigid.len(), threads);
         let (in_lanes, elastic_out): (Vec<Vec<Outcome>>, Vec<Outcome>) = rayon::join(
             || {
                 rigid
                     .par_chunks(chunk)
                     .map(|index| {
                         crate::interrupt::with_hook(&cancelled, || {
-                            crate::lanes::driver::simulate_lanes(
+                            crate::batch::lanes::simulate_lanes(
                                 robot,
                                 index.len(),
                                 |k| runs[index[k]].prepared(robot, shared(&slot[index[k]])),

@@ -19,12 +19,12 @@ use std::cell::OnceCell;
 use nalgebra::{SVector, Vector4};
 use num_traits::{One, Zero};
 
-use super::{F64x4, Lane, Mask4};
 use crate::batch::{Outcome, Prepared, RunReference};
 use crate::control::ControlOutput;
 use crate::error::{Error, Result};
 use crate::integrate::{Rk4, State};
-use crate::robot::Robot;
+use crate::math::{F64x4, Lane, Mask4};
+use crate::model::robot::Robot;
 use crate::sim::{check_plant_state, initial_state, RunState, SimResult, Tick};
 
 /// Runs per chunk of a batch of `runs` runs on `threads` threads: about
@@ -61,7 +61,7 @@ pub(crate) fn simulate_lanes<'a>(
     cancelled: &dyn Fn() -> bool,
     settle: &dyn Fn(Result<SimResult>) -> Outcome,
 ) -> Vec<Outcome> {
-    crate::simd::dispatch! {{
+    crate::math::simd::dispatch! {{
     let jobs: Vec<OnceCell<Prepared<'a>>> = (0..n).map(|_| OnceCell::new()).collect();
     let mut out: Vec<Outcome> = (0..n).map(|_| None).collect();
     let mut lanes: [Option<InLane<'_, 'a>>; 4] = [None, None, None, None];
@@ -205,7 +205,7 @@ pub(crate) fn simulate_lanes<'a>(
 }
 
 /// [`Robot::rk4_in`] on four lanes, compiled for the instruction-set
-/// level in use ([`crate::simd`]): AVX2 (one instruction per lane
+/// level in use ([`crate::math::simd`]): AVX2 (one instruction per lane
 /// operation) at x86-64-v3, SSE2 (two) at the baseline. Each copy is a
 /// function of its own with the whole step inlined in it.
 #[inline]
@@ -218,7 +218,7 @@ fn lane_step(
     h: F64x4,
 ) -> Rk4<F64x4> {
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::use_v3() {
+    if crate::math::simd::use_v3() {
         // SAFETY: `use_v3` is true only when the CPU supports x86-64-v3.
         return unsafe { lane_step_v3(robot, x, tau, mass, inertia_z, h) };
     }
@@ -262,7 +262,7 @@ unsafe fn lane_step_v3(
 #[inline]
 fn lane_drums(robot: &Robot, x: &SVector<F64x4, 8>) -> (Vector4<F64x4>, Vector4<F64x4>) {
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::use_v3() {
+    if crate::math::simd::use_v3() {
         // SAFETY: `use_v3` is true only when the CPU supports x86-64-v3.
         return unsafe { lane_drums_v3(robot, x) };
     }
@@ -327,7 +327,7 @@ mod tests {
         simulate_batch_with, BatchControl, ControllerSpec, ModelError, Outcome, Run, Source,
     };
     use crate::control::ControllerConfig;
-    use crate::robot::Robot;
+    use crate::model::robot::Robot;
     use crate::scenario::Scenario;
     use crate::sim::OnSlack;
 

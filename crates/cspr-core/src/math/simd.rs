@@ -163,7 +163,7 @@ pub fn simd_level() -> SimdLevel {
 ///
 /// ```
 /// // In this test the variable is unset or valid.
-/// assert!(cspr_core::simd::check_env().is_ok() || std::env::var("CSPR_SIMD").is_ok());
+/// assert!(cspr_core::math::simd::check_env().is_ok() || std::env::var("CSPR_SIMD").is_ok());
 /// ```
 pub fn check_env() -> Result<()> {
     requested().map(|_| ())
@@ -249,19 +249,19 @@ pub unsafe fn v3<R, F: FnOnce() -> R>(f: F) -> R {
 ///
 /// ```ignore
 /// pub fn accel(&self, ...) -> Result<Accel> {
-///     crate::simd::dispatch! {{
+///     crate::math::simd::dispatch! {{
 ///     ... the body, unchanged ...
 ///     }}
 /// }
 /// ```
 macro_rules! dispatch {
     ($body:block) => {
-        if $crate::simd::use_v3() {
+        if $crate::math::simd::use_v3() {
             // SAFETY: `use_v3` is true only when the CPU supports x86-64-v3
             // (checked by `set_simd_level` and at the first use).
             #[allow(unused_unsafe, clippy::redundant_closure_call)]
             unsafe {
-                $crate::simd::v3(|| $body)
+                $crate::math::simd::v3(|| $body)
             }
         } else {
             $body
