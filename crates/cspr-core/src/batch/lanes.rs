@@ -19,7 +19,7 @@ use std::cell::OnceCell;
 use nalgebra::{SVector, Vector4};
 use num_traits::{One, Zero};
 
-use crate::batch::{Outcome, Prepared, RunReference};
+use super::run::{Outcome, Prepared, RunReference};
 use crate::control::ControlOutput;
 use crate::error::{Error, Result};
 use crate::integrate::{Rk4, State};

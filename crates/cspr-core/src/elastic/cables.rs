@@ -89,25 +89,11 @@ pub struct CableState {
 impl CableSet {
     /// The cables of `robot` with its [`Robot::cable_elasticity`].
     pub fn new(robot: &Robot) -> Self {
-        let p = robot.params();
         let e = robot.cable_elasticity();
-        let v3 = |a: [f64; 3]| Vector3::new(a[0], a[1], a[2]);
-        let pick = |j: usize| &p.pairs[j / 2];
+        let (exit, attach) = robot.cable_anchors();
         CableSet {
-            exit: std::array::from_fn(|j| {
-                v3(if j % 2 == 0 {
-                    pick(j).exit_upper
-                } else {
-                    pick(j).exit_lower
-                })
-            }),
-            attach: std::array::from_fn(|j| {
-                v3(if j % 2 == 0 {
-                    pick(j).attach_upper
-                } else {
-                    pick(j).attach_lower
-                })
-            }),
+            exit,
+            attach,
             home_length: std::array::from_fn(|j| robot.home_lengths()[j / 2]),
             ea: e.ea.values(),
             ca: e.ca.values(),

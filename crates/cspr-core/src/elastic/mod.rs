@@ -5,7 +5,7 @@
 //! cables wound on the four drums, so that it can go slack, drop,
 //! re-tension, sway, roll and pitch (docs/model.md, "Elastic cables").
 //!
-//! One idea per file: [`params`] (EA, CA as robot data), [`cables`] (the
+//! One idea per file: [`cables`] (the
 //! tension law), [`body`] (quaternions and angles), [`plant`] (state,
 //! derivative, RK4, the [`crate::sim::Plant`]), [`stiffness`] (the
 //! linearised wrench), [`equilibrium`] (Newton), [`modes`] (natural
@@ -16,13 +16,12 @@ pub mod body;
 pub mod cables;
 pub mod equilibrium;
 pub mod modes;
-pub mod params;
 pub mod plant;
 pub mod run;
 pub mod stiffness;
 
+pub use crate::model::elasticity::{CableElasticity, PerCable, DEFAULT_CA, DEFAULT_EA};
 pub use equilibrium::ElasticEquilibrium;
-pub use params::{CableElasticity, PerCable, DEFAULT_CA, DEFAULT_EA};
 pub use plant::{CableTensions, ElasticModel, ElasticPlant, ElasticState, STATE_LEN};
 pub use run::{
     simulate_elastic, CableSlack, ElasticLog, ElasticParts, ElasticRun, ElasticSummary,

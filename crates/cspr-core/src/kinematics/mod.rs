@@ -8,9 +8,9 @@
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
-use crate::dynamics::solve4_columns;
 use crate::error::{check_all_finite, check_at_most, check_positive, Error, Result};
 use crate::limits::{MAX_FK_ITERATIONS, MIN_CABLE_LENGTH, MIN_RCOND};
+use crate::math::linalg::{solve4_columns, IDENTITY_ROWS};
 use crate::math::{trig::sin_cos, Lane};
 use crate::model::robot::Robot;
 
@@ -79,15 +79,6 @@ impl FkOptions {
 pub fn rcond(a: &Matrix4<f64>) -> f64 {
     rcond_from(a, solve4_columns(a, &IDENTITY_ROWS).as_ref())
 }
-
-/// The rows of the 4x4 identity, the right-hand side that makes
-/// [`solve4_columns`] give the inverse.
-pub(crate) const IDENTITY_ROWS: [[f64; 4]; 4] = [
-    [1.0, 0.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0, 0.0],
-    [0.0, 0.0, 1.0, 0.0],
-    [0.0, 0.0, 0.0, 1.0],
-];
 
 /// [`rcond`] of `a` from its inverse `inv` (`None`: `a` is singular).
 #[inline(always)]

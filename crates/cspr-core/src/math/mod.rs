@@ -3,10 +3,12 @@
 //!
 //! - [`lane`]: the [`Lane`] number type of the hot paths (`f64`, or
 //!   [`F64x4`] for four runs in the SIMD lanes);
+//! - [`linalg`]: the fixed-size products and solves of the hot paths;
 //! - [`trig`]: the polynomial `sin_cos` of both paths;
 //! - [`simd`]: the instruction set of the hot paths, chosen at run time.
 
 pub mod lane;
+pub mod linalg;
 pub mod simd;
 pub mod trig;
 

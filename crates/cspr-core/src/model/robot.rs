@@ -16,6 +16,13 @@ use toml::de::{DeTable, DeValue};
 
 use crate::error::{check_finite, check_positive, Error, Result};
 
+/// Number of cable pairs (and drums) of the paper's robot.
+pub const PAIRS: usize = 4;
+
+/// Number of cables of the paper's robot: an upper and a lower cable per
+/// pair, in the order pair 1 upper, pair 1 lower, pair 2 upper, ...
+pub const CABLES: usize = 2 * PAIRS;
+
 /// Frame box `W x L x H`, from corner 1 at the origin.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -93,9 +100,9 @@ pub struct RobotParams {
     /// g, gravity, m/s^2 (acts along -Z). Paper: 9.81.
     pub gravity: f64,
     /// Elasticity of the eight cables (the `[cables]` table), used by the
-    /// elastic plant. Default `None`: [`crate::elastic::CableElasticity::default`].
+    /// elastic plant. Default `None`: [`crate::model::elasticity::CableElasticity::default`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cables: Option<crate::elastic::CableElasticity>,
+    pub cables: Option<crate::model::elasticity::CableElasticity>,
 }
 
 impl RobotParams {
@@ -295,6 +302,33 @@ impl Robot {
     /// The description this model was built from.
     pub fn params(&self) -> &RobotParams {
         &self.params
+    }
+
+    /// The frame exit `f_j` (world frame, m) and the end-effector
+    /// attachment `b_j` (end-effector frame, m) of each of the
+    /// [`CABLES`] cables, in the order pair 1 upper, pair 1 lower, pair 2
+    /// upper, ... (cable `j` is pair `j / 2`; docs/model.md, "Elastic
+    /// cables").
+    pub fn cable_anchors(&self) -> ([Vector3<f64>; CABLES], [Vector3<f64>; CABLES]) {
+        let v3 = |a: [f64; 3]| Vector3::new(a[0], a[1], a[2]);
+        let pair = |j: usize| &self.params.pairs[j / 2];
+        let upper = |j: usize| j % 2 == 0;
+        (
+            std::array::from_fn(|j| {
+                v3(if upper(j) {
+                    pair(j).exit_upper
+                } else {
+                    pair(j).exit_lower
+                })
+            }),
+            std::array::from_fn(|j| {
+                v3(if upper(j) {
+                    pair(j).attach_upper
+                } else {
+                    pair(j).attach_lower
+                })
+            }),
+        )
     }
 
     /// Home pose Q0 = (W/2, L/2, H/2, 0): where every motor angle is zero.
