@@ -12,7 +12,7 @@
 //! 1e-9 rad whatever the scan. [`workspace`] evaluates a grid of positions.
 //!
 //! ```
-//! use cspr_core::{workspace::{yaw_range, StaticBounds}, Robot};
+//! use cspr_core::{statics::workspace::{yaw_range, StaticBounds}, Robot};
 //! let robot = Robot::paper();
 //! let r = yaw_range(&robot, [0.6, 0.6, 0.3], &StaticBounds::default()).unwrap();
 //! // At the centre of the frame: one interval, symmetric about yaw 0.
