@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import zipfile
 from typing import IO, Any, Dict, List, Mapping, Optional
 
@@ -165,6 +166,20 @@ def write_npz(
     np.savez(f, **{k: np.asarray(run[k]) for k in units}, **more, units=json.dumps(units))
 
 
+def _open(path: Any, mode: str) -> IO:
+    """The file `path` (str or os.PathLike; not an int, which open() would
+    take for a file descriptor) open in `mode`; an OSError becomes
+    ``cspr.MissingFileError`` or ``cspr.FileError`` naming it, as the
+    robot and scenario loaders do."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path: expected a file name, got {path!r:.60}")
+    try:
+        return open(path, mode, **({} if "b" in mode else {"encoding": "utf-8"}))
+    except OSError as e:
+        kind = _cspr.MissingFileError if isinstance(e, FileNotFoundError) else _cspr.FileError
+        raise kind(f"{os.fspath(path)!s}: {e.strerror or e}") from None
+
+
 #: The first bytes of an NPZ file (a zip archive).
 _ZIP_MAGIC = b"PK\x03\x04"
 
@@ -174,8 +189,8 @@ def read_npz(path: str) -> Dict[str, np.ndarray]:
     extras included, ``units`` left out), checked by :func:`check_run`.
 
     A file that is not such a log raises ``cspr.ParseError`` naming `path`
-    (a file that cannot be opened, OSError)."""
-    with open(path, "rb") as f:
+    (a file that cannot be opened, ``cspr.FileError``, an OSError)."""
+    with _open(path, "rb") as f:
         if f.read(len(_ZIP_MAGIC)) != _ZIP_MAGIC:
             raise _cspr.ParseError(f"{path}: not an NPZ log of cspr (not a zip archive of arrays)")
     try:
@@ -195,11 +210,11 @@ def read_summary(path: str) -> Dict[str, Any]:
     simulate``), with its slack intervals and threshold checked
     (:func:`slack_intervals`, :func:`slack_threshold`). A file that is not
     such a summary raises ``cspr.ParseError`` naming `path`."""
-    try:
-        with open(path, encoding="utf-8") as f:
+    with _open(path, "r") as f:
+        try:
             summary = json.load(f)
-    except (ValueError, RecursionError) as e:
-        raise _cspr.ParseError(f"{path}: not a JSON run summary ({e})") from None
+        except (ValueError, RecursionError) as e:
+            raise _cspr.ParseError(f"{path}: not a JSON run summary ({e})") from None
     try:
         slack_intervals(summary, where=str(path))
         slack_threshold(summary, where=str(path))

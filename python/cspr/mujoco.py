@@ -143,10 +143,13 @@ def _vec(v: Sequence[float]) -> str:
 
 
 def _check_vector(name: str, value: Any, n: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise TypeError(f"{name}: expected {n} real numbers, got {value!r:.60} ({e})") from None
     if arr.shape != (n,):
         raise invalid(name, f"expected shape ({n},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise invalid(name, f"non-finite value {arr.tolist()}")
     return arr
 
@@ -165,13 +168,13 @@ MAX_TORQUE = MJ_MAXVAL
 def _check_torque(name: str, value: Any) -> np.ndarray:
     """Drum torques (4,), N m, finite and below :data:`MAX_TORQUE` in size."""
     tau = _check_vector(name, value, 4)
-    if np.any(np.abs(tau) >= MAX_TORQUE):
-        raise invalid(
-            name,
-            f"drum torque {float(tau[np.argmax(np.abs(tau))]):.6g} N m is beyond the bound "
-            f"|tau| < {MAX_TORQUE:g} N m (MAX_TORQUE: MuJoCo would silently apply zero torque)",
-        )
-    return tau
+    if (np.abs(tau) < MAX_TORQUE).all():
+        return tau
+    raise invalid(
+        name,
+        f"drum torque {float(tau[np.argmax(np.abs(tau))]):.6g} N m is beyond the bound "
+        f"|tau| < {MAX_TORQUE:g} N m (MAX_TORQUE: MuJoCo would silently apply zero torque)",
+    )
 
 
 #: Most control steps of one :meth:`MujocoPlant.run` (its log is Python
@@ -313,16 +316,24 @@ _BAD_VALUES = {
 }
 
 
-def _bad_counts(d: mujoco.MjData) -> tuple:
-    """How many times MuJoCo has raised each warning of :data:`_BAD_VALUES` on `d`."""
-    return tuple(d.warning[w].number for w in _BAD_VALUES)
+_BAD_INDEX = np.array([int(w) for w in _BAD_VALUES])
 
 
-def _check_bad_values(d: mujoco.MjData, before: tuple, t0: float) -> None:
+def _bad_counts(warnings: np.ndarray) -> list:
+    """How many times MuJoCo has raised each warning of :data:`_BAD_VALUES`,
+    from the counts `warnings` of an MjData (``d.warning.number``, a view)."""
+    return warnings[_BAD_INDEX].tolist()
+
+
+def _check_bad_values(d: mujoco.MjData, warnings: np.ndarray, before: list, t0: float) -> None:
     """Raises :class:`MujocoUnstableError` if MuJoCo raised a bad-value
-    warning on `d` since the counts `before`, taken at time `t0` (s)."""
-    for (w, what), n in zip(_BAD_VALUES.items(), before):
-        if d.warning[w].number != n:
+    warning on `d` (whose ``warning.number`` is `warnings`) since the counts
+    `before`, taken at time `t0` (s)."""
+    now = _bad_counts(warnings)
+    if now == before:
+        return
+    for (w, what), n, m in zip(_BAD_VALUES.items(), before, now):
+        if n != m:
             # MuJoCo resets the state (or zeroes the controls): never hand that back as a result.
             raise MujocoUnstableError(
                 f"MuJoCo became unstable after t = {t0:.6g} s ({what} at index "
@@ -473,14 +484,15 @@ class MujocoPlant:
         n = _check_count("n", n)
         d = self.data
         d.ctrl[:] = tau
+        warnings = d.warning.number
         left = n
         while left:
             k = min(left, self._slice)
-            before, t0 = _bad_counts(d), d.time
+            before, t0 = _bad_counts(warnings), d.time
             start = time.perf_counter()
             mujoco.mj_step(self.model, d, nstep=k)
             took = time.perf_counter() - start
-            _check_bad_values(d, before, t0)
+            _check_bad_values(d, warnings, before, t0)
             left -= k
             if k == self._slice:
                 self._slice = max(1, min(4 * k, int(k * STEP_SLICE / max(took, 1e-9))))
@@ -544,9 +556,10 @@ class MujocoPlant:
         s.qvel[:] = d.qvel
         s.ctrl[:] = d.ctrl if tau is None else tau
         s.qacc_warmstart[:] = d.qacc_warmstart
-        before = _bad_counts(s)
+        warnings = s.warning.number
+        before = _bad_counts(warnings)
         mujoco.mj_forward(self.model, s)
-        _check_bad_values(s, before, d.time)
+        _check_bad_values(s, warnings, before, d.time)
         return s
 
     def pose(self) -> tuple[np.ndarray, np.ndarray]:

@@ -22,6 +22,7 @@ from typing import Mapping, Optional, Tuple
 
 import numpy as np
 
+from . import _cspr
 from ._check import invalid
 from .logfile import check_run
 
@@ -53,18 +54,22 @@ def frame_rate(duration: float, fps: float) -> Tuple[float, str]:
     >>> frame_rate(7200.0, 30.0)[0] == (MAX_FRAMES - 1) / 7200.0
     True
     """
-    if isinstance(fps, (bool, np.bool_)) or not isinstance(fps, (int, float, np.integer, np.floating)):
-        raise TypeError(f"fps: expected a number, got {fps!r:.60}")
+    for name, v in (("duration", duration), ("fps", fps)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise TypeError(f"{name}: expected a number, got {v!r:.60}")
+    if not (math.isfinite(duration) and duration >= 0):
+        raise invalid("duration", f"expected a finite number of seconds >= 0, got {duration:.6g}")
     if not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
         raise invalid("fps", f"expected a number in (0, {MAX_FPS:g}] frames per second, got {fps:.6g}")
     fps = float(fps)
-    if _frame_count(duration, fps) <= MAX_FRAMES:
+    # floor(duration fps + 1e-9) + 1 <= MAX_FRAMES, in floating point (no overflow).
+    if duration * fps + 1e-9 < MAX_FRAMES:
         return fps, ""
     lower = (MAX_FRAMES - 1) / duration
     return lower, (
         f"replay at {lower:.3g} frames per second instead of {fps:g}: a {duration:.6g} s run "
-        f"at {fps:g} would need {_frame_count(duration, fps)} frames, more than the "
-        f"{MAX_FRAMES} of a replay (MAX_FRAMES)"
+        f"at {fps:g} would need {duration * fps + 1:.6g} frames, more than "
+        f"the {MAX_FRAMES} of a replay (MAX_FRAMES)"
     )
 
 
@@ -163,6 +168,8 @@ def frames(
     most :data:`MAX_FRAMES` frames (see :func:`frame_rate`). The arrays are
     checked by :func:`cspr.logfile.check_run` (``cspr.InvalidInputError``
     naming the key)."""
+    if not isinstance(robot, _cspr.Robot):
+        raise TypeError(f"robot: expected a cspr.Robot, got {type(robot).__name__}")
     check_run(run)
     t = np.asarray(run["t"], dtype=float)
     fps, note = frame_rate(float(t[-1] - t[0]), fps)

@@ -1,8 +1,10 @@
 """The public functions written in Python (cspr.mujoco, cspr.replay,
-cspr.dask) on hostile input, as test_api_coverage.py does for the bindings:
+cspr.replay_frames, cspr.logfile, cspr.sim, cspr.outdir, cspr.dask) on hostile input, as test_api_coverage.py does for the bindings:
 one valid call each, then each argument replaced by each bad input class;
 finite output or a typed error with a message. Each module's entries are
 skipped with a reason when its optional dependency is missing."""
+
+import json
 
 import numpy as np
 import pytest
@@ -12,6 +14,10 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import cspr  # noqa: E402
+import cspr.logfile  # noqa: E402
+import cspr.outdir  # noqa: E402
+import cspr.replay_frames  # noqa: E402
+import cspr.sim  # noqa: E402
 from conftest import SHORT  # noqa: E402
 from test_api_coverage import BAD, TYPED, hostile_call, valid_call  # noqa: E402
 
@@ -51,6 +57,8 @@ def chunk_size():
 
 
 RUN = cspr.simulate(ROBOT, cspr.Scenario.from_toml_str(SHORT))
+RUN_ARRAYS = cspr.logfile.run_arrays(RUN)
+SUMMARY = RUN.summary()
 
 #: name -> (a factory of the callable, the keyword arguments of a valid call).
 CALLS = {
@@ -73,6 +81,21 @@ CALLS = {
     "replay": (lambda: replay(), {"robot": ROBOT, "result": RUN, "path": "replay.html",
                                   "fps": 5.0, "overwrite": True}),
     "dask.default_chunk_size": (lambda: chunk_size(), {"runs": 100, "worker_threads": 2}),
+    "replay_frames.frames": (lambda: cspr.replay_frames.frames,
+                             {"robot": ROBOT, "run": RUN_ARRAYS, "fps": 10.0,
+                              "slack_threshold": 0.0}),
+    "replay_frames.frame_rate": (lambda: cspr.replay_frames.frame_rate,
+                                 {"duration": 7200.0, "fps": 30.0}),
+    "logfile.check_run": (lambda: cspr.logfile.check_run, {"run": RUN_ARRAYS, "where": "run"}),
+    "logfile.read_npz": (lambda: cspr.logfile.read_npz, {"path": "log.npz"}),
+    "logfile.read_summary": (lambda: cspr.logfile.read_summary, {"path": "summary.json"}),
+    "logfile.slack_intervals": (lambda: cspr.logfile.slack_intervals,
+                                {"summary": SUMMARY, "where": "summary"}),
+    "logfile.slack_threshold": (lambda: cspr.logfile.slack_threshold,
+                                {"summary": SUMMARY, "where": "summary"}),
+    "sim.takes_counts": (lambda: cspr.sim.takes_counts, {"progress": lambda done, total: None}),
+    "outdir.is_temporary_name": (lambda: cspr.outdir.is_temporary_name,
+                                 {"name": ".log.csv.0123abcd.part"}),
 }
 
 CASES = [(name, arg) for name, (_, kw) in CALLS.items() for arg in kw]
@@ -83,6 +106,10 @@ def in_a_scratch_folder(tmp_path_factory):
     """The replay writes its file in a folder of its own."""
     mp = pytest.MonkeyPatch()
     mp.chdir(tmp_path_factory.mktemp("api_python"))
+    with open("log.npz", "wb") as f:
+        cspr.logfile.write_npz(f, RUN_ARRAYS)
+    with open("summary.json", "w") as f:
+        json.dump(SUMMARY, f)
     yield
     mp.undo()
 
