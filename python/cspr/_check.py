@@ -1,9 +1,14 @@
 """Typed input errors of the modules written in Python: the
 ``cspr.InvalidInputError`` (a ValueError) of the bindings, with ``field``
 naming the argument, so that a caller (the ``cspr`` command among them)
-tells a refused input from a bug."""
+tells a refused input from a bug; and the one test of what counts as a
+number there (:func:`real`, :func:`integer`)."""
 
 from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
 
 from . import _cspr
 
@@ -14,3 +19,29 @@ def invalid(field: str, message: str) -> _cspr.InvalidInputError:
     e = _cspr.InvalidInputError(f"{field}: {message}")
     e.field = field
     return e
+
+
+#: What counts as a number: int or float, numpy integer or float scalars;
+#: never a bool (``numpy.bool_`` neither), a string or a complex number.
+_REAL = (int, float, np.integer, np.floating)
+
+
+def real(field: str, value: Any) -> float:
+    """`value` as a float if it is a number (see :data:`_REAL`; it may be
+    non-finite or huge, the caller checks the range); TypeError naming
+    `field` otherwise. An int too large for a float is refused with
+    ``InvalidInputError``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, _REAL):
+        raise TypeError(f"{field}: expected a number, got {value!r:.60}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise invalid(field, f"{len(str(abs(int(value))))}-digit integer, too large for a float") from None
+
+
+def integer(field: str, value: Any) -> int:
+    """`value` as an int if it is an integer (int or numpy integer, not a
+    bool); TypeError naming `field` otherwise."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{field}: expected an integer, got {value!r:.60}")
+    return int(value)

@@ -25,7 +25,7 @@ import re
 import numpy as np
 
 from . import _cspr
-from ._check import invalid
+from ._check import integer, invalid
 from .sim import progress_reporter
 
 __all__ = ["simulate_batch_on", "default_chunk_size"]
@@ -38,10 +38,8 @@ def default_chunk_size(runs: int, worker_threads: int) -> int:
     """About four chunks per worker thread (so that a slow or lost worker
     delays little), at most :data:`MAX_CHUNK` runs per chunk."""
     for name, v in (("runs", runs), ("worker_threads", worker_threads)):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-            raise TypeError(f"{name}: expected an integer, got {v!r}")
-        if v < 0:
-            raise ValueError(f"{name}: expected an integer >= 0, got {v!r}")
+        if integer(name, v) < 0:
+            raise invalid(name, f"expected an integer >= 0, got {v}")
     return max(1, min(MAX_CHUNK, math.ceil(runs / (4 * max(1, worker_threads)))))
 
 
@@ -70,11 +68,13 @@ def _check_runs(runs):
 def _chunk_size(client, n, chunk_size):
     if chunk_size is None:
         return default_chunk_size(n, sum(client.nthreads().values()))
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
-        raise _cspr.InvalidInputError(
-            f"`chunk_size` must be an integer >= 1 or None, got {chunk_size!r}"
-        )
-    return chunk_size
+    try:
+        size = integer("chunk_size", chunk_size)
+    except TypeError:
+        size = 0
+    if size < 1:
+        raise invalid("chunk_size", f"expected an integer >= 1 or None, got {chunk_size!r:.60}")
+    return size
 
 
 def _in_whole(err, start):

@@ -19,7 +19,7 @@ from typing import IO, Any, Dict, List, Mapping, Optional
 import numpy as np
 
 from . import _cspr
-from ._check import invalid
+from ._check import invalid, real
 
 _POSE = ("x", "y", "z", "delta")
 _PAIRS = ("1", "2", "3", "4")
@@ -250,11 +250,15 @@ def _summary(summary: Any, where: str) -> Mapping[str, Any]:
 
 
 def _number(value: Any, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise _cspr.InvalidInputError(f"{what}: expected a number, got {value!r:.60}")
-    if not math.isfinite(value):
-        raise _cspr.InvalidInputError(f"{what}: expected a finite number, got {value!r}")
-    return float(value)
+    """A finite number of a summary (a file: a wrong type is bad content,
+    InvalidInputError, not a TypeError)."""
+    try:
+        v = real(what, value)
+    except TypeError as e:
+        raise invalid(what, str(e).split(": ", 1)[1]) from None
+    if not math.isfinite(v):
+        raise invalid(what, f"expected a finite number, got {v!r}")
+    return v
 
 
 def slack_threshold(summary: Mapping[str, Any], where: str = "summary") -> float:

@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from . import CsprError, Robot
-from ._check import invalid
+from ._check import integer, invalid, real
 
 __all__ = [
     "default_solref",
@@ -88,8 +88,7 @@ def default_solref(timestep: float = 1e-4) -> tuple[float, float]:
 def _check_timestep(timestep: Any) -> float:
     """`timestep` (s) as a float in :data:`TIMESTEP_RANGE`: TypeError for a
     non-number, ValueError outside the range."""
-    if isinstance(timestep, bool) or not isinstance(timestep, (int, float, np.integer, np.floating)):
-        raise TypeError(f"timestep: expected a real number, got {timestep!r}")
+    timestep = real("timestep", timestep)
     lo, hi = TIMESTEP_RANGE
     if not (math.isfinite(timestep) and lo <= timestep <= hi):
         raise invalid(
@@ -186,15 +185,14 @@ MAX_RUN_TICKS = 1_000_000
 def _check_count(name: str, value: Any, most: int = 2**31 - 1) -> int:
     """`value` as an integer in [1, most] (MuJoCo's step counts are C ints):
     TypeError for a bool, float or other non-integer, ValueError out of range."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name}: expected an integer, got {value!r:.60}")
+    value = integer(name, value)
     if not 1 <= value <= most:
         raise invalid(name, f"expected an integer in [1, {most}], got {value:.6g}")
     return int(value)
 
 
 def _check_non_negative(name: str, value: Any) -> float:
-    v = float(value)
+    v = real(name, value)
     if not math.isfinite(v) or v < 0.0:
         raise invalid(name, f"expected a finite value >= 0, got {v:.6g}")
     return v

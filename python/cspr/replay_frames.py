@@ -23,7 +23,7 @@ from typing import Mapping, Optional, Tuple
 import numpy as np
 
 from . import _cspr
-from ._check import invalid
+from ._check import invalid, real
 from .logfile import check_run
 
 #: Cable order in a frame: cable 2 i is pair i's upper cable, 2 i + 1 its lower one.
@@ -54,14 +54,11 @@ def frame_rate(duration: float, fps: float) -> Tuple[float, str]:
     >>> frame_rate(7200.0, 30.0)[0] == (MAX_FRAMES - 1) / 7200.0
     True
     """
-    for name, v in (("duration", duration), ("fps", fps)):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise TypeError(f"{name}: expected a number, got {v!r:.60}")
+    duration, fps = real("duration", duration), real("fps", fps)
     if not (math.isfinite(duration) and duration >= 0):
         raise invalid("duration", f"expected a finite number of seconds >= 0, got {duration:.6g}")
     if not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
         raise invalid("fps", f"expected a number in (0, {MAX_FPS:g}] frames per second, got {fps:.6g}")
-    fps = float(fps)
     # floor(duration fps + 1e-9) + 1 <= MAX_FRAMES, in floating point (no overflow).
     if duration * fps + 1e-9 < MAX_FRAMES:
         return fps, ""
