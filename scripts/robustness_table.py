@@ -9,7 +9,9 @@ interval from crates/cspr-core/src/interrupt.rs, the MuJoCo time steps from
 python/cspr/mujoco.py), read as source text; the fuzzing record from
 fuzz/runs.tsv, one line per measured run of a target (written by
 ``scripts/fuzz.sh --record``); the Ctrl-C latencies from
-docs/data/interrupt.tsv (written by ``scripts/interrupt_latency.py --record``). Only the blocks between
+docs/data/interrupt.tsv (written by ``scripts/interrupt_latency.py --record``)
+and, for the calls written in Python, docs/data/interrupt_python.tsv
+(``scripts/interrupt_latency.py --group python --record``). Only the blocks between
 ``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->`` are rewritten.
 """
 
@@ -32,6 +34,7 @@ INTERRUPT = os.path.join(ROOT, "crates", "cspr-core", "src", "interrupt.rs")
 MUJOCO = os.path.join(ROOT, "python", "cspr", "mujoco.py")
 RUNS = os.path.join(ROOT, "fuzz", "runs.tsv")
 LATENCY = os.path.join(ROOT, "docs", "data", "interrupt.tsv")
+LATENCY_PYTHON = os.path.join(ROOT, "docs", "data", "interrupt_python.tsv")
 
 
 def rust_constants(path: str) -> Dict[str, float]:
@@ -133,6 +136,67 @@ def bounds() -> str:
     return table(["input", "bound", "error"], rows)
 
 
+PYTHON = os.path.join(ROOT, "python", "cspr")
+
+
+def python_constants(path: str) -> Dict[str, object]:
+    """The module-level constants `NAME = EXPR` of a Python file whose EXPR
+    is made of literals and earlier such names, read as source text."""
+    with open(path, encoding="utf-8") as f:
+        tree = ast.parse(f.read(), path)
+    out: Dict[str, object] = {}
+    for node in tree.body:
+        target = node.target if isinstance(node, ast.AnnAssign) else (
+            node.targets[0] if isinstance(node, ast.Assign) and len(node.targets) == 1 else None)
+        if not isinstance(target, ast.Name) or node.value is None:
+            continue
+        try:
+            out[target.id] = eval(compile(ast.Expression(node.value), path, "eval"),
+                                  {"__builtins__": {}}, dict(out))
+        except Exception:  # not a constant expression (a call, a class): not a bound
+            continue
+    return out
+
+
+def python_bounds() -> str:
+    """The bounds of the modules written in Python, from their source."""
+    def const(module: str, name: str):
+        values = python_constants(os.path.join(PYTHON, *module.split("/")) + ".py")
+        if name not in values:
+            raise SystemExit(f"python/cspr/{module}.py has no constant {name}")
+        return values[name]
+
+    torque = const("mujoco", "MAX_TORQUE")
+    rows = [
+        ["drum torques `tau` of `MujocoPlant.step`, `tensions`, `cable_tensions`, "
+         "`pair_tensions` and the controller output of `run`",
+         f"\\|tau\\| < {sci(torque)} N m (`MAX_TORQUE`, MuJoCo's `mjMAXVAL`: MuJoCo zeroes a "
+         "larger control)", "InvalidInputError naming `tau`"],
+        ["`MujocoPlant.reset(q0, qd0)`", f"every MuJoCo velocity it gives below "
+         f"{sci(const('mujoco', 'MJ_MAXVAL'))} (`MJ_MAXVAL`); the plant unchanged when refused",
+         "InvalidInputError naming `qd0`"],
+        ["MuJoCo's warnings BADQPOS, BADQVEL, BADQACC, BADCTRL during a step or a read-out",
+         "none", "`MujocoUnstableError` (CsprError, RuntimeError)"],
+        ["Ctrl-C during `MujocoPlant.step(tau, n)`", f"acted on between slices of about "
+         f"{const('mujoco', 'STEP_SLICE') * 1e3:g} ms of wall time (`STEP_SLICE`)",
+         "KeyboardInterrupt"],
+        ["frames of a replay (`cspr.replay`, `cspr replay`, the replay of `cspr simulate`)",
+         f"at most {const('replay_frames', 'MAX_FRAMES')} (`MAX_FRAMES`): the frame rate is "
+         "lowered for a longer run, with a note", "a note, not an error"],
+        ["`fps` of a replay", f"(0, {const('replay_frames', 'MAX_FPS'):g}] frames per second "
+         "(`MAX_FPS`)", "InvalidInputError naming `fps`"],
+        ["points of one curve of a replay (paths, tension panel)",
+         f"at most {const('replay', 'MAX_POINTS'):,} (`MAX_POINTS`; the panel keeps each "
+         "bucket's extremes)".replace(",", " "), "-"],
+        ["slack intervals drawn in a replay", f"at most {const('replay', 'MAX_SLACK_SHAPES')} "
+         "per pair (`MAX_SLACK_SHAPES`): closer ones are drawn as one", "-"],
+        ["grid points per axis of a workspace map (`cspr workspace --n`)",
+         f"at least {const('workspace_plot', 'MIN_GRID')} (`MIN_GRID`)",
+         "InvalidInputError / one error line"],
+    ]
+    return table(["input", "bound", "error"], rows)
+
+
 def fuzz_runs() -> str:
     if not os.path.exists(RUNS):
         return "No run recorded yet."
@@ -157,10 +221,10 @@ def fuzz_runs() -> str:
     return summary + "\n\nEach run:\n\n" + table(["target", "commit", "seconds", "inputs", "result"], rows)
 
 
-def latency() -> str:
-    if not os.path.exists(LATENCY):
+def latency(path: str = LATENCY) -> str:
+    if not os.path.exists(path):
         return "No measurement recorded yet."
-    with open(LATENCY, encoding="utf-8", newline="") as f:
+    with open(path, encoding="utf-8", newline="") as f:
         rows = list(csv.DictReader(f, delimiter="\t"))
     last = max(r["date"] for r in rows)
     rows = [r for r in rows if r["date"] == last]
@@ -174,7 +238,8 @@ def latency() -> str:
 
 
 def build(args: argparse.Namespace) -> Dict[str, str]:
-    return {"bounds": bounds(), "fuzz": fuzz_runs(), "interrupt": latency()}
+    return {"bounds": bounds(), "fuzz": fuzz_runs(), "interrupt": latency(),
+            "python_bounds": python_bounds(), "interrupt_python": latency(LATENCY_PYTHON)}
 
 
 if __name__ == "__main__":
