@@ -109,7 +109,12 @@ def interrupt_after(call: str, delay: float, setup: str = "") -> Tuple[str, Opti
     time.sleep(delay)
     sent = time.monotonic()
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=120)
+    try:
+        out, err = p.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.communicate()
+        return "did not stop within 120 s of SIGINT (killed)", None
     lines = out.strip().splitlines()
     last = lines[-1] if lines else f"(no output; exit {p.returncode}; {err.strip()})"
     if p.returncode != 0 or not last.startswith("interrupted KeyboardInterrupt"):
