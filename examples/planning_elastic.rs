@@ -7,7 +7,7 @@
 //! Run with `cargo run --release --example planning_elastic`.
 
 use cspr::control::{CascadePd, ControllerConfig, Damping};
-use cspr::elastic::run::simulate_elastic;
+use cspr::sim::elastic::simulate_elastic;
 use cspr::sim::SimOptions;
 use cspr::trajectory::DurationRule;
 use cspr::{Reference, Robot, Scenario};

@@ -174,7 +174,7 @@ fn elastic_step_and_tick_do_not_allocate() {
 #[test]
 fn an_elastic_run_over_the_log_limit_is_refused_before_allocating() {
     use cspr::control::CascadePd;
-    use cspr::elastic::{simulate_elastic, ElasticLog};
+    use cspr::sim::elastic::{simulate_elastic, ElasticLog};
     use cspr::{ControllerConfig, Error, Log, RefSample, Reference, SimOptions};
     /// At rest at the fixture's pose for `duration` s, without storage.
     struct Hold(RefSample, f64);

@@ -13,8 +13,9 @@
 //!    forward kinematics; [`statics`]: what the cables hold at rest
 //!    (workspace maps);
 //! 4. [`dynamics`]: rigid-cable forward and inverse dynamics, tensions;
-//!    [`integrate`]: RK4 and the [`State`]; [`elastic`]: the 6-DOF plant on
-//!    elastic, tension-only cables;
+//!    [`integrate`]: RK4 and the [`State`]; [`plant`]: the plant interface
+//!    and the rigid plant; [`elastic`]: the 6-DOF plant on elastic,
+//!    tension-only cables;
 //! 5. [`reference`](mod@reference) and [`control`]: the reference a
 //!    controller tracks, feedforward + cascade PD;
 //! 6. [`sim`]: closed-loop simulation over a plant, its log and summary;
@@ -39,6 +40,7 @@ pub mod kinematics;
 pub mod limits;
 pub mod math;
 pub mod model;
+pub mod plant;
 pub mod reference;
 pub mod repair;
 pub mod report;

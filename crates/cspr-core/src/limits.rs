@@ -14,7 +14,7 @@ pub const MAX_STEPS: usize = 1 << 32;
 /// Most bytes of one run's log (2 GiB). A batch with logs shares it: each
 /// of its `n` logged runs may use `MAX_LOG_BYTES / n`. A run on the elastic
 /// plant counts its elastic log too (roll, pitch and eight cable tensions a
-/// row, [`crate::elastic::ElasticLog::ROW_BYTES`]).
+/// row, [`crate::sim::elastic::ElasticLog::ROW_BYTES`]).
 pub const MAX_LOG_BYTES: usize = 1 << 31;
 
 /// Most RK4 substeps per control period.

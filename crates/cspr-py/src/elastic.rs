@@ -2,10 +2,9 @@
 //! `Robot.natural_frequencies` and the elastic parts of `cspr.SimResult`:
 //! the 6-DOF elastic-cable plant of `cspr_core::elastic` from Python.
 
-use cspr_core::elastic::{
-    ElasticParts, ElasticPlant, ElasticRun, ElasticState, ElasticSummary, STATE_LEN,
-};
+use cspr_core::elastic::{ElasticPlant, ElasticState, STATE_LEN};
 use cspr_core::error::{check_non_negative, check_positive};
+use cspr_core::sim::elastic::{ElasticParts, ElasticRun, ElasticSummary};
 use cspr_core::{Error, Payload, Robot};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArrayDyn};
@@ -364,7 +363,7 @@ pub fn run<R: cspr_core::Reference + Sync + ?Sized>(
     }
     crate::guard::detached(py, || {
         let progress = progress.map(|p| p as &mut dyn FnMut(f64));
-        cspr_core::elastic::simulate_elastic(robot, reference, controller, options, progress)
+        cspr_core::sim::elastic::simulate_elastic(robot, reference, controller, options, progress)
     })
 }
 

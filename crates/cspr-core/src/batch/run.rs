@@ -144,7 +144,7 @@ pub enum PlantKind {
     /// The rigid-cable model ([`simulate`]).
     #[default]
     Rigid,
-    /// The 6-DOF elastic-cable plant ([`crate::elastic::simulate_elastic`]):
+    /// The 6-DOF elastic-cable plant ([`crate::sim::elastic::simulate_elastic`]):
     /// it starts at the elastic equilibrium of the first reference pose, so
     /// `q0_offset` must be zero and `options.initial` `None`; the result
     /// carries [`SimResult::elastic`].
@@ -274,7 +274,7 @@ impl Run {
         if self.plant == PlantKind::Elastic {
             // The elastic plant starts at its own equilibrium (`validate`
             // refuses an initial state or offset for it).
-            let run = crate::elastic::simulate_elastic(
+            let run = crate::sim::elastic::simulate_elastic(
                 robot,
                 &p.reference,
                 &p.controller,

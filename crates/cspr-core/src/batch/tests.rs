@@ -533,9 +533,10 @@ fn elastic_runs_in_a_batch_equal_simulate_elastic() {
         .unwrap()
         .plan(&robot)
         .unwrap();
-    let direct: SimResult = crate::elastic::simulate_elastic(&robot, &plan, &c, &options, None)
-        .unwrap()
-        .into();
+    let direct: SimResult =
+        crate::sim::elastic::simulate_elastic(&robot, &plan, &c, &options, None)
+            .unwrap()
+            .into();
     assert_eq!(elastic_bits(&direct), out[0][1]);
     let e = direct.elastic.as_ref().unwrap();
     let n = direct.log.as_ref().unwrap().len();

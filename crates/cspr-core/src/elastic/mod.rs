@@ -5,28 +5,23 @@
 //! cables wound on the four drums, so that it can go slack, drop,
 //! re-tension, sway, roll and pitch (docs/model.md, "Elastic cables").
 //!
-//! One idea per file: [`cables`] (the
-//! tension law), [`body`] (quaternions and angles), [`plant`] (state,
-//! derivative, RK4, the [`crate::sim::Plant`]), [`stiffness`] (the
-//! linearised wrench), [`equilibrium`] (Newton), [`modes`] (natural
-//! frequencies, the stable step), [`run`] (closed-loop runs with the
-//! per-cable log and summary).
+//! One idea per file: [`cables`] (the tension law), [`body`] (quaternions
+//! and angles), [`plant`] (state, derivative, RK4, the
+//! [`crate::plant::Plant`]), [`stiffness`] (the linearised wrench),
+//! [`equilibrium`] (Newton), [`modes`] (natural frequencies, the stable
+//! step). Closed-loop runs on this plant, with the per-cable log and
+//! summary, are [`crate::sim::elastic`].
 
 pub mod body;
 pub mod cables;
 pub mod equilibrium;
 pub mod modes;
 pub mod plant;
-pub mod run;
 pub mod stiffness;
 
 pub use crate::model::elasticity::{CableElasticity, PerCable, DEFAULT_CA, DEFAULT_EA};
 pub use equilibrium::ElasticEquilibrium;
 pub use plant::{CableTensions, ElasticModel, ElasticPlant, ElasticState, STATE_LEN};
-pub use run::{
-    simulate_elastic, CableSlack, ElasticLog, ElasticParts, ElasticRun, ElasticSummary,
-    WaypointFrequency,
-};
 
 #[cfg(test)]
 mod validation;

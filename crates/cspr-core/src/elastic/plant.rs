@@ -13,7 +13,7 @@ use crate::dynamics::Payload;
 use crate::error::{check_all_finite, Error, Result};
 use crate::integrate::{rk4_step, State};
 use crate::model::robot::Robot;
-use crate::sim::Plant;
+use crate::plant::Plant;
 
 /// Length of the elastic state.
 pub const STATE_LEN: usize = 21;

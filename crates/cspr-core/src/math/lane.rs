@@ -4,7 +4,7 @@
 //!
 //! The rigid dynamics, the RK4 stages and the lever sine and cosine are
 //! written once, generic over [`Lane`]: at `f64` they are the scalar path
-//! ([`crate::Robot::accel`], [`crate::Robot::rk4_step`], [`crate::sim::tick`]),
+//! ([`crate::Robot::accel`], [`crate::Robot::rk4_step`], [`crate::sim::tick()`]),
 //! at [`F64x4`] they advance four independent runs in the four lanes of a
 //! structure-of-arrays state. Every operation of [`F64x4`] is the IEEE
 //! operation of `f64` applied lane by lane, in the same order (no fused

@@ -2,7 +2,7 @@
 //!
 //! The rigid dynamics ([`crate::Robot::accel`]), the RK4 step
 //! ([`crate::Robot::rk4_step`]), the controller step
-//! ([`crate::control::CascadePd::compute`]), the tick ([`crate::sim::tick`])
+//! ([`crate::control::CascadePd::compute`]), the tick ([`crate::sim::tick()`])
 //! and the whole run ([`crate::sim::simulate_plant`]) are each compiled
 //! twice: for baseline x86-64 (SSE2, what any x86-64 CPU runs) and for
 //! x86-64-v3 (AVX2, FMA, BMI1/2, F16C, LZCNT, MOVBE). At each of these entry

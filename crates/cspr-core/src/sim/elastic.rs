@@ -5,10 +5,10 @@
 use nalgebra::Vector4;
 use serde::{Deserialize, Deserializer, Serialize};
 
-use super::cables::side;
-use super::plant::ElasticPlant;
 use crate::control::CascadePd;
 use crate::dynamics::Payload;
+use crate::elastic::cables::side;
+use crate::elastic::plant::ElasticPlant;
 use crate::error::Result;
 use crate::integrate::State;
 use crate::model::robot::Robot;
