@@ -275,6 +275,59 @@ pub enum Error {
         /// Frame height H, m.
         height: f64,
     },
+    /// An array or list has the wrong number of entries, e.g. a pose of
+    /// the wrong size for its platform.
+    #[error("`{field}` must have {expected} entries, got {got}")]
+    WrongSize {
+        /// The argument or field.
+        field: String,
+        /// Entries expected.
+        expected: usize,
+        /// Entries given.
+        got: usize,
+    },
+    /// A model file of another toolkit (CASPR, WireX) is malformed or uses
+    /// something the importer does not support (pulleys, several links,
+    /// passive cables, an unknown joint type, ...): refused, never dropped.
+    #[error("{path}: <{element}>: {reason}")]
+    Import {
+        /// The file.
+        path: String,
+        /// The element (and its position or id) that is refused.
+        element: String,
+        /// Why.
+        reason: String,
+    },
+    /// A cable of a general robot is (nearly) zero length at a pose: its
+    /// direction, and with it the wrench matrix, is not defined.
+    #[error(
+        "cable {cable} is {length:.3e} m long at pose {pose:?}, below the shortest allowed, {min:.1e} m"
+    )]
+    CableTooShort {
+        /// Cable index, 0-based.
+        cable: usize,
+        /// Its length, m.
+        length: f64,
+        /// The shortest allowed ([`crate::limits::MIN_CABLE_LENGTH`]), m.
+        min: f64,
+        /// The pose, in the layout of its platform.
+        pose: Vec<f64>,
+    },
+    /// Forward kinematics of a general robot did not converge.
+    #[error(
+        "forward kinematics did not converge in {iterations} iterations: length residual \
+         {residual:.3e} m (tolerance {tolerance:.1e} m), last pose {pose:?}"
+    )]
+    PoseNoConvergence {
+        /// Iterations done.
+        iterations: usize,
+        /// Max |length residual| at the last iterate, m.
+        residual: f64,
+        /// Requested tolerance, m.
+        tolerance: f64,
+        /// Last iterate, in the layout of the platform's pose.
+        pose: Vec<f64>,
+    },
     /// Newton found no elastic equilibrium at a pose.
     #[error(
         "no elastic equilibrium at pose {q:?} with payload {payload} kg: net wrench residual \

@@ -8,9 +8,11 @@
 //! 1. [`math`] (the [`math::Lane`] number type, `sin_cos`, the instruction
 //!    set of the hot paths), [`error`], [`limits`], [`interrupt`];
 //! 2. [`model`]: the immutable robot (frame, end-effector, cable pairs,
-//!    drums) and the paper's constants;
+//!    drums), the paper's constants, and any cable robot
+//!    ([`CableRobot`]: platform, cables, winches) with its files and
+//!    importers;
 //! 3. [`kinematics`]: cable geometry, motor angles, structure matrix,
-//!    forward kinematics; [`statics`]: what the cables hold at rest
+//!    forward kinematics (of any cable robot in [`kinematics::general`]); [`statics`]: what the cables hold at rest
 //!    (workspace maps);
 //! 4. [`dynamics`]: rigid-cable forward and inverse dynamics, tensions;
 //!    [`integrate`]: RK4 and the [`State`]; [`elastic`]: the 6-DOF plant on
@@ -60,7 +62,10 @@ pub use error::{Error, Result};
 pub use integrate::{rk4_step, State};
 pub use kinematics::{Cables, FkOptions};
 pub use math::simd::{simd_level, SimdLevel};
-pub use model::{paper, CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
+pub use model::{
+    paper, Cable, CablePair, CableRobot, CableRobotSpec, Drum, EndEffector, Frame, Platform,
+    PlatformKind, Pose, Robot, RobotParams, Winch,
+};
 pub use nalgebra;
 pub use reference::{RefSample, Reference, SampledReference};
 pub use scenario::{Move, Object, Scenario, Waypoint};

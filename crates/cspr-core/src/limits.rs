@@ -29,6 +29,10 @@ pub const MAX_FK_ITERATIONS: usize = 10_000;
 /// Largest robot or scenario file read from disk, bytes (16 MiB).
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
+/// Most cables (and winches) of a general robot
+/// ([`crate::model::CableRobot`]), checked before anything is allocated.
+pub const MAX_CABLES: usize = 1024;
+
 /// Reciprocal condition number (1-norm) of the structure matrix below
 /// which a pose is singular: the cable tensions that hold it would be
 /// about `1 / rcond` times the weight, and lose that many digits.

@@ -133,13 +133,15 @@ impl Kind {
             | Error::TooLarge { .. }
             | Error::NonFiniteResult { .. }
             | Error::NonUnitQuaternion { .. }
-            | Error::TimestepTooLarge { .. } => Kind::InvalidInput,
+            | Error::TimestepTooLarge { .. }
+            | Error::WrongSize { .. } => Kind::InvalidInput,
             Error::NoEquilibrium { .. } => Kind::Convergence,
-            Error::Parse { .. } => Kind::Parse,
+            Error::Parse { .. } | Error::Import { .. } => Kind::Parse,
             Error::Singular { .. }
             | Error::IllConditioned { .. }
-            | Error::ZeroLengthCable { .. } => Kind::Singular,
-            Error::NoConvergence { .. } => Kind::Convergence,
+            | Error::ZeroLengthCable { .. }
+            | Error::CableTooShort { .. } => Kind::Singular,
+            Error::NoConvergence { .. } | Error::PoseNoConvergence { .. } => Kind::Convergence,
             Error::Io { .. } => Kind::File,
             _ => Kind::Cspr,
         }
@@ -189,7 +191,9 @@ fn field_of(e: &Error) -> Option<&str> {
         | Error::Negative { field, .. }
         | Error::InvalidArgument { field, .. }
         | Error::OutsideFrame { field, .. }
-        | Error::TooLarge { field, .. } => Some(field),
+        | Error::TooLarge { field, .. }
+        | Error::WrongSize { field, .. }
+        | Error::NonUnitQuaternion { field, .. } => Some(field),
         Error::CoincidentAnchors { first, .. } => Some(first),
         _ => None,
     }

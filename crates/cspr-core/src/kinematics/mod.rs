@@ -6,6 +6,8 @@
 //! is `l_i = f_i - (p + R_z(delta) b_i)`, from the end-effector to the frame;
 //! upper and lower cable share it.
 
+pub mod general;
+
 use nalgebra::{Matrix4, Vector3, Vector4};
 
 use crate::error::{check_all_finite, check_at_most, check_positive, Error, Result};

@@ -5,10 +5,19 @@
 //!   cable pairs, drums) and its files;
 //! - [`elasticity`]: EA and CA of the eight cables, robot data that the
 //!   elastic plant reads;
-//! - [`paper`]: the constants of the paper's figures and scenario.
+//! - [`paper`]: the constants of the paper's figures and scenario;
+//! - [`platform`], [`cable_robot`], [`builtins`], [`io`]: any cable robot
+//!   (a spatial, point or planar platform, m cables, k winches), its pose,
+//!   its built-in instances and its files (cspr TOML/JSON, CASPR, WireX).
 
+pub mod builtins;
+pub mod cable_robot;
 pub mod elasticity;
+pub mod io;
 pub mod paper;
+pub mod platform;
 pub mod robot;
 
+pub use cable_robot::{Cable, CableRobot, CableRobotSpec, Winch};
+pub use platform::{Platform, PlatformKind, Pose};
 pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
