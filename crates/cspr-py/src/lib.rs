@@ -5,6 +5,7 @@
 //! - [`convert`], numpy in and out, shapes, batches;
 //! - [`guard`], Ctrl-C and panics at the boundary of the core's work;
 //! - [`robot`], `cspr.Robot`;
+//! - [`cable_robot`], `cspr.CableRobot`: any cable robot, its files and kinematics;
 //! - [`control`], `cspr.tune_cascade_pd` and `cspr.CascadePD`;
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
 //! - [`scenario`], `cspr.Scenario`;
@@ -15,6 +16,7 @@
 //! - [`pickle`], pickling of Scenario, CascadePD and SimResult.
 
 pub mod batch;
+pub mod cable_robot;
 pub mod control;
 pub mod convert;
 pub mod elastic;
@@ -49,6 +51,7 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
+    m.add_class::<cable_robot::PyCableRobot>()?;
     m.add_function(wrap_pyfunction!(control::tune_cascade_pd, m)?)?;
     m.add_class::<control::PyCascadePd>()?;
     m.add_function(wrap_pyfunction!(trajectory::plan_pick_place, m)?)?;
