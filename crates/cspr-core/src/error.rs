@@ -11,7 +11,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 #[non_exhaustive]
 pub enum Error {
     /// A number that must be finite is NaN or infinite.
-    #[error("`{field}` must be finite, got {value}")]
+    #[error("`{field}` must be finite, got {}", Num(*.value))]
     NonFinite {
         /// Path of the offending field or argument, e.g. `end_effector.mass`.
         field: String,
@@ -19,7 +19,7 @@ pub enum Error {
         value: f64,
     },
     /// A number that must be strictly positive is zero or negative.
-    #[error("`{field}` must be > 0, got {value}")]
+    #[error("`{field}` must be > 0, got {}", Num(*.value))]
     NonPositive {
         /// Path of the offending field or argument.
         field: String,
@@ -27,7 +27,7 @@ pub enum Error {
         value: f64,
     },
     /// A number that must be zero or positive is negative.
-    #[error("`{field}` must be >= 0, got {value}")]
+    #[error("`{field}` must be >= 0, got {}", Num(*.value))]
     Negative {
         /// Path of the offending field or argument.
         field: String,
@@ -83,7 +83,7 @@ pub enum Error {
         max_moment: f64,
     },
     /// The structure matrix (or the effective mass) is singular at this pose.
-    #[error("singular {what} at pose q = {q:?}")]
+    #[error("singular {what} at pose q = {}", Nums(.q))]
     Singular {
         /// Which matrix.
         what: &'static str,
@@ -92,7 +92,8 @@ pub enum Error {
     },
     /// A pose is outside the frame box.
     #[error(
-        "pose {field} = {q:?} is outside the frame [0, {width}] x [0, {length}] x [0, {height}] m"
+        "pose {field} = {} is outside the frame [0, {width}] x [0, {length}] x [0, {height}] m",
+        Nums(.q)
     )]
     OutsideFrame {
         /// Which pose, e.g. `forward_kinematics` or `moves[2].to`.
@@ -109,7 +110,8 @@ pub enum Error {
     /// Forward kinematics did not converge.
     #[error(
         "forward kinematics did not converge in {iterations} iterations: length residual {residual:.3e} m \
-         (tolerance {tolerance:.1e} m), last pose {q:?}"
+         (tolerance {tolerance:.1e} m), last pose {}",
+        Nums(.q)
     )]
     NoConvergence {
         /// Iterations done.
@@ -162,8 +164,9 @@ pub enum Error {
     /// the threshold ([`crate::limits::MIN_RCOND`]), e.g. every cable
     /// horizontal, or a cable of (nearly) zero length.
     #[error(
-        "singular {what} at pose q = {q:?}: reciprocal condition number {rcond:.3e} \
-         is below the threshold {threshold:.1e} (ill-conditioned)"
+        "singular {what} at pose q = {}: reciprocal condition number {rcond:.3e} \
+         is below the threshold {threshold:.1e} (ill-conditioned)",
+        Nums(.q)
     )]
     IllConditioned {
         /// Which matrix or quantity.
@@ -178,8 +181,9 @@ pub enum Error {
     /// A cable is (nearly) zero length at this pose: its direction, and
     /// with it the structure matrix, is not defined.
     #[error(
-        "singular geometry at pose q = {q:?}: the cable of pair {pair} is {length:.3e} m long, \
-         below the shortest allowed, {min:.1e} m"
+        "singular geometry at pose q = {}: the cable of pair {pair} is {length:.3e} m long, \
+         below the shortest allowed, {min:.1e} m",
+        Nums(.q)
     )]
     ZeroLengthCable {
         /// Pair index, 0-based.
@@ -193,7 +197,7 @@ pub enum Error {
     },
     /// A result is not finite although every input is: the inputs are so
     /// large (a rate, a torque) that the computation overflows.
-    #[error("{what} at pose q = {q:?} is not finite: the inputs overflow it")]
+    #[error("{what} at pose q = {} is not finite: the inputs overflow it", Nums(.q))]
     NonFiniteResult {
         /// Which result.
         what: &'static str,
@@ -202,8 +206,10 @@ pub enum Error {
     },
     /// The plant left the frame box during a run.
     #[error(
-        "the plant left the frame [0, {width}] x [0, {length}] x [0, {height}] m at t = {time} s, \
-         pose q = {q:?}"
+        "the plant left the frame [0, {width}] x [0, {length}] x [0, {height}] m at t = {} s, \
+         pose q = {}",
+        Num(*.time),
+        Nums(.q)
     )]
     LeftFrame {
         /// Control instant at which the pose was outside, s.
@@ -225,7 +231,7 @@ pub enum Error {
         what: &'static str,
     },
     /// A quaternion of a state is not of unit length.
-    #[error("`{field}` must be a unit quaternion (within {tolerance:e}), got norm {norm}")]
+    #[error("`{field}` must be a unit quaternion (within {tolerance:e}), got norm {}", Num(*.norm))]
     NonUnitQuaternion {
         /// Which state entry.
         field: String,
@@ -254,8 +260,10 @@ pub enum Error {
     },
     /// A cable attachment of the elastic plant left the frame box.
     #[error(
-        "at t = {time} s cable {cable} (pair {pair} {side}) attachment {point:?} m left the frame \
-         [0, {width}] x [0, {length}] x [0, {height}] m"
+        "at t = {} s cable {cable} (pair {pair} {side}) attachment {} m left the frame \
+         [0, {width}] x [0, {length}] x [0, {height}] m",
+        Num(*.time),
+        Nums(.point)
     )]
     CableLeftFrame {
         /// Simulated time, s.
@@ -277,8 +285,10 @@ pub enum Error {
     },
     /// Newton found no elastic equilibrium at a pose.
     #[error(
-        "no elastic equilibrium at pose {q:?} with payload {payload} kg: net wrench residual \
-         {residual:.3e} after {iterations} iterations"
+        "no elastic equilibrium at pose {} with payload {} kg: net wrench residual \
+         {residual:.3e} after {iterations} iterations",
+        Nums(.q),
+        Num(*.payload)
     )]
     NoEquilibrium {
         /// The rigid pose [x, y, z, delta].
@@ -290,6 +300,58 @@ pub enum Error {
         /// Iterations done.
         iterations: usize,
     },
+}
+
+/// A number as an error message shows it: at most six significant digits
+/// (`1e300`, not 301 digits; `0.333333`), plain for magnitudes in
+/// [1e-4, 1e6), else in exponent form; `NaN`, `inf`, `-inf`.
+///
+/// ```
+/// use cspr_core::error::{Num, Nums};
+/// assert_eq!(Num(1e300).to_string(), "1e300");
+/// assert_eq!(Num(1.0 / 3.0).to_string(), "0.333333");
+/// assert_eq!(Num(-2.5e-7).to_string(), "-2.5e-7");
+/// assert_eq!(Num(12.0).to_string(), "12");
+/// assert_eq!(Nums(&[0.6, f64::NAN]).to_string(), "[0.6, NaN]");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if !v.is_finite() || v == 0.0 {
+            return write!(f, "{v}");
+        }
+        // Six significant digits, then the shortest text of that value.
+        let rounded = format!("{v:.5e}");
+        let (mantissa, exp) = rounded.split_once('e').unwrap_or((&rounded, "0"));
+        let exp: i32 = exp.parse().unwrap_or(0);
+        if (-4..6).contains(&exp) {
+            let r: f64 = rounded.parse().unwrap_or(v);
+            write!(f, "{r}")
+        } else {
+            let m = mantissa.trim_end_matches('0').trim_end_matches('.');
+            write!(f, "{m}e{exp}")
+        }
+    }
+}
+
+/// A list of numbers shown as [`Num`]s: `[0.6, 0.6, 1e300, 0]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nums<'a>(pub &'a [f64]);
+
+impl std::fmt::Display for Nums<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "[")?;
+        for (i, v) in self.0.iter().enumerate() {
+            if i > 0 {
+                write!(f, ", ")?;
+            }
+            write!(f, "{}", Num(*v))?;
+        }
+        write!(f, "]")
+    }
 }
 
 impl Error {

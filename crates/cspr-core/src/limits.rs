@@ -38,6 +38,13 @@ pub const MIN_RCOND: f64 = 1e-8;
 /// structure matrix and its rate, is not defined.
 pub const MIN_CABLE_LENGTH: f64 = 1e-6;
 
+/// Stiffest cable accepted, EA in N (`cables.ea` of a robot file): a 10 mm
+/// steel wire rope is about 1.6e7 N. Beyond about 1e13 N the cable forces
+/// of the paper robot round to more than a thousandth of its weight, so its
+/// elastic equilibrium could not be resolved
+/// ([`crate::elastic::equilibrium::MAX_FORCE_ROUNDING`]).
+pub const MAX_CABLE_EA: f64 = 1e10;
+
 thread_local! {
     static LOG_LIMIT: Cell<usize> = const { Cell::new(MAX_LOG_BYTES) };
 }

@@ -1,10 +1,15 @@
 //! The end-effector as a rigid body: unit quaternion (w, x, y, z) of the
 //! rotation R (EE to world), its rate, the Z-Y-X angles, the body inertia.
 
-use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3, Vector4};
 
 use crate::dynamics::Payload;
+use crate::error::{Error, Result};
 use crate::robot::Robot;
+
+/// Iteration cap of the rotation extraction in [`quaternion`] (an
+/// orthonormal matrix converges in a few; the cap only bounds the loop).
+const MAX_ROTATION_ITERATIONS: usize = 100;
 
 /// R of the quaternion `q` = (w, x, y, z), normalised first (the stages of
 /// an RK4 step carry a quaternion that is unit only to O(h^5)).
@@ -15,17 +20,25 @@ pub fn rotation(q: &Vector4<f64>) -> Matrix3<f64> {
         .into_inner()
 }
 
-/// The quaternion (w, x, y, z) of a rotation matrix.
-pub fn quaternion(r: &Matrix3<f64>) -> Vector4<f64> {
-    let u = UnitQuaternion::from_matrix(r);
-    let q = u.quaternion();
-    let v = Vector4::new(q.w, q.i, q.j, q.k);
-    // One sign convention: w >= 0.
-    if v[0] < 0.0 {
-        -v
-    } else {
-        v
+/// The quaternion (w, x, y, z) of a rotation matrix `r` (its rotation
+/// part, by a bounded iteration). Errors: an entry of `r` that is not
+/// finite ([`Error::NonFiniteResult`] naming `what` at pose `q`), on which
+/// the iteration would never converge.
+pub fn quaternion(what: &'static str, q: &[f64; 4], r: &Matrix3<f64>) -> Result<Vector4<f64>> {
+    if !r.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFiniteResult { what, q: *q });
     }
+    let u: UnitQuaternion<f64> = Rotation3::from_matrix_eps(
+        r,
+        f64::EPSILON,
+        MAX_ROTATION_ITERATIONS,
+        Rotation3::identity(),
+    )
+    .into();
+    let u = u.quaternion();
+    let v = Vector4::new(u.w, u.i, u.j, u.k);
+    // One sign convention: w >= 0.
+    Ok(if v[0] < 0.0 { -v } else { v })
 }
 
 /// q' = 1/2 [0, omega] (x) q, omega in world axes (Hamilton product).
@@ -94,7 +107,7 @@ mod tests {
             * exp_rotation(&Vector3::new(roll, 0.0, 0.0));
         let a = roll_pitch_yaw(&r);
         assert!((a - Vector3::new(roll, pitch, yaw)).amax() < 1e-14);
-        let q = quaternion(&r);
+        let q = quaternion("r", &[0.0; 4], &r).unwrap();
         assert!((rotation(&q) - r).amax() < 1e-14);
         // yaw' against a difference of yaw along R(t) = exp(t [omega]) R.
         let omega = Vector3::new(0.3, -0.5, 0.9);
@@ -103,8 +116,30 @@ mod tests {
         let fd = (yaw_at(eps) - yaw_at(-eps)) / (2.0 * eps);
         assert!((yaw_rate(&r, &omega) - fd).abs() < 1e-8);
         // q' against a difference of the quaternion.
-        let q_at = |t: f64| quaternion(&(exp_rotation(&(omega * t)) * r));
+        let q_at = |t: f64| quaternion("r", &[0.0; 4], &(exp_rotation(&(omega * t)) * r)).unwrap();
         let fd = (q_at(eps) - q_at(-eps)) / (2.0 * eps);
         assert!((quaternion_rate(&q, &omega) - fd).amax() < 1e-8);
+    }
+
+    #[test]
+    fn a_non_finite_rotation_is_an_error_not_a_hang() {
+        for bad in [f64::NAN, f64::INFINITY, -f64::INFINITY] {
+            let mut r = exp_rotation(&Vector3::new(0.2, -0.1, 0.4));
+            r[(1, 2)] = bad;
+            let e = quaternion("rotation", &[0.5, 0.5, 0.5, 0.0], &r).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    Error::NonFiniteResult {
+                        what: "rotation",
+                        ..
+                    }
+                ),
+                "{e:?}"
+            );
+        }
+        // A matrix far from a rotation still ends (bounded iteration).
+        let q = quaternion("r", &[0.0; 4], &(Matrix3::from_element(1e300))).unwrap();
+        assert!(q.iter().all(|v| v.is_finite()));
     }
 }

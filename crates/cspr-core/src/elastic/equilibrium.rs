@@ -5,10 +5,11 @@
 use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector4};
 
 use super::body::{exp_rotation, rotation_z};
+use super::params::CableElasticity;
 use super::plant::{by_pair, CableTensions, ElasticModel};
 use super::stiffness::{generalised_forces, stiffness};
 use crate::dynamics::Payload;
-use crate::error::{Error, Result};
+use crate::error::{Error, Num, Nums, Result};
 use crate::robot::Robot;
 
 /// Iteration cap of the Newton solve.
@@ -64,16 +65,29 @@ fn potential(
     Ok(v)
 }
 
+/// Largest rounding floor of the cable forces, relative to the weight m g,
+/// at which the equilibrium is still resolved: stiffer cables (about
+/// EA > 1e13 N on the paper robot) make the net force a difference of
+/// forces whose rounding exceeds it.
+pub const MAX_FORCE_ROUNDING: f64 = 1e-3;
+
 impl Robot {
     /// The elastic equilibrium at pose `q` with `payload`: drums locked at
     /// IK(q), Newton from q (every cable unstretched there) on the net
     /// force and moment, with a backtracking line search on the potential
     /// energy (of which the net wrench is minus the gradient). Converged when
     /// the net force is below 1e-11 m g (and the moment below that times
-    /// 1 m).
+    /// 1 m), or below the rounding floor of the cable forces when that is
+    /// larger (stiff cables; refused above [`MAX_FORCE_ROUNDING`] m g).
+    ///
+    /// The equilibrium is finite and every cable attachment lies in the
+    /// frame box (the plant's frame check), or it is refused with
+    /// [`Error::InvalidArgument`] naming what to change: `payload` when
+    /// there is an equilibrium without it, `cables.ea` when there is one
+    /// with the default cables, else `q`.
     ///
     /// Errors: a pose outside the frame, a bad payload, no convergence
-    /// ([`Error::NoEquilibrium`]).
+    /// ([`Error::NoEquilibrium`]), an equilibrium out of bounds (above).
     ///
     /// ```
     /// use cspr_core::{Payload, Robot};
@@ -87,98 +101,218 @@ impl Robot {
         q: &Vector4<f64>,
         payload: Payload,
     ) -> Result<ElasticEquilibrium> {
-        self.check_pose("q", q)?;
+        self.elastic_equilibrium_named("q", q, payload)
+    }
+
+    /// [`Robot::elastic_equilibrium`] with the pose named `field` in errors
+    /// (`q0` for a plant's start).
+    pub(crate) fn elastic_equilibrium_named(
+        &self,
+        field: &str,
+        q: &Vector4<f64>,
+        payload: Payload,
+    ) -> Result<ElasticEquilibrium> {
+        self.check_pose(field, q)?;
         payload.validate()?;
         let model = ElasticModel::new(self);
-        let m = self.mass() + payload.mass;
-        let alpha = self.motor_angles(q);
-        let mut p = q.xyz();
-        let mut r = rotation_z(q.w);
-        // 1e-11 m g, or the rounding floor of the cable forces (stiff cables).
-        let floor: f64 = (0..8)
-            .map(|j| model.cables.ea[j] / model.cables.home_length[j] * model.cables.exit[j].norm())
-            .sum::<f64>()
-            * 8.0
-            * f64::EPSILON;
-        let tol = (1e-11 * m * model.gravity).max(floor);
-        let (mut res, mut t) = residual(&model, m, &p, &r, &alpha)?;
-        let mut iterations = 0;
-        while res.amax() > tol {
-            if iterations == MAX_ITERATIONS {
-                return Err(Error::NoEquilibrium {
-                    q: (*q).into(),
-                    payload: payload.mass,
-                    residual: res.norm(),
-                    iterations,
-                });
-            }
-            iterations += 1;
-            // The tangent of the taut cables; from unstretched cables (the
-            // start), or where it is singular, every cable counts as taut.
-            let tangent = |as_if_taut| -> Result<Matrix6<f64>> {
-                Ok(stiffness(&model, &p, &r, &alpha, as_if_taut)?
-                    .fixed_view::<6, 6>(0, 0)
-                    .into_owned())
-            };
-            // A descent direction of the potential V (the taut tangent when
-            // it gives one, else the as-if-taut one, positive definite).
-            let descent = |k: Matrix6<f64>| {
-                let ks = (k + k.transpose()) * 0.5;
-                ks.cholesky()
-                    .map(|c| c.solve(&res))
-                    .filter(|dx| dx.iter().all(|v| v.is_finite()) && dx.dot(&res) > 0.0)
-            };
-            let taut = tangent(false)?;
-            let newton = taut
-                .lu()
-                .solve(&res)
-                .filter(|dx| dx.iter().all(|v| v.is_finite()) && dx.dot(&res) > 0.0);
-            let candidates = [newton, descent(taut), descent(tangent(true)?)];
-            // Backtracking on V (Armijo), of which the residual is minus the
-            // gradient; near the solution V is flat to rounding, so a smaller
-            // residual also counts. The next direction is tried when one stalls.
-            let v0 = potential(&model, m, &p, &r, &alpha)?;
-            let mut moved = false;
-            for dx in candidates.into_iter().flatten() {
-                let slope = dx.dot(&res);
-                let mut s = 1.0;
-                while s > 1e-10 {
-                    let pn = p + dx.fixed_rows::<3>(0) * s;
-                    let rn = exp_rotation(&(dx.fixed_rows::<3>(3) * s).into_owned()) * r;
-                    let vn = potential(&model, m, &pn, &rn, &alpha)?;
-                    let (rn_res, tn) = residual(&model, m, &pn, &rn, &alpha)?;
-                    if rn_res.norm() < res.norm() || vn <= v0 - 1e-4 * s * slope {
-                        (p, r, res, t) = (pn, rn, rn_res, tn);
-                        moved = true;
-                        break;
-                    }
-                    s *= 0.5;
+        match solve(self, &model, q, payload) {
+            Ok(eq) => Ok(eq),
+            Err(e @ Error::NoEquilibrium { .. }) => Err(e),
+            Err(Error::InvalidArgument {
+                field: f,
+                value,
+                reason,
+            }) if f == "cables.ea" => Err(Error::InvalidArgument {
+                field: f,
+                value,
+                reason,
+            }),
+            Err(e) => Err(self.blame(field, q, payload, e)),
+        }
+    }
+
+    /// The error of an equilibrium that is not finite or leaves the frame
+    /// (`why`), naming the input to change (see [`Robot::elastic_equilibrium`]).
+    #[cold]
+    fn blame(&self, field: &str, q: &Vector4<f64>, payload: Payload, why: Error) -> Error {
+        let why = match why {
+            Error::CableLeftFrame { cable, point, .. } => format!(
+                "it puts the attachment of cable {cable} at {} m, outside the frame",
+                Nums(&point)
+            ),
+            Error::NonFiniteResult { what, .. } => format!("its {what} is not finite"),
+            e => e.to_string(),
+        };
+        let at = format!("the elastic equilibrium at q = {}", Nums(q.as_slice()));
+        let exists =
+            |robot: &Robot, payload| solve(robot, &ElasticModel::new(robot), q, payload).is_ok();
+        if payload.mass > 0.0 && exists(self, Payload::NONE) {
+            return Error::invalid(
+                "payload",
+                Num(payload.mass),
+                format!("{at} with this payload is out of bounds ({why}); there is one without it"),
+            );
+        }
+        let cables = self.cable_elasticity();
+        if cables != CableElasticity::default() {
+            if let Ok(default) = self.with_cable_elasticity(CableElasticity::default()) {
+                if exists(&default, payload) {
+                    return Error::invalid(
+                        "cables.ea",
+                        Nums(&cables.ea.values()),
+                        format!(
+                            "{at} with these cables is out of bounds ({why}); there is one with the default EA = {} N",
+                            Num(super::DEFAULT_EA)
+                        ),
+                    );
                 }
-                if moved {
-                    break;
-                }
-            }
-            if !moved {
-                return Err(Error::NoEquilibrium {
-                    q: (*q).into(),
-                    payload: payload.mass,
-                    residual: res.norm(),
-                    iterations,
-                });
             }
         }
-        let tensions = by_pair(&t);
-        let torques =
-            Vector4::from_fn(|i, _| model.cables.radius[i] * (tensions[i][0] + tensions[i][1]));
-        Ok(ElasticEquilibrium {
-            position: p,
-            rotation: r,
-            tensions,
-            torques,
-            alpha,
-            iterations,
-        })
+        Error::invalid(
+            field,
+            Nums(q.as_slice()),
+            format!("{at} is out of bounds ({why})"),
+        )
     }
+}
+
+/// Newton on the net wrench (see [`Robot::elastic_equilibrium`]); the
+/// result is finite and in the frame, or an error.
+fn solve(
+    robot: &Robot,
+    model: &ElasticModel,
+    q: &Vector4<f64>,
+    payload: Payload,
+) -> Result<ElasticEquilibrium> {
+    let m = robot.mass() + payload.mass;
+    let weight = m * model.gravity;
+    let pose: [f64; 4] = (*q).into();
+    let alpha = robot.motor_angles(q);
+    let mut p = q.xyz();
+    let mut r = rotation_z(q.w);
+    // 1e-11 m g, or the rounding floor of the cable forces (stiff cables).
+    let floor: f64 = (0..8)
+        .map(|j| model.cables.ea[j] / model.cables.home_length[j] * model.cables.exit[j].norm())
+        .sum::<f64>()
+        * 8.0
+        * f64::EPSILON;
+    if !(floor <= MAX_FORCE_ROUNDING * weight) {
+        return Err(Error::invalid(
+            "cables.ea",
+            Nums(&model.cables.ea),
+            format!(
+                "the cables are too stiff for an equilibrium resolved to {} of the weight \
+                 {} N: their forces round to {} N",
+                Num(MAX_FORCE_ROUNDING),
+                Num(weight),
+                Num(floor)
+            ),
+        ));
+    }
+    let tol = (1e-11 * weight).max(floor);
+    let no_equilibrium = |res: &SVector<f64, 6>, iterations| Error::NoEquilibrium {
+        q: pose,
+        payload: payload.mass,
+        residual: res.norm(),
+        iterations,
+    };
+    let (mut res, mut t) = residual(model, m, &p, &r, &alpha)?;
+    let mut iterations = 0;
+    // A non-finite residual is not below the tolerance (amax skips NaN).
+    while !res.iter().all(|v| v.is_finite()) || res.amax() > tol {
+        if iterations == MAX_ITERATIONS || !res.iter().all(|v| v.is_finite()) {
+            if !p.iter().chain(r.iter()).all(|v| v.is_finite())
+                || !res.iter().all(|v| v.is_finite())
+            {
+                return Err(Error::NonFiniteResult {
+                    what: "net wrench",
+                    q: pose,
+                });
+            }
+            return Err(no_equilibrium(&res, iterations));
+        }
+        iterations += 1;
+        // The tangent of the taut cables; from unstretched cables (the
+        // start), or where it is singular, every cable counts as taut.
+        let tangent = |as_if_taut| -> Result<Matrix6<f64>> {
+            Ok(stiffness(model, &p, &r, &alpha, as_if_taut)?
+                .fixed_view::<6, 6>(0, 0)
+                .into_owned())
+        };
+        // A descent direction of the potential V (the taut tangent when
+        // it gives one, else the as-if-taut one, positive definite).
+        let finite_descent =
+            |dx: &SVector<f64, 6>| dx.iter().all(|v| v.is_finite()) && dx.dot(&res) > 0.0;
+        let descent = |k: Matrix6<f64>| {
+            if !k.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            let ks = (k + k.transpose()) * 0.5;
+            ks.cholesky().map(|c| c.solve(&res)).filter(finite_descent)
+        };
+        let taut = tangent(false)?;
+        let newton = taut
+            .iter()
+            .all(|v| v.is_finite())
+            .then(|| taut.lu().solve(&res))
+            .flatten()
+            .filter(finite_descent);
+        let candidates = [newton, descent(taut), descent(tangent(true)?)];
+        // Backtracking on V (Armijo), of which the residual is minus the
+        // gradient; near the solution V is flat to rounding, so a smaller
+        // residual also counts. The next direction is tried when one stalls.
+        let v0 = potential(model, m, &p, &r, &alpha)?;
+        let mut moved = false;
+        for dx in candidates.into_iter().flatten() {
+            let slope = dx.dot(&res);
+            let mut s = 1.0;
+            while s > 1e-10 {
+                let pn = p + dx.fixed_rows::<3>(0) * s;
+                let rn = exp_rotation(&(dx.fixed_rows::<3>(3) * s).into_owned()) * r;
+                let vn = potential(model, m, &pn, &rn, &alpha)?;
+                let (rn_res, tn) = residual(model, m, &pn, &rn, &alpha)?;
+                if rn_res.norm() < res.norm() || vn <= v0 - 1e-4 * s * slope {
+                    (p, r, res, t) = (pn, rn, rn_res, tn);
+                    moved = true;
+                    break;
+                }
+                s *= 0.5;
+            }
+            if moved {
+                break;
+            }
+        }
+        if !moved {
+            return Err(no_equilibrium(&res, iterations));
+        }
+    }
+    let tensions = by_pair(&t);
+    let torques =
+        Vector4::from_fn(|i, _| model.cables.radius[i] * (tensions[i][0] + tensions[i][1]));
+    let eq = ElasticEquilibrium {
+        position: p,
+        rotation: r,
+        tensions,
+        torques,
+        alpha,
+        iterations,
+    };
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    if !finite(p.as_slice()) || !finite(r.as_slice()) {
+        return Err(Error::NonFiniteResult {
+            what: "pose",
+            q: pose,
+        });
+    }
+    if !finite(&t) || !finite(torques.as_slice()) {
+        return Err(Error::NonFiniteResult {
+            what: "cable tensions",
+            q: pose,
+        });
+    }
+    // The plant's frame check, on the state the plant would start in.
+    model.check_in_frame(&super::plant::state_at(&pose, &p, &r, &alpha)?, 0.0)?;
+    Ok(eq)
 }
 
 #[cfg(test)]
@@ -249,6 +383,95 @@ mod tests {
             .elastic_equilibrium(&q, p)
             .unwrap();
         assert!((stiff.torques - rigid).amax() < 1e-5 * rigid.amax());
+    }
+}
+
+#[cfg(test)]
+mod bounds_tests {
+    use super::*;
+    use crate::elastic::{CableElasticity, ElasticPlant};
+
+    fn field_of(e: &Error) -> &str {
+        match e {
+            Error::InvalidArgument { field, .. } => field,
+            e => panic!("not an InvalidArgument: {e:?}"),
+        }
+    }
+
+    /// Equilibria that would be NaN or out of the frame are refused, naming
+    /// the input to change; they never hang (a NaN rotation once looped
+    /// forever in the quaternion conversion and the eigensolver).
+    #[test]
+    fn out_of_bounds_equilibria_name_q_payload_or_cables_ea() {
+        let robot = Robot::paper();
+        let home = robot.home();
+        for yaw in [1e200, -3e250, 7e17] {
+            let q = Vector4::new(0.55, 0.62, 0.5, yaw);
+            if let Err(e) = robot.elastic_equilibrium(&q, Payload::NONE) {
+                assert_eq!(field_of(&e), "q", "{e}");
+                assert!(e.to_string().len() < 400, "{e}");
+            }
+            match ElasticPlant::new(&robot, &q, Payload::NONE, true) {
+                Err(e) => assert_eq!(field_of(&e), "q0", "{e}"),
+                Ok(p) => assert!(p.state_vector().iter().all(|v| v.is_finite())),
+            }
+        }
+        for mass in [1e250, 1e30, 1e6] {
+            let e = robot
+                .elastic_equilibrium(&home, Payload::point(mass))
+                .unwrap_err();
+            assert_eq!(field_of(&e), "payload", "{e}");
+            let e = robot
+                .natural_frequencies(&home, Payload::point(mass))
+                .unwrap_err();
+            assert_eq!(field_of(&e), "payload", "{e}");
+            let e = ElasticPlant::new(&robot, &home, Payload::point(mass), true).unwrap_err();
+            assert_eq!(field_of(&e), "payload", "{e}");
+        }
+        for ea in [1e-200, 1e-3, 0.5] {
+            let soft = robot
+                .with_cable_elasticity(CableElasticity::uniform(ea, 0.0))
+                .unwrap();
+            let e = soft.elastic_equilibrium(&home, Payload::NONE).unwrap_err();
+            assert_eq!(field_of(&e), "cables.ea", "{e}");
+            let e = soft.natural_frequencies(&home, Payload::NONE).unwrap_err();
+            assert_eq!(field_of(&e), "cables.ea", "{e}");
+        }
+    }
+
+    /// Near the floor the equilibrium (or the start) leaves the frame: an
+    /// InvalidArgument naming the pose, not the plant's run-time error.
+    #[test]
+    fn a_start_near_the_floor_names_q0() {
+        let robot = Robot::paper();
+        for z in [1e-9, 1e-5] {
+            let q = Vector4::new(0.5, 0.7, z, 0.1);
+            for settle in [true, false] {
+                match ElasticPlant::new(&robot, &q, Payload::point(0.1), settle) {
+                    Err(e) => assert_eq!(field_of(&e), "q0", "{e}"),
+                    Ok(p) => assert!(p.state_vector()[2] >= 0.0),
+                }
+            }
+        }
+    }
+
+    /// Stiff cables: the equilibrium is resolved relative to the weight or
+    /// refused (it once "converged" at once with every cable slack).
+    #[test]
+    fn stiff_cables_carry_the_weight() {
+        let robot = Robot::paper();
+        let q = Vector4::new(0.45, 0.7, 0.4, -0.1);
+        let weight = (robot.mass() + 0.2) * robot.gravity();
+        for ea in [1e9, 5e9, crate::limits::MAX_CABLE_EA] {
+            let stiff = robot
+                .with_cable_elasticity(CableElasticity::uniform(ea, 0.0))
+                .unwrap();
+            let eq = stiff.elastic_equilibrium(&q, Payload::point(0.2)).unwrap();
+            let lifted: f64 = (0..4).map(|i| eq.tensions[i][0] + eq.tensions[i][1]).sum();
+            assert!(lifted > weight, "EA {ea}: tensions sum {lifted} N");
+            let f = stiff.natural_frequencies(&q, Payload::point(0.2)).unwrap();
+            assert!(f[0] > 100.0, "EA {ea}: {f}");
+        }
     }
 }
 

@@ -14,9 +14,31 @@ use crate::robot::Robot;
 /// RK4's stability limit on the imaginary axis, |h w| <= 2 sqrt(2).
 pub const RK4_LIMIT: f64 = 2.0 * std::f64::consts::SQRT_2;
 
+/// Iteration cap of the symmetric eigensolver (a 10 x 10 matrix converges
+/// in a few dozen; the cap only bounds the loop).
+const MAX_EIGEN_ITERATIONS: usize = 10_000;
+
 /// Angular frequencies^2 (ascending) of K x = w^2 M x, K symmetrised
-/// (not a hot path: dynamic matrices).
-fn eigen<const N: usize>(k: &SMatrix<f64, N, N>, m: &SMatrix<f64, N, N>) -> Result<Vec<f64>> {
+/// (not a hot path: dynamic matrices). Errors: K or M not finite
+/// ([`Error::NonFiniteResult`] at pose `q`, where the eigensolver would
+/// never converge), M not positive definite.
+fn eigen<const N: usize>(
+    q: &[f64; 4],
+    k: &SMatrix<f64, N, N>,
+    m: &SMatrix<f64, N, N>,
+) -> Result<Vec<f64>> {
+    if !k.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "stiffness matrix",
+            q: *q,
+        });
+    }
+    if !m.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "mass matrix",
+            q: *q,
+        });
+    }
     let ks = DMatrix::from_fn(N, N, |i, j| 0.5 * (k[(i, j)] + k[(j, i)]));
     let l = Cholesky::new(DMatrix::from_fn(N, N, |i, j| m[(i, j)]))
         .ok_or_else(|| {
@@ -28,7 +50,19 @@ fn eigen<const N: usize>(k: &SMatrix<f64, N, N>, m: &SMatrix<f64, N, N>) -> Resu
         .ok_or_else(|| Error::invalid("mass matrix", "singular", "check the inertias"))?;
     let a = &li * ks * li.transpose();
     let a = (&a + a.transpose()) * 0.5;
-    let mut w2: Vec<f64> = SymmetricEigen::new(a).eigenvalues.iter().copied().collect();
+    let eig = SymmetricEigen::try_new(a, f64::EPSILON, MAX_EIGEN_ITERATIONS).ok_or(
+        Error::NonFiniteResult {
+            what: "natural frequencies (the eigensolver did not converge)",
+            q: *q,
+        },
+    )?;
+    let mut w2: Vec<f64> = eig.eigenvalues.iter().copied().collect();
+    if !w2.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "natural frequencies",
+            q: *q,
+        });
+    }
     w2.sort_by(f64::total_cmp);
     Ok(w2)
 }
@@ -67,7 +101,7 @@ impl Robot {
             stiffness(&model, &eq.position, &eq.rotation, &eq.alpha, false)?
                 .fixed_view::<6, 6>(0, 0)
                 .into_owned();
-        let w2 = eigen(&k, &ee_mass(&model, &eq.rotation, payload))?;
+        let w2 = eigen(&(*q).into(), &k, &ee_mass(&model, &eq.rotation, payload))?;
         if w2[0] < -1e-9 * w2[5].abs() {
             return Err(Error::invalid(
                 "natural_frequencies",
@@ -92,18 +126,19 @@ impl ElasticPlant {
         let model = self.model();
         let x = self.state_vector();
         let b = Body::of(&x);
+        let q: [f64; 4] = self.pose().0.into();
         let k = stiffness(model, &b.p, &b.r, &b.alpha, false)?;
         let m6 = ee_mass(model, &b.r, self.payload());
         let w2max = if hold_drums {
             let k6: SMatrix<f64, 6, 6> = k.fixed_view::<6, 6>(0, 0).into_owned();
-            eigen(&k6, &m6)?[5]
+            eigen(&q, &k6, &m6)?[5]
         } else {
             let mut m = SMatrix::<f64, 10, 10>::zeros();
             m.fixed_view_mut::<6, 6>(0, 0).copy_from(&m6);
             for i in 0..4 {
                 m[(6 + i, 6 + i)] = model.drum_inertia[i];
             }
-            eigen(&k, &m)?[9]
+            eigen(&q, &k, &m)?[9]
         };
         Ok(w2max.max(0.0).sqrt() / std::f64::consts::TAU)
     }

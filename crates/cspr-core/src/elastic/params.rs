@@ -11,7 +11,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{check_non_negative, check_positive, Result};
+use crate::error::{check_non_negative, check_positive, Error, Num, Result};
+use crate::limits::MAX_CABLE_EA;
 use crate::robot::Robot;
 
 /// Default axial stiffness EA of a cable, N (1 mm braided UHMWPE at these loads).
@@ -87,11 +88,25 @@ impl CableElasticity {
         }
     }
 
-    /// Checks EA finite and > 0, CA finite and >= 0; the error names
-    /// `cables.ea`, `cables.ea[j]`, `cables.ca` or `cables.ca[j]` and the value.
+    /// Checks EA finite, > 0 and at most [`MAX_CABLE_EA`], CA finite and
+    /// >= 0; the error names `cables.ea`, `cables.ea[j]`, `cables.ca` or
+    /// `cables.ca[j]` and the value.
     pub fn validate(&self) -> Result<()> {
         for (j, v) in self.ea.values().iter().enumerate() {
-            check_positive(&self.ea.field("cables.ea", j), *v)?;
+            let field = self.ea.field("cables.ea", j);
+            check_positive(&field, *v)?;
+            if *v > MAX_CABLE_EA {
+                return Err(Error::invalid(
+                    field,
+                    Num(*v),
+                    format!(
+                        "must be at most {} N (a 10 mm steel wire rope is about 1.6e7 N; \
+                         stiffer cables make the elastic equilibrium a difference of forces \
+                         lost to rounding)",
+                        Num(MAX_CABLE_EA)
+                    ),
+                ));
+            }
         }
         for (j, v) in self.ca.values().iter().enumerate() {
             check_non_negative(&self.ca.field("cables.ca", j), *v)?;
@@ -170,6 +185,18 @@ mod tests {
             matches!(e, Error::NonFinite { ref field, .. } if field == "cables.ea[5]"),
             "{e:?}"
         );
+        for ea in [2e10, 1e15, 1e300] {
+            let e = r
+                .with_cable_elasticity(CableElasticity::uniform(ea, 1.0))
+                .unwrap_err();
+            assert!(
+                matches!(e, Error::InvalidArgument { ref field, .. } if field == "cables.ea"),
+                "{e:?}"
+            );
+        }
+        assert!(r
+            .with_cable_elasticity(CableElasticity::uniform(MAX_CABLE_EA, 1.0))
+            .is_ok());
         let base = Robot::paper().to_toml();
         let e = Robot::from_toml_str(&format!("{base}\n[cables]\nea = [1.0, 2.0]\n")).unwrap_err();
         assert!(e.to_string().contains("8 numbers"), "{e}");

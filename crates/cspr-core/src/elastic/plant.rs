@@ -208,15 +208,41 @@ impl ElasticModel {
     }
 }
 
-/// The elastic state at pose `q` (roll = pitch = 0) with drums `alpha`,
-/// everything at rest.
-pub fn state_at(p: &Vector3<f64>, r: &Matrix3<f64>, alpha: &Vector4<f64>) -> ElasticState {
-    let q = super::body::quaternion(r);
+/// The energy at `x` with `payload`, refused when it overflows (the error
+/// names `field`, the input that makes it so).
+fn check_energy(
+    field: &str,
+    model: &ElasticModel,
+    x: &ElasticState,
+    payload: Payload,
+) -> Result<f64> {
+    let e = model.energy(x, payload)?;
+    if e.is_finite() {
+        Ok(e)
+    } else {
+        Err(Error::invalid(
+            field,
+            "the given value",
+            format!("the plant's energy there is {e} J (it overflows f64)"),
+        ))
+    }
+}
+
+/// The elastic state at position `p` and rotation `r` with drums `alpha`,
+/// everything at rest. Errors: a rotation that is not finite
+/// ([`Error::NonFiniteResult`] at the rigid pose `q`).
+pub fn state_at(
+    q: &[f64; 4],
+    p: &Vector3<f64>,
+    r: &Matrix3<f64>,
+    alpha: &Vector4<f64>,
+) -> Result<ElasticState> {
+    let quat = super::body::quaternion("rotation", q, r)?;
     let mut x = ElasticState::zeros();
     x.fixed_rows_mut::<3>(0).copy_from(p);
-    x.fixed_rows_mut::<4>(3).copy_from(&q);
+    x.fixed_rows_mut::<4>(3).copy_from(&quat);
     x.fixed_rows_mut::<4>(13).copy_from(alpha);
-    x
+    Ok(x)
 }
 
 /// The 6-DOF end-effector of `docs/model.md` on eight elastic, tension-only cables
@@ -249,17 +275,22 @@ impl ElasticPlant {
     /// elastic equilibrium of pose `q0` (drums at IK(q0), at rest); without,
     /// at `q0` itself with the drums at IK(q0), every cable unstretched.
     ///
-    /// Errors: a pose outside the frame, no equilibrium, a bad payload.
+    /// Errors: a pose outside the frame, no equilibrium or one out of
+    /// bounds (see [`Robot::elastic_equilibrium`], the pose named `q0`), a
+    /// bad payload, a start with a cable attachment outside the frame
+    /// ([`Error::InvalidArgument`] naming `q0`).
     pub fn new(robot: &Robot, q0: &Vector4<f64>, payload: Payload, settle: bool) -> Result<Self> {
         robot.check_pose("q0", q0)?;
         payload.validate()?;
         let model = ElasticModel::new(robot);
+        let pose: [f64; 4] = (*q0).into();
         let (x, hold) = if settle {
-            let eq = robot.elastic_equilibrium(q0, payload)?;
-            (state_at(&eq.position, &eq.rotation, &eq.alpha), eq.torques)
+            let eq = robot.elastic_equilibrium_named("q0", q0, payload)?;
+            let x = state_at(&pose, &eq.position, &eq.rotation, &eq.alpha)?;
+            (x, eq.torques)
         } else {
             let alpha = robot.motor_angles(q0);
-            let x = state_at(&q0.xyz(), &super::body::rotation_z(q0.w), &alpha);
+            let x = state_at(&pose, &q0.xyz(), &super::body::rotation_z(q0.w), &alpha)?;
             (x, Vector4::zeros())
         };
         let mut plant = ElasticPlant {
@@ -270,7 +301,17 @@ impl ElasticPlant {
             hold_drums: false,
             hold_torques: hold,
         };
-        plant.set_state(&x)?;
+        plant.set_state(&x).map_err(|e| match e {
+            Error::CableLeftFrame { cable, point, .. } => Error::invalid(
+                "q0",
+                crate::error::Nums(&pose),
+                format!(
+                    "the start puts the attachment of cable {cable} at {} m, outside the frame",
+                    crate::error::Nums(&point)
+                ),
+            ),
+            e => e,
+        })?;
         Ok(plant)
     }
 
@@ -286,7 +327,7 @@ impl ElasticPlant {
 
     /// Sets the state: every entry finite (error names `state[i]`), the
     /// quaternion of unit norm within [`QUATERNION_TOLERANCE`] (then
-    /// normalised), every attachment inside the frame.
+    /// normalised), every attachment inside the frame, a finite energy.
     pub fn set_state(&mut self, x: &ElasticState) -> Result<()> {
         check_all_finite("state", x.as_slice())?;
         let mut x = *x;
@@ -302,6 +343,7 @@ impl ElasticPlant {
         self.model.check_in_frame(&x, self.t)?;
         // The rest lengths must be positive.
         self.model.tensions(&x)?;
+        check_energy("state", &self.model, &x, self.payload)?;
         self.x = x;
         Ok(())
     }
@@ -320,6 +362,7 @@ impl ElasticPlant {
     /// inertia). Errors: a negative or non-finite mass or inertia.
     pub fn set_payload(&mut self, payload: Payload) -> Result<()> {
         payload.validate()?;
+        check_energy("payload", &self.model, &self.x, payload)?;
         self.payload = payload;
         Ok(())
     }
@@ -347,9 +390,10 @@ impl ElasticPlant {
         Ok(by_pair(&self.model.tensions(&self.x)?))
     }
 
-    /// Total energy, J ([`ElasticModel::energy`]).
+    /// Total energy, J ([`ElasticModel::energy`]); finite for every state
+    /// the plant accepts (an error otherwise).
     pub fn energy(&self) -> Result<f64> {
-        self.model.energy(&self.x, self.payload)
+        check_energy("state", &self.model, &self.x, self.payload)
     }
 
     /// One RK4 step of `h` (s) with `tau` (N m) held; the quaternion is
