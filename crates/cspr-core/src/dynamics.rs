@@ -24,6 +24,7 @@ use crate::robot::Robot;
 /// An object carried by the end-effector: a point mass at the EE centre
 /// unless `inertia_z` is given.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Payload {
     /// Mass, kg. Default 0.
     pub mass: f64,
@@ -414,6 +415,13 @@ impl Robot {
     #[cold]
     #[inline(never)]
     pub(crate) fn accel_error(&self, q: &Vector4<f64>) -> Error {
+        // A NaN or infinite pose is a divergence, not a singular matrix.
+        if !q.iter().all(|v| v.is_finite()) {
+            return Error::NonFiniteResult {
+                what: "the state (the integration diverged: a step or a torque too large)",
+                q: (*q).into(),
+            };
+        }
         match self.check_cable_lengths(q, &self.cables(q)) {
             Err(e) => e,
             Ok(()) => Error::Singular {

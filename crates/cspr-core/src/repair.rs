@@ -6,7 +6,7 @@ use std::fmt;
 use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, Error, Num, Result};
 use crate::robot::Robot;
 use crate::scenario::Scenario;
 use crate::workspace::{intersect, nearest_in, static_tensions, yaw_range, StaticBounds};
@@ -16,6 +16,22 @@ pub const REPAIR_Z_STEP: f64 = 1e-3;
 
 /// Resolution of the height found by the upward search, m.
 pub const REPAIR_Z_TOLERANCE: f64 = 1e-6;
+
+/// Largest static pair tension of a raised waypoint, in weights (m g with
+/// the payload held): the upward search stops below the plane where the
+/// cables turn horizontal (the structure matrix singular), where any
+/// `tension_min` is met by tensions that grow without bound.
+pub const REPAIR_MAX_TENSION_RATIO: f64 = 10.0;
+
+/// Whether the upward search may go on at `q`: every static pair tension
+/// with each payload below [`REPAIR_MAX_TENSION_RATIO`] weights (and the
+/// pose not singular).
+fn below_singular_plane(robot: &Robot, q: &Vector4<f64>, payloads: &[Payload]) -> bool {
+    payloads.iter().all(|p| {
+        let weight = (robot.mass() + p.mass) * robot.gravity();
+        static_tensions(robot, q, *p).is_ok_and(|t| t.amax() <= REPAIR_MAX_TENSION_RATIO * weight)
+    })
+}
 
 /// One change made by [`Scenario::repaired`].
 #[derive(Debug, Clone, PartialEq)]
@@ -162,13 +178,18 @@ impl Scenario {
                 let mut k = 1;
                 let (mut lo, mut hi) = loop {
                     let z = w.q.z + k as f64 * REPAIR_Z_STEP;
-                    if z > top {
+                    let raised = Vector4::new(q.x, q.y, z, q.w);
+                    if z > top || !below_singular_plane(robot, &raised, payloads) {
                         return Err(Error::invalid(
                             "tension_min",
-                            tension_min,
+                            Num(tension_min),
                             format!(
-                                "no yaw and no height up to the frame's top {top} m holds waypoint {i} ({}) with it",
-                                w.name
+                                "no yaw and no height holds waypoint {i} ({}) with it below the \
+                                 frame's top {top} m and the plane where the cables turn \
+                                 horizontal (static tensions above {REPAIR_MAX_TENSION_RATIO} \
+                                 times the weight from z = {} m)",
+                                w.name,
+                                Num(z)
                             ),
                         ));
                     }
@@ -225,6 +246,19 @@ impl Scenario {
 mod tests {
     use super::*;
     use crate::scenario::{Object, Waypoint};
+
+    #[test]
+    fn an_absurd_tension_min_stops_below_the_singular_plane() {
+        let robot = Robot::paper();
+        for tension_min in [200.0, 1e3, 1e12] {
+            let e = Scenario::paper().repaired(&robot, tension_min).unwrap_err();
+            assert!(
+                matches!(e, Error::InvalidArgument { ref field, .. } if field == "tension_min"),
+                "{tension_min}: {e:?}"
+            );
+            assert!(e.to_string().contains("horizontal"), "{e}");
+        }
+    }
 
     #[test]
     fn paper_repair_matches_the_issue_figures() {

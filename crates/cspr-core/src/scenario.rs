@@ -22,6 +22,7 @@ use crate::trajectory::{DurationRule, Plan, PlannerOptions, Segment};
 
 /// A named pose.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Waypoint {
     /// Name, e.g. `Q0` or `1a`.
     pub name: String,
@@ -41,6 +42,7 @@ impl Waypoint {
 
 /// One move of a scenario: a planned segment from `from` to `to` carrying `payload`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Move {
     /// Start waypoint (the previous move's `to`).
     pub from: Waypoint,
@@ -66,6 +68,7 @@ pub struct Object {
 
 /// A pick-and-place scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Where the end-effector starts, at rest.
     pub start: Waypoint,
@@ -145,10 +148,28 @@ impl Scenario {
     }
 
     /// Checks the structure: at least one move, the first starting at
-    /// `start` and each starting where the previous ends (within 1e-9), and
-    /// the planner options. Poses and payloads are checked by [`Scenario::plan`].
+    /// `start` and each starting where the previous ends (within 1e-9),
+    /// finite poses, payloads finite and >= 0 (named `moves[k].payload.mass`),
+    /// the planner and controller options. The poses against the frame are
+    /// checked by [`Scenario::plan`].
     pub fn validate(&self) -> Result<()> {
         self.planner.validate()?;
+        self.controller.validate()?;
+        crate::error::check_all_finite("start.q", self.start.q.as_slice())?;
+        for (k, m) in self.moves.iter().enumerate() {
+            crate::error::check_all_finite(&format!("moves[{k}].to.q"), m.to.q.as_slice())?;
+            m.payload.validate().map_err(|e| match e {
+                Error::NonFinite { field, value } => Error::NonFinite {
+                    field: format!("moves[{k}].{field}"),
+                    value,
+                },
+                Error::Negative { field, value } => Error::Negative {
+                    field: format!("moves[{k}].{field}"),
+                    value,
+                },
+                e => e,
+            })?;
+        }
         if self.moves.is_empty() {
             return Err(Error::invalid(
                 "moves",

@@ -25,13 +25,20 @@ use std::f64::consts::FRAC_PI_4;
 use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
-use crate::error::{check_finite, check_non_negative, Error, Result};
+use crate::error::{check_finite, check_non_negative, Error, Num, Result};
 use crate::robot::Robot;
 
-/// Cells of the scan that brackets the edges of a yaw range. Two edges
-/// closer than one cell (pi/2 / 512 = 3 mrad for the default search) inside
-/// the same cell are not resolved; every edge that is bracketed is exact.
+/// Cells of the scan that brackets the edges of a yaw range (more for a
+/// search wider than pi/2: no cell is wider than [`YAW_CELL`]). Two edges
+/// closer than one cell (pi/2 / 512 = 3 mrad) inside the same cell are not
+/// resolved; every edge that is bracketed is exact.
 pub const YAW_BRACKETS: usize = 512;
+
+/// Widest cell of the yaw scan, rad (pi/2 / 512, about 3 mrad).
+pub const YAW_CELL: f64 = std::f64::consts::FRAC_PI_2 / YAW_BRACKETS as f64;
+
+/// Widest yaw search, rad: one period 2 pi (a wider one repeats it).
+pub const MAX_YAW_SEARCH: f64 = std::f64::consts::TAU;
 
 /// Bounds of a static feasibility check.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,8 +89,19 @@ impl StaticBounds {
         if lo >= hi {
             return Err(Error::invalid(
                 "search",
-                format!("({lo}, {hi})"),
+                format!("({}, {})", Num(lo), Num(hi)),
                 "must be a non-empty interval lo < hi (rad)",
+            ));
+        }
+        if !(hi - lo <= MAX_YAW_SEARCH) {
+            return Err(Error::invalid(
+                "search",
+                format!("({}, {})", Num(lo), Num(hi)),
+                format!(
+                    "must be at most 2 pi = {} rad wide (one period of yaw), got {} rad",
+                    Num(MAX_YAW_SEARCH),
+                    Num(hi - lo)
+                ),
             ));
         }
         Ok(())
@@ -98,9 +116,19 @@ pub fn static_tensions(robot: &Robot, q: &Vector4<f64>, payload: Payload) -> Res
 }
 
 /// The smallest margin of the static tensions to the bounds, N: `>= 0`
-/// exactly when the pose is feasible.
+/// exactly when the pose is feasible. A singular pose (every cable
+/// horizontal, a zero-length cable) holds nothing: `-inf`, infeasible.
 fn margin(robot: &Robot, q: &Vector4<f64>, b: &StaticBounds) -> Result<f64> {
-    let t = static_tensions(robot, q, Payload::point(b.payload))?;
+    let t = match static_tensions(robot, q, Payload::point(b.payload)) {
+        Ok(t) => t,
+        Err(
+            Error::IllConditioned { .. }
+            | Error::Singular { .. }
+            | Error::ZeroLengthCable { .. }
+            | Error::NonFiniteResult { .. },
+        ) => return Ok(f64::NEG_INFINITY),
+        Err(e) => return Err(e),
+    };
     Ok(t.iter()
         .map(|&ti| (ti - b.tension_min).min(b.tension_max - ti))
         .fold(f64::INFINITY, f64::min))
@@ -109,15 +137,18 @@ fn margin(robot: &Robot, q: &Vector4<f64>, b: &StaticBounds) -> Result<f64> {
 /// The feasible yaw intervals `(lo, hi)` (rad, ascending) at position
 /// `xyz` (m) within `bounds.search`. Empty when no yaw works.
 ///
+/// Yaws where the structure matrix is singular (e.g. +-pi/2 at some
+/// positions) are infeasible.
+///
 /// Errors: bad bounds ([`StaticBounds::validate`]), a position outside the
-/// frame or non-finite, a singular structure matrix in the search.
+/// frame or non-finite.
 pub fn yaw_range(robot: &Robot, xyz: [f64; 3], bounds: &StaticBounds) -> Result<Vec<(f64, f64)>> {
     bounds.validate()?;
     let pose = |d: f64| Vector4::new(xyz[0], xyz[1], xyz[2], d);
     let (lo, hi) = bounds.search;
     robot.check_pose("xyz", &pose(lo))?;
     let m = |d: f64| margin(robot, &pose(d), bounds);
-    let n = YAW_BRACKETS;
+    let n = yaw_cells(bounds);
     let at = |k: usize| lo + (hi - lo) * (k as f64 / n as f64);
     let mut out = Vec::new();
     let mut prev_d = lo;
@@ -153,6 +184,13 @@ pub fn yaw_range(robot: &Robot, xyz: [f64; 3], bounds: &StaticBounds) -> Result<
         out.push((start, hi));
     }
     Ok(out)
+}
+
+/// Cells of the yaw scan of `bounds.search`: [`YAW_BRACKETS`], or more so
+/// that none is wider than [`YAW_CELL`] (at most 2048 for a 2 pi search).
+pub fn yaw_cells(bounds: &StaticBounds) -> usize {
+    let (lo, hi) = bounds.search;
+    YAW_BRACKETS.max(((hi - lo) / YAW_CELL).ceil() as usize)
 }
 
 /// The feasible yaw nearest to `delta` (rad) at `xyz`: `delta` itself when
@@ -254,7 +292,7 @@ pub fn workspace(
     for &xi in x {
         for &yj in y {
             for &zk in z {
-                poller.tick(YAW_BRACKETS, "workspace")?;
+                poller.tick(yaw_cells(bounds), "workspace")?;
                 let r = yaw_range(robot, [xi, yj, zk], bounds)?;
                 yaw_width.push(r.iter().map(|(a, b)| b - a).sum());
                 feasible_at_zero
@@ -398,6 +436,50 @@ mod tests {
             Err(Error::OutsideFrame { .. })
         ));
         assert!(workspace(&robot, &[0.5; 1000], &[0.5; 1000], &[0.5; 2], &base).is_err());
+    }
+
+    #[test]
+    fn wide_searches_scan_fine_cells_and_singular_yaws_are_infeasible() {
+        let robot = Robot::paper();
+        let b = |search| StaticBounds {
+            payload: 0.1,
+            tension_min: 0.3,
+            search,
+            ..Default::default()
+        };
+        for xyz in [[0.35, 0.8, 0.45], [0.7, 0.45, 0.25]] {
+            // Every yaw reported feasible is, on a fine check of the whole search.
+            for search in [
+                (-3.1, 3.1),
+                (-1.0, 5.2),
+                (-std::f64::consts::PI, std::f64::consts::PI),
+            ] {
+                let bounds = b(search);
+                let r = yaw_range(&robot, xyz, &bounds).unwrap();
+                for k in 0..=20_000 {
+                    let d = search.0 + (search.1 - search.0) * k as f64 / 20_000.0;
+                    let inside = r.iter().any(|&(a, c)| a <= d && d <= c);
+                    let ok = margin(&robot, &Vector4::new(xyz[0], xyz[1], xyz[2], d), &bounds)
+                        .unwrap()
+                        >= 0.0;
+                    // Edges are exact; only cells narrower than 3 mrad may hide a pair of edges.
+                    if inside != ok {
+                        let near = r
+                            .iter()
+                            .any(|&(a, c)| (d - a).abs() < 1e-6 || (d - c).abs() < 1e-6);
+                        assert!(near, "{xyz:?} {search:?}: yaw {d} inside {inside} ok {ok}");
+                    }
+                }
+            }
+        }
+        // Wider than one period: refused, naming the search.
+        for search in [(-1700.0, 1700.0), (0.0, 7.0)] {
+            let e = yaw_range(&robot, [0.6, 0.6, 0.3], &b(search)).unwrap_err();
+            assert!(
+                matches!(e, Error::InvalidArgument { ref field, .. } if field == "search"),
+                "{e:?}"
+            );
+        }
     }
 
     #[test]
