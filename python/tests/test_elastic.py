@@ -34,16 +34,17 @@ def test_state_order_and_settle():
     assert 3.4e-4 < HOME[2] - x[2] < 3.6e-4
     q, rp = plant.pose()
     assert q.shape == (4,) and rp.shape == (2,)
-    t = plant.tensions()
+    t = plant.cable_tensions()
     assert t.shape == (4, 2)
     np.testing.assert_allclose(4 * t.sum(axis=1) * 0.075 / 4, eq.torques, rtol=1e-12)
+    np.testing.assert_array_equal(plant.tensions(), t.sum(axis=1))
     # Held by its own holding torques, it stays put.
     plant.step(eq.torques, n=100)
     np.testing.assert_allclose(plant.state(), x, atol=1e-11)
     alpha, alpha_dot = plant.drums()
     assert alpha.shape == (4,) and alpha_dot.shape == (4,)
     unsettled = cspr.ElasticPlant(robot, HOME, settle=False)
-    np.testing.assert_allclose(unsettled.tensions(), 0.0)
+    np.testing.assert_allclose(unsettled.cable_tensions(), 0.0)
 
 
 def test_natural_frequencies_at_home():

@@ -19,7 +19,7 @@ use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList};
+use pyo3::types::{PyBool, PyDict, PyList, PyString};
 
 use crate::control::{pose, repr, ControllerArg, Obj};
 use crate::errors::{invalid_input, to_py};
@@ -192,7 +192,8 @@ impl<'r> RunParser<'r> {
         let payloads = keys
             .get("payloads")
             .map(|v| {
-                v.extract::<Vec<f64>>().map_err(|_| {
+                // Real numbers only (no bools), each named `payloads[k]`.
+                let bad = || {
                     invalid_input(
                         "payloads",
                         format!(
@@ -200,7 +201,18 @@ impl<'r> RunParser<'r> {
                             repr(v)
                         ),
                     )
-                })
+                };
+                if v.is_instance_of::<PyString>() || v.is_instance_of::<PyDict>() {
+                    return Err(bad());
+                }
+                let items = v.try_iter().map_err(|_| bad())?;
+                items
+                    .enumerate()
+                    .map(|(k, item)| {
+                        let name = format!("payloads[{k}]");
+                        crate::convert::Real::parse(&name, &item?)
+                    })
+                    .collect::<PyResult<Vec<f64>>>()
             })
             .transpose()?;
         let model_error = match keys.get("model_error") {
@@ -562,21 +574,22 @@ pub fn simulate_batch<'py>(
         .unwrap_or_default();
     let threads = match threads.filter(|t| !t.is_none()) {
         None => None,
-        Some(t) => Some(
-            t.extract::<usize>()
-                .ok()
-                .filter(|&n| n >= 1)
-                .ok_or_else(|| {
-                    invalid_input(
-                        "threads",
-                        format!(
-                            "`threads` must be an integer >= 1 or None, got {}",
-                            repr(&t)
-                        ),
-                    )
-                })?,
-        ),
+        Some(t) => {
+            let n = crate::convert::Integer::parse("threads", &t)?;
+            Some(usize::try_from(n).ok().filter(|&n| n >= 1).ok_or_else(|| {
+                invalid_input(
+                    "threads",
+                    format!("`threads` must be an integer >= 1 or None, got {n}"),
+                )
+            })?)
+        }
     };
+    if runs.is_instance_of::<PyDict>() || runs.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "runs must be a list (or another iterable) of run dicts, got {}; for one run pass [{{...}}]",
+            repr(runs).chars().take(80).collect::<String>()
+        )));
+    }
     let progress = match progress {
         None => Progress::Quiet,
         Some(ProgressArg::Flag(f)) => {

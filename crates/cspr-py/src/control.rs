@@ -120,16 +120,27 @@ fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<Vector4<f64>
     }
 }
 
+/// The tuning arguments `crossover` (rad/s, default 260) and
+/// `phase_margin_deg` (degrees, default 72) as real numbers.
+fn tuning(crossover: Option<&Obj<'_>>, phase_margin_deg: Option<&Obj<'_>>) -> PyResult<(f64, f64)> {
+    Ok((
+        crate::convert::real_or("crossover", crossover, 260.0)?,
+        crate::convert::real_or("phase_margin_deg", phase_margin_deg, 72.0)?,
+    ))
+}
+
 /// Gains of eq (26) for each motor of `robot`: `Gains(kp, kd)` (a named
 /// tuple), each a (4,) array (N m/rad, N m s/rad).
 #[pyfunction]
-#[pyo3(signature = (robot, crossover = 260.0, phase_margin_deg = 72.0))]
+#[pyo3(signature = (robot, crossover = None, phase_margin_deg = None),
+       text_signature = "(robot, crossover=260.0, phase_margin_deg=72.0)")]
 pub fn tune_cascade_pd<'py>(
     py: Python<'py>,
     robot: PyRef<'_, PyRobot>,
-    crossover: f64,
-    phase_margin_deg: f64,
+    crossover: Option<&Obj<'py>>,
+    phase_margin_deg: Option<&Obj<'py>>,
 ) -> PyResult<Obj<'py>> {
+    let (crossover, phase_margin_deg) = tuning(crossover, phase_margin_deg)?;
     let g = Gains::tuned(robot.robot(), crossover, phase_margin_deg).map_err(to_py)?;
     Named::Gains.make(
         py,
@@ -232,19 +243,20 @@ impl PyCascadePd {
     /// the modes and model as the constructor's.
     #[staticmethod]
     #[pyo3(signature = (
-        robot, crossover = 260.0, phase_margin_deg = 72.0, *, feedforward = None,
+        robot, crossover = None, phase_margin_deg = None, *, feedforward = None,
         damping = None, mass = None, model = None
     ), text_signature = "(robot, crossover=260.0, phase_margin_deg=72.0, *, feedforward='paper', damping='measured', mass='known', model=None)")]
     #[allow(clippy::too_many_arguments)]
     fn tuned(
         robot: PyRef<'_, PyRobot>,
-        crossover: f64,
-        phase_margin_deg: f64,
+        crossover: Option<&Obj<'_>>,
+        phase_margin_deg: Option<&Obj<'_>>,
         feedforward: Option<&Obj<'_>>,
         damping: Option<&Obj<'_>>,
         mass: Option<&Obj<'_>>,
         model: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<Self> {
+        let (crossover, phase_margin_deg) = tuning(crossover, phase_margin_deg)?;
         let gains = Gains::tuned(robot.robot(), crossover, phase_margin_deg).map_err(to_py)?;
         let m = [
             ("feedforward", feedforward),

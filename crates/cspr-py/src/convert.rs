@@ -9,9 +9,8 @@
 use cspr_core::error::check_finite;
 use cspr_core::nalgebra::{Matrix4, Vector3, Vector4};
 use cspr_core::{Error, Result};
-use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{AllowTypeChange, IntoPyArray, PyArrayLikeDyn};
-use pyo3::exceptions::PyTypeError;
+use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods};
+use pyo3::exceptions::{PyMemoryError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::PyFloat;
 
@@ -136,8 +135,47 @@ fn read_array<'py>(
         )));
     }
     check_numeric(name, ob)?;
-    ob.extract()
-        .map_err(|e| invalid_input(name, format!("{name} must be an array of floats: {e}")))
+    ob.extract().map_err(|e: PyErr| {
+        if e.is_instance_of::<PyMemoryError>(ob.py()) {
+            e
+        } else {
+            invalid_input(name, format!("{name} must be an array of floats: {e}"))
+        }
+    })
+}
+
+/// An empty vector with room for `n` values, or a `MemoryError` naming
+/// `name` (never the abort of a failed allocation).
+pub fn try_vec<T>(name: &str, n: usize) -> PyResult<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| {
+        PyMemoryError::new_err(format!(
+            "{name}: cannot allocate {n} values ({:.3e} bytes)",
+            n as f64 * std::mem::size_of::<T>() as f64
+        ))
+    })?;
+    Ok(v)
+}
+
+/// A new float64 numpy array of `shape`, uninitialised, allocated by numpy
+/// (a `MemoryError` naming `name` when it cannot be).
+pub fn numpy_empty<'py>(
+    py: Python<'py>,
+    name: &str,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let shape = pyo3::types::PyTuple::new(py, shape)?;
+    let a = py
+        .import("numpy")?
+        .call_method1("empty", (shape,))
+        .map_err(|e| {
+            if e.is_instance_of::<PyMemoryError>(py) {
+                PyMemoryError::new_err(format!("{name}: {e}"))
+            } else {
+                e
+            }
+        })?;
+    Ok(a.cast_into::<PyArrayDyn<f64>>()?)
 }
 
 /// A real number argument (`float` or `int`, or a numpy scalar of a float
@@ -157,7 +195,21 @@ impl Real {
             return Err(not_a_number(name, ob, "an array"));
         }
         check_numeric(name, ob)?;
-        ob.extract::<f64>()
+        ob.extract::<f64>().map_err(|_| {
+            let shown: String = crate::control::repr(ob).chars().take(40).collect();
+            invalid_input(
+                name,
+                format!("{name} = {shown}... is too large for a float (beyond 1.8e308)"),
+            )
+        })
+    }
+}
+
+/// A real-number argument `name` ([`Real::parse`]), `None` giving `default`.
+pub fn real_or(name: &str, ob: Option<&Bound<'_, PyAny>>, default: f64) -> PyResult<f64> {
+    match ob {
+        Some(ob) if !ob.is_none() => Real::parse(name, ob),
+        _ => Ok(default),
     }
 }
 
@@ -174,11 +226,19 @@ impl<'py> FromPyObject<'_, 'py> for Real {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Integer(pub i64);
 
-impl<'py> FromPyObject<'_, 'py> for Integer {
-    type Error = PyErr;
+impl Integer {
+    /// Parses the integer argument `name` (a Python int or a numpy integer,
+    /// not a bool or a float); the errors name it.
+    pub fn parse(name: &str, ob: &Bound<'_, PyAny>) -> PyResult<i64> {
+        Self::extract_named(name, ob).map(|i| i.0)
+    }
 
-    fn extract(ob: pyo3::Borrowed<'_, 'py, PyAny>) -> PyResult<Self> {
-        let ob = ob.to_owned();
+    fn extract_named(name: &str, ob: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let shown = || {
+            ob.repr()
+                .map(|r| r.to_string().chars().take(40).collect::<String>())
+                .unwrap_or_default()
+        };
         let integral = !ob.is_instance_of::<pyo3::types::PyBool>()
             && (ob.is_instance_of::<pyo3::types::PyInt>()
                 || ob
@@ -188,22 +248,65 @@ impl<'py> FromPyObject<'_, 'py> for Integer {
                     .is_ok_and(|k| k == "i" || k == "u"));
         if !integral {
             return Err(PyTypeError::new_err(format!(
-                "expected an integer (not a bool or a float), got {}",
-                ob.repr().map(|r| r.to_string()).unwrap_or_default()
+                "{name} must be an integer (not a bool or a float), got {}",
+                shown()
             )));
         }
         ob.extract::<i64>().map(Integer).map_err(|_| {
-            crate::errors::new_error(
-                crate::errors::Kind::InvalidInput,
-                format!(
-                    "integer {} is out of range (beyond 64 bits)",
-                    ob.repr().map(|r| r.to_string()).unwrap_or_default()
-                ),
-                None,
-                None,
+            invalid_input(
+                name,
+                format!("{name} = {}... is out of range (beyond 64 bits)", shown()),
             )
         })
     }
+}
+
+impl<'py> FromPyObject<'_, 'py> for Integer {
+    type Error = PyErr;
+
+    fn extract(ob: pyo3::Borrowed<'_, 'py, PyAny>) -> PyResult<Self> {
+        Integer::extract_named("the argument", &ob.to_owned())
+    }
+}
+
+/// A `(n,)` argument of indices >= 0: a list or an array of an integer
+/// dtype (a float, bool or other dtype is a TypeError naming `name`; a
+/// negative entry an InvalidInputError naming `name[k]`). The length is
+/// checked from the shape before anything is copied.
+pub fn indices(name: &str, ob: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<usize>> {
+    use numpy::PyUntypedArrayMethods;
+    let numpy = ob.py().import("numpy")?;
+    let array = numpy.call_method1("asarray", (ob,))?;
+    let kind: String = array.getattr("dtype")?.getattr("kind")?.extract()?;
+    if kind != "i" && kind != "u" {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be integers (a list of ints or an integer array), got dtype {}",
+            array.getattr("dtype")?.str()?
+        )));
+    }
+    let array: numpy::PyArrayLike1<'_, i64, AllowTypeChange> = array
+        .extract()
+        .map_err(|e| invalid_input(name, format!("{name} must be a 1-D array of integers: {e}")))?;
+    if array.len() != n {
+        return Err(invalid_input(
+            name,
+            format!(
+                "{name} has {} entries but the reference has {n} rows",
+                array.len()
+            ),
+        ));
+    }
+    let mut out = try_vec(name, n)?;
+    for (k, &v) in array.as_array().iter().enumerate() {
+        out.push(usize::try_from(v).map_err(|_| {
+            to_py(Error::InvalidArgument {
+                field: format!("{name}[{k}]"),
+                value: v.to_string(),
+                reason: "must be >= 0".into(),
+            })
+        })?);
+    }
+    Ok(out)
 }
 
 fn shape_text(shape: &[usize]) -> String {
@@ -229,8 +332,29 @@ pub(crate) fn parse<'py>(
     width: usize,
     check: Check,
 ) -> PyResult<(Vec<f64>, Rows)> {
+    parse_at_most(name, ob, width, check, usize::MAX)
+}
+
+/// [`parse`], refusing more than `limit` numbers from the shape, before
+/// anything is copied (`TooLarge` naming `name`).
+pub(crate) fn parse_at_most<'py>(
+    name: &'static str,
+    ob: &Bound<'py, PyAny>,
+    width: usize,
+    check: Check,
+    limit: usize,
+) -> PyResult<(Vec<f64>, Rows)> {
     let array = read_array(name, ob)?;
     let view = array.as_array();
+    if view.len() > limit {
+        return Err(to_py(Error::TooLarge {
+            field: name.into(),
+            value: format!("an array of shape {}", shape_text(view.shape())),
+            size: view.len() as f64,
+            limit: limit as f64,
+            unit: "values",
+        }));
+    }
     let rows = match (view.shape(), width) {
         ([], 0) => None,
         ([n], 0) => Some(*n),
@@ -248,7 +372,7 @@ pub(crate) fn parse<'py>(
             ));
         }
     };
-    let mut data = Vec::with_capacity(view.len());
+    let mut data = try_vec(name, view.len())?;
     for (i, &v) in view.iter().enumerate() {
         if let Err(e) = check(name, v) {
             let field = match (rows, width) {
@@ -333,13 +457,14 @@ where
     T: Send,
     F: Fn(usize) -> Result<T> + Sync,
 {
+    let n = rows.unwrap_or(1);
+    let mut out = try_vec::<T>("the result", n)?;
     let run = || {
-        (0..rows.unwrap_or(1))
-            .map(|k| {
-                cspr_core::interrupt::poll(k, "a batch of rows").map_err(|e| (k, e))?;
-                f(k).map_err(|e| (k, e))
-            })
-            .collect::<std::result::Result<Vec<T>, (usize, Error)>>()
+        for k in 0..n {
+            cspr_core::interrupt::poll(k, "a batch of rows").map_err(|e| (k, e))?;
+            out.push(f(k).map_err(|e| (k, e))?);
+        }
+        Ok::<_, (usize, Error)>(out)
     };
     let out = if rows.is_some() {
         detached(py, run)?
@@ -353,16 +478,19 @@ where
 pub trait Item {
     /// Shape of one value (`[]` for a scalar).
     const SHAPE: &'static [usize];
-    /// Appends the entries in row-major (C) order.
-    fn write(&self, out: &mut Vec<f64>);
+    /// Number of entries (the product of [`Item::SHAPE`]).
+    const LEN: usize;
+    /// Writes the `LEN` entries in row-major (C) order.
+    fn write(&self, out: &mut [f64]);
     /// `true` if every entry is finite.
     fn all_finite(&self) -> bool;
 }
 
 impl Item for f64 {
     const SHAPE: &'static [usize] = &[];
-    fn write(&self, out: &mut Vec<f64>) {
-        out.push(*self);
+    const LEN: usize = 1;
+    fn write(&self, out: &mut [f64]) {
+        out[0] = *self;
     }
     fn all_finite(&self) -> bool {
         self.is_finite()
@@ -371,8 +499,9 @@ impl Item for f64 {
 
 impl Item for Vector4<f64> {
     const SHAPE: &'static [usize] = &[4];
-    fn write(&self, out: &mut Vec<f64>) {
-        out.extend_from_slice(self.as_slice());
+    const LEN: usize = 4;
+    fn write(&self, out: &mut [f64]) {
+        out.copy_from_slice(self.as_slice());
     }
     fn all_finite(&self) -> bool {
         self.iter().all(|v| v.is_finite())
@@ -381,9 +510,12 @@ impl Item for Vector4<f64> {
 
 impl Item for Matrix4<f64> {
     const SHAPE: &'static [usize] = &[4, 4];
-    fn write(&self, out: &mut Vec<f64>) {
+    const LEN: usize = 16;
+    fn write(&self, out: &mut [f64]) {
         for i in 0..4 {
-            out.extend(self.row(i).iter());
+            for j in 0..4 {
+                out[4 * i + j] = self[(i, j)];
+            }
         }
     }
     fn all_finite(&self) -> bool {
@@ -394,9 +526,10 @@ impl Item for Matrix4<f64> {
 /// Four 3-vectors (one per cable pair): shape (4, 3).
 impl Item for [Vector3<f64>; 4] {
     const SHAPE: &'static [usize] = &[4, 3];
-    fn write(&self, out: &mut Vec<f64>) {
-        for v in self {
-            out.extend_from_slice(v.as_slice());
+    const LEN: usize = 12;
+    fn write(&self, out: &mut [f64]) {
+        for (i, v) in self.iter().enumerate() {
+            out[3 * i..3 * i + 3].copy_from_slice(v.as_slice());
         }
     }
     fn all_finite(&self) -> bool {
@@ -418,29 +551,38 @@ pub fn finite<T: Item>(what: &'static str, q: &Vector4<f64>, value: T) -> Result
 }
 
 /// The values as a numpy array with the leading axis `N` for a batch (a
-/// Python float for a single scalar).
+/// Python float for a single scalar), written straight into the array
+/// numpy allocates (a `MemoryError` when it cannot).
 pub fn to_numpy<'py, T: Item>(
     py: Python<'py>,
     rows: Rows,
     items: &[T],
 ) -> PyResult<Bound<'py, PyAny>> {
+    let mut one = [0.0];
     if rows.is_none() && T::SHAPE.is_empty() {
-        let mut one = Vec::with_capacity(1);
         items[0].write(&mut one);
         return Ok(PyFloat::new(py, one[0]).into_any());
     }
-    let shape: Vec<usize> = rows.into_iter().chain(T::SHAPE.iter().copied()).collect();
-    let mut flat = Vec::with_capacity(items.len() * T::SHAPE.iter().product::<usize>());
-    for item in items {
-        item.write(&mut flat);
+    let array = output::<T>(py, rows)?;
+    {
+        let mut rw = array.readwrite();
+        let flat = rw.as_slice_mut()?;
+        for (item, out) in items.iter().zip(flat.chunks_exact_mut(T::LEN.max(1))) {
+            item.write(out);
+        }
     }
-    let array = ArrayD::from_shape_vec(IxDyn(&shape), flat)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    Ok(array.into_pyarray(py).into_any())
+    Ok(array.into_any())
 }
 
-/// Parses nothing itself: finds the common rows of `shapes`, evaluates `f`
-/// per row with [`map_rows`] and returns the result with [`to_numpy`].
+/// The uninitialised output array of `rows` items of `T`.
+pub fn output<'py, T: Item>(py: Python<'py>, rows: Rows) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let shape: Vec<usize> = rows.into_iter().chain(T::SHAPE.iter().copied()).collect();
+    numpy_empty(py, "the result", &shape)
+}
+
+/// Finds the common rows of `shapes`, evaluates `f` per row (without the
+/// GIL for batches, interruptible) and writes each result straight into the
+/// numpy array of the result, allocated first (no copy of the rows).
 pub fn evaluate<'py, T, F>(
     py: Python<'py>,
     shapes: &[(&'static str, Rows)],
@@ -451,6 +593,22 @@ where
     F: Fn(usize) -> Result<T> + Sync,
 {
     let rows = common_rows(shapes)?;
-    let out = map_rows(py, rows, f)?;
-    to_numpy(py, rows, &out)
+    let Some(n) = rows else {
+        let out = map_rows(py, rows, f)?;
+        return to_numpy(py, rows, &out);
+    };
+    let array = output::<T>(py, rows)?;
+    {
+        let mut rw = array.readwrite();
+        let flat = rw.as_slice_mut()?;
+        let run = || {
+            for (k, out) in (0..n).zip(flat.chunks_exact_mut(T::LEN)) {
+                cspr_core::interrupt::poll(k, "a batch of rows").map_err(|e| (k, e))?;
+                f(k).map_err(|e| (k, e))?.write(out);
+            }
+            Ok::<_, (usize, Error)>(())
+        };
+        detached(py, run)?.map_err(|(k, e)| at_row(e, Some(k)))?;
+    }
+    Ok(array.into_any())
 }

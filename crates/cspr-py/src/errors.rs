@@ -7,6 +7,7 @@
 //! |-- SingularError(CsprError)                   singular or ill-conditioned matrix at a pose
 //! |-- ConvergenceError(CsprError)                forward kinematics did not converge
 //! |-- InternalError(CsprError)                   a bug: a Rust panic caught at the boundary
+//! |-- BusyError(CsprError, RuntimeError)         an object in use by another thread
 //! `-- FileError(CsprError, OSError)              a file could not be read or written
 //!     |-- MissingFileError(FileError, FileNotFoundError)
 //!     `-- ExistingFileError(FileError, FileExistsError)
@@ -42,6 +43,8 @@ pub enum Kind {
     ExistingFile,
     /// `InternalError`.
     Internal,
+    /// `BusyError`.
+    Busy,
 }
 
 /// A parent class: one of ours or a Python builtin.
@@ -52,7 +55,7 @@ enum Base {
 
 impl Kind {
     /// Every class, parents before children.
-    pub const ALL: [Kind; 9] = [
+    pub const ALL: [Kind; 10] = [
         Kind::Cspr,
         Kind::InvalidInput,
         Kind::Parse,
@@ -62,6 +65,7 @@ impl Kind {
         Kind::MissingFile,
         Kind::ExistingFile,
         Kind::Internal,
+        Kind::Busy,
     ];
 
     fn name(self) -> &'static str {
@@ -75,6 +79,7 @@ impl Kind {
             Kind::MissingFile => "MissingFileError",
             Kind::ExistingFile => "ExistingFileError",
             Kind::Internal => "InternalError",
+            Kind::Busy => "BusyError",
         }
     }
 
@@ -86,6 +91,7 @@ impl Kind {
             Kind::Singular | Kind::Convergence | Kind::Internal => &[Base::Own(Kind::Cspr)],
             Kind::File => &[Base::Own(Kind::Cspr), Base::Builtin("OSError")],
             Kind::MissingFile => &[Base::Own(Kind::File), Base::Builtin("FileNotFoundError")],
+            Kind::Busy => &[Base::Own(Kind::Cspr), Base::Builtin("RuntimeError")],
             Kind::ExistingFile => &[Base::Own(Kind::File), Base::Builtin("FileExistsError")],
         }
     }
@@ -110,6 +116,10 @@ impl Kind {
             Kind::MissingFile => "The file does not exist. Also a FileNotFoundError.",
             Kind::ExistingFile => {
                 "The file exists and overwriting was not asked for. Also a FileExistsError."
+            }
+            Kind::Busy => {
+                "The object is in use by another thread (for example an ElasticPlant during \
+                 its step()): use one per thread. Also a RuntimeError."
             }
             Kind::Internal => {
                 "A bug in cspr (a Rust panic, caught before it reached Python): internal error, \

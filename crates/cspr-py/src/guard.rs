@@ -65,6 +65,47 @@ pub fn attached<T>(_py: Python<'_>, work: impl FnOnce() -> T) -> PyResult<T> {
     guarded(work)
 }
 
+/// How often [`background`] asks the interrupt hook while it waits.
+const BACKGROUND_POLL: std::time::Duration = std::time::Duration::from_millis(5);
+
+/// Runs `work` on a thread of its own while this one waits without the GIL,
+/// asking the interrupt hook every few milliseconds: for work that cannot
+/// poll itself, such as a read that blocks (a FIFO, a slow device) or a
+/// parser. Ctrl-C then raises KeyboardInterrupt at once; the abandoned
+/// thread ends when its work does. A panic in `work` is an InternalError.
+pub fn background<T: Send + 'static>(
+    py: Python<'_>,
+    what: &'static str,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    use std::sync::mpsc::{channel, RecvTimeoutError};
+    let (tx, rx) = channel();
+    let spawned = std::thread::Builder::new()
+        .name("cspr-background".into())
+        .spawn(move || {
+            let _ = tx.send(work());
+        });
+    let handle = match spawned {
+        Ok(h) => h,
+        Err(e) => {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err(format!(
+                "{what}: cannot start a thread: {e}"
+            )))
+        }
+    };
+    let waited = detached(py, move || loop {
+        match rx.recv_timeout(BACKGROUND_POLL) {
+            Ok(v) => return Ok(v),
+            Err(RecvTimeoutError::Timeout) => cspr_core::interrupt::check(what)?,
+            Err(RecvTimeoutError::Disconnected) => match handle.join() {
+                Err(payload) => std::panic::resume_unwind(payload),
+                Ok(()) => unreachable!("the worker sends before it ends"),
+            },
+        }
+    })?;
+    waited.map_err(crate::errors::to_py)
+}
+
 /// Panics inside [`detached`] (or [`attached`] with `detached=False`), to
 /// test that no panic crosses into Python: raises `cspr.InternalError`.
 /// Test-only and hidden: `cspr._cspr._panic_for_test`, not part of the API.

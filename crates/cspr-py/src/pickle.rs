@@ -19,11 +19,11 @@
 use cspr_core::{Error, Scenario, State, Summary};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyString, PyTuple};
 
 use crate::control::{Obj, PyCascadePd};
 use crate::elastic::ElasticExtra;
-use crate::errors::to_py;
+use crate::errors::{invalid_input, to_py};
 use crate::scenario::PyScenario;
 use crate::sim::{PySimResult, SimResultParts};
 
@@ -36,6 +36,73 @@ fn from_json<T: serde::de::DeserializeOwned>(what: &str, text: &str) -> PyResult
             message: format!("{what}: {e}"),
         })
     })
+}
+
+/// Checks that array `name` has `shape`; the error names it.
+fn check_shape(py: Python<'_>, name: &str, a: &Py<PyAny>, shape: &[usize]) -> PyResult<()> {
+    let got: Vec<usize> = a
+        .bind(py)
+        .getattr("shape")?
+        .extract()
+        .map_err(|_| invalid_input(name, format!("SimResult: `{name}` must be an array")))?;
+    if got != shape {
+        return Err(invalid_input(
+            name,
+            format!("SimResult: `{name}` must have shape {shape:?}, got {got:?}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks the log arrays of a pickled SimResult as a run writes them: one
+/// row count N for all ((N,) times, payloads and segments, (N, 4) the
+/// others), finite times, non-decreasing, finite final time and state.
+/// Returns N.
+fn check_log_arrays(
+    py: Python<'_>,
+    arrays: &[Py<PyAny>; 12],
+    final_time: f64,
+    q: &[f64; 4],
+    qd: &[f64; 4],
+) -> PyResult<usize> {
+    const NAMES: [&str; 12] = [
+        "t",
+        "q",
+        "qd",
+        "q_ref",
+        "alpha",
+        "alpha_ref",
+        "tau",
+        "tau_ff",
+        "tau_fb",
+        "tension",
+        "payload",
+        "segment",
+    ];
+    let rows = arrays[0].bind(py).len()?;
+    for (name, a) in NAMES.iter().zip(arrays) {
+        let (column, table) = ([rows], [rows, 4]);
+        let one = matches!(*name, "t" | "payload" | "segment");
+        check_shape(py, name, a, if one { &column } else { &table })?;
+    }
+    let t: numpy::PyReadonlyArray1<'_, f64> = arrays[0]
+        .bind(py)
+        .extract()
+        .map_err(|_| invalid_input("t", "SimResult: `t` must be a float64 array".into()))?;
+    let t = t.as_array();
+    for (k, &v) in t.iter().enumerate() {
+        cspr_core::error::check_finite(&format!("t[{k}]"), v).map_err(to_py)?;
+        if k > 0 && v < t[k - 1] {
+            return Err(invalid_input(
+                "t",
+                format!("SimResult: `t` must not decrease, t[{k}] < t[{}]", k - 1),
+            ));
+        }
+    }
+    cspr_core::error::check_finite("final_time", final_time).map_err(to_py)?;
+    cspr_core::error::check_all_finite("final_state.q", q).map_err(to_py)?;
+    cspr_core::error::check_all_finite("final_state.qd", qd).map_err(to_py)?;
+    Ok(rows)
 }
 
 /// `value` as JSON text.
@@ -51,9 +118,19 @@ impl PyScenario {
     }
 
     /// The scenario of `__reduce__`'s JSON (for pickle).
+    /// Validated as a scenario file is ([`Scenario::validate`]).
     #[staticmethod]
-    fn _from_pickle(text: &str) -> PyResult<Self> {
-        from_json::<Scenario>("Scenario", text).map(PyScenario::from)
+    fn _from_pickle(py: Python<'_>, text: &Bound<'_, PyString>) -> PyResult<Self> {
+        let text = crate::robot::text_arg("text", text)?;
+        let s: Scenario = crate::robot::parse_text(py, text, |t| {
+            serde_json::from_str::<Scenario>(t).map_err(|e| Error::Parse {
+                format: "JSON",
+                line: Some(e.line()),
+                message: format!("Scenario: {e}"),
+            })
+        })?;
+        s.validate().map_err(to_py)?;
+        Ok(PyScenario::from(s))
     }
 }
 
@@ -126,7 +203,7 @@ impl PySimResult {
                 "SimResult._from_pickle: `arrays` must hold the 12 log arrays, got {n}"
             ))
         })?;
-        let rows = arrays[0].bind(py).len()?;
+        let rows = check_log_arrays(py, &arrays, final_time, &q, &qd)?;
         let parts = SimResultParts {
             arrays,
             final_time,
@@ -139,6 +216,8 @@ impl PySimResult {
         let mut r = PySimResult::from_parts(parts, rows);
         r.elastic = elastic
             .map(|(rp, ct, s)| {
+                check_shape(py, "roll_pitch", &rp, &[rows, 2])?;
+                check_shape(py, "cable_tension", &ct, &[rows, 4, 2])?;
                 let summary = from_json("SimResult elastic summary", &s)?;
                 Ok::<_, PyErr>(ElasticExtra::from_parts(rp, ct, summary))
             })

@@ -7,6 +7,7 @@ use cspr_core::error::{check_non_negative, check_positive};
 use cspr_core::nalgebra::Vector4;
 use cspr_core::{Error, FkOptions, Payload, Robot, State};
 use pyo3::prelude::*;
+use pyo3::types::PyString;
 
 use crate::convert::{
     common_rows, evaluate, finite, map_rows, scalar_or, to_numpy, vec4, vec4_or, Arg, Integer,
@@ -47,15 +48,59 @@ impl From<Robot> for PyRobot {
 }
 
 /// Reads a whole text file of at most
-/// `cspr_core::limits::MAX_FILE_BYTES` (InvalidInputError above).
-pub fn read_file(path: &Path) -> PyResult<String> {
-    cspr_core::robot::read_bounded(path)
-        .map_err(|e| file_error(path, &e))?
-        .map_err(to_py)
+/// `cspr_core::limits::MAX_FILE_BYTES` (InvalidInputError above), without
+/// the GIL and interruptible by Ctrl-C even while the read blocks (a FIFO).
+pub fn read_file(py: Python<'_>, path: &Path) -> PyResult<String> {
+    let owned = path.to_path_buf();
+    crate::guard::background(py, "reading a file", move || {
+        cspr_core::robot::read_bounded(&owned)
+    })?
+    .map_err(|e| file_error(path, &e))?
+    .map_err(to_py)
 }
 
-fn parsed(r: cspr_core::Result<Robot>) -> PyResult<PyRobot> {
-    r.map(PyRobot::from).map_err(to_py)
+/// The text argument `name`, refused above
+/// `cspr_core::limits::MAX_FILE_BYTES` (the bound of a file) before it is
+/// copied or parsed (InvalidInputError naming `name`).
+pub fn text_arg(name: &str, text: &Bound<'_, PyString>) -> PyResult<String> {
+    let limit = cspr_core::limits::MAX_FILE_BYTES;
+    // Characters are at most bytes: a cheap first bound, then the UTF-8 size.
+    let too_large = |size: usize| {
+        to_py(Error::TooLarge {
+            field: name.into(),
+            value: format!("a text of {size} bytes"),
+            size: size as f64,
+            limit: limit as f64,
+            unit: "bytes",
+        })
+    };
+    let chars = text.len()?;
+    if chars as u64 > limit {
+        return Err(too_large(chars));
+    }
+    let s = text.to_cow()?;
+    if s.len() as u64 > limit {
+        return Err(too_large(s.len()));
+    }
+    Ok(s.into_owned())
+}
+
+/// `parse(text)` on a thread of its own, without the GIL and interruptible
+/// by Ctrl-C ([`crate::guard::background`]).
+pub fn parse_text<T: Send + 'static>(
+    py: Python<'_>,
+    text: String,
+    parse: fn(&str) -> cspr_core::Result<T>,
+) -> PyResult<T> {
+    crate::guard::background(py, "parsing a document", move || parse(&text))?.map_err(to_py)
+}
+
+fn parsed(
+    py: Python<'_>,
+    text: String,
+    parse: fn(&str) -> cspr_core::Result<Robot>,
+) -> PyResult<PyRobot> {
+    parse_text(py, text, parse).map(PyRobot::from)
 }
 
 #[pymethods]
@@ -68,36 +113,35 @@ impl PyRobot {
 
     /// Reads and validates a robot from a TOML file.
     #[staticmethod]
-    fn from_toml(path: PathBuf) -> PyResult<Self> {
-        parsed(Robot::from_toml_str(&read_file(&path)?))
+    fn from_toml(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        parsed(py, read_file(py, &path)?, Robot::from_toml_str)
     }
 
     /// Reads and validates a robot from a JSON file.
     #[staticmethod]
-    fn from_json(path: PathBuf) -> PyResult<Self> {
-        parsed(Robot::from_json_str(&read_file(&path)?))
+    fn from_json(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        parsed(py, read_file(py, &path)?, Robot::from_json_str)
     }
 
-    /// Parses and validates a robot from TOML text.
+    /// Parses and validates a robot from TOML text (at most 16 MiB, the
+    /// bound of a file).
     #[staticmethod]
-    fn from_toml_str(text: &str) -> PyResult<Self> {
-        parsed(Robot::from_toml_str(text))
+    fn from_toml_str(py: Python<'_>, text: &Bound<'_, PyString>) -> PyResult<Self> {
+        parsed(py, text_arg("text", text)?, Robot::from_toml_str)
     }
 
-    /// Parses and validates a robot from JSON text.
+    /// Parses and validates a robot from JSON text (at most 16 MiB, the
+    /// bound of a file).
     #[staticmethod]
-    fn from_json_str(text: &str) -> PyResult<Self> {
-        parsed(Robot::from_json_str(text))
+    fn from_json_str(py: Python<'_>, text: &Bound<'_, PyString>) -> PyResult<Self> {
+        parsed(py, text_arg("text", text)?, Robot::from_json_str)
     }
 
     /// Builds and validates a robot from a dict shaped like `to_dict()`.
     #[staticmethod]
     fn from_dict(py: Python<'_>, params: &Obj<'_>) -> PyResult<Self> {
-        let text: String = py
-            .import("json")?
-            .call_method1("dumps", (params,))?
-            .extract()?;
-        parsed(Robot::from_json_str(&text))
+        let text = py.import("json")?.call_method1("dumps", (params,))?;
+        parsed(py, text_arg("params", text.cast()?)?, Robot::from_json_str)
     }
 
     /// The description as TOML text.
@@ -314,17 +358,21 @@ impl PyRobot {
     /// step-limited Newton from `guess` (default: home). Raises
     /// ConvergenceError after `max_iter` iterations, InvalidInputError when
     /// the solution is outside the frame.
-    #[pyo3(signature = (alpha, guess = None, tol = Real(1e-12), max_iter = Integer(50)),
+    #[pyo3(signature = (alpha, guess = None, tol = None, max_iter = None),
            text_signature = "(self, alpha, guess=None, tol=1e-12, max_iter=50)")]
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         alpha: &Obj<'py>,
         guess: Option<&Obj<'py>>,
-        tol: Real,
-        max_iter: Integer,
+        tol: Option<&Obj<'py>>,
+        max_iter: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let (tol, max_iter) = (tol.0, max_iter.0);
+        let tol = crate::convert::real_or("tol", tol, 1e-12)?;
+        let max_iter = match max_iter.filter(|m| !m.is_none()) {
+            Some(m) => Integer::parse("max_iter", m)?,
+            None => 50,
+        };
         let alpha = vec4("alpha", alpha)?;
         let guess = vec4_or("guess", guess, self.inner.home())?;
         let opts = FkOptions {
@@ -450,10 +498,10 @@ impl PyRobot {
         q: &Obj<'py>,
         qd: &Obj<'py>,
         tau: &Obj<'py>,
-        h: Real,
+        h: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let h = h.0;
+        let h = Real::parse("h", h)?;
         let s = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
         let h = check_positive("h", h).map_err(to_py)?;
         let rows = common_rows(&s.shapes())?;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use cspr_core::Scenario;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyString};
 
 use crate::control::Obj;
 use crate::convert::to_numpy;
@@ -50,17 +50,19 @@ impl PyScenario {
     /// Reads a scenario from a TOML file (format in docs/trajectory.md). A
     /// bad file raises ParseError naming the key and the line.
     #[staticmethod]
-    fn from_toml(path: PathBuf) -> PyResult<Self> {
-        let text = crate::robot::read_file(&path)?;
-        Self::from_toml_str(&text)
+    fn from_toml(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let text = crate::robot::read_file(py, &path)?;
+        let inner = crate::robot::parse_text(py, text, Scenario::from_toml_str)?;
+        Ok(PyScenario { inner })
     }
 
-    /// Parses a scenario from TOML text.
+    /// Parses a scenario from TOML text (at most 16 MiB, the bound of a
+    /// file).
     #[staticmethod]
-    fn from_toml_str(text: &str) -> PyResult<Self> {
-        Ok(PyScenario {
-            inner: Scenario::from_toml_str(text).map_err(to_py)?,
-        })
+    fn from_toml_str(py: Python<'_>, text: &Bound<'_, PyString>) -> PyResult<Self> {
+        let text = crate::robot::text_arg("text", text)?;
+        let inner = crate::robot::parse_text(py, text, Scenario::from_toml_str)?;
+        Ok(PyScenario { inner })
     }
 
     /// Plans every move on `robot` with the scenario's planner options,

@@ -212,6 +212,44 @@ impl Plant for ObjectPlant<'_, '_> {
     }
 }
 
+/// Largest relative difference between a plant object's time step and
+/// `dt / substeps` (rounding of the division and of a decimal timestep).
+const TIMESTEP_TOLERANCE: f64 = 1e-9;
+
+/// Checks that a plant object steps by `dt / substeps`: its `timestep`
+/// attribute, or `model.opt.timestep` (a MuJoCo model), when it has one.
+/// A mismatch would run the plant at the wrong rate without a word.
+fn check_plant_timestep(obj: &Obj<'_>, options: &SimOptions) -> PyResult<()> {
+    let found = match obj.getattr("timestep") {
+        Ok(t) => Some(("plant.timestep", t)),
+        Err(_) => obj
+            .getattr("model")
+            .and_then(|m| m.getattr("opt"))
+            .and_then(|o| o.getattr("timestep"))
+            .ok()
+            .map(|t| ("plant.model.opt.timestep", t)),
+    };
+    let Some((name, value)) = found else {
+        return Ok(());
+    };
+    let h = crate::convert::Real::parse(name, &value)?;
+    let want = options.dt / options.substeps as f64;
+    if (h - want).abs() <= TIMESTEP_TOLERANCE * want {
+        return Ok(());
+    }
+    Err(to_py(Error::InvalidArgument {
+        field: name.into(),
+        value: cspr_core::error::Num(h).to_string(),
+        reason: format!(
+            "the plant must step by dt / substeps = {} / {} = {} s; make it with that \
+             timestep, or pass dt and substeps that give its own",
+            cspr_core::error::Num(options.dt),
+            options.substeps,
+            cspr_core::error::Num(want)
+        ),
+    }))
+}
+
 /// The closed-loop result: numpy arrays with one row per control step,
 /// the summary, the final state.
 #[pyclass(frozen, module = "cspr", name = "SimResult")]
@@ -472,6 +510,7 @@ impl<'py> RunArgs<'py> {
                         "a plant object starts in its own state: leave q0 and qd0 as None".into(),
                     ));
                 }
+                check_plant_timestep(&obj, &options)?;
                 obj
             }
         };
@@ -614,25 +653,9 @@ pub fn track<'py>(
     tension_min: Option<Obj<'py>>,
     progress: Option<Obj<'py>>,
     plant: Option<Obj<'py>>,
-    segment: Option<Vec<i64>>,
+    segment: Option<Obj<'py>>,
 ) -> PyResult<PySimResult> {
-    // Negative indices are refused here; the reference checks the others.
-    let segment = segment
-        .map(|s| {
-            s.iter()
-                .enumerate()
-                .map(|(k, &v)| {
-                    usize::try_from(v).map_err(|_| {
-                        to_py(Error::InvalidArgument {
-                            field: format!("segment[{k}]"),
-                            value: v.to_string(),
-                            reason: "must be >= 0".into(),
-                        })
-                    })
-                })
-                .collect::<PyResult<Vec<usize>>>()
-        })
-        .transpose()?;
+    let segment = segment.filter(|s| !s.is_none());
     let tension_min = tension_min.filter(|t| !t.is_none());
     let threshold = match (slack_threshold.filter(|t| !t.is_none()), tension_min) {
         (Some(_), Some(_)) => {
@@ -670,26 +693,17 @@ pub fn track<'py>(
     );
     let p = scalar("payload", payload, check_non_negative)?;
     let n = common_rows(&[q.shape(), qd.shape(), qdd.shape(), p.shape()])?.unwrap_or(1);
-    if let Some(s) = &segment {
-        if s.len() != n {
-            return Err(invalid_input(
-                "segment",
-                format!(
-                    "segment has {} entries but the reference has {n} rows",
-                    s.len()
-                ),
-            ));
-        }
-    }
-    let samples = (0..n)
-        .map(|k| RefSample {
-            q: q.at(k),
-            qd: qd.at(k),
-            qdd: qdd.at(k),
-            payload: Payload::point(p.at(k)),
-            segment: segment.as_ref().map_or(0, |s| s[k]),
-        })
-        .collect();
+    let segment = segment
+        .map(|s| crate::convert::indices("segment", &s, n))
+        .transpose()?;
+    let mut samples = crate::convert::try_vec("q_ref", n)?;
+    samples.extend((0..n).map(|k| RefSample {
+        q: q.at(k),
+        qd: qd.at(k),
+        qdd: qdd.at(k),
+        payload: Payload::point(p.at(k)),
+        segment: segment.as_ref().map_or(0, |s| s[k]),
+    }));
     let reference = SampledReference::new(run.options.dt, samples).map_err(to_py)?;
     let opt_pose = |name: &'static str, ob: Option<Obj<'py>>| -> PyResult<Option<Vector4<f64>>> {
         ob.filter(|o| !o.is_none())

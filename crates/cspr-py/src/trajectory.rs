@@ -5,7 +5,7 @@ use cspr_core::error::check_finite;
 use cspr_core::nalgebra::Vector4;
 use cspr_core::trajectory::{Feasibility, Plan, PlannerOptions, Segment};
 use cspr_core::{Payload, RefSample, Reference};
-use numpy::IntoPyArray;
+use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -54,17 +54,39 @@ fn sample_tuple<'py>(
     py: Python<'py>,
     as_: Named,
     rows: Rows,
-    samples: &[RefSample],
+    sample: impl Fn(usize) -> RefSample + Sync,
 ) -> PyResult<Obj<'py>> {
-    let pick = |f: fn(&RefSample) -> Vector4<f64>| samples.iter().map(f).collect::<Vec<_>>();
-    as_.make(
-        py,
-        vec![
-            to_numpy(py, rows, &pick(|s| s.q))?,
-            to_numpy(py, rows, &pick(|s| s.qd))?,
-            to_numpy(py, rows, &pick(|s| s.qdd))?,
-        ],
-    )
+    let Some(n) = rows else {
+        let s = sample(0);
+        return as_.make(
+            py,
+            vec![
+                to_numpy(py, None, &[s.q])?,
+                to_numpy(py, None, &[s.qd])?,
+                to_numpy(py, None, &[s.qdd])?,
+            ],
+        );
+    };
+    // Streamed: each row written into the three arrays as it is evaluated.
+    let arrays = [0; 3].map(|_| crate::convert::output::<Vector4<f64>>(py, rows));
+    let [q, qd, qdd] = arrays;
+    let (q, qd, qdd) = (q?, qd?, qdd?);
+    {
+        let (mut a, mut b, mut c) = (q.readwrite(), qd.readwrite(), qdd.readwrite());
+        let (a, b, c) = (a.as_slice_mut()?, b.as_slice_mut()?, c.as_slice_mut()?);
+        crate::guard::detached(py, || {
+            for k in 0..n {
+                cspr_core::interrupt::poll(k, "sampling")?;
+                let s = sample(k);
+                a[4 * k..4 * k + 4].copy_from_slice(s.q.as_slice());
+                b[4 * k..4 * k + 4].copy_from_slice(s.qd.as_slice());
+                c[4 * k..4 * k + 4].copy_from_slice(s.qdd.as_slice());
+            }
+            Ok::<_, cspr_core::Error>(())
+        })?
+        .map_err(to_py)?;
+    }
+    as_.make(py, vec![q.into_any(), qd.into_any(), qdd.into_any()])
 }
 
 /// One pick-and-place segment from a to b: vertical rise, quintic blend,
@@ -124,18 +146,15 @@ impl PySegment {
     fn path<'py>(&self, py: Python<'py>, s: &Obj<'py>) -> PyResult<Obj<'py>> {
         let s = scalar("s", s, check_finite)?;
         let rows = s.shape().1;
-        let pts: Vec<RefSample> = (0..rows.unwrap_or(1))
-            .map(|k| {
-                let p = self.inner.path_at(s.at(k));
-                RefSample {
-                    q: p.q,
-                    qd: p.dq,
-                    qdd: p.ddq,
-                    ..Default::default()
-                }
-            })
-            .collect();
-        sample_tuple(py, Named::PathPoint, rows, &pts)
+        sample_tuple(py, Named::PathPoint, rows, |k| {
+            let p = self.inner.path_at(s.at(k));
+            RefSample {
+                q: p.q,
+                qd: p.dq,
+                qdd: p.ddq,
+                ..Default::default()
+            }
+        })
     }
 
     /// Start pose a, (4,).
@@ -178,10 +197,7 @@ impl PySegment {
     fn sample<'py>(&self, py: Python<'py>, t: &Obj<'py>) -> PyResult<Obj<'py>> {
         let t = scalar("t", t, check_finite)?;
         let rows = t.shape().1;
-        let samples: Vec<RefSample> = (0..rows.unwrap_or(1))
-            .map(|k| self.inner.sample(t.at(k)))
-            .collect();
-        sample_tuple(py, Named::Sample, rows, &samples)
+        sample_tuple(py, Named::Sample, rows, |k| self.inner.sample(t.at(k)))
     }
 
     fn __repr__(&self) -> String {
@@ -204,17 +220,19 @@ impl PySegment {
 /// tension_max (N), torque_max (N m). `controller`: the CascadePD that
 /// rule taut verifies in closed loop (None: the default controller).
 #[pyfunction]
-#[pyo3(signature = (robot, qa, qb, payload = 0.0, controller = None, **planner_options))]
+#[pyo3(signature = (robot, qa, qb, payload = None, controller = None, **planner_options),
+       text_signature = "(robot, qa, qb, payload=0.0, controller=None, **planner_options)")]
 pub fn plan_pick_place(
     py: Python<'_>,
     robot: PyRef<'_, PyRobot>,
     qa: &Obj<'_>,
     qb: &Obj<'_>,
-    payload: f64,
+    payload: Option<&Obj<'_>>,
     controller: Option<PyRef<'_, PyCascadePd>>,
     planner_options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PySegment> {
     let (a, b) = (pose("qa", qa)?, pose("qb", qb)?);
+    let payload = crate::convert::real_or("payload", payload, 0.0)?;
     let o = with_planner_options(
         "plan_pick_place",
         PlannerOptions::default(),
@@ -301,13 +319,15 @@ impl PyPlan {
     /// (N, 4), payload (N,, kg) and segment (N,, int). The size is checked
     /// against the log limit before anything is allocated (TooLargeError).
     /// (Segment.at(t) samples one segment at given times instead.)
-    fn sample_every<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
+    fn sample_every<'py>(&self, py: Python<'py>, dt: &Obj<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dt = crate::convert::Real::parse("dt", dt)?;
         let samples = self.inner.sample_every(dt).map_err(to_py)?;
         let n = samples.len();
         let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
         let d = PyDict::new(py);
         let (q, qd, qdd) =
-            sample_tuple(py, Named::Sample, Some(n), &samples)?.extract::<(Obj, Obj, Obj)>()?;
+            sample_tuple(py, Named::Sample, Some(n), |k| samples[k])?
+                .extract::<(Obj, Obj, Obj)>()?;
         d.set_item("t", t.into_pyarray(py))?;
         d.set_item("q", q)?;
         d.set_item("qd", qd)?;
@@ -320,7 +340,7 @@ impl PyPlan {
     }
 
     /// The old name of Plan.sample_every(dt), kept working.
-    fn sample<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
+    fn sample<'py>(&self, py: Python<'py>, dt: &Obj<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.sample_every(py, dt)
     }
 

@@ -1,8 +1,6 @@
 //! `Robot.yaw_range`, `cspr.workspace` and `Scenario.repaired`: the static
 //! workspace and waypoint repair.
 
-use std::f64::consts::FRAC_PI_4;
-
 use cspr_core::error::check_finite;
 use cspr_core::workspace::{self as ws, StaticBounds};
 use numpy::{IntoPyArray, PyArrayMethods};
@@ -10,21 +8,41 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::control::Obj;
-use crate::convert::parse;
+use crate::convert::{parse, parse_at_most, real_or};
+
+/// Most positions of one `yaw_range` call (its result is a Python list of
+/// lists, one per position).
+const MAX_YAW_ROWS: usize = 1 << 24;
 use crate::errors::to_py;
 use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
 
+/// The static bounds from the keyword arguments (real numbers, not bools;
+/// `search` a pair of them), validated.
 fn bounds(
-    payload: f64,
-    tension_min: f64,
-    tension_max: f64,
-    search: (f64, f64),
+    payload: Option<&Obj<'_>>,
+    tension_min: Option<&Obj<'_>>,
+    tension_max: Option<&Obj<'_>>,
+    search: Option<&Obj<'_>>,
 ) -> PyResult<StaticBounds> {
+    let d = StaticBounds::default();
+    let search = match search.filter(|s| !s.is_none()) {
+        None => d.search,
+        Some(s) => {
+            let (v, rows) = parse("search", s, 2, |_, v| Ok(v))?;
+            if rows.is_some() {
+                return Err(crate::errors::invalid_input(
+                    "search",
+                    "search must be a pair (lo, hi) of yaws in rad, not a batch".into(),
+                ));
+            }
+            (v[0], v[1])
+        }
+    };
     let b = StaticBounds {
-        payload,
-        tension_min,
-        tension_max,
+        payload: real_or("payload", payload, d.payload)?,
+        tension_min: real_or("tension_min", tension_min, d.tension_min)?,
+        tension_max: real_or("tension_max", tension_max, d.tension_max)?,
         search,
     };
     b.validate().map_err(to_py)?;
@@ -38,27 +56,29 @@ impl PyRobot {
     /// (kg) lies in [tension_min, tension_max] (N), within `search` (rad).
     /// The edges are roots of T_i(delta) = bound, exact to 1e-9 rad. For
     /// `xyz` of shape (N, 3), a list of N such lists.
-    #[pyo3(signature = (xyz, payload = 0.0, tension_min = 0.0, tension_max = f64::INFINITY, search = (-FRAC_PI_4, FRAC_PI_4)))]
+    #[pyo3(signature = (xyz, payload = None, tension_min = None, tension_max = None, search = None),
+           text_signature = "(self, /, xyz, payload=0.0, tension_min=0.0, tension_max=inf, search=(-0.7853981633974483, 0.7853981633974483))")]
     fn yaw_range<'py>(
         &self,
         py: Python<'py>,
         xyz: &Obj<'py>,
-        payload: f64,
-        tension_min: f64,
-        tension_max: f64,
-        search: (f64, f64),
+        payload: Option<&Obj<'py>>,
+        tension_min: Option<&Obj<'py>>,
+        tension_max: Option<&Obj<'py>>,
+        search: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
         let b = bounds(payload, tension_min, tension_max, search)?;
-        let (flat, rows) = parse("xyz", xyz, 3, check_finite)?;
+        // The result is a list of Python lists: bound the rows before copying.
+        let (flat, rows) = parse_at_most("xyz", xyz, 3, check_finite, 3 * MAX_YAW_ROWS)?;
         let robot = self.robot();
-        let ranges = crate::guard::detached(py, || {
+        let mut ranges = crate::convert::try_vec("the result", flat.len() / 3)?;
+        crate::guard::detached(py, || {
             let mut poller = cspr_core::interrupt::Poller::default();
-            flat.chunks_exact(3)
-                .map(|p| {
-                    poller.tick(ws::YAW_BRACKETS, "yaw_range")?;
-                    ws::yaw_range(robot, [p[0], p[1], p[2]], &b)
-                })
-                .collect::<cspr_core::Result<Vec<_>>>()
+            for p in flat.chunks_exact(3) {
+                poller.tick(ws::yaw_cells(&b), "yaw_range")?;
+                ranges.push(ws::yaw_range(robot, [p[0], p[1], p[2]], &b)?);
+            }
+            Ok::<_, cspr_core::Error>(())
         })?
         .map_err(to_py)?;
         let lists = ranges
@@ -77,7 +97,8 @@ impl PyRobot {
 /// feasible yaw intervals in `search`, rad), feasible_at_zero (nx, ny, nz,
 /// bool) and feasible_fraction (share of grid points where some yaw works).
 #[pyfunction]
-#[pyo3(signature = (robot, x, y, z, payload = 0.0, tension_min = 0.0, tension_max = f64::INFINITY, search = (-FRAC_PI_4, FRAC_PI_4)))]
+#[pyo3(signature = (robot, x, y, z, payload = None, tension_min = None, tension_max = None, search = None),
+       text_signature = "(robot, x, y, z, payload=0.0, tension_min=0.0, tension_max=inf, search=(-0.7853981633974483, 0.7853981633974483))")]
 #[allow(clippy::too_many_arguments)]
 pub fn workspace<'py>(
     py: Python<'py>,
@@ -85,15 +106,18 @@ pub fn workspace<'py>(
     x: &Obj<'py>,
     y: &Obj<'py>,
     z: &Obj<'py>,
-    payload: f64,
-    tension_min: f64,
-    tension_max: f64,
-    search: (f64, f64),
+    payload: Option<&Obj<'py>>,
+    tension_min: Option<&Obj<'py>>,
+    tension_max: Option<&Obj<'py>>,
+    search: Option<&Obj<'py>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let b = bounds(payload, tension_min, tension_max, search)?;
-    let (x, _) = parse("x", x, 0, check_finite)?;
-    let (y, _) = parse("y", y, 0, check_finite)?;
-    let (z, _) = parse("z", z, 0, check_finite)?;
+    // Each axis is checked against the point limit from its shape, before
+    // it is copied (the core checks the product).
+    let limit = ws::MAX_WORKSPACE_POINTS;
+    let (x, _) = parse_at_most("x", x, 0, check_finite, limit)?;
+    let (y, _) = parse_at_most("y", y, 0, check_finite, limit)?;
+    let (z, _) = parse_at_most("z", z, 0, check_finite, limit)?;
     let robot = robot.robot();
     let map =
         crate::guard::detached(py, || ws::workspace(robot, &x, &y, &z, &b))?.map_err(to_py)?;
@@ -126,13 +150,14 @@ impl PyScenario {
     /// is raised by the smallest height step that works. Each change is a
     /// dict: index, name, field ("delta" in rad or "z" in m), old, new,
     /// reason, text.
-    #[pyo3(signature = (robot, tension_min = 0.5))]
+    #[pyo3(signature = (robot, tension_min = None), text_signature = "(self, /, robot, tension_min=0.5)")]
     fn repaired<'py>(
         &self,
         py: Python<'py>,
         robot: PyRef<'_, PyRobot>,
-        tension_min: f64,
+        tension_min: Option<&Obj<'py>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let tension_min = real_or("tension_min", tension_min, 0.5)?;
         let robot = robot.robot();
         let s = self.scenario();
         let (fixed, changes) =

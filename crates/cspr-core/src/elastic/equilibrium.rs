@@ -117,7 +117,6 @@ impl Robot {
         let model = ElasticModel::new(self);
         match solve(self, &model, q, payload) {
             Ok(eq) => Ok(eq),
-            Err(e @ Error::NoEquilibrium { .. }) => Err(e),
             Err(Error::InvalidArgument {
                 field: f,
                 value,
@@ -131,10 +130,15 @@ impl Robot {
         }
     }
 
-    /// The error of an equilibrium that is not finite or leaves the frame
-    /// (`why`), naming the input to change (see [`Robot::elastic_equilibrium`]).
+    /// The error of an equilibrium that is not finite, leaves the frame or
+    /// is not found (`why`), naming the input to change (see
+    /// [`Robot::elastic_equilibrium`]); Newton's own failure stays
+    /// [`Error::NoEquilibrium`] when neither the payload nor the cables
+    /// are to blame.
     #[cold]
     fn blame(&self, field: &str, q: &Vector4<f64>, payload: Payload, why: Error) -> Error {
+        let newton = matches!(why, Error::NoEquilibrium { .. });
+        let original = why.clone();
         let why = match why {
             Error::CableLeftFrame { cable, point, .. } => format!(
                 "it puts the attachment of cable {cable} at {} m, outside the frame",
@@ -150,7 +154,7 @@ impl Robot {
             return Error::invalid(
                 "payload",
                 Num(payload.mass),
-                format!("{at} with this payload is out of bounds ({why}); there is one without it"),
+                format!("{at} with this payload is not found or out of bounds ({why}); there is one without it"),
             );
         }
         let cables = self.cable_elasticity();
@@ -161,12 +165,15 @@ impl Robot {
                         "cables.ea",
                         Nums(&cables.ea.values()),
                         format!(
-                            "{at} with these cables is out of bounds ({why}); there is one with the default EA = {} N",
+                            "{at} with these cables is not found or out of bounds ({why}); there is one with the default EA = {} N",
                             Num(super::DEFAULT_EA)
                         ),
                     );
                 }
             }
+        }
+        if newton {
+            return original;
         }
         Error::invalid(
             field,
