@@ -43,6 +43,7 @@ BAD = [
     "0.1", "q", b"1", True, False, 1 + 2j, None, [], [1.0], [math.nan] * 4, {"a": 1}, object(),
     np.full(4, np.nan), np.zeros(3), np.zeros((2, 3)), np.zeros((1, 1, 4)), np.array(["a"] * 4),
     np.ma.masked_array(np.zeros(4), mask=[1, 0, 0, 0]), np.datetime64("2026-01-01"),
+    10**400, -(10**400), np.bool_(True), np.float64(np.nan), np.int64(-3), np.float32(1e30),
 ]
 
 
@@ -162,6 +163,9 @@ CALLS = {
     "ElasticPlant.pose": (lambda: elastic_plant().pose, {}),
     "ElasticPlant.drums": (lambda: elastic_plant().drums, {}),
     "ElasticPlant.tensions": (lambda: elastic_plant().tensions, {"tau": TAU}),
+    "ElasticPlant.pair_tensions": (lambda: elastic_plant().pair_tensions, {"tau": TAU}),
+    "ElasticPlant.cable_tensions": (lambda: elastic_plant().cable_tensions, {"tau": TAU}),
+    "ElasticPlant.pose_rate": (lambda: elastic_plant().pose_rate, {}),
     "ElasticPlant.set_payload": (lambda: elastic_plant().set_payload, {"kg": 0.1}),
     "ElasticPlant.hold_drums": (lambda: elastic_plant().hold_drums, {"hold": True}),
     "ElasticPlant.holding_torques": (lambda: elastic_plant().holding_torques, {}),
@@ -274,3 +278,47 @@ def test_the_valid_call_works(name):
 @given(bad=st.sampled_from(BAD))
 def test_each_bad_class_gives_a_typed_error_or_finite_output(name, arg, bad):
     hostile_call(CALLS, name, arg, bad)
+
+
+#: The arguments whose valid value is a real number (int or float, not a
+#: bool): each must refuse a bool, name itself for an int beyond the float
+#: range, and take a numpy scalar of its value.
+SCALARS = [(name, arg) for name, (_, kw) in CALLS.items() for arg, v in kw.items()
+           if isinstance(v, (int, float)) and not isinstance(v, bool)]
+
+
+def test_every_scalar_argument_is_listed():
+    names = {name for name, _ in SCALARS}
+    assert {"ElasticPlant", "Robot.yaw_range", "workspace", "simulate_batch", "track",
+            "Scenario.repaired", "plan_pick_place"} <= names, names
+
+
+@pytest.mark.parametrize("name, arg", SCALARS)
+@pytest.mark.parametrize("flag", [True, False, np.bool_(True)])
+def test_bools_are_refused_for_every_scalar_argument(name, arg, flag):
+    make, kw = CALLS[name]
+    with pytest.raises(TypeError):
+        make()(**{**kw, arg: flag})
+
+
+@pytest.mark.parametrize("name, arg", SCALARS)
+@pytest.mark.parametrize("sign", [1, -1])
+def test_a_huge_int_names_its_argument(name, arg, sign):
+    make, kw = CALLS[name]
+    try:
+        out = make()(**{**kw, arg: sign * 10**400})
+    except OverflowError as e:  # a bare OverflowError names nothing
+        pytest.fail(f"{name}({arg}=10**400): OverflowError {e}")
+    except TYPED as e:
+        assert arg in str(e) or getattr(e, "field", None) == arg, f"{name}({arg}): {e}"
+        return
+    assert finite(out), f"{name}({arg}=10**400) returned non-finite {out!r}"
+
+
+@pytest.mark.parametrize("name, arg", SCALARS)
+def test_numpy_scalars_are_taken_as_their_value(name, arg):
+    make, kw = CALLS[name]
+    v = kw[arg]
+    scalar = np.int64(v) if isinstance(v, int) else np.float64(v)
+    out = make()(**{**kw, arg: scalar})
+    assert finite(out), f"{name}({arg}={scalar!r}) returned non-finite {out!r}"

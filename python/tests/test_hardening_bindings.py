@@ -100,13 +100,18 @@ def test_the_elastic_constructor_releases_the_gil(robot):
     t = threading.Thread(target=count)
     t.start()
     try:
-        for z in np.linspace(0.3, 0.7, 20):
+        while not ticks:
+            time.sleep(0.001)
+        start = time.perf_counter()
+        for z in np.linspace(0.3, 0.7, 200):
             cspr.ElasticPlant(robot, [0.5, 0.65, z, 0.05], payload=0.2)
+        end = time.perf_counter()
     finally:
         stop.set()
         t.join()
-    gaps = np.diff(ticks)
-    assert len(ticks) > 20 and gaps.max() < 0.5, (len(ticks), gaps.max())
+    during = [x for x in ticks if start <= x <= end]
+    gaps = np.diff([start, *during, end])
+    assert during and gaps.max() < 0.5, (len(during), gaps.max())
 
 
 def _fifo(tmp_path, name):

@@ -304,14 +304,16 @@ pub enum Error {
 
 /// A number as an error message shows it: at most six significant digits
 /// (`1e300`, not 301 digits; `0.333333`), plain for magnitudes in
-/// [1e-4, 1e6), else in exponent form; `NaN`, `inf`, `-inf`.
+/// [1e-4, 1e6) (as Rust's `{:?}`: `0.6`, `12.0`), else in exponent form;
+/// `NaN`, `inf`, `-inf`.
 ///
 /// ```
 /// use cspr_core::error::{Num, Nums};
 /// assert_eq!(Num(1e300).to_string(), "1e300");
 /// assert_eq!(Num(1.0 / 3.0).to_string(), "0.333333");
 /// assert_eq!(Num(-2.5e-7).to_string(), "-2.5e-7");
-/// assert_eq!(Num(12.0).to_string(), "12");
+/// assert_eq!(Num(12.0).to_string(), "12.0");
+/// assert_eq!(Num(0.0).to_string(), "0.0");
 /// assert_eq!(Nums(&[0.6, f64::NAN]).to_string(), "[0.6, NaN]");
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -321,7 +323,7 @@ impl std::fmt::Display for Num {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let v = self.0;
         if !v.is_finite() || v == 0.0 {
-            return write!(f, "{v}");
+            return write!(f, "{v:?}");
         }
         // Six significant digits, then the shortest text of that value.
         let rounded = format!("{v:.5e}");
@@ -329,7 +331,7 @@ impl std::fmt::Display for Num {
         let exp: i32 = exp.parse().unwrap_or(0);
         if (-4..6).contains(&exp) {
             let r: f64 = rounded.parse().unwrap_or(v);
-            write!(f, "{r}")
+            write!(f, "{r:?}")
         } else {
             let m = mantissa.trim_end_matches('0').trim_end_matches('.');
             write!(f, "{m}e{exp}")

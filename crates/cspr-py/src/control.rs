@@ -114,9 +114,17 @@ pub fn pose(name: &'static str, ob: &Obj<'_>) -> PyResult<Vector4<f64>> {
 /// A gain argument: a float for every motor (checked by `check`), or a
 /// (4,) array.
 fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<Vector4<f64>> {
-    match ob.extract::<f64>() {
-        Ok(v) => Ok(Vector4::repeat(check(name, v).map_err(to_py)?)),
-        Err(_) => pose(name, ob),
+    use pyo3::types::{PyFloat, PyInt};
+    let scalar = ob.is_instance_of::<PyInt>()
+        || ob.is_instance_of::<PyFloat>()
+        || ob
+            .getattr("ndim")
+            .is_ok_and(|d| d.extract::<usize>().is_ok_and(|n| n == 0));
+    if scalar {
+        let v = crate::convert::Real::parse(name, ob)?;
+        Ok(Vector4::repeat(check(name, v).map_err(to_py)?))
+    } else {
+        pose(name, ob)
     }
 }
 

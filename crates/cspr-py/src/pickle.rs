@@ -203,6 +203,7 @@ impl PySimResult {
                 "SimResult._from_pickle: `arrays` must hold the 12 log arrays, got {n}"
             ))
         })?;
+        let summary = from_json::<Summary>("SimResult.summary", summary)?;
         let rows = check_log_arrays(py, &arrays, final_time, &q, &qd)?;
         let parts = SimResultParts {
             arrays,
@@ -211,7 +212,7 @@ impl PySimResult {
                 q: q.into(),
                 qd: qd.into(),
             },
-            summary: from_json::<Summary>("SimResult.summary", summary)?,
+            summary,
         };
         let mut r = PySimResult::from_parts(parts, rows);
         r.elastic = elastic

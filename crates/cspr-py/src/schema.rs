@@ -319,7 +319,7 @@ fn to_json(field: &Field, path: &str, value: &Obj<'_>) -> PyResult<Option<Value>
             if is_bool(value)? || !is_number(value, "Real")? {
                 return Err(wrong_type("a real number"));
             }
-            let x: f64 = value.extract()?;
+            let x = crate::convert::Real::parse(path, value)?;
             let n = serde_json::Number::from_f64(x).ok_or_else(|| {
                 to_py(Error::NonFinite {
                     field: path.into(),
