@@ -121,7 +121,7 @@ def compare() -> dict:
     gap_p = gap_rot = 0.0
     slack_steps = 0
     for _ in range(n):
-        slack_steps += bool(np.all(plant.tensions() == 0.0))
+        slack_steps += bool(np.all(plant.cable_tensions() == 0.0))
         plant.step(np.zeros(4))
         mujoco.mj_step(model, data)
         x = plant.state()

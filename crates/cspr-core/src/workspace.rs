@@ -93,7 +93,7 @@ impl StaticBounds {
                 "must be a non-empty interval lo < hi (rad)",
             ));
         }
-        if !(hi - lo <= MAX_YAW_SEARCH) {
+        if hi - lo > MAX_YAW_SEARCH {
             return Err(Error::invalid(
                 "search",
                 format!("({}, {})", Num(lo), Num(hi)),

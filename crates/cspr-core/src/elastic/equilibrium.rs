@@ -203,7 +203,8 @@ fn solve(
         .sum::<f64>()
         * 8.0
         * f64::EPSILON;
-    if !(floor <= MAX_FORCE_ROUNDING * weight) {
+    // NaN (a NaN EA cannot pass validation, but be safe) is refused too.
+    if floor.is_nan() || floor > MAX_FORCE_ROUNDING * weight {
         return Err(Error::invalid(
             "cables.ea",
             Nums(&model.cables.ea),

@@ -89,8 +89,8 @@ impl CableElasticity {
     }
 
     /// Checks EA finite, > 0 and at most [`MAX_CABLE_EA`], CA finite and
-    /// >= 0; the error names `cables.ea`, `cables.ea[j]`, `cables.ca` or
-    /// `cables.ca[j]` and the value.
+    /// non-negative; the error names `cables.ea`, `cables.ea[j]`,
+    /// `cables.ca` or `cables.ca[j]` and the value.
     pub fn validate(&self) -> Result<()> {
         for (j, v) in self.ea.values().iter().enumerate() {
             let field = self.ea.field("cables.ea", j);
