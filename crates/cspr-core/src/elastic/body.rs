@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3, Vector4}
 
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// Iteration cap of the rotation extraction in [`quaternion`] (an
 /// orthonormal matrix converges in a few; the cap only bounds the loop).

@@ -5,12 +5,12 @@
 use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector4};
 
 use super::body::{exp_rotation, rotation_z};
-use super::params::CableElasticity;
 use super::plant::{by_pair, CableTensions, ElasticModel};
 use super::stiffness::{generalised_forces, stiffness};
 use crate::dynamics::Payload;
 use crate::error::{Error, Num, Nums, Result};
-use crate::robot::Robot;
+use crate::model::elasticity::CableElasticity;
+use crate::model::robot::Robot;
 
 /// Iteration cap of the Newton solve.
 const MAX_ITERATIONS: usize = 200;

@@ -12,7 +12,7 @@
 //! 1e-9 rad whatever the scan. [`workspace`] evaluates a grid of positions.
 //!
 //! ```
-//! use cspr_core::{workspace::{yaw_range, StaticBounds}, Robot};
+//! use cspr_core::{statics::workspace::{yaw_range, StaticBounds}, Robot};
 //! let robot = Robot::paper();
 //! let r = yaw_range(&robot, [0.6, 0.6, 0.3], &StaticBounds::default()).unwrap();
 //! // At the centre of the frame: one interval, symmetric about yaw 0.
@@ -26,7 +26,7 @@ use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
 use crate::error::{check_finite, check_non_negative, Error, Num, Result};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// Cells of the scan that brackets the edges of a yaw range (more for a
 /// search wider than pi/2: no cell is wider than [`YAW_CELL`]). Two edges
