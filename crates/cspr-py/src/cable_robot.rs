@@ -135,7 +135,7 @@ impl PyCableRobot {
         cables_xml: PathBuf,
         cable_set: Option<String>,
     ) -> PyResult<Self> {
-        let (b, c) = (read_file(&bodies_xml)?, read_file(&cables_xml)?);
+        let (b, c) = (read_file(py, &bodies_xml)?, read_file(py, &cables_xml)?);
         let r = detached(py, || {
             cspr_core::model::io::caspr::caspr_spec(
                 &bodies_xml.display().to_string(),
@@ -152,7 +152,7 @@ impl PyCableRobot {
     /// A robot from a WireX `.wcrfx` file.
     #[staticmethod]
     fn from_wirex(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let text = read_file(&path)?;
+        let text = read_file(py, &path)?;
         let name = path.display().to_string();
         let r = detached(py, || {
             cspr_core::model::io::wirex::wirex_spec(&name, &text).and_then(CableRobot::new)
@@ -164,7 +164,7 @@ impl PyCableRobot {
     /// JSON, anything else TOML).
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let text = read_file(&path)?;
+        let text = read_file(py, &path)?;
         let json = path.extension().and_then(|e| e.to_str()) == Some("json");
         let r = detached(py, || {
             if json {
