@@ -36,7 +36,7 @@ def real(field: str, value: Any) -> float:
     try:
         return float(value)
     except OverflowError:
-        raise invalid(field, f"{len(str(abs(int(value))))}-digit integer, too large for a float") from None
+        raise invalid(field, f"{show(value)}, too large for a float") from None
 
 
 def integer(field: str, value: Any) -> int:
@@ -45,3 +45,16 @@ def integer(field: str, value: Any) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{field}: expected an integer, got {value!r:.60}")
     return int(value)
+
+
+def show(value: Any) -> str:
+    """A number for a message, at most 6 significant digits: ``1e+300``,
+    ``0.333333``; an integer too long for that as its digit count."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        digits = len(str(abs(int(value))))
+        sign = "negative " if value < 0 else ""
+        return str(int(value)) if digits <= 6 else f"a {digits}-digit {sign}integer"
+    try:
+        return f"{float(value):.6g}"
+    except (TypeError, ValueError, OverflowError):
+        return f"{value!r:.60}"

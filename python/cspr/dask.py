@@ -19,13 +19,12 @@ its index in the whole list: ``runs[i]: ...``.
 >>> out = cspr.simulate_batch(robot, runs, client=client)  # doctest: +SKIP
 """
 
-import math
 import re
 
 import numpy as np
 
 from . import _cspr
-from ._check import integer, invalid
+from ._check import integer, invalid, show
 from .sim import progress_reporter
 
 __all__ = ["simulate_batch_on", "default_chunk_size"]
@@ -39,8 +38,9 @@ def default_chunk_size(runs: int, worker_threads: int) -> int:
     delays little), at most :data:`MAX_CHUNK` runs per chunk."""
     for name, v in (("runs", runs), ("worker_threads", worker_threads)):
         if integer(name, v) < 0:
-            raise invalid(name, f"expected an integer >= 0, got {v}")
-    return max(1, min(MAX_CHUNK, math.ceil(runs / (4 * max(1, worker_threads)))))
+            raise invalid(name, f"expected an integer >= 0, got {show(v)}")
+    per = 4 * max(1, int(worker_threads))
+    return max(1, min(MAX_CHUNK, -(-int(runs) // per)))  # ceil in integers: no overflow
 
 
 def run_chunk(robot, runs, threads, logs, kwargs):

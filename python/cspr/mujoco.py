@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from . import CsprError, Robot
-from ._check import integer, invalid, real
+from ._check import integer, invalid, real, show
 
 __all__ = [
     "default_solref",
@@ -142,10 +142,16 @@ def _vec(v: Sequence[float]) -> str:
 
 
 def _check_vector(name: str, value: Any, n: int) -> np.ndarray:
+    """`value` as a (n,) float array of finite numbers: TypeError naming
+    `name` for anything but integers and floats (bools, strings, objects,
+    masked arrays), InvalidInputError for a wrong shape or a non-finite value."""
     try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise TypeError(f"{name}: expected {n} real numbers, got {value!r:.60} ({e})") from None
+        raw = None if isinstance(value, np.ma.MaskedArray) else np.asarray(value)
+    except (TypeError, ValueError):
+        raw = None
+    if raw is None or raw.dtype.kind not in "iuf":
+        raise TypeError(f"{name}: expected {n} real numbers (int or float), got {value!r:.60}")
+    arr = raw.astype(float)
     if arr.shape != (n,):
         raise invalid(name, f"expected shape ({n},), got {arr.shape}")
     if not np.isfinite(arr).all():
@@ -187,7 +193,7 @@ def _check_count(name: str, value: Any, most: int = 2**31 - 1) -> int:
     TypeError for a bool, float or other non-integer, ValueError out of range."""
     value = integer(name, value)
     if not 1 <= value <= most:
-        raise invalid(name, f"expected an integer in [1, {most}], got {value:.6g}")
+        raise invalid(name, f"expected an integer in [1, {most}], got {show(value)}")
     return int(value)
 
 
@@ -224,6 +230,7 @@ def model_xml(
     p = robot_params(robot)
     _check_timestep(timestep)
     iterations = _check_count("iterations", iterations, 1_000_000)
+    tolerance = _check_non_negative("tolerance", tolerance)
     if integrator not in _INTEGRATORS:
         raise invalid("integrator", f"expected one of {_INTEGRATORS}, got {integrator!r:.60}")
     solref = _check_vector("solref", default_solref(timestep) if solref is None else solref, 2)
@@ -511,6 +518,7 @@ class MujocoPlant:
         step: ``t``, ``q``, ``roll_pitch``, ``alpha``, ``alpha_dot``, ``tau``,
         ``tension`` (pair tensions under ``tau``) and ``payload``.
         """
+        dt, duration = real("dt", dt), real("duration", duration)
         per = dt / self.model.opt.timestep
         if not (math.isfinite(dt) and dt > 0.0 and math.isfinite(per)
                 and abs(per - round(per)) < 1e-9 and round(per) >= 1):

@@ -23,7 +23,7 @@ from typing import Mapping, Optional, Tuple
 import numpy as np
 
 from . import _cspr
-from ._check import invalid, real
+from ._check import invalid, real, show
 from .logfile import check_run
 
 #: Cable order in a frame: cable 2 i is pair i's upper cable, 2 i + 1 its lower one.
@@ -168,6 +168,9 @@ def frames(
     if not isinstance(robot, _cspr.Robot):
         raise TypeError(f"robot: expected a cspr.Robot, got {type(robot).__name__}")
     check_run(run)
+    slack_threshold = real("slack_threshold", slack_threshold)
+    if not (math.isfinite(slack_threshold) and slack_threshold >= 0):
+        raise invalid("slack_threshold", f"expected a finite number of N >= 0, got {show(slack_threshold)}")
     t = np.asarray(run["t"], dtype=float)
     fps, note = frame_rate(float(t[-1] - t[0]), fps)
     q_all = np.asarray(run["q"], dtype=float)
