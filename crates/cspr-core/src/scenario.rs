@@ -17,7 +17,8 @@ use toml::de::{DeTable, DeValue};
 use crate::control::{CascadePd, ControllerConfig};
 use crate::dynamics::Payload;
 use crate::error::{check_finite, check_non_negative, Error, Result};
-use crate::model::robot::{line_at, read_text, span_of, toml_error, Robot};
+use crate::model::io::text::{line_at, read_text, span_of, toml_error};
+use crate::model::robot::Robot;
 use crate::trajectory::{DurationRule, Plan, PlannerOptions, Segment};
 
 /// A named pose.

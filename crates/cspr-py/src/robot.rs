@@ -53,7 +53,7 @@ impl From<Robot> for PyRobot {
 pub fn read_file(py: Python<'_>, path: &Path) -> PyResult<String> {
     let owned = path.to_path_buf();
     crate::guard::background(py, "reading a file", move || {
-        cspr_core::model::robot::read_bounded(&owned)
+        cspr_core::model::io::text::read_bounded(&owned)
     })?
     .map_err(|e| file_error(path, &e))?
     .map_err(to_py)

@@ -28,8 +28,8 @@ use super::{at, attribute, child, child_numbers, elements, import_error, number,
 use crate::error::{Error, Result};
 use crate::limits::MAX_CABLES;
 use crate::model::cable_robot::{Cable, CableRobot, CableRobotSpec, Winch};
+use crate::model::io::text::read_text;
 use crate::model::platform::{Platform, PlatformKind, Pose};
-use crate::model::robot::read_text;
 
 /// Radius of the winch an importer gives a cable when its file has no
 /// winch data, m: it sets winch angles only, never a length, a wrench or a

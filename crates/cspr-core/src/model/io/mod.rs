@@ -1,10 +1,12 @@
 //! Files of a [`CableRobot`](crate::model::CableRobot): cspr's own TOML
 //! and JSON form ([`toml`](mod@self::toml)), and importers of CASPR XML
-//! ([`caspr`]) and WireX `.wcrfx` ([`wirex`]). Every importer refuses what
+//! ([`caspr`]) and WireX `.wcrfx` ([`wirex`]), over the bounded text reads
+//! of [`text`]. Every importer refuses what
 //! it does not support with [`Error::Import`], which names the file, the
 //! element and the reason; nothing is dropped silently.
 
 pub mod caspr;
+pub mod text;
 pub mod toml;
 pub mod wirex;
 

@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::cable_robot::{CableRobot, CableRobotSpec};
-use crate::model::robot::{read_text, toml_error};
+use crate::model::io::text::{read_text, toml_error};
 
 impl CableRobot {
     /// Parses a robot from cspr TOML and validates it. A parse error

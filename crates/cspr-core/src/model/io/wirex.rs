@@ -27,8 +27,8 @@ use super::{at, attribute, child, elements, import_error, number, parse_xml};
 use crate::error::Result;
 use crate::limits::MAX_CABLES;
 use crate::model::cable_robot::{Cable, CableRobot, CableRobotSpec, Winch};
+use crate::model::io::text::read_text;
 use crate::model::platform::{Platform, PlatformKind, Pose};
-use crate::model::robot::read_text;
 
 fn num_attr(path: &str, node: Node<'_, '_>, name: &str) -> Result<f64> {
     number(path, node, attribute(path, node, name)?)
