@@ -56,11 +56,20 @@ impl SampledReference {
         if samples.is_empty() {
             return Err(Error::invalid("q_ref", "[]", "needs at least one sample"));
         }
+        // The field names are formatted only for a failing row.
+        let finite = |v: &nalgebra::Vector4<f64>| v.iter().all(|x| x.is_finite());
         for (k, s) in samples.iter().enumerate() {
-            check_all_finite(&format!("q_ref[{k}]"), s.q.as_slice())?;
-            check_all_finite(&format!("qd_ref[{k}]"), s.qd.as_slice())?;
-            check_all_finite(&format!("qdd_ref[{k}]"), s.qdd.as_slice())?;
-            crate::error::check_non_negative(&format!("payload[{k}]"), s.payload.mass)?;
+            let good = finite(&s.q)
+                && finite(&s.qd)
+                && finite(&s.qdd)
+                && s.payload.mass.is_finite()
+                && s.payload.mass >= 0.0;
+            if !good {
+                check_all_finite(&format!("q_ref[{k}]"), s.q.as_slice())?;
+                check_all_finite(&format!("qd_ref[{k}]"), s.qd.as_slice())?;
+                check_all_finite(&format!("qdd_ref[{k}]"), s.qdd.as_slice())?;
+                crate::error::check_non_negative(&format!("payload[{k}]"), s.payload.mass)?;
+            }
         }
         // Segment indices size the per-segment summary: each < n, and
         // non-decreasing, so there are at most n segments.

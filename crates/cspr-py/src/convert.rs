@@ -54,6 +54,9 @@ impl<T: Copy> Arg<T> {
     }
 }
 
+/// Values copied between two checks for Ctrl-C while an argument is read.
+pub const SIGNAL_CHECK_EVERY: usize = 1 << 16;
+
 /// Most nested list entries checked one by one by [`check_numeric`]
 /// (larger lists are checked through the array numpy makes of them).
 const LIST_CHECK_LIMIT: usize = 1 << 16;
@@ -373,7 +376,12 @@ pub(crate) fn parse_at_most<'py>(
         }
     };
     let mut data = try_vec(name, view.len())?;
+    let py = ob.py();
     for (i, &v) in view.iter().enumerate() {
+        // A long copy answers Ctrl-C too (the GIL is held here).
+        if i % SIGNAL_CHECK_EVERY == 0 {
+            py.check_signals()?;
+        }
         if let Err(e) = check(name, v) {
             let field = match (rows, width) {
                 (None, 0) => name.to_string(),

@@ -697,13 +697,18 @@ pub fn track<'py>(
         .map(|s| crate::convert::indices("segment", &s, n))
         .transpose()?;
     let mut samples = crate::convert::try_vec("q_ref", n)?;
-    samples.extend((0..n).map(|k| RefSample {
-        q: q.at(k),
-        qd: qd.at(k),
-        qdd: qdd.at(k),
-        payload: Payload::point(p.at(k)),
-        segment: segment.as_ref().map_or(0, |s| s[k]),
-    }));
+    for k in 0..n {
+        if k % crate::convert::SIGNAL_CHECK_EVERY == 0 {
+            py.check_signals()?;
+        }
+        samples.push(RefSample {
+            q: q.at(k),
+            qd: qd.at(k),
+            qdd: qdd.at(k),
+            payload: Payload::point(p.at(k)),
+            segment: segment.as_ref().map_or(0, |s| s[k]),
+        });
+    }
     let reference = SampledReference::new(run.options.dt, samples).map_err(to_py)?;
     let opt_pose = |name: &'static str, ob: Option<Obj<'py>>| -> PyResult<Option<Vector4<f64>>> {
         ob.filter(|o| !o.is_none())
