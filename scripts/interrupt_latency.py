@@ -15,7 +15,14 @@ exit is not counted.
 
 ``--record`` appends one line per call to docs/data/interrupt.tsv (date,
 commit, call, repeats, median and largest latency); docs/robustness.md
-shows that file through ``scripts/robustness_table.py``. The test suite
+shows that file through ``scripts/robustness_table.py``.
+
+The calls of :data:`ONCE_HUNG` once never returned (an elastic equilibrium
+that looped forever on NaN; a read that blocked with the GIL held). Those
+that can still block (a FIFO nobody writes) are in :data:`CALLS`; the others
+now return at once with an error, and ``--record`` also appends the time
+each takes to return (median of ``--repeats`` runs, and the error's class)
+to docs/data/once_hung.tsv. The test suite
 (python/tests/test_hardening.py) runs the same calls and checks that each
 stops with KeyboardInterrupt, without asserting a time.
 """
@@ -35,6 +42,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RECORD = os.path.join(ROOT, "docs", "data", "interrupt.tsv")
+ONCE_HUNG_RECORD = os.path.join(ROOT, "docs", "data", "once_hung.tsv")
 
 # name -> a call that runs for many seconds (the names are the table's rows);
 # the arrays they use are made before the signal can come (CHILD).
@@ -52,6 +60,20 @@ CALLS: Dict[str, str] = {
         "robot, rule='tension', grid=1e-8, samples=100_000)"
     ),
     "workspace": "cspr.workspace(robot, np.linspace(0.1, 1.1, 150), np.linspace(0.1, 1.1, 150), [0.3, 0.5])",
+    # Once held the GIL while the read blocked.
+    "Robot.from_toml of a FIFO nobody writes": "cspr.Robot.from_toml(fifo)",
+    "Scenario.from_toml of a FIFO nobody writes": "cspr.Scenario.from_toml(fifo)",
+}
+
+# name -> a call that once never returned; now it raises at once.
+ONCE_HUNG: Dict[str, str] = {
+    "ElasticPlant, yaw 1e300": "cspr.ElasticPlant(robot, [0.6, 0.6, 0.6, 1e300])",
+    "ElasticPlant, payload 1e300": "cspr.ElasticPlant(robot, robot.home, payload=1e300)",
+    "ElasticPlant, EA = 1e-300 N": "cspr.ElasticPlant(soft, soft.home)",
+    "simulate, elastic plant, EA = 1e-300 N": "cspr.simulate(soft, cspr.Scenario.paper(), plant='elastic')",
+    "simulate_batch, elastic plant, EA = 1e-300 N": (
+        "cspr.simulate_batch(soft, [{'plant': 'elastic'}], progress=False)"
+    ),
 }
 
 CHILD = """
@@ -61,6 +83,9 @@ n = 2_000_000
 q = np.tile([0.6, 0.6, 0.6, 0.0], (n, 1))
 alpha = robot.motor_angles(q * [0.5, 4 / 3, 2 / 3, 1] + [0, 0, 0, 0.2])
 zeros = np.zeros((n, 4))
+import os, tempfile
+fifo = os.path.join(tempfile.mkdtemp(), "never_written.toml")
+os.mkfifo(fifo)
 print("ready", flush=True)
 try:
     {call}
@@ -108,6 +133,41 @@ def measure(repeats: int, delay: float) -> List[Tuple[str, float, float]]:
     return rows
 
 
+RETURN_CHILD = """
+import cspr, time
+robot = cspr.Robot.paper()
+d = robot.to_dict(); d["cables"] = {{"ea": 1e-300}}
+soft = cspr.Robot.from_dict(d)
+start = time.monotonic()
+try:
+    out = {call}
+    failed = isinstance(out, dict) and "error" in out and out["error"][0]
+    what = "the run's error in its row" if failed else "returned"
+except Exception as e:
+    what = type(e).__name__
+print(what, repr(time.monotonic() - start), sep="\t")
+"""
+
+
+def time_to_return(repeats: int) -> List[Tuple[str, float, str]]:
+    """Median time (s) each call of ONCE_HUNG takes to return, with what it
+    raised; a call that runs past 60 s is reported as a hang."""
+    rows = []
+    for name, call in ONCE_HUNG.items():
+        took, what = [], ""
+        for _ in range(repeats):
+            script = textwrap.dedent(RETURN_CHILD).format(call=call)
+            try:
+                p = subprocess.run([sys.executable, "-c", script], capture_output=True,
+                                   text=True, timeout=60)
+            except subprocess.TimeoutExpired:
+                raise SystemExit(f"{name}: still hangs (no return within 60 s)")
+            what, t = p.stdout.strip().split("\t")
+            took.append(float(t))
+        rows.append((name, statistics.median(took), what))
+    return rows
+
+
 def commit() -> str:
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, text=True,
@@ -123,10 +183,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--record", action="store_true", help=f"append to {os.path.relpath(RECORD, ROOT)}")
     args = ap.parse_args(argv)
     rows = measure(args.repeats, args.delay)
+    returns = time_to_return(args.repeats)
     load = os.getloadavg()[0]
     print(f"load average {load:.1f}; latency from SIGINT to KeyboardInterrupt, {args.repeats} signals each")
     for name, med, worst in rows:
-        print(f"{name:28s} median {med * 1e3:7.2f} ms   largest {worst * 1e3:7.2f} ms")
+        print(f"{name:44s} median {med * 1e3:7.2f} ms   largest {worst * 1e3:7.2f} ms")
+    print("calls that once hung: time to return")
+    for name, med, what in returns:
+        print(f"{name:44s} median {med * 1e3:7.2f} ms   {what}")
     if args.record:
         os.makedirs(os.path.dirname(RECORD), exist_ok=True)
         new = not os.path.exists(RECORD)
@@ -137,6 +201,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             for name, med, worst in rows:
                 f.write(f"{when}\t{commit()}\t{load:.1f}\t{name}\t{args.repeats}\t"
                         f"{med * 1e3:.2f}\t{worst * 1e3:.2f}\n")
+        new = not os.path.exists(ONCE_HUNG_RECORD)
+        with open(ONCE_HUNG_RECORD, "a", encoding="utf-8") as f:
+            if new:
+                f.write("date\tcommit\tload\tcall\trepeats\tmedian_ms\traises\n")
+            for name, med, what in returns:
+                f.write(f"{when}\t{commit()}\t{load:.1f}\t{name}\t{args.repeats}\t"
+                        f"{med * 1e3:.2f}\t{what}\n")
     return 0
 
 

@@ -9,7 +9,8 @@ interval from crates/cspr-core/src/interrupt.rs, the MuJoCo time steps from
 python/cspr/mujoco.py), read as source text; the fuzzing record from
 fuzz/runs.tsv, one line per measured run of a target (written by
 ``scripts/fuzz.sh --record``); the Ctrl-C latencies from
-docs/data/interrupt.tsv (written by ``scripts/interrupt_latency.py --record``). Only the blocks between
+docs/data/interrupt.tsv and docs/data/once_hung.tsv (written by
+``scripts/interrupt_latency.py --record``). Only the blocks between
 ``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->`` are rewritten.
 """
 
@@ -32,6 +33,7 @@ INTERRUPT = os.path.join(ROOT, "crates", "cspr-core", "src", "interrupt.rs")
 MUJOCO = os.path.join(ROOT, "python", "cspr", "mujoco.py")
 RUNS = os.path.join(ROOT, "fuzz", "runs.tsv")
 LATENCY = os.path.join(ROOT, "docs", "data", "interrupt.tsv")
+ONCE_HUNG = os.path.join(ROOT, "docs", "data", "once_hung.tsv")
 
 
 def rust_constants(path: str) -> Dict[str, float]:
@@ -100,8 +102,44 @@ def bounds() -> str:
          "(`MAX_FK_ITERATIONS`)", "`TooLarge` / `InvalidArgument` (InvalidInputError)"],
         ["robot and scenario files read from disk", f"at most {size(c['MAX_FILE_BYTES'])} "
          "(`MAX_FILE_BYTES`), read no further", "`TooLarge` (InvalidInputError, `field='path'`)"],
-        ["`track(segment=...)`", "each index >= 0, non-decreasing, < N (the number of rows)",
-         "`InvalidArgument` naming `segment[k]` (InvalidInputError)"],
+        ["text of `Robot.from_toml_str`, `Robot.from_json_str`, `Robot.from_dict`, "
+         "`Scenario.from_toml_str` and of an unpickled `Scenario`",
+         f"at most {size(c['MAX_FILE_BYTES'])} (`MAX_FILE_BYTES`, as a file), refused before "
+         "it is copied or parsed", "`TooLarge` (InvalidInputError, `field='text'`)"],
+        ["`track(segment=...)`", "integers (a list or an integer array; no floats or bools), "
+         "N of them (checked from the shape), each >= 0, non-decreasing, < N",
+         "TypeError / `InvalidArgument` naming `segment` or `segment[k]` (InvalidInputError)"],
+        ["array arguments and results (copies of the rows, the result arrays)",
+         "reserved with `try_reserve` or allocated by numpy before they are filled; results "
+         "are written straight into the numpy arrays", "MemoryError naming the argument "
+         "(never an abort)"],
+        ["axes `x`, `y`, `z` of `workspace`", "at most 10^6 values each (the point limit), "
+         "from the shape before they are copied", "`TooLarge` (InvalidInputError, `field='x'`...)"],
+        ["`search` of `yaw_range` and `workspace`", "at most one period, 2 pi rad "
+         "(`statics::workspace::MAX_YAW_SEARCH`); scanned in cells of at most pi/1024 rad; yaws where "
+         "the structure matrix is singular count as infeasible",
+         "`InvalidArgument` (InvalidInputError, `field='search'`)"],
+        ["`cables.ea` of a robot", f"at most {sci(c['MAX_CABLE_EA'])} N (`MAX_CABLE_EA`; a "
+         "10 mm steel wire rope is about 1.6e7 N)",
+         "`InvalidArgument` (InvalidInputError, `field='cables.ea'`)"],
+        ["the elastic equilibrium (`elastic_equilibrium`, `natural_frequencies`, "
+         "`ElasticPlant`, elastic runs)", "finite, every cable attachment inside the frame box, "
+         "the cable forces resolved to 1e-3 of the weight (`MAX_FORCE_ROUNDING`); Newton, the "
+         "rotation extraction and the eigensolver have iteration caps",
+         "`InvalidArgument` naming `payload` (when there is an equilibrium without it), "
+         "`cables.ea` (when there is one with the default cables), else `q` / `q0` "
+         "(InvalidInputError)"],
+        ["`ElasticPlant` states (`set_state`, `set_payload`)", "a finite energy",
+         "`InvalidArgument` naming `state` or `payload` (InvalidInputError)"],
+        ["height of a waypoint raised by `Scenario.repaired`", "below the frame's top and "
+         "below the plane where the cables turn horizontal (static pair tensions at most 10 "
+         "times the weight, `REPAIR_MAX_TENSION_RATIO`)",
+         "`InvalidArgument` (InvalidInputError, `field='tension_min'`)"],
+        ["a plant object passed as `plant=`", "its `timestep` (or `model.opt.timestep`) "
+         "equal to `dt / substeps` within a relative 1e-9",
+         "`InvalidArgument` (InvalidInputError, `field='plant.timestep'`)"],
+        ["one `ElasticPlant` used by two threads", "one call at a time (a lock)",
+         "BusyError (CsprError, RuntimeError)"],
         ["structure matrix A(q) in inverse dynamics and holding torques",
          f"reciprocal condition number (1-norm) at least {sci(c['MIN_RCOND'])} (`MIN_RCOND`): "
          "every cable horizontal is below", "`IllConditioned` (SingularError)"],
@@ -119,14 +157,20 @@ def bounds() -> str:
          "no underflow to 0)", "`InvalidArgument` naming `crossover` (InvalidInputError)"],
         ["`MujocoPlant(timestep=...)`", f"{sci(lo)} s to {sci(hi)} s (`TIMESTEP_RANGE`)",
          "ValueError naming `timestep`"],
-        ["numbers (poses, payloads, options)", "int or float, numpy integer or float dtypes; "
-         "no str, bytes, bool, complex, datetime, object or masked arrays", "TypeError naming "
-         "the argument"],
+        ["numbers (poses, payloads, options, `threads`, the run key `payloads`)",
+         "int or float, numpy integer or float dtypes; no str, bytes, bool, complex, datetime, "
+         "object or masked arrays; an int beyond the float range (or 64 bits for counts) is a "
+         "value error", "TypeError naming the argument; InvalidInputError naming it for a "
+         "huge int"],
         ["Ctrl-C during `simulate`, `track` (rigid and elastic plants), FK and batches of "
          "rows, each run of `simulate_batch`, `ElasticPlant.step`, the planner, the "
          "workspace map and the waypoint repair", f"checked every {count(every)} steps or "
          "units of work (`interrupt::EVERY`), and once per candidate duration of the planner",
          "KeyboardInterrupt"],
+        ["Ctrl-C while a robot or scenario file is read (a FIFO included) or a document "
+         "parsed", "the read or the parse runs on a thread of its own, without the GIL; the "
+         "caller asks for signals every 5 ms", "KeyboardInterrupt (the abandoned read ends "
+         "when its file does)"],
         ["a Rust panic (a bug)", "caught at the boundary of the bindings",
          "InternalError (CsprError): \"internal error, please report\""],
     ]
@@ -173,8 +217,25 @@ def latency() -> str:
     )
 
 
+def once_hung() -> str:
+    if not os.path.exists(ONCE_HUNG):
+        return "No measurement recorded yet."
+    with open(ONCE_HUNG, encoding="utf-8", newline="") as f:
+        rows = list(csv.DictReader(f, delimiter="\t"))
+    last = max(r["date"] for r in rows)
+    rows = [r for r in rows if r["date"] == last]
+    head = (f"Measured {last} UTC at commit {rows[0]['commit']}, load average "
+            f"{rows[0]['load']} on this machine, median of {rows[0]['repeats']} runs "
+            f"(in a fresh process each):\n\n")
+    return head + table(
+        ["call (once never returned)", "time to return", "raises"],
+        [[r["call"], f"{float(r['median_ms']):.1f} ms", r["raises"]] for r in rows],
+    )
+
+
 def build(args: argparse.Namespace) -> Dict[str, str]:
-    return {"bounds": bounds(), "fuzz": fuzz_runs(), "interrupt": latency()}
+    return {"bounds": bounds(), "fuzz": fuzz_runs(), "interrupt": latency(),
+            "once_hung": once_hung()}
 
 
 if __name__ == "__main__":
