@@ -14,7 +14,7 @@ pub const MAX_STEPS: usize = 1 << 32;
 /// Most bytes of one run's log (2 GiB). A batch with logs shares it: each
 /// of its `n` logged runs may use `MAX_LOG_BYTES / n`. A run on the elastic
 /// plant counts its elastic log too (roll, pitch and eight cable tensions a
-/// row, [`crate::elastic::ElasticLog::ROW_BYTES`]).
+/// row, [`crate::sim::elastic::ElasticLog::ROW_BYTES`]).
 pub const MAX_LOG_BYTES: usize = 1 << 31;
 
 /// Most RK4 substeps per control period.
@@ -28,6 +28,10 @@ pub const MAX_FK_ITERATIONS: usize = 10_000;
 
 /// Largest robot or scenario file read from disk, bytes (16 MiB).
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// Most cables (and winches) of a general robot
+/// ([`crate::model::CableRobot`]), checked before anything is allocated.
+pub const MAX_CABLES: usize = 1024;
 
 /// Reciprocal condition number (1-norm) of the structure matrix below
 /// which a pose is singular: the cable tensions that hold it would be
