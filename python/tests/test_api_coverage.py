@@ -13,6 +13,7 @@ a call allocate without bound run under a memory cap in test_api_fuzz.py.)
 
 import inspect
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -33,6 +34,8 @@ SEGMENT = cspr.plan_pick_place(ROBOT, [0.55, 0.6, 0.45, 0.05], [0.65, 0.62, 0.47
 RESULT = cspr.simulate(ROBOT, SCENARIO)
 REF = PLAN.sample_every(1e-3)
 N = len(REF["t"])
+CABLE_ROBOT = cspr.CableRobot.paper()
+DATA = pathlib.Path(__file__).parents[2] / "crates" / "cspr-core" / "data"
 
 #: The typed errors a bad input may raise.
 TYPED = (TypeError, ValueError, cspr.CsprError)
@@ -171,6 +174,30 @@ CALLS = {
     "ElasticPlant.holding_torques": (lambda: elastic_plant().holding_torques, {}),
     "ElasticPlant.energy": (lambda: elastic_plant().energy, {}),
     "ElasticPlant.highest_frequency": (lambda: elastic_plant().highest_frequency, {}),
+    "CableRobot.paper": (lambda: cspr.CableRobot.paper, {}),
+    "CableRobot.builtins": (lambda: cspr.CableRobot.builtins, {}),
+    "CableRobot.builtin": (lambda: cspr.CableRobot.builtin, {"name": "ipanema1"}),
+    "CableRobot.from_file": (lambda: cspr.CableRobot.from_file, {"path": "cable_robot.toml"}),
+    "CableRobot.from_toml_str": (lambda: cspr.CableRobot.from_toml_str, {"text": CABLE_ROBOT.to_toml()}),
+    "CableRobot.from_json_str": (lambda: cspr.CableRobot.from_json_str, {"text": CABLE_ROBOT.to_json()}),
+    "CableRobot.from_caspr": (
+        lambda: cspr.CableRobot.from_caspr,
+        {"bodies_xml": str(DATA / "caspr" / "IPAnema_1_bodies.xml"),
+         "cables_xml": str(DATA / "caspr" / "IPAnema_1_cables.xml")},
+    ),
+    "CableRobot.from_wirex": (lambda: cspr.CableRobot.from_wirex, {"path": str(DATA / "wirex" / "IPAnema.wcrfx")}),
+    "CableRobot.to_toml": (lambda: CABLE_ROBOT.to_toml, {}),
+    "CableRobot.to_json": (lambda: CABLE_ROBOT.to_json, {}),
+    "CableRobot.cable_lengths": (lambda: CABLE_ROBOT.cable_lengths, {"pose": CABLE_ROBOT.home}),
+    "CableRobot.wrench_matrix": (lambda: CABLE_ROBOT.wrench_matrix, {"pose": CABLE_ROBOT.home}),
+    "CableRobot.gravity_wrench": (
+        lambda: CABLE_ROBOT.gravity_wrench, {"pose": CABLE_ROBOT.home, "payload": 0.1}
+    ),
+    "CableRobot.forward_kinematics": (
+        lambda: CABLE_ROBOT.forward_kinematics,
+        {"lengths": CABLE_ROBOT.cable_lengths(CABLE_ROBOT.home), "guess": None, "tol": 1e-10,
+         "max_iter": 100},
+    ),
     "simd": (lambda: cspr.simd, {}),
     "option_schema": (lambda: cspr.option_schema, {}),
 }
@@ -236,6 +263,7 @@ def in_a_scratch_folder(tmp_path_factory):
     (folder / "robot.toml").write_text(ROBOT.to_toml())
     (folder / "robot.json").write_text(ROBOT.to_json())
     (folder / "scenario.toml").write_text(SHORT)
+    (folder / "cable_robot.toml").write_text(CABLE_ROBOT.to_toml())
     mp = pytest.MonkeyPatch()
     mp.chdir(folder)
     yield folder

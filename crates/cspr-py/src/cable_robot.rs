@@ -178,14 +178,18 @@ impl PyCableRobot {
 
     /// A robot from cspr TOML text.
     #[staticmethod]
-    fn from_toml_str(text: &str) -> PyResult<Self> {
-        loaded(CableRobot::from_toml_str(text))
+    fn from_toml_str(text: &Bound<'_, pyo3::types::PyString>) -> PyResult<Self> {
+        loaded(CableRobot::from_toml_str(&crate::robot::text_arg(
+            "text", text,
+        )?))
     }
 
     /// A robot from cspr JSON text.
     #[staticmethod]
-    fn from_json_str(text: &str) -> PyResult<Self> {
-        loaded(CableRobot::from_json_str(text))
+    fn from_json_str(text: &Bound<'_, pyo3::types::PyString>) -> PyResult<Self> {
+        loaded(CableRobot::from_json_str(&crate::robot::text_arg(
+            "text", text,
+        )?))
     }
 
     /// The paper's robot: 6 DOF, 8 cables, 4 winches (the drums).
@@ -378,13 +382,14 @@ impl PyCableRobot {
     /// The gravity wrench at `pose` (n,) or (N, n), N and N m about the
     /// reference point: the platform's weight at its centre of mass and
     /// `payload` (kg, >= 0) at the reference point.
-    #[pyo3(signature = (pose, payload = 0.0))]
+    #[pyo3(signature = (pose, payload = None), text_signature = "($self, pose, payload=0.0)")]
     fn gravity_wrench<'py>(
         &self,
         py: Python<'py>,
         pose: &Obj<'py>,
-        payload: f64,
+        payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
+        let payload = crate::convert::real_or("payload", payload, 0.0)?;
         check_non_negative("payload", payload).map_err(to_py)?;
         let n = self.inner.dof();
         self.per_pose(py, pose, &[n], |p, out| {
@@ -396,15 +401,25 @@ impl PyCableRobot {
     /// ((m,) or (N, m), m), seeded by `guess` (one pose, default home).
     /// Levenberg-Marquardt to every |length residual| < `tol` (m); lengths
     /// that no pose has raise ConvergenceError with the residual.
-    #[pyo3(signature = (lengths, guess = None, tol = 1e-12, max_iter = 100))]
+    #[pyo3(signature = (lengths, guess = None, tol = None, max_iter = None),
+           text_signature = "($self, lengths, guess=None, tol=1e-12, max_iter=100)")]
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         lengths: &Obj<'py>,
         guess: Option<&Obj<'py>>,
-        tol: f64,
-        max_iter: usize,
+        tol: Option<&Obj<'py>>,
+        max_iter: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
+        let tol = crate::convert::real_or("tol", tol, 1e-12)?;
+        let max_iter = match max_iter.filter(|m| !m.is_none()) {
+            Some(m) => {
+                usize::try_from(crate::convert::Integer::parse("max_iter", m)?).map_err(|_| {
+                    crate::errors::invalid_input("max_iter", "max_iter must be >= 1".into())
+                })?
+            }
+            None => 100,
+        };
         let m = self.inner.cable_count();
         let (flat, rows) = parse("lengths", lengths, m, check_non_negative)?;
         let guess = match guess {

@@ -229,6 +229,13 @@ impl CableRobot {
         let p = self.platform();
         let g = Vector3::new(0.0, 0.0, -self.gravity());
         let force = g * (p.mass + payload);
+        if !force.z.is_finite() {
+            return Err(Error::invalid(
+                "payload",
+                crate::error::Num(payload),
+                "its weight overflows f64",
+            ));
+        }
         match self.kind() {
             PlatformKind::Spatial => {
                 let moment = (pose.rotation() * Vector3::from(p.com)).cross(&(g * p.mass));
