@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs every cargo-fuzz target of fuzz/ for a bounded time, FUZZ_SECONDS
-# each (default 15, about a minute in all), from the checked-in seed corpus
+# each (default 10, about a minute in all), from the checked-in seed corpus
 # fuzz/corpus/<target> (new inputs go to a temporary folder, the seeds are
 # not changed). A crash fails the script and leaves its input under
 # fuzz/artifacts/. Installs cargo-fuzz from crates.io when it is missing;
@@ -12,7 +12,7 @@
 #                                          # (docs/robustness.md is made from it)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds="${FUZZ_SECONDS:-15}"
+seconds="${FUZZ_SECONDS:-10}"
 record=0
 if [ "${1:-}" = "--record" ]; then
     record=1

@@ -34,6 +34,7 @@ __all__ = [
     "ParseError",
     "Plan",
     "Robot",
+    "CableRobot",
     "Scenario",
     "Segment",
     "SimResult",
@@ -239,6 +240,126 @@ class Robot:
         self, q: _Array, qd: _Array, tau: _Array, h: float, payload: _Payload = 0.0
     ) -> State:
         """One classical RK4 step of size h (s) with tau held constant: State(q_next, qd_next)."""
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+    def __reduce__(self) -> Tuple[Any, Tuple[str]]: ...
+
+@final
+class CableRobot:
+    """A cable robot: one platform ("spatial": a rigid body with 6 DOF,
+    "point": a point mass with 3 DOF, "planar": a point mass in the x-z
+    plane with 2 DOF), m cables from exit points (world frame) to
+    attachment points (platform frame), each with force limits and wound
+    on one of k winches. Immutable.
+
+    A pose is (7,) = x, y, z, qw, qx, qy, qz (unit quaternion; one within
+    1e-6 of unit length is normalised, another refused) for spatial, (3,)
+    for point, (2,) = x, z for planar; methods take one pose or a batch
+    (N, size). Lengths in m, forces in N, wrenches about the platform's
+    reference point.
+    """
+
+    @staticmethod
+    def from_caspr(
+        bodies_xml: _Path, cables_xml: _Path, cable_set: Optional[str] = None
+    ) -> CableRobot:
+        """A robot from CASPR's model files (paths of *_bodies.xml and *_cables.xml)."""
+    @staticmethod
+    def from_wirex(path: _Path) -> CableRobot:
+        """A robot from a WireX .wcrfx file."""
+    @staticmethod
+    def from_file(path: _Path) -> CableRobot:
+        """A robot from a cspr TOML or JSON file (by extension)."""
+    @staticmethod
+    def from_toml_str(text: str) -> CableRobot:
+        """A robot from cspr TOML text."""
+    @staticmethod
+    def from_json_str(text: str) -> CableRobot:
+        """A robot from cspr JSON text."""
+    @staticmethod
+    def from_robot(robot: Robot) -> CableRobot:
+        """A robot of today's 8-cable, 4-drum format as a general robot."""
+    @staticmethod
+    def paper() -> CableRobot:
+        """The paper's robot: 6 DOF, 8 cables, 4 winches (the drums)."""
+    @staticmethod
+    def builtin(name: str) -> CableRobot:
+        """A built-in robot by name (see builtins())."""
+    @staticmethod
+    def builtins() -> List[str]:
+        """The names of the built-in robots."""
+    def to_toml(self) -> str:
+        """The description as cspr TOML."""
+    def to_json(self) -> str:
+        """The description as cspr JSON."""
+    @property
+    def name(self) -> str:
+        """The name (may be empty)."""
+    @property
+    def dof(self) -> int:
+        """Degrees of freedom n: 6, 3 or 2."""
+    @property
+    def cable_count(self) -> int:
+        """Number of cables m."""
+    @property
+    def winch_count(self) -> int:
+        """Number of winches k."""
+    @property
+    def redundancy(self) -> int:
+        """Redundancy m - n (negative: fewer cables than DOF)."""
+    @property
+    def kind(self) -> Literal["spatial", "point", "planar"]:
+        """"spatial", "point" or "planar"."""
+    @property
+    def mass(self) -> float:
+        """Platform mass, kg."""
+    @property
+    def com(self) -> _F64:
+        """Centre of mass in the platform frame, (3,), m."""
+    @property
+    def inertia(self) -> _F64:
+        """Inertia tensor at the centre of mass, platform axes, (3, 3), kg m^2."""
+    @property
+    def gravity(self) -> float:
+        """Gravity g, m/s^2, along -Z."""
+    @property
+    def home(self) -> _F64:
+        """Home pose, where every winch angle is zero."""
+    @property
+    def home_lengths(self) -> _F64:
+        """Cable lengths at home, (m,), m."""
+    @property
+    def exits(self) -> _F64:
+        """Exit points, world frame, (m, 3), m."""
+    @property
+    def attachments(self) -> _F64:
+        """Attachment points, platform frame, (m, 3), m."""
+    @property
+    def f_min(self) -> _F64:
+        """Smallest allowed tension of each cable, (m,), N."""
+    @property
+    def f_max(self) -> _F64:
+        """Largest allowed tension of each cable, (m,), N (inf: no limit)."""
+    @property
+    def winch(self) -> npt.NDArray[np.int64]:
+        """The winch of each cable, (m,) int."""
+    @property
+    def winch_radius(self) -> _F64:
+        """Drum radius of each winch, (k,), m."""
+    def cable_lengths(self, pose: _Array) -> _F64:
+        """Cable lengths at pose: (m,) for one pose, (N, m) for a batch, m."""
+    def wrench_matrix(self, pose: _Array) -> _F64:
+        """The wrench matrix W at pose: (n, m), or (N, n, m) for a batch."""
+    def gravity_wrench(self, pose: _Array, payload: float = 0.0) -> _F64:
+        """The gravity wrench at pose, (n,) or (N, n), N and N m."""
+    def forward_kinematics(
+        self,
+        lengths: _Array,
+        guess: Optional[_Array] = None,
+        tol: float = 1e-12,
+        max_iter: int = 100,
+    ) -> _F64:
+        """Forward kinematics: the pose whose cable lengths are lengths ((m,) or (N, m))."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
     def __reduce__(self) -> Tuple[Any, Tuple[str]]: ...

@@ -46,6 +46,11 @@ BAD = [
 ]
 
 
+CABLE = cspr.CableRobot.builtin("ipanema1")
+CABLE_POSE = np.array([0.1, 0.2, 1.0, 1.0, 0.0, 0.0, 0.0])
+_DATA = __import__("pathlib").Path(__file__).resolve().parents[2] / "crates" / "cspr-core" / "data"
+
+
 def elastic_plant():
     return cspr.ElasticPlant(ROBOT, Q)
 
@@ -53,6 +58,35 @@ def elastic_plant():
 #: name -> (a factory of the callable, the keyword arguments of a valid call).
 #: Factories make a fresh object where the call changes its state.
 CALLS = {
+    "CableRobot.paper": (lambda: cspr.CableRobot.paper, {}),
+    "CableRobot.builtin": (lambda: cspr.CableRobot.builtin, {"name": "point4"}),
+    "CableRobot.builtins": (lambda: cspr.CableRobot.builtins, {}),
+    "CableRobot.from_caspr": (
+        lambda: cspr.CableRobot.from_caspr,
+        {
+            "bodies_xml": str(_DATA / "caspr" / "Example_point_XZ_bodies.xml"),
+            "cables_xml": str(_DATA / "caspr" / "Example_point_XZ_cables.xml"),
+            "cable_set": "4_cables",
+        },
+    ),
+    "CableRobot.from_wirex": (
+        lambda: cspr.CableRobot.from_wirex, {"path": str(_DATA / "wirex" / "IPAnema.wcrfx")}
+    ),
+    "CableRobot.from_file": (lambda: cspr.CableRobot.from_file, {"path": "cable_robot.toml"}),
+    "CableRobot.from_toml_str": (lambda: cspr.CableRobot.from_toml_str, {"text": CABLE.to_toml()}),
+    "CableRobot.from_json_str": (lambda: cspr.CableRobot.from_json_str, {"text": CABLE.to_json()}),
+    "CableRobot.from_robot": (lambda: cspr.CableRobot.from_robot, {"robot": ROBOT}),
+    "CableRobot.to_toml": (lambda: CABLE.to_toml, {}),
+    "CableRobot.to_json": (lambda: CABLE.to_json, {}),
+    "CableRobot.cable_lengths": (lambda: CABLE.cable_lengths, {"pose": CABLE_POSE}),
+    "CableRobot.wrench_matrix": (lambda: CABLE.wrench_matrix, {"pose": CABLE_POSE}),
+    "CableRobot.gravity_wrench": (
+        lambda: CABLE.gravity_wrench, {"pose": CABLE_POSE, "payload": 0.5}
+    ),
+    "CableRobot.forward_kinematics": (
+        lambda: CABLE.forward_kinematics,
+        {"lengths": CABLE.cable_lengths(CABLE_POSE), "guess": CABLE.home, "tol": 1e-12, "max_iter": 50},
+    ),
     "Robot.paper": (lambda: cspr.Robot.paper, {}),
     "Robot.from_toml": (lambda: cspr.Robot.from_toml, {"path": "robot.toml"}),
     "Robot.from_json": (lambda: cspr.Robot.from_json, {"path": "robot.json"}),
@@ -232,6 +266,7 @@ def in_a_scratch_folder(tmp_path_factory):
     (folder / "robot.toml").write_text(ROBOT.to_toml())
     (folder / "robot.json").write_text(ROBOT.to_json())
     (folder / "scenario.toml").write_text(SHORT)
+    (folder / "cable_robot.toml").write_text(CABLE.to_toml())
     mp = pytest.MonkeyPatch()
     mp.chdir(folder)
     yield folder

@@ -11,7 +11,7 @@ use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 
-use crate::convert::{common_rows, map_rows, parse, Rows};
+use crate::convert::{common_rows, map_rows, parse, Integer, Real, Rows};
 use crate::errors::to_py;
 use crate::guard::detached;
 use crate::robot::read_file;
@@ -192,6 +192,15 @@ impl PyCableRobot {
     #[staticmethod]
     fn paper() -> Self {
         CableRobot::paper().into()
+    }
+
+    /// A robot of today's 8-cable, 4-drum format (a `cspr.Robot`) as a
+    /// general robot: 6 DOF, 8 cables (pair 1 upper, pair 1 lower, ...)
+    /// with the EA and CA of its [cables] table, 4 winches (the drums),
+    /// f_min = 0 and no upper force limit.
+    #[staticmethod]
+    fn from_robot(robot: &crate::robot::PyRobot) -> PyResult<Self> {
+        loaded(CableRobot::from_robot(robot.robot()))
     }
 
     /// A built-in robot by name (see `builtins()`).
@@ -396,14 +405,15 @@ impl PyCableRobot {
     /// ((m,) or (N, m), m), seeded by `guess` (one pose, default home).
     /// Levenberg-Marquardt to every |length residual| < `tol` (m); lengths
     /// that no pose has raise ConvergenceError with the residual.
-    #[pyo3(signature = (lengths, guess = None, tol = 1e-12, max_iter = 100))]
+    #[pyo3(signature = (lengths, guess = None, tol = Real(1e-12), max_iter = Integer(100)),
+           text_signature = "(self, lengths, guess=None, tol=1e-12, max_iter=100)")]
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         lengths: &Obj<'py>,
         guess: Option<&Obj<'py>>,
-        tol: f64,
-        max_iter: usize,
+        tol: Real,
+        max_iter: Integer,
     ) -> PyResult<Obj<'py>> {
         let m = self.inner.cable_count();
         let (flat, rows) = parse("lengths", lengths, m, check_non_negative)?;
@@ -417,9 +427,16 @@ impl PyCableRobot {
             }
             _ => None,
         };
+        let max_iterations = usize::try_from(max_iter.0).map_err(|_| {
+            to_py(Error::InvalidArgument {
+                field: "max_iter".into(),
+                value: max_iter.0.to_string(),
+                reason: "must be an integer >= 1".into(),
+            })
+        })?;
         let opts = FkOptions {
-            tolerance: tol,
-            max_iterations: max_iter,
+            tolerance: tol.0,
+            max_iterations,
             ..FkOptions::default()
         };
         opts.validate().map_err(to_py)?;

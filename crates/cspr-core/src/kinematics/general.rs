@@ -15,8 +15,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use crate::error::{check_all_finite, check_non_negative, Error, Result};
 use crate::kinematics::FkOptions;
-use crate::limits::MIN_CABLE_LENGTH;
-use crate::model::cable_robot::CableRobot;
+use crate::model::cable_robot::{check_cable_length, CableRobot};
 use crate::model::platform::{PlatformKind, Pose};
 
 /// The geometry of one cable at a pose.
@@ -50,19 +49,12 @@ impl CableRobot {
     }
 
     /// The geometry of cable `i` at position `p` and rotation `rot`;
-    /// [`Error::CableTooShort`] below [`MIN_CABLE_LENGTH`].
+    /// [`Error::CableTooShort`] below
+    /// [`MIN_CABLE_LENGTH`](crate::limits::MIN_CABLE_LENGTH).
     #[inline(always)]
     fn cable_state(&self, pose: &Pose, rot: &Matrix3<f64>, i: usize) -> Result<CableState> {
         let l = self.cable_vector(rot, &pose.position(), i);
-        let length = l.norm();
-        if length.is_nan() || length < MIN_CABLE_LENGTH {
-            return Err(Error::CableTooShort {
-                cable: i,
-                length,
-                min: MIN_CABLE_LENGTH,
-                pose: pose.to_vec(),
-            });
-        }
+        let length = check_cable_length(i, l.norm(), pose)?;
         Ok(CableState {
             unit: l / length,
             length,
@@ -79,7 +71,9 @@ impl CableRobot {
             .collect())
     }
 
-    /// Cable lengths at `pose`, m (inverse kinematics).
+    /// Cable lengths at `pose`, m (inverse kinematics); a cable shorter
+    /// than [`MIN_CABLE_LENGTH`](crate::limits::MIN_CABLE_LENGTH) or a
+    /// pose so far away that a length overflows is a typed error.
     pub fn cable_lengths(&self, pose: &Pose) -> Result<DVector<f64>> {
         let mut out = DVector::zeros(self.cable_count());
         self.cable_lengths_into(pose, out.as_mut_slice())?;
@@ -93,14 +87,14 @@ impl CableRobot {
         self.check_out("lengths", out.len(), self.cable_count())?;
         let rot = Self::rotation_of(pose);
         for (i, o) in out.iter_mut().enumerate() {
-            *o = self.cable_vector(&rot, &pose.position(), i).norm();
+            *o = check_cable_length(i, self.cable_vector(&rot, &pose.position(), i).norm(), pose)?;
         }
         Ok(())
     }
 
     /// Unit vectors, lengths and levers of every cable at `pose`;
     /// [`Error::CableTooShort`] for a cable shorter than
-    /// [`MIN_CABLE_LENGTH`].
+    /// [`MIN_CABLE_LENGTH`](crate::limits::MIN_CABLE_LENGTH).
     pub fn cable_states(&self, pose: &Pose) -> Result<Vec<CableState>> {
         self.check_pose_kind("pose", pose)?;
         let rot = Self::rotation_of(pose);
@@ -237,7 +231,15 @@ impl CableRobot {
             PlatformKind::Point => out.copy_from_slice(force.as_slice()),
             PlatformKind::Planar => out.copy_from_slice(&[force.x, force.z]),
         }
-        Ok(())
+        if out.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(Error::invalid(
+                "payload",
+                payload,
+                "the gravity wrench (mass + payload) g overflows",
+            ))
+        }
     }
 
     /// Forward kinematics: the pose whose cable lengths are `lengths`

@@ -302,6 +302,16 @@ fn bad_poses_are_typed_errors() {
     ));
     assert!(r.gravity_wrench(&r.home(), -1.0).is_err());
     assert!(matches!(
+        r.gravity_wrench(&r.home(), 1e308),
+        Err(Error::InvalidArgument { ref field, .. }) if field == "payload"
+    ));
+    let far = at(1e300, 0.0, 1.0);
+    assert!(matches!(
+        r.cable_lengths(&far),
+        Err(Error::InvalidArgument { ref field, .. }) if field == "pose"
+    ));
+    assert!(r.wrench_matrix(&far).is_err());
+    assert!(matches!(
         r.forward_kinematics(&[1.0; 7], None, &FkOptions::default()),
         Err(Error::WrongSize { .. })
     ));

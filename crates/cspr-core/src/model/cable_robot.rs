@@ -165,15 +165,7 @@ impl CableRobot {
         let rot = home.rotation().to_rotation_matrix().into_inner();
         for i in 0..robot.cable_count() {
             let length = robot.cable_vector(&rot, &home.position(), i).norm();
-            if length.is_nan() || length < MIN_CABLE_LENGTH {
-                return Err(Error::CableTooShort {
-                    cable: i,
-                    length,
-                    min: MIN_CABLE_LENGTH,
-                    pose: home.to_vec(),
-                });
-            }
-            robot.home_lengths[i] = length;
+            robot.home_lengths[i] = check_cable_length(i, length, &home)?;
         }
         Ok(robot)
     }
@@ -277,6 +269,29 @@ impl CableRobot {
     pub fn pose(&self, field: &str, values: &[f64]) -> Result<Pose> {
         Pose::from_slice_named(field, self.kind(), values)
     }
+}
+
+/// `length` (m) of cable `i` at `pose`, or [`Error::CableTooShort`] when
+/// it is below [`MIN_CABLE_LENGTH`] (or NaN): its direction is then not
+/// defined; [`Error::InvalidArgument`] naming `pose` when it overflows.
+#[inline]
+pub fn check_cable_length(i: usize, length: f64, pose: &Pose) -> Result<f64> {
+    if length == f64::INFINITY {
+        return Err(Error::invalid(
+            "pose",
+            format!("{:?}", pose.to_vec()),
+            format!("the length of cable {i} overflows"),
+        ));
+    }
+    if length.is_nan() || length < MIN_CABLE_LENGTH {
+        return Err(Error::CableTooShort {
+            cable: i,
+            length,
+            min: MIN_CABLE_LENGTH,
+            pose: pose.to_vec(),
+        });
+    }
+    Ok(length)
 }
 
 fn validate_cable(i: usize, c: &Cable, kind: PlatformKind, winches: usize) -> Result<()> {

@@ -429,11 +429,7 @@ impl Robot {
 
     /// Parses a robot from JSON text and validates it.
     pub fn from_json_str(text: &str) -> Result<Self> {
-        let params: RobotParams = serde_json::from_str(text).map_err(|e| Error::Parse {
-            format: "JSON",
-            line: Some(e.line()),
-            message: e.to_string(),
-        })?;
+        let params: RobotParams = serde_json::from_str(text).map_err(json_error)?;
         Robot::new(params)
     }
 
@@ -494,6 +490,15 @@ pub fn read_bounded(path: &std::path::Path) -> std::io::Result<Result<String>> {
     String::from_utf8(bytes)
         .map(Ok)
         .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+}
+
+/// Converts a JSON parse error into [`Error::Parse`] with its line.
+pub fn json_error(e: serde_json::Error) -> Error {
+    Error::Parse {
+        format: "JSON",
+        line: Some(e.line()),
+        message: e.to_string(),
+    }
 }
 
 /// 1-based line of byte offset `offset` in `text`.

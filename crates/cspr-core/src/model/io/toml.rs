@@ -2,9 +2,9 @@
 //! [`CableRobotSpec`], with unknown keys refused, validated on load, and
 //! an exact round trip (docs/robots.md, "File format").
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::cable_robot::{CableRobot, CableRobotSpec};
-use crate::model::robot::{read_text, toml_error};
+use crate::model::robot::{json_error, read_text, toml_error};
 
 impl CableRobot {
     /// Parses a robot from cspr TOML and validates it. A parse error
@@ -16,11 +16,7 @@ impl CableRobot {
 
     /// Parses a robot from cspr JSON and validates it.
     pub fn from_json_str(text: &str) -> Result<Self> {
-        let spec: CableRobotSpec = serde_json::from_str(text).map_err(|e| Error::Parse {
-            format: "JSON",
-            line: Some(e.line()),
-            message: e.to_string(),
-        })?;
+        let spec: CableRobotSpec = serde_json::from_str(text).map_err(json_error)?;
         CableRobot::new(spec)
     }
 

@@ -34,6 +34,12 @@ fn num_attr(path: &str, node: Node<'_, '_>, name: &str) -> Result<f64> {
     number(path, node, attribute(path, node, name)?)
 }
 
+/// The optional number attribute `name` of `node`, `default` when absent.
+fn opt_attr(path: &str, node: Node<'_, '_>, name: &str, default: f64) -> Result<f64> {
+    node.attribute(name)
+        .map_or(Ok(default), |t| number(path, node, t))
+}
+
 fn xyz(path: &str, node: Node<'_, '_>) -> Result<[f64; 3]> {
     Ok([
         num_attr(path, node, "x")?,
@@ -71,11 +77,7 @@ pub fn wirex_spec(path: &str, text: &str) -> Result<CableRobotSpec> {
         Some(c) => {
             let e = num_attr(path, c, "elasticity")?;
             let r = num_attr(path, c, "radius")?;
-            let f_min = c
-                .attribute("minimum_load")
-                .map(|t| number(path, c, t))
-                .transpose()?
-                .unwrap_or(0.0);
+            let f_min = opt_attr(path, c, "minimum_load", 0.0)?;
             (Some(e * std::f64::consts::PI * r * r), f_min)
         }
         None => (None, 0.0),
@@ -104,14 +106,10 @@ pub fn wirex_spec(path: &str, text: &str) -> Result<CableRobotSpec> {
         .unwrap_or([0.0; 3]);
     let inertia = match elements(body).find(|n| n.has_tag_name("inertiatensor")) {
         Some(t) => {
-            let get = |name: &str| t.attribute(name).map(|v| number(path, t, v)).transpose();
-            let ixx = get("Ixx")?.unwrap_or(0.0);
-            let (iyy, izz) = (get("Iyy")?.unwrap_or(ixx), get("Izz")?.unwrap_or(ixx));
-            let (ixy, ixz, iyz) = (
-                get("Ixy")?.unwrap_or(0.0),
-                get("Ixz")?.unwrap_or(0.0),
-                get("Iyz")?.unwrap_or(0.0),
-            );
+            let get = |name: &str, default: f64| opt_attr(path, t, name, default);
+            let ixx = get("Ixx", 0.0)?;
+            let (iyy, izz) = (get("Iyy", ixx)?, get("Izz", ixx)?);
+            let (ixy, ixz, iyz) = (get("Ixy", 0.0)?, get("Ixz", 0.0)?, get("Iyz", 0.0)?);
             [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
         }
         None => [[0.0; 3]; 3],
@@ -165,19 +163,11 @@ fn read_winch(path: &str, root: Node<'_, '_>, chain: Node<'_, '_>) -> Result<(Wi
     let f_max = num_attr(path, cable, "f_max")?;
     let drum = child(path, w, "drum")?;
     let radius = num_attr(path, drum, "r_drum")?;
-    let friction = drum
-        .attribute("dfriction")
-        .map(|t| number(path, drum, t))
-        .transpose()?
-        .unwrap_or(0.0);
+    let friction = opt_attr(path, drum, "dfriction", 0.0)?;
     let inertia = match elements(w).find(|n| n.has_tag_name("motor")) {
         Some(m) => {
             let j = num_attr(path, m, "inertia")?;
-            let ratio = m
-                .attribute("gear_ratio")
-                .map(|t| number(path, m, t))
-                .transpose()?
-                .unwrap_or(1.0);
+            let ratio = opt_attr(path, m, "gear_ratio", 1.0)?;
             j * ratio * ratio
         }
         None => 0.0,
