@@ -103,6 +103,12 @@ def bounds() -> str:
          "(`MAX_FK_ITERATIONS`)", "`TooLarge` / `InvalidArgument` (InvalidInputError)"],
         ["robot and scenario files read from disk", f"at most {size(c['MAX_FILE_BYTES'])} "
          "(`MAX_FILE_BYTES`), read no further", "`TooLarge` (InvalidInputError, `field='path'`)"],
+        ["cables and winches of a `CableRobot` (a file or an import)", f"at most "
+         f"{count(c['MAX_CABLES'])} each (`MAX_CABLES`), counted before the robot is built",
+         "`TooLarge` (InvalidInputError, `field='cables'`)"],
+        ["cable lengths of a `CableRobot` where the directions are used (wrench matrix, its "
+         "rate, forward kinematics)", "at least 1e-6 m (`MIN_CABLE_LENGTH`); not overflowing",
+         "`CableTooShort` (SingularError) / `InvalidArgument` naming `pose` (InvalidInputError)"],
         ["`track(segment=...)`", "each index >= 0, non-decreasing, < N (the number of rows)",
          "`InvalidArgument` naming `segment[k]` (InvalidInputError)"],
         ["structure matrix A(q) in inverse dynamics and holding torques",
