@@ -12,7 +12,7 @@ use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, check_positive, Error, Result};
-use crate::model::io::text::{read_text, toml_error};
+use crate::model::io::text::{json_error, read_text, toml_error};
 
 /// Number of cable pairs (and drums) of the paper's robot.
 pub const PAIRS: usize = 4;
@@ -427,11 +427,7 @@ impl Robot {
 
     /// Parses a robot from JSON text and validates it.
     pub fn from_json_str(text: &str) -> Result<Self> {
-        let params: RobotParams = serde_json::from_str(text).map_err(|e| Error::Parse {
-            format: "JSON",
-            line: Some(e.line()),
-            message: e.to_string(),
-        })?;
+        let params: RobotParams = serde_json::from_str(text).map_err(json_error)?;
         Robot::new(params)
     }
 

@@ -46,6 +46,15 @@ pub fn read_bounded(path: &std::path::Path) -> std::io::Result<Result<String>> {
         .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }
 
+/// Converts a JSON parse error into [`Error::Parse`] with its line.
+pub fn json_error(e: serde_json::Error) -> Error {
+    Error::Parse {
+        format: "JSON",
+        line: Some(e.line()),
+        message: e.to_string(),
+    }
+}
+
 /// 1-based line of byte offset `offset` in `text`.
 pub(crate) fn line_at(text: &str, offset: usize) -> usize {
     text.as_bytes()[..offset.min(text.len())]
