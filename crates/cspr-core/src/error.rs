@@ -290,6 +290,47 @@ pub enum Error {
         /// Iterations done.
         iterations: usize,
     },
+    /// No cable tensions within their bounds balance the wrench at this
+    /// pose (`docs/statics.md`), or the closed-form method found none.
+    #[error(
+        "no feasible tension distribution ({method}): margin {margin:.6e} N \
+         (a distribution is feasible when its margin is >= 0)"
+    )]
+    Infeasible {
+        /// The tension-distribution method, e.g. `"min_norm"`
+        /// ([`crate::statics::distribution::Method::name`]).
+        method: &'static str,
+        /// How far from feasible, N (< 0): for `closed_form` and
+        /// `improved_closed_form` the margin of the tensions they found (the
+        /// smallest distance inside the bounds, negative outside them); for
+        /// `min_norm` and `max_min` the max-min margin, the largest smallest
+        /// tension above `f_min` (`-inf` when even `f <= f_max` cannot balance
+        /// the wrench).
+        margin: f64,
+    },
+    /// The wrench matrix does not have full row rank at this pose: the
+    /// cables cannot balance every wrench, and `W W^T` is singular.
+    #[error(
+        "the {rows}x{cols} wrench matrix of {what} does not have full row rank \
+         (W W^T is singular): the cables cannot balance every wrench at this pose"
+    )]
+    RankDeficient {
+        /// Which computation, e.g. `"closed_form"`.
+        what: &'static str,
+        /// Rows of the wrench matrix (degrees of freedom).
+        rows: usize,
+        /// Columns of the wrench matrix (cables).
+        cols: usize,
+    },
+    /// The interior-point solver of a tension distribution stopped without
+    /// an answer or a certificate of infeasibility.
+    #[error("the solver of {method} stopped without an answer: {status}")]
+    SolverFailed {
+        /// The tension-distribution method.
+        method: &'static str,
+        /// The solver's status, e.g. `MaxIterations`.
+        status: String,
+    },
 }
 
 impl Error {

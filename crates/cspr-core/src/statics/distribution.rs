@@ -1,0 +1,630 @@
+//! Tension distribution: the cable tensions `f` (m) that hold a wrench.
+//!
+//! For the `n x m` wrench matrix `W` of a pose (column `i` is
+//! `(u_i ; (R b_i) x u_i)`, `u_i` the unit vector from attachment to exit)
+//! and the external wrench `w` on the platform (n), the tensions solve
+//! `W f + w = 0` within per-cable bounds `f_min <= f <= f_max`. The
+//! redundancy `r = m - n >= 0` leaves an `r`-dimensional family of
+//! solutions; the [`Method`]s choose one (`docs/statics.md`):
+//!
+//! - [`Method::ClosedForm`] (Pott 2009): `f = f_m - W^+ (w + W f_m)`, with
+//!   `f_m = (f_min + f_max) / 2` and `W^+ = W^T (W W^T)^-1`: the solution
+//!   closest to the middle of the bounds, feasible only if it falls within
+//!   them (it can miss a feasible pose);
+//! - [`Method::ImprovedClosedForm`]: the closed form, then, while a cable
+//!   violates a bound, the cable with the largest violation is fixed at that
+//!   bound and the closed form is recomputed with the remaining cables,
+//!   until all are within their bounds or only `n` are left;
+//! - [`Method::MinNorm`]: the feasible `f` of least `|f|^2` (a QP);
+//! - [`Method::MaxMin`]: a feasible `f` with the largest smallest tension
+//!   above the floor, `min_i (f_i - f_min_i)` (an LP).
+//!
+//! The **max-min margin** of a pose is the optimum of that LP,
+//!
+//! ```text
+//! margin = max { t : W f + w = 0, f_min + t <= f <= f_max }
+//! ```
+//!
+//! in N: a feasible distribution exists iff `margin >= 0`. It is `+inf`
+//! where no cable has a finite `f_max` and the cables can pretension the
+//! platform without bound, and `-inf` where even `f <= f_max` cannot hold
+//! the wrench. The **margin of a distribution** `f` is its smallest distance
+//! inside the bounds, `min_i min(f_i - f_min_i, f_max_i - f_i)` (negative
+//! outside them).
+//!
+//! An infeasible pose is the typed error [`Error::Infeasible`], never a
+//! clamped answer. [`TensionSolver`] keeps its buffers and solvers from
+//! call to call, so that a loop over poses does not allocate, and
+//! warm-starts `min_norm` along a trajectory (see [`TensionSolver::solve_into`]).
+//!
+//! ```
+//! use cspr_core::nalgebra::DMatrix;
+//! use cspr_core::statics::distribution::{Method, Problem, TensionSolver};
+//! // A point mass held by three cables in the plane: W is 2 x 3.
+//! let w = DMatrix::from_row_slice(2, 3, &[-0.6, 0.6, 0.0, 0.8, 0.8, -1.0]);
+//! let weight = [0.0, -9.81];
+//! let p = Problem::new(w.as_view(), &weight, &[1.0; 3], &[100.0; 3]).unwrap();
+//! let d = TensionSolver::new(Method::MinNorm).solve(&p).unwrap();
+//! let residual = &w * &d.tensions + cspr_core::nalgebra::DVector::from_row_slice(&weight);
+//! assert!(residual.norm() < 1e-9 && d.tensions.min() >= 1.0 - 1e-9);
+//! ```
+
+use std::fmt;
+use std::str::FromStr;
+
+use nalgebra::{DMatrixView, DVector};
+
+use super::conic::{Conic, Outcome, Program, SOLVER_TOL};
+use crate::error::{Error, Result};
+use crate::math::dense::cholesky_solve;
+
+/// A tension-distribution method. [`Method::ALL`] and [`Method::name`] are
+/// the one list of their names, which the bindings and the CLI read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Method {
+    /// Pott's closed form `f = f_m - W^+ (w + W f_m)`.
+    #[default]
+    ClosedForm,
+    /// The closed form, fixing the worst violated cable at its bound and
+    /// recomputing with the others.
+    ImprovedClosedForm,
+    /// The feasible tensions of least Euclidean norm (QP).
+    MinNorm,
+    /// Feasible tensions with the largest smallest tension above `f_min` (LP).
+    MaxMin,
+}
+
+impl Method {
+    /// Every method, in the order of their names in the docs.
+    pub const ALL: [Method; 4] = [
+        Method::ClosedForm,
+        Method::ImprovedClosedForm,
+        Method::MinNorm,
+        Method::MaxMin,
+    ];
+
+    /// The method's name: `"closed_form"`, `"improved_closed_form"`,
+    /// `"min_norm"` or `"max_min"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Method::ClosedForm => "closed_form",
+            Method::ImprovedClosedForm => "improved_closed_form",
+            Method::MinNorm => "min_norm",
+            Method::MaxMin => "max_min",
+        }
+    }
+
+    /// The names of [`Method::ALL`], comma-separated (for messages).
+    pub fn names() -> String {
+        Method::ALL.map(Method::name).join(", ")
+    }
+
+    /// Whether the method finds a feasible distribution wherever one
+    /// exists (`min_norm`, `max_min`), rather than possibly missing one
+    /// (the closed forms).
+    pub const fn is_exact(self) -> bool {
+        matches!(self, Method::MinNorm | Method::MaxMin)
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = Error;
+
+    /// The method of a name of [`Method::ALL`]; another name is
+    /// [`Error::InvalidArgument`] for `method`.
+    fn from_str(s: &str) -> Result<Self> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                Error::invalid("method", s, format!("must be one of {}", Method::names()))
+            })
+    }
+}
+
+/// One tension-distribution problem: `W f + w = 0`, `f_min <= f <= f_max`.
+/// Build it with [`Problem::new`], which checks it.
+#[derive(Debug, Clone, Copy)]
+pub struct Problem<'a> {
+    /// The `n x m` wrench matrix `W` (n degrees of freedom, m cables), in
+    /// its rows N per N (forces) and m (moments).
+    pub wrench_matrix: DMatrixView<'a, f64>,
+    /// The external wrench `w` on the platform (n): N and N m.
+    pub wrench: &'a [f64],
+    /// Lowest tension of each cable (m), N; finite.
+    pub f_min: &'a [f64],
+    /// Highest tension of each cable (m), N; `>= f_min`, may be `+inf`.
+    pub f_max: &'a [f64],
+}
+
+impl<'a> Problem<'a> {
+    /// Checks and bundles a problem: `W` has `n >= 1` rows and `m >= n`
+    /// columns, all finite; `wrench` has `n` finite entries; `f_min` and
+    /// `f_max` have `m` entries, `f_min` finite, `f_max` not NaN, and
+    /// `f_min <= f_max`. Each error names the argument and the value.
+    pub fn new(
+        wrench_matrix: DMatrixView<'a, f64>,
+        wrench: &'a [f64],
+        f_min: &'a [f64],
+        f_max: &'a [f64],
+    ) -> Result<Self> {
+        let (dof, cables) = wrench_matrix.shape();
+        if dof == 0 {
+            return Err(Error::invalid(
+                "wrench_matrix",
+                "0 rows",
+                "needs at least one row",
+            ));
+        }
+        if cables < dof {
+            return Err(Error::invalid(
+                "wrench_matrix",
+                format!("{dof}x{cables}"),
+                format!(
+                    "needs at least as many cables (columns) as degrees of freedom (rows): \
+                     redundancy {cables} - {dof} < 0"
+                ),
+            ));
+        }
+        for ((i, j), v) in (0..cables)
+            .flat_map(|j| (0..dof).map(move |i| (i, j)))
+            .map(|(i, j)| ((i, j), wrench_matrix[(i, j)]))
+        {
+            if !v.is_finite() {
+                return Err(Error::NonFinite {
+                    field: format!("wrench_matrix[{i}, {j}]"),
+                    value: v,
+                });
+            }
+        }
+        check_len("wrench", wrench.len(), dof)?;
+        check_len("f_min", f_min.len(), cables)?;
+        check_len("f_max", f_max.len(), cables)?;
+        crate::error::check_all_finite("wrench", wrench)?;
+        crate::error::check_all_finite("f_min", f_min)?;
+        for (i, (&lo, &hi)) in f_min.iter().zip(f_max).enumerate() {
+            if hi.is_nan() {
+                return Err(Error::NonFinite {
+                    field: format!("f_max[{i}]"),
+                    value: hi,
+                });
+            }
+            if lo > hi {
+                return Err(Error::invalid(
+                    format!("f_min[{i}]"),
+                    lo,
+                    format!("must be <= f_max[{i}] = {hi}"),
+                ));
+            }
+        }
+        Ok(Problem {
+            wrench_matrix,
+            wrench,
+            f_min,
+            f_max,
+        })
+    }
+
+    /// Degrees of freedom `n` (rows of `W`).
+    pub fn dof(&self) -> usize {
+        self.wrench_matrix.nrows()
+    }
+
+    /// Cables `m` (columns of `W`).
+    pub fn cables(&self) -> usize {
+        self.wrench_matrix.ncols()
+    }
+
+    /// Redundancy `r = m - n`.
+    pub fn redundancy(&self) -> usize {
+        self.cables() - self.dof()
+    }
+
+    /// The margin of tensions `f`: `min_i min(f_i - f_min_i, f_max_i - f_i)`,
+    /// N; `>= 0` iff `f` is within the bounds.
+    pub fn margin_of(&self, f: &[f64]) -> f64 {
+        f.iter()
+            .zip(self.f_min.iter().zip(self.f_max))
+            .map(|(&fi, (&lo, &hi))| (fi - lo).min(hi - fi))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+fn check_len(field: &str, len: usize, expected: usize) -> Result<()> {
+    if len == expected {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("{len} entries"),
+            format!("must have {expected} entries"),
+        ))
+    }
+}
+
+/// Tensions found by a [`Method`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Distribution {
+    /// The cable tensions `f` (m), N.
+    pub tensions: DVector<f64>,
+    /// Their margin ([`Problem::margin_of`]), N, `>= 0`.
+    pub margin: f64,
+}
+
+/// Where a cable stands in an active-set computation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fix {
+    Free,
+    Lower,
+    Upper,
+}
+
+/// The buffers of the closed-form computations.
+#[derive(Debug, Default, Clone)]
+struct Work {
+    /// `W_F W_F^T`, column-major n x n, then its Cholesky factor.
+    gram: Vec<f64>,
+    /// The right-hand side, then `y = (W_F W_F^T)^-1 rhs` (n).
+    y: Vec<f64>,
+    /// The cables' state (m).
+    state: Vec<Fix>,
+}
+
+impl Work {
+    /// `f` with the fixed cables at their bounds and the free ones
+    /// `f_i = r_i - W_i^T y`, `y = (W_F W_F^T)^-1 (w + sum_fixed W_i f_i + sum_free W_i r_i)`,
+    /// where `r_i = ref_mid ? (f_min_i + f_max_i) / 2 : 0`: the solution of
+    /// `W f + w = 0` closest to `r` on the free cables. `false` if
+    /// `W_F W_F^T` is singular.
+    fn project(&mut self, p: &Problem<'_>, mid: bool, f: &mut [f64]) -> bool {
+        let (n, m) = (p.dof(), p.cables());
+        let w = &p.wrench_matrix;
+        self.gram.clear();
+        self.gram.resize(n * n, 0.0);
+        self.y.clear();
+        self.y.extend_from_slice(p.wrench);
+        for j in 0..m {
+            let value = match self.state[j] {
+                Fix::Free if mid => 0.5 * (p.f_min[j] + p.f_max[j]),
+                Fix::Free => 0.0,
+                Fix::Lower => p.f_min[j],
+                Fix::Upper => p.f_max[j],
+            };
+            f[j] = value;
+            for i in 0..n {
+                self.y[i] += w[(i, j)] * value;
+            }
+            if self.state[j] == Fix::Free {
+                for c in 0..n {
+                    let wc = w[(c, j)];
+                    for r in c..n {
+                        self.gram[r + n * c] += w[(r, j)] * wc;
+                    }
+                }
+            }
+        }
+        if !cholesky_solve(&mut self.gram, n, &mut self.y) {
+            return false;
+        }
+        for j in 0..m {
+            if self.state[j] == Fix::Free {
+                let mut s = 0.0;
+                for i in 0..n {
+                    s += w[(i, j)] * self.y[i];
+                }
+                f[j] -= s;
+            }
+        }
+        true
+    }
+
+    /// `W_j^T y` of the last [`Work::project`].
+    fn wty(&self, p: &Problem<'_>, j: usize) -> f64 {
+        (0..p.dof())
+            .map(|i| p.wrench_matrix[(i, j)] * self.y[i])
+            .sum()
+    }
+}
+
+/// A tension-distribution solver of one [`Method`] that keeps its buffers,
+/// its interior-point solvers and, for `min_norm`, the active set of its
+/// last answer from call to call.
+#[derive(Debug)]
+pub struct TensionSolver {
+    method: Method,
+    work: Work,
+    /// The QP of `min_norm`, set up on first use.
+    qp: Option<Conic>,
+    /// The LP of `max_min` and of the max-min margin, set up on first use.
+    lp: Option<Conic>,
+    /// The active set of the last `min_norm` answer (empty: none).
+    previous: Vec<Fix>,
+    /// Whether `solve_into` tries `previous` first.
+    warm: bool,
+}
+
+impl TensionSolver {
+    /// A solver of `method`, warm-starting along trajectories.
+    pub fn new(method: Method) -> Self {
+        TensionSolver {
+            method,
+            work: Work::default(),
+            qp: None,
+            lp: None,
+            previous: Vec::new(),
+            warm: true,
+        }
+    }
+
+    /// The solver's method.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// Turns the warm start of `min_norm` on or off (on by default). Off,
+    /// each answer depends on its problem alone, bit for bit, whatever was
+    /// solved before; the batch functions use it off.
+    pub fn set_warm_start(&mut self, warm: bool) {
+        self.warm = warm;
+        self.previous.clear();
+    }
+
+    /// Forgets the last answer (the next `min_norm` solve starts cold).
+    pub fn forget(&mut self) {
+        self.previous.clear();
+    }
+
+    /// Solves `p` with the solver's method, allocating the answer.
+    pub fn solve(&mut self, p: &Problem<'_>) -> Result<Distribution> {
+        let mut f = DVector::zeros(p.cables());
+        let margin = self.solve_into(p, f.as_mut_slice())?;
+        Ok(Distribution {
+            tensions: f,
+            margin,
+        })
+    }
+
+    /// Solves `p` into `out` (m entries) and returns the answer's margin
+    /// ([`Problem::margin_of`], >= 0 up to the solver's tolerance); no
+    /// allocation once the solver has seen a problem of this shape.
+    ///
+    /// Errors: [`Error::Infeasible`] (with the margin documented there),
+    /// [`Error::RankDeficient`] when `W W^T` is singular (closed forms),
+    /// [`Error::InvalidArgument`] for `out` of the wrong length or for
+    /// `max_min` with an unbounded optimum (no finite `f_max`), and
+    /// [`Error::SolverFailed`].
+    ///
+    /// `min_norm` warm-starts: it first tries the active set (the cables at
+    /// a bound) of its previous answer, solving the equality-constrained
+    /// problem on it exactly and accepting it if it meets the optimality
+    /// (KKT) conditions; otherwise, and on a cold start, it solves the QP
+    /// with clarabel and then polishes clarabel's answer the same way on
+    /// its active set, so that the cables at a bound are exactly at it.
+    pub fn solve_into(&mut self, p: &Problem<'_>, out: &mut [f64]) -> Result<f64> {
+        check_len("out", out.len(), p.cables())?;
+        match self.method {
+            Method::ClosedForm => self.closed_form(p, out, false),
+            Method::ImprovedClosedForm => self.closed_form(p, out, true),
+            Method::MinNorm => self.min_norm(p, out),
+            Method::MaxMin => {
+                let t = self.max_min_into(p, out)?;
+                if t == f64::INFINITY {
+                    return Err(Error::invalid(
+                        "f_max",
+                        "inf",
+                        "max_min needs finite f_max: the cables can pretension the platform \
+                         without bound at this pose",
+                    ));
+                }
+                if t < 0.0 {
+                    return Err(Error::Infeasible {
+                        method: Method::MaxMin.name(),
+                        margin: t,
+                    });
+                }
+                Ok(p.margin_of(out))
+            }
+        }
+    }
+
+    /// The max-min margin of `p` (module doc), N: `>= 0` iff a feasible
+    /// distribution exists; `+inf` or `-inf` as documented there.
+    pub fn max_min_margin(&mut self, p: &Problem<'_>) -> Result<f64> {
+        let lp = self.lp.get_or_insert_with(|| Conic::new(Program::MaxMin));
+        lp_margin(lp, p)
+    }
+
+    fn closed_form(&mut self, p: &Problem<'_>, f: &mut [f64], improved: bool) -> Result<f64> {
+        let method = if improved {
+            Method::ImprovedClosedForm
+        } else {
+            Method::ClosedForm
+        };
+        let (n, m) = (p.dof(), p.cables());
+        if let Some(j) = p.f_max.iter().position(|u| !u.is_finite()) {
+            return Err(Error::invalid(
+                format!("f_max[{j}]"),
+                p.f_max[j],
+                format!("{method} needs finite bounds (it starts from their middle)"),
+            ));
+        }
+        self.work.state.clear();
+        self.work.state.resize(m, Fix::Free);
+        let mut free = m;
+        let mut last_margin = f64::NEG_INFINITY;
+        loop {
+            if !self.work.project(p, true, f) {
+                if free < m {
+                    // The cables left free cannot hold the wrench alone:
+                    // the margin is that of the last tensions found.
+                    return Err(Error::Infeasible {
+                        method: method.name(),
+                        margin: last_margin,
+                    });
+                }
+                return Err(Error::RankDeficient {
+                    what: method.name(),
+                    rows: n,
+                    cols: m,
+                });
+            }
+            // The largest violation among the free cables (the first of equals).
+            let mut worst = None;
+            let mut violation = 0.0;
+            for (j, &fj) in f.iter().enumerate() {
+                if self.work.state[j] != Fix::Free {
+                    continue;
+                }
+                if p.f_min[j] - fj > violation {
+                    violation = p.f_min[j] - fj;
+                    worst = Some((j, Fix::Lower));
+                } else if fj - p.f_max[j] > violation {
+                    violation = fj - p.f_max[j];
+                    worst = Some((j, Fix::Upper));
+                }
+            }
+            last_margin = p.margin_of(f);
+            let Some((j, fix)) = worst else {
+                return Ok(last_margin);
+            };
+            if !improved || free == n {
+                return Err(Error::Infeasible {
+                    method: method.name(),
+                    margin: last_margin,
+                });
+            }
+            self.work.state[j] = fix;
+            free -= 1;
+        }
+    }
+
+    /// The exact `min_norm` answer on the active set in `self.work.state`
+    /// if it meets the KKT conditions (within a tolerance relative to the
+    /// tensions), into `f`.
+    fn min_norm_on_active_set(&mut self, p: &Problem<'_>, f: &mut [f64]) -> bool {
+        let free = self.work.state.iter().filter(|s| **s == Fix::Free).count();
+        if free < p.dof() || !self.work.project(p, false, f) {
+            return false;
+        }
+        let scale = 1.0 + f.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let tol = 1e3 * SOLVER_TOL * scale;
+        (0..p.cables()).all(|j| match self.work.state[j] {
+            Fix::Free => f[j] >= p.f_min[j] - tol && f[j] <= p.f_max[j] + tol,
+            // Stationarity f + W^T y - mu_lo + mu_hi = 0 with the bound's
+            // multiplier >= 0.
+            Fix::Lower => f[j] + self.work.wty(p, j) >= -tol,
+            Fix::Upper => -(f[j] + self.work.wty(p, j)) >= -tol,
+        })
+    }
+
+    fn min_norm(&mut self, p: &Problem<'_>, f: &mut [f64]) -> Result<f64> {
+        let m = p.cables();
+        if self.warm && self.previous.len() == m {
+            self.work.state.clear();
+            self.work.state.extend_from_slice(&self.previous);
+            if self.min_norm_on_active_set(p, f) {
+                return Ok(p.margin_of(f));
+            }
+        }
+        self.previous.clear();
+        let qp = self.qp.get_or_insert_with(|| Conic::new(Program::MinNorm));
+        match qp.solve(p) {
+            Outcome::Solved => {}
+            Outcome::Infeasible => {
+                let lp = self.lp.get_or_insert_with(|| Conic::new(Program::MaxMin));
+                return Err(Error::Infeasible {
+                    method: Method::MinNorm.name(),
+                    margin: lp_margin(lp, p)?,
+                });
+            }
+            // Unbounded cannot happen with the objective |f|^2.
+            Outcome::Unbounded => {
+                return Err(solver_failed(Method::MinNorm, "DualInfeasible".into()));
+            }
+            Outcome::Failed(status) => {
+                return Err(solver_failed(Method::MinNorm, format!("{status:?}")));
+            }
+        }
+        // The active set: a bound is active where its slack is below its
+        // multiplier (complementarity makes one of them about zero).
+        let n = p.dof();
+        let (s, z) = (qp.slack(), qp.dual());
+        let mut upper_row = n + m;
+        self.work.state.clear();
+        for j in 0..m {
+            let mut fix = Fix::Free;
+            if s[n + j] < z[n + j] {
+                fix = Fix::Lower;
+            }
+            if p.f_max[j].is_finite() {
+                if s[upper_row] < z[upper_row] {
+                    fix = Fix::Upper;
+                }
+                upper_row += 1;
+            }
+            self.work.state.push(fix);
+        }
+        let x_ok = qp.x().len() == m;
+        if !x_ok {
+            return Err(solver_failed(Method::MinNorm, "no solution".into()));
+        }
+        if self.min_norm_on_active_set(p, f) {
+            if self.warm {
+                self.previous.extend_from_slice(&self.work.state);
+            }
+        } else {
+            let qp = self.qp.as_ref().expect("set up above");
+            f.copy_from_slice(qp.x());
+        }
+        let margin = p.margin_of(f);
+        Ok(margin)
+    }
+
+    /// The max-min LP into `f`; returns its optimum `t` (`+inf` unbounded,
+    /// `-inf` infeasible; `f` then unspecified).
+    fn max_min_into(&mut self, p: &Problem<'_>, f: &mut [f64]) -> Result<f64> {
+        let lp = self.lp.get_or_insert_with(|| Conic::new(Program::MaxMin));
+        let t = lp_margin(lp, p)?;
+        if t.is_finite() {
+            f.copy_from_slice(&lp.x()[..p.cables()]);
+        }
+        Ok(t)
+    }
+}
+
+/// Solves the max-min LP; its optimum `t`.
+fn lp_margin(lp: &mut Conic, p: &Problem<'_>) -> Result<f64> {
+    match lp.solve(p) {
+        Outcome::Solved => Ok(lp.x()[p.cables()]),
+        Outcome::Infeasible => Ok(f64::NEG_INFINITY),
+        Outcome::Unbounded => Ok(f64::INFINITY),
+        Outcome::Failed(status) => Err(solver_failed(Method::MaxMin, format!("{status:?}"))),
+    }
+}
+
+fn solver_failed(method: Method, status: String) -> Error {
+    Error::SolverFailed {
+        method: method.name(),
+        status,
+    }
+}
+
+/// The tensions of `method` for `p` (a one-off [`TensionSolver`]).
+pub fn distribute(method: Method, p: &Problem<'_>) -> Result<Distribution> {
+    TensionSolver::new(method).solve(p)
+}
+
+/// The max-min margin of `p` (module doc), N.
+pub fn max_min_margin(p: &Problem<'_>) -> Result<f64> {
+    TensionSolver::new(Method::MaxMin).max_min_margin(p)
+}
+
+#[cfg(test)]
+#[path = "distribution_tests.rs"]
+mod tests;
