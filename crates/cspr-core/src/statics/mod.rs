@@ -10,6 +10,8 @@
 
 mod conic;
 pub mod distribution;
+pub mod feasible;
+pub mod hull;
 pub mod workspace;
 
 #[cfg(test)]
