@@ -112,19 +112,23 @@ mod tests {
     use crate::statics::test_robots::ipanema_wrench_matrix;
     use nalgebra::Vector3;
 
-    /// A closure's state for IPAnema: its solver and scratch.
+    /// A feasibility test's state: its solver and scratch.
+    type State = (TensionSolver, Vec<f64>);
+
+    /// IPAnema's feasibility test (f in [1, 10] N, zero wrench) and its
+    /// state's maker.
     fn ipanema_feasible(
         method: Method,
     ) -> (
-        impl Fn() -> (TensionSolver, Vec<f64>) + Sync + Send,
-        impl Fn(&mut (TensionSolver, Vec<f64>), &[f64; 3]) -> bool + Sync + Send,
+        impl Fn() -> State + Sync + Send,
+        impl Fn(&mut State, &[f64; 3]) -> bool + Sync + Send,
     ) {
         let init = move || {
             let mut s = TensionSolver::new(method);
             s.set_warm_start(false);
             (s, vec![0.0; 8])
         };
-        let test = |st: &mut (TensionSolver, Vec<f64>), r: &[f64; 3]| {
+        let test = |st: &mut State, r: &[f64; 3]| {
             let w = ipanema_wrench_matrix(Vector3::from(*r));
             let p = Problem::new(w.as_view(), &[0.0; 6], &[1.0; 8], &[10.0; 8]).unwrap();
             feasibility(&mut st.0, &p, &mut st.1).unwrap().feasible
