@@ -55,6 +55,10 @@ __all__ = [
     "Sample",
     "PathPoint",
     "Repaired",
+    "InfeasibleError",
+    "distribute",
+    "max_min_margin",
+    "TENSION_METHODS",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -82,7 +86,18 @@ class SingularError(CsprError):
     """A matrix is singular at the given pose (or the result is not finite)."""
 
 class ConvergenceError(CsprError):
-    """An iteration (forward kinematics) did not converge."""
+    """An iteration (forward kinematics, an equilibrium, a tension-distribution
+    solver) did not converge."""
+
+class InfeasibleError(CsprError):
+    """No cable tensions within their bounds hold the wrench at this pose (or
+    the closed-form method found none)."""
+
+    margin: float
+    """How far from feasible, N (< 0): the margin of the closed form's
+    tensions, or the max-min margin for min_norm and max_min."""
+    method: str
+    """The tension-distribution method, one of TENSION_METHODS."""
 
 class FileError(CsprError, OSError):
     """A file could not be read or written."""
@@ -840,3 +855,31 @@ class ElasticPlant:
     def timestep(self) -> float: ...
     @property
     def time(self) -> float: ...
+
+TENSION_METHODS: Tuple[str, ...]
+"""The tension-distribution methods: closed_form, improved_closed_form,
+min_norm, max_min (docs/statics.md)."""
+
+def distribute(
+    wrench_matrix: _Array,
+    wrench: _Array,
+    f_min: _Payload,
+    f_max: _Payload,
+    method: str = "min_norm",
+) -> _F64:
+    """The cable tensions (N) that hold `wrench` with the wrench matrix
+    (W f + wrench = 0) within f_min <= f <= f_max, by `method` (one of
+    TENSION_METHODS). wrench_matrix (n, m) or (N, n, m); wrench (n,) or
+    (N, n); f_min, f_max a float or (m,). Returns (m,) or (N, m). Raises
+    InfeasibleError where no tensions are found, SingularError where W W^T
+    is singular (closed forms)."""
+
+def max_min_margin(
+    wrench_matrix: _Array,
+    wrench: _Array,
+    f_min: _Payload,
+    f_max: _Payload,
+) -> Union[float, _F64]:
+    """The max-min margin (N): the largest t with W f + wrench = 0 and
+    f_min + t <= f <= f_max; >= 0 iff a feasible distribution exists. A
+    float, or (N,) for a batch."""

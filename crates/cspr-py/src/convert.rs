@@ -126,7 +126,7 @@ fn check_numeric_in(name: &str, ob: &Bound<'_, PyAny>, budget: &mut usize) -> Py
 }
 
 /// The array behind `ob`, as float64, or an error naming the argument.
-fn read_array<'py>(
+pub(crate) fn read_array<'py>(
     name: &str,
     ob: &Bound<'py, PyAny>,
 ) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {

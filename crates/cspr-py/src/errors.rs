@@ -6,6 +6,7 @@
 //! |   `-- ParseError(InvalidInputError)          bad TOML / JSON documents
 //! |-- SingularError(CsprError)                   singular or ill-conditioned matrix at a pose
 //! |-- ConvergenceError(CsprError)                forward kinematics did not converge
+//! |-- InfeasibleError(CsprError)                 no cable tensions within bounds hold the wrench
 //! |-- InternalError(CsprError)                   a bug: a Rust panic caught at the boundary
 //! `-- FileError(CsprError, OSError)              a file could not be read or written
 //!     |-- MissingFileError(FileError, FileNotFoundError)
@@ -14,7 +15,8 @@
 //!
 //! The message of every exception is the Rust error's message. Where the
 //! error names a field or argument, the exception has it as `field`; an error
-//! in row `k` of a batch has `row = k`.
+//! in row `k` of a batch has `row = k`. An `InfeasibleError` also has
+//! `margin` (N, < 0) and `method`.
 
 use cspr_core::Error;
 use pyo3::prelude::*;
@@ -34,6 +36,8 @@ pub enum Kind {
     Singular,
     /// `ConvergenceError`.
     Convergence,
+    /// `InfeasibleError`.
+    Infeasible,
     /// `FileError`.
     File,
     /// `MissingFileError`.
@@ -52,12 +56,13 @@ enum Base {
 
 impl Kind {
     /// Every class, parents before children.
-    pub const ALL: [Kind; 9] = [
+    pub const ALL: [Kind; 10] = [
         Kind::Cspr,
         Kind::InvalidInput,
         Kind::Parse,
         Kind::Singular,
         Kind::Convergence,
+        Kind::Infeasible,
         Kind::File,
         Kind::MissingFile,
         Kind::ExistingFile,
@@ -71,6 +76,7 @@ impl Kind {
             Kind::Parse => "ParseError",
             Kind::Singular => "SingularError",
             Kind::Convergence => "ConvergenceError",
+            Kind::Infeasible => "InfeasibleError",
             Kind::File => "FileError",
             Kind::MissingFile => "MissingFileError",
             Kind::ExistingFile => "ExistingFileError",
@@ -83,7 +89,9 @@ impl Kind {
             Kind::Cspr => &[Base::Builtin("Exception")],
             Kind::InvalidInput => &[Base::Own(Kind::Cspr), Base::Builtin("ValueError")],
             Kind::Parse => &[Base::Own(Kind::InvalidInput)],
-            Kind::Singular | Kind::Convergence | Kind::Internal => &[Base::Own(Kind::Cspr)],
+            Kind::Singular | Kind::Convergence | Kind::Infeasible | Kind::Internal => {
+                &[Base::Own(Kind::Cspr)]
+            }
             Kind::File => &[Base::Own(Kind::Cspr), Base::Builtin("OSError")],
             Kind::MissingFile => &[Base::Own(Kind::File), Base::Builtin("FileNotFoundError")],
             Kind::ExistingFile => &[Base::Own(Kind::File), Base::Builtin("FileExistsError")],
@@ -105,7 +113,15 @@ impl Kind {
                  matrix's reciprocal condition number (1-norm) is below 1e-8 (e.g. every cable \
                  horizontal), a cable is shorter than 1e-6 m, or the result is not finite."
             }
-            Kind::Convergence => "An iteration (forward kinematics) did not converge.",
+            Kind::Convergence => {
+                "An iteration (forward kinematics, an equilibrium, a tension-distribution \
+                 solver) did not converge."
+            }
+            Kind::Infeasible => {
+                "No cable tensions within their bounds hold the wrench at this pose (or the \
+                 closed-form method found none). `margin` (N, < 0) says how far from \
+                 feasible, `method` names the tension-distribution method."
+            }
             Kind::File => "A file could not be read or written. Also an OSError.",
             Kind::MissingFile => "The file does not exist. Also a FileNotFoundError.",
             Kind::ExistingFile => {
@@ -139,7 +155,9 @@ impl Kind {
             Error::Singular { .. }
             | Error::IllConditioned { .. }
             | Error::ZeroLengthCable { .. } => Kind::Singular,
-            Error::NoConvergence { .. } => Kind::Convergence,
+            Error::NoConvergence { .. } | Error::SolverFailed { .. } => Kind::Convergence,
+            Error::Infeasible { .. } => Kind::Infeasible,
+            Error::RankDeficient { .. } => Kind::Singular,
             Error::Io { .. } => Kind::File,
             _ => Kind::Cspr,
         }
@@ -224,7 +242,20 @@ pub fn at_row(e: Error, row: Option<usize>) -> PyErr {
         Some(k) => format!("row {k}: {e}"),
         None => e.to_string(),
     };
-    new_error(Kind::of(&e), message, field_of(&e), row)
+    let err = new_error(Kind::of(&e), message, field_of(&e), row);
+    if let Error::Infeasible { method, margin } = e {
+        return Python::attach(|py| {
+            let exc = err.value(py);
+            match exc
+                .setattr("margin", margin)
+                .and_then(|()| exc.setattr("method", method))
+            {
+                Ok(()) => err.clone_ref(py),
+                Err(e) => e,
+            }
+        });
+    }
+    err
 }
 
 /// A bad argument found by the bindings themselves (a wrong shape or type).

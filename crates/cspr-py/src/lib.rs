@@ -30,6 +30,7 @@ pub mod scenario;
 pub mod schema;
 pub mod sim;
 pub mod simd;
+pub mod statics;
 pub mod trajectory;
 pub mod workspace;
 
@@ -66,5 +67,6 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
     elastic::register(m)?;
+    statics::register(m)?;
     Ok(())
 }
