@@ -128,7 +128,11 @@ fn bench(c: &mut Criterion) {
     for warm in [false, true] {
         let mut solver = TensionSolver::new(Method::MinNorm);
         solver.set_warm_start(warm);
-        let name = if warm { "min_norm_path_warm" } else { "min_norm_path_cold" };
+        let name = if warm {
+            "min_norm_path_warm"
+        } else {
+            "min_norm_path_cold"
+        };
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut feasible = 0;
@@ -156,9 +160,15 @@ fn bench(c: &mut Criterion) {
                 let p = Problem::new(st.1.as_view(), &[0.0; 6], &[1.0; 8], &[10.0; 8]).unwrap();
                 feasibility(&mut st.0, &p, &mut st.2).unwrap().feasible
             };
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap();
             pool.install(|| {
-                black_box(workspace_hull_with([0.0, 0.0, 1.0], &HullOptions::default(), init, test).unwrap())
+                black_box(
+                    workspace_hull_with([0.0, 0.0, 1.0], &HullOptions::default(), init, test)
+                        .unwrap(),
+                )
             })
         })
     });

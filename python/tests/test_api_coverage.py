@@ -46,6 +46,11 @@ BAD = [
 ]
 
 
+#: A planar point mass on three cables that all pull upwards (no cable
+#: pretensions the others, so the max-min margin is finite without f_max).
+PLANAR_W = np.array([[-0.6, 0.0, 0.6], [0.8, 1.0, 0.8]])
+
+
 def elastic_plant():
     return cspr.ElasticPlant(ROBOT, Q)
 
@@ -168,6 +173,15 @@ CALLS = {
     "ElasticPlant.energy": (lambda: elastic_plant().energy, {}),
     "ElasticPlant.highest_frequency": (lambda: elastic_plant().highest_frequency, {}),
     "simd": (lambda: cspr.simd, {}),
+    "distribute": (
+        lambda: cspr.distribute,
+        {"wrench_matrix": PLANAR_W, "wrench": [0.0, -9.81], "f_min": 1.0, "f_max": 100.0,
+         "method": "min_norm"},
+    ),
+    "max_min_margin": (
+        lambda: cspr.max_min_margin,
+        {"wrench_matrix": PLANAR_W, "wrench": [0.0, -9.81], "f_min": 1.0, "f_max": 100.0},
+    ),
     "option_schema": (lambda: cspr.option_schema, {}),
 }
 

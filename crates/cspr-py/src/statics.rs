@@ -38,7 +38,10 @@ fn bound(name: &'static str, ob: &Obj<'_>, cables: usize) -> PyResult<Vec<f64>> 
     let array = read_array(name, ob)?;
     let view = array.as_array();
     match view.shape() {
-        [] => Ok(vec![view.iter().copied().next().unwrap_or(f64::NAN); cables]),
+        [] => Ok(vec![
+            view.iter().copied().next().unwrap_or(f64::NAN);
+            cables
+        ]),
         [m] if *m == cables => Ok(view.iter().copied().collect()),
         s => Err(invalid_input(
             name,

@@ -408,6 +408,15 @@ impl TensionSolver {
     /// its active set, so that the cables at a bound are exactly at it.
     pub fn solve_into(&mut self, p: &Problem<'_>, out: &mut [f64]) -> Result<f64> {
         check_len("out", out.len(), p.cables())?;
+        let margin = self.solve_unchecked(p, out)?;
+        if out.iter().all(|f| f.is_finite()) {
+            Ok(margin)
+        } else {
+            Err(overflow(self.method))
+        }
+    }
+
+    fn solve_unchecked(&mut self, p: &Problem<'_>, out: &mut [f64]) -> Result<f64> {
         match self.method {
             Method::ClosedForm => self.closed_form(p, out, false),
             Method::ImprovedClosedForm => self.closed_form(p, out, true),
@@ -437,7 +446,11 @@ impl TensionSolver {
     /// distribution exists; `+inf` or `-inf` as documented there.
     pub fn max_min_margin(&mut self, p: &Problem<'_>) -> Result<f64> {
         let lp = self.lp.get_or_insert_with(|| Conic::new(Program::MaxMin));
-        lp_margin(lp, p)
+        let margin = lp_margin(lp, p)?;
+        if margin.is_nan() {
+            return Err(overflow(Method::MaxMin));
+        }
+        Ok(margin)
     }
 
     fn closed_form(&mut self, p: &Problem<'_>, f: &mut [f64], improved: bool) -> Result<f64> {
@@ -606,6 +619,14 @@ fn lp_margin(lp: &mut Conic, p: &Problem<'_>) -> Result<f64> {
         Outcome::Unbounded => Ok(f64::INFINITY),
         Outcome::Failed(status) => Err(solver_failed(Method::MaxMin, format!("{status:?}"))),
     }
+}
+
+/// The error of an answer that is not finite although every input is.
+fn overflow(method: Method) -> Error {
+    solver_failed(
+        method,
+        "the answer is not finite: the inputs are so large that they overflow it".into(),
+    )
 }
 
 fn solver_failed(method: Method, status: String) -> Error {
