@@ -1,4 +1,4 @@
-//! Tension distribution of an 8-cable, 6-DOF robot (IPAnema 1's geometry)
+//! Tension distribution of an 8-cable, 6-DOF robot (the built-in IPAnema 1)
 //! over 10 000 poses on one thread, each method, and IPAnema's workspace
 //! hull (WireX's published case).
 //!
@@ -18,7 +18,8 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
-use cspr::nalgebra::{DMatrix, Vector3};
+use cspr::model::{CableRobot, Pose};
+use cspr::nalgebra::{DMatrix, UnitQuaternion, Vector3};
 use cspr::statics::distribution::{Method, Problem, TensionSolver};
 use cspr::statics::feasible::feasibility;
 use cspr::statics::hull::{workspace_hull_with, HullOptions};
@@ -26,45 +27,15 @@ use cspr::statics::hull::{workspace_hull_with, HullOptions};
 /// Poses of the bench.
 const POSES: usize = 10_000;
 
-/// IPAnema 1 (WireX `IPAnema.wcrfx`): frame exits, m.
-const EXITS: [[f64; 3]; 8] = [
-    [-2.0, 1.5, 2.0],
-    [2.0, 1.5, 2.0],
-    [2.0, -1.5, 2.0],
-    [-2.0, -1.5, 2.0],
-    [-2.0, 1.5, 0.0],
-    [2.0, 1.5, 0.0],
-    [2.0, -1.5, 0.0],
-    [-2.0, -1.5, 0.0],
-];
-
-/// IPAnema 1's platform attachments, m.
-const ATTACHMENTS: [[f64; 3]; 8] = [
-    [-0.06, 0.06, 0.0],
-    [0.06, 0.06, 0.0],
-    [0.06, -0.06, 0.0],
-    [-0.06, -0.06, 0.0],
-    [-0.06, 0.06, 0.0],
-    [0.06, 0.06, 0.0],
-    [0.06, -0.06, 0.0],
-    [-0.06, -0.06, 0.0],
-];
-
-/// The 6 x 8 wrench matrix at position `r`, R = I, into `w`.
-fn wrench_matrix(r: Vector3<f64>, w: &mut DMatrix<f64>) {
-    for (j, (a, b)) in EXITS.iter().zip(&ATTACHMENTS).enumerate() {
-        let b = Vector3::from(*b);
-        let u = (Vector3::from(*a) - r - b).normalize();
-        let m = b.cross(&u);
-        for i in 0..3 {
-            w[(i, j)] = u[i];
-            w[(i + 3, j)] = m[i];
-        }
-    }
+/// The 6 x 8 wrench matrix of `robot` at position `r`, R = I, into `w`.
+fn wrench_matrix(robot: &CableRobot, r: Vector3<f64>, w: &mut DMatrix<f64>) {
+    robot
+        .wrench_matrix_into(&Pose::spatial(r, UnitQuaternion::identity()), w)
+        .unwrap();
 }
 
 /// The bench's poses from a fixed linear congruential generator.
-fn poses() -> Vec<DMatrix<f64>> {
+fn poses(robot: &CableRobot) -> Vec<DMatrix<f64>> {
     let mut state: u64 = 0x2545_f491_4f6c_dd1d;
     let mut next = move || {
         state = state
@@ -76,14 +47,15 @@ fn poses() -> Vec<DMatrix<f64>> {
         .map(|_| {
             let r = Vector3::new(-1.5 + 3.0 * next(), -1.0 + 2.0 * next(), 0.3 + 1.4 * next());
             let mut w = DMatrix::zeros(6, 8);
-            wrench_matrix(r, &mut w);
+            wrench_matrix(robot, r, &mut w);
             w
         })
         .collect()
 }
 
 fn bench(c: &mut Criterion) {
-    let ws = poses();
+    let robot = CableRobot::builtin("ipanema1").unwrap();
+    let ws = poses(&robot);
     let wrench = [0.0, 0.0, -9.81 * 5.0, 0.0, 0.0, 0.0];
     let (f_min, f_max) = ([1.0; 8], [100.0; 8]);
     let mut out = [0.0; 8];
@@ -121,7 +93,11 @@ fn bench(c: &mut Criterion) {
         .map(|k| {
             let s = k as f64 / POSES as f64;
             let mut w = DMatrix::zeros(6, 8);
-            wrench_matrix(Vector3::new(-1.0 + 2.0 * s, 0.5 * s, 0.6 + 0.6 * s), &mut w);
+            wrench_matrix(
+                &robot,
+                Vector3::new(-1.0 + 2.0 * s, 0.5 * s, 0.6 + 0.6 * s),
+                &mut w,
+            );
             w
         })
         .collect();
@@ -156,7 +132,7 @@ fn bench(c: &mut Criterion) {
                 (s, DMatrix::zeros(6, 8), [0.0; 8])
             };
             let test = |st: &mut (TensionSolver, DMatrix<f64>, [f64; 8]), r: &[f64; 3]| {
-                wrench_matrix(Vector3::from(*r), &mut st.1);
+                wrench_matrix(&robot, Vector3::from(*r), &mut st.1);
                 let p = Problem::new(st.1.as_view(), &[0.0; 6], &[1.0; 8], &[10.0; 8]).unwrap();
                 feasibility(&mut st.0, &p, &mut st.2).unwrap().feasible
             };

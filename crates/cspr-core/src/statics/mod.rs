@@ -5,6 +5,7 @@
 //!   norm, max-min), and the max-min margin of a pose;
 //! - [`feasible`]: wrench feasibility of many poses, in parallel;
 //! - [`hull`]: the workspace hull by ray bisection, its volume and surface;
+//! - [`robot`]: all of these for a [`crate::model::CableRobot`] at its poses;
 //! - [`workspace`]: the pair-tension statics of the paper's robot over
 //!   poses, yaw ranges and maps.
 
@@ -12,6 +13,7 @@ mod conic;
 pub mod distribution;
 pub mod feasible;
 pub mod hull;
+pub mod robot;
 pub mod workspace;
 
 #[cfg(test)]

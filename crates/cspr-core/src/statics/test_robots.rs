@@ -1,57 +1,20 @@
 //! Robots and random problems of the statics tests.
 
-use nalgebra::{DMatrix, Vector3};
+use std::sync::OnceLock;
+
+use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 
 use super::distribution::Problem;
+use crate::model::{CableRobot, Pose};
 
-/// IPAnema 1 (WireX `IPAnema.wcrfx`): frame exits and platform
-/// attachments, m.
-pub(crate) const IPANEMA_EXITS: [[f64; 3]; 8] = [
-    [-2.0, 1.5, 2.0],
-    [2.0, 1.5, 2.0],
-    [2.0, -1.5, 2.0],
-    [-2.0, -1.5, 2.0],
-    [-2.0, 1.5, 0.0],
-    [2.0, 1.5, 0.0],
-    [2.0, -1.5, 0.0],
-    [-2.0, -1.5, 0.0],
-];
-
-/// IPAnema 1's platform attachments, platform frame, m.
-pub(crate) const IPANEMA_ATTACHMENTS: [[f64; 3]; 8] = [
-    [-0.06, 0.06, 0.0],
-    [0.06, 0.06, 0.0],
-    [0.06, -0.06, 0.0],
-    [-0.06, -0.06, 0.0],
-    [-0.06, 0.06, 0.0],
-    [0.06, 0.06, 0.0],
-    [0.06, -0.06, 0.0],
-    [-0.06, -0.06, 0.0],
-];
-
-/// The 6 x m wrench matrix of a spatial robot at position `r`, R = I.
-pub(crate) fn spatial_wrench_matrix(
-    exits: &[[f64; 3]],
-    attachments: &[[f64; 3]],
-    r: Vector3<f64>,
-) -> DMatrix<f64> {
-    let mut w = DMatrix::zeros(6, exits.len());
-    for (j, (a, b)) in exits.iter().zip(attachments).enumerate() {
-        let b = Vector3::from(*b);
-        let u = (Vector3::from(*a) - r - b).normalize();
-        let m = b.cross(&u);
-        for i in 0..3 {
-            w[(i, j)] = u[i];
-            w[(i + 3, j)] = m[i];
-        }
-    }
-    w
-}
-
-/// IPAnema 1's wrench matrix at `r`, R = I.
+/// IPAnema 1's wrench matrix at `r`, R = I (the built-in robot).
 pub(crate) fn ipanema_wrench_matrix(r: Vector3<f64>) -> DMatrix<f64> {
-    spatial_wrench_matrix(&IPANEMA_EXITS, &IPANEMA_ATTACHMENTS, r)
+    static IPANEMA: OnceLock<CableRobot> = OnceLock::new();
+    let robot = IPANEMA.get_or_init(|| CableRobot::builtin("ipanema1").unwrap());
+    robot
+        .wrench_matrix(&Pose::spatial(r, UnitQuaternion::identity()))
+        .unwrap()
 }
 
 /// A random problem that owns its numbers.
