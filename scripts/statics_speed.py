@@ -12,7 +12,9 @@ call per pose, and every max-min margin is checked against scipy's optimum
 (the script fails if one differs by more than 1e-6 N). Block
 ``statics-speed`` gets the table (per-pose times of this machine, not
 compared by ``--check``); block ``statics-bench`` gets the criterion
-medians of ``cargo bench --bench statics`` if they are in target/criterion.
+medians of ``cargo bench --bench statics`` if they are in target/criterion;
+block ``statics-hull`` the hull of WireX's published IPAnema 1 case beside
+WireX's numbers (compared by ``--check``).
 """
 
 from __future__ import annotations
@@ -32,25 +34,36 @@ import docblocks  # noqa: E402
 import cspr  # noqa: E402
 
 PAGE = "docs/statics.md"
-EXITS = np.array(
-    [[-2, 1.5, 2], [2, 1.5, 2], [2, -1.5, 2], [-2, -1.5, 2],
-     [-2, 1.5, 0], [2, 1.5, 0], [2, -1.5, 0], [-2, -1.5, 0]], dtype=float)
-ATTACH = np.array(
-    [[-0.06, 0.06, 0], [0.06, 0.06, 0], [0.06, -0.06, 0], [-0.06, -0.06, 0]] * 2,
-    dtype=float)
+ROBOT = cspr.CableRobot.builtin("ipanema1")
 F_MIN, F_MAX, MASS = 1.0, 100.0, 5.0
 #: Poses of the bench, for per-pose medians.
 BENCH_POSES = 10_000
 
 
 def wrench_matrices(n: int) -> np.ndarray:
-    """(n, 6, 8) wrench matrices at poses from a fixed generator."""
+    """(n, 6, 8) wrench matrices of IPAnema 1 at poses from a fixed generator."""
     rng = np.random.default_rng(20261220)
     r = rng.uniform([-1.5, -1.0, 0.3], [1.5, 1.0, 1.7], size=(n, 3))
-    u = EXITS[None] - r[:, None, :] - ATTACH[None]
-    u /= np.linalg.norm(u, axis=2, keepdims=True)
-    m = np.cross(ATTACH[None], u)
-    return np.concatenate([u.transpose(0, 2, 1), m.transpose(0, 2, 1)], axis=1)
+    return ROBOT.wrench_matrix(np.hstack([r, np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))]))
+
+
+WIREX = {"volume": 5.731436529861277, "surface": 17.789244457956457}
+
+
+def wirex_hull() -> dict:
+    """WireX's published IPAnema 1 hull case."""
+    return cspr.workspace_hull(ROBOT, [0.0, 0.0, 1.0], f_min=1.0, f_max=10.0, wrench=np.zeros(6))
+
+
+def hull_block() -> str:
+    h = wirex_hull()
+    lines = ["| quantity | cspr | WireX (published) | relative difference |", "|---|---|---|---|"]
+    for key, unit in (("volume", "m^3"), ("surface", "m^2")):
+        rel = abs(h[key] - WIREX[key]) / WIREX[key]
+        lines.append(f"| {key} | {h[key]:.15f} {unit} | {WIREX[key]:.15f} {unit} | {rel:.1e} |")
+    lines.append("")
+    lines.append(f"{len(h['vertices'])} rays, {len(h['triangles'])} triangles.")
+    return "\n".join(lines)
 
 
 def scipy_margin(w: np.ndarray, wrench: np.ndarray) -> float:
@@ -115,10 +128,12 @@ def measure(poses: int, scipy_poses: int, repeats: int) -> str:
         t_batch = best_of(repeats, run) / poses
         rows.append(f"| `{method}` | {us(t_batch)} | {us(t_scipy)} | {t_scipy / t_batch:.0f}x |")
     t_margin = best_of(repeats, lambda: cspr.max_min_margin(ws, wrench, F_MIN, F_MAX)) / poses
+    t_hull = best_of(repeats, wirex_hull)
     rows.append(
         f"| `max_min_margin` (one batched call) | {us(t_margin)} | {us(t_scipy)} | "
         f"{t_scipy / t_margin:.0f}x |"
     )
+    rows.append(f"| IPAnema hull (`workspace_hull`, 258 rays, all threads) | {t_hull * 1e3:.3g} ms | | |")
     rows.append("")
     rows.append(
         f"{poses} poses ({100 * feasible:.1f} % feasible), one `cspr.distribute` call per pose "
@@ -150,7 +165,7 @@ def main() -> int:
         ap.add_argument("--print", action="store_true", help="print the tables, change nothing")
 
     def build(args) -> Dict[str, str]:
-        blocks = {}
+        blocks = {"statics-hull": hull_block()}
         try:
             blocks["statics-bench"] = bench_block()
         except docblocks.Skip as e:

@@ -59,6 +59,8 @@ __all__ = [
     "distribute",
     "max_min_margin",
     "TENSION_METHODS",
+    "wrench_feasible",
+    "workspace_hull",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -883,3 +885,42 @@ def max_min_margin(
     """The max-min margin (N): the largest t with W f + wrench = 0 and
     f_min + t <= f <= f_max; >= 0 iff a feasible distribution exists. A
     float, or (N,) for a batch."""
+
+def wrench_feasible(
+    robot: Any,
+    poses: _Array,
+    wrench: Optional[_Array] = None,
+    payload: float = 0.0,
+    method: str = "max_min",
+    f_min: Optional[_Payload] = None,
+    f_max: Optional[_Payload] = None,
+) -> Tuple[Any, Any]:
+    """Wrench feasibility of the poses of a CableRobot: (feasible (N,),
+    margin (N,)), or two scalars for one pose. With max_min or min_norm the
+    margin is the max-min margin (feasible iff >= 0); with a closed form,
+    the margin of its tensions. wrench=None: gravity with `payload` (kg)."""
+
+class _Hull(TypedDict):
+    volume: float
+    surface: float
+    vertices: _F64
+    triangles: npt.NDArray[np.int64]
+    center: _F64
+    center_feasible: bool
+
+def workspace_hull(
+    robot: Any,
+    center: _Array,
+    method: str = "closed_form",
+    f_min: Optional[_Payload] = None,
+    f_max: Optional[_Payload] = None,
+    wrench: Optional[_Array] = None,
+    subdivisions: int = 3,
+    tol: float = 1e-4,
+    payload: float = 0.0,
+    orientation: Optional[_Array] = None,
+    search_max: float = 12.0,
+) -> _Hull:
+    """The hull of a CableRobot's wrench-feasible workspace around `center`
+    (3,) at constant orientation, by ray bisection (docs/statics.md): volume
+    (m^3), surface (m^2), vertices (V, 3), triangles (T, 3)."""

@@ -7,20 +7,17 @@ from hypothesis import strategies as st
 
 import cspr
 
-# IPAnema 1 (WireX IPAnema.wcrfx): frame exits and platform attachments, m.
-EXITS = np.array(
-    [[-2, 1.5, 2], [2, 1.5, 2], [2, -1.5, 2], [-2, -1.5, 2],
-     [-2, 1.5, 0], [2, 1.5, 0], [2, -1.5, 0], [-2, -1.5, 0]], dtype=float)
-ATTACH = np.array(
-    [[-0.06, 0.06, 0], [0.06, 0.06, 0], [0.06, -0.06, 0], [-0.06, -0.06, 0]] * 2,
-    dtype=float)
+IPANEMA = cspr.CableRobot.builtin("ipanema1")
+
+
+def pose(r):
+    """IPAnema's pose at position r, R = I."""
+    return np.concatenate([np.asarray(r, dtype=float), [1.0, 0.0, 0.0, 0.0]])
 
 
 def wrench_matrix(r):
     """IPAnema's 6 x 8 wrench matrix at position r, R = I."""
-    u = EXITS - np.asarray(r, dtype=float) - ATTACH
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
-    return np.vstack([u.T, np.cross(ATTACH, u).T])
+    return IPANEMA.wrench_matrix(pose(r))
 
 
 def weight(mass):
@@ -145,3 +142,42 @@ def test_invariants(r, mass, floor):
         assert (f - floor).min() <= margin + 1e-7 * (1 + f_max)
         if "min_norm" in answers:
             assert np.linalg.norm(answers["min_norm"]) <= np.linalg.norm(f) + 1e-7 * (1 + f_max)
+
+
+def test_wirex_hull():
+    # WireX's published hull of IPAnema 1 (closed form, f in [1, 10] N, zero
+    # wrench, R = I, centre (0, 0, 1), 3 subdivisions, bisection to 1e-4 m).
+    h = cspr.workspace_hull(IPANEMA, [0.0, 0.0, 1.0], f_min=1.0, f_max=10.0, wrench=np.zeros(6))
+    assert h["vertices"].shape == (258, 3) and h["triangles"].shape == (512, 3)
+    assert h["center_feasible"]
+    np.testing.assert_allclose(h["volume"], 5.731436529861277, rtol=1e-6)
+    np.testing.assert_allclose(h["surface"], 17.789244457956457, rtol=1e-6)
+    exact = cspr.workspace_hull(IPANEMA, [0.0, 0.0, 1.0], method="max_min", f_min=1.0,
+                                f_max=10.0, wrench=np.zeros(6), subdivisions=1)
+    assert exact["volume"] > 0
+
+
+def test_robot_tension_distribution_holds_gravity():
+    q = pose([0.2, -0.1, 0.9])
+    f = IPANEMA.tension_distribution(q, payload=2.0, f_min=1.0, f_max=1000.0)
+    np.testing.assert_allclose(
+        IPANEMA.wrench_matrix(q) @ f + IPANEMA.gravity_wrench(q, payload=2.0), 0.0, atol=1e-8)
+    batch = IPANEMA.tension_distribution(np.stack([q, q]), payload=2.0, f_min=1.0, f_max=1000.0)
+    assert batch.shape == (2, 8)
+    np.testing.assert_array_equal(batch[1], f)
+    with pytest.raises(cspr.InvalidInputError) as e:
+        IPANEMA.tension_distribution(q, wrench=np.zeros(5))
+    assert e.value.field == "wrench"
+
+
+def test_wrench_feasible_matches_max_min_tension():
+    qs = np.stack([pose([x, 0.3, 1.0]) for x in np.linspace(-1.9, 1.9, 9)])
+    feasible, margin = cspr.wrench_feasible(IPANEMA, qs, wrench=np.zeros(6), f_min=1.0, f_max=10.0)
+    assert feasible.shape == margin.shape == (9,)
+    np.testing.assert_array_equal(feasible, margin >= 0)
+    assert feasible.any()
+    one = cspr.wrench_feasible(IPANEMA, qs[4], wrench=np.zeros(6), f_min=1.0, f_max=10.0)
+    assert one[1] == margin[4]
+    # With the robot's own limits, the margin is max_min_tension's.
+    _, own = cspr.wrench_feasible(IPANEMA, qs, payload=1.0)
+    np.testing.assert_array_equal(own, IPANEMA.max_min_tension(qs, payload=1.0))

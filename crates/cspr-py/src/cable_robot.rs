@@ -82,7 +82,7 @@ fn loaded(r: cspr_core::Result<CableRobot>) -> PyResult<PyCableRobot> {
 
 impl PyCableRobot {
     /// The poses of argument `name`, one or a batch, validated.
-    fn poses(&self, name: &'static str, ob: &Obj<'_>) -> PyResult<(Vec<Pose>, Rows)> {
+    pub(crate) fn poses(&self, name: &'static str, ob: &Obj<'_>) -> PyResult<(Vec<Pose>, Rows)> {
         let size = self.inner.kind().pose_size();
         let (flat, rows) = parse(name, ob, size, check_finite)?;
         let poses = flat
