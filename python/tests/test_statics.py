@@ -54,7 +54,7 @@ def test_infeasible_error_carries_the_margin():
 
 
 def test_batch_rows_equal_single_calls():
-    rs = np.array([[0.0, 0.0, 1.0], [0.5, -0.3, 0.8], [-1.0, 0.6, 1.4]])
+    rs = np.array([[0.0, 0.0, 1.0], [0.3, -0.2, 0.9], [-0.4, 0.3, 1.1]])
     ws = np.stack([wrench_matrix(r) for r in rs])
     for method in cspr.TENSION_METHODS:
         batch = cspr.distribute(ws, weight(2.0), 1.0, 100.0, method=method)
@@ -78,7 +78,7 @@ def test_an_error_in_a_batch_names_its_row():
 def test_bad_input_names_the_argument():
     w = wrench_matrix([0, 0, 1])
     cases = [
-        ((w[:, :5].T, np.zeros(6), 1.0, 10.0), "wrench_matrix"),
+        ((w[:5].T, np.zeros(8), 1.0, 10.0), "wrench_matrix"),
         ((w, np.zeros(5), 1.0, 10.0), "wrench"),
         ((w, np.zeros(6), np.ones(7), 10.0), "f_min"),
         ((w, np.zeros(6), 11.0, 10.0), "f_min[0]"),

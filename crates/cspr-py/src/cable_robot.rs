@@ -53,7 +53,12 @@ impl From<CableRobot> for PyCableRobot {
 }
 
 /// `flat` as a float64 array of shape `rows` then `item`.
-fn array<'py>(py: Python<'py>, rows: Rows, item: &[usize], flat: Vec<f64>) -> PyResult<Obj<'py>> {
+pub(crate) fn array<'py>(
+    py: Python<'py>,
+    rows: Rows,
+    item: &[usize],
+    flat: Vec<f64>,
+) -> PyResult<Obj<'py>> {
     let shape: Vec<usize> = rows.into_iter().chain(item.iter().copied()).collect();
     let a = ArrayD::from_shape_vec(IxDyn(&shape), flat)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;

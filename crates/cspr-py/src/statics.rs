@@ -23,7 +23,7 @@ use cspr_core::statics::hull::HullOptions;
 use cspr_core::statics::robot::Load;
 use pyo3::types::PyDict;
 
-use crate::cable_robot::PyCableRobot;
+use crate::cable_robot::{array, PyCableRobot};
 use crate::control::Obj;
 use crate::convert::{common_rows, parse, read_array, Rows};
 use crate::errors::{at_row, invalid_input, to_py};
@@ -149,13 +149,7 @@ pub fn distribute<'py>(
         problems.run(method, m, |s, p, out| s.solve_into(p, out).map(|_| ()))
     })?
     .map_err(|(e, row)| at_row(e, row))?;
-    match problems.rows {
-        None => Ok(out.into_pyarray(py).into_any()),
-        Some(k) => Ok(Array2::from_shape_vec((k, m), out)
-            .expect("k rows of m")
-            .into_pyarray(py)
-            .into_any()),
-    }
+    array(py, problems.rows, &[m], out)
 }
 
 /// The max-min margin (N): the largest t with W f + wrench = 0 and
@@ -270,13 +264,7 @@ impl PyCableRobot {
             .iter()
             .flat_map(|d| d.tensions.iter().copied())
             .collect();
-        match rows {
-            None => Ok(flat.into_pyarray(py).into_any()),
-            Some(k) => Ok(Array2::from_shape_vec((k, m), flat)
-                .expect("k rows of m")
-                .into_pyarray(py)
-                .into_any()),
-        }
+        array(py, rows, &[m], flat)
     }
 
     /// The max-min tension at `pose`, N: the largest t such that tensions
