@@ -139,7 +139,8 @@ def measure(poses: int, scipy_poses: int, repeats: int) -> str:
         f"{poses} poses ({100 * feasible:.1f} % feasible), one `cspr.distribute` call per pose "
         f"(Python overhead included); scipy on the first {scipy_poses}, whose max-min margins "
         f"agree with cspr's to {worst:.1e} N. numpy {np.__version__}, "
-        f"scipy {__import__('scipy').__version__}, best of {repeats}."
+        f"scipy {__import__('scipy').__version__}, best of {repeats}; load average "
+        f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores during the run."
     )
     return "\n".join(rows)
 

@@ -46,6 +46,10 @@ BAD = [
 ]
 
 
+#: IPAnema 1 and a pose of it.
+IPANEMA = cspr.CableRobot.builtin("ipanema1")
+IPANEMA_POSE = np.array([0.1, 0.2, 1.0, 1.0, 0.0, 0.0, 0.0])
+
 #: A planar point mass on three cables that all pull upwards (no cable
 #: pretensions the others, so the max-min margin is finite without f_max).
 PLANAR_W = np.array([[-0.6, 0.0, 0.6], [0.8, 1.0, 0.8]])
@@ -177,6 +181,26 @@ CALLS = {
         lambda: cspr.distribute,
         {"wrench_matrix": PLANAR_W, "wrench": [0.0, -9.81], "f_min": 1.0, "f_max": 100.0,
          "method": "min_norm"},
+    ),
+    "wrench_feasible": (
+        lambda: cspr.wrench_feasible,
+        {"robot": IPANEMA, "poses": IPANEMA_POSE, "wrench": None, "payload": 0.5,
+         "method": "max_min", "f_min": 1.0, "f_max": 100.0},
+    ),
+    "workspace_hull": (
+        lambda: cspr.workspace_hull,
+        {"robot": IPANEMA, "center": [0.0, 0.0, 1.0], "method": "closed_form", "f_min": 1.0,
+         "f_max": 10.0, "wrench": np.zeros(6), "subdivisions": 1, "tol": 1e-2, "payload": 0.0,
+         "orientation": [1.0, 0.0, 0.0, 0.0], "search_max": 4.0},
+    ),
+    "CableRobot.tension_distribution": (
+        lambda: IPANEMA.tension_distribution,
+        {"pose": IPANEMA_POSE, "wrench": None, "method": "min_norm", "f_min": 1.0,
+         "f_max": 100.0, "payload": 0.5},
+    ),
+    "CableRobot.max_min_tension": (
+        lambda: IPANEMA.max_min_tension,
+        {"pose": IPANEMA_POSE, "wrench": None, "payload": 0.5},
     ),
     "max_min_margin": (
         lambda: cspr.max_min_margin,
