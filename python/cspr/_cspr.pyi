@@ -29,6 +29,7 @@ __all__ = [
     "Feasibility",
     "FileError",
     "InternalError",
+    "BusyError",
     "InvalidInputError",
     "MissingFileError",
     "ParseError",
@@ -113,6 +114,10 @@ class ExistingFileError(FileError, FileExistsError):
 class InternalError(CsprError):
     """A bug in cspr (a Rust panic, caught before it reached Python):
     internal error, please report it with the message."""
+
+class BusyError(CsprError, RuntimeError):
+    """The object is in use by another thread (for example an ElasticPlant
+    during its step()): use one per thread. Also a RuntimeError."""
 
 @final
 class Robot:
@@ -790,7 +795,9 @@ def simulate_batch(
 
     threads: worker threads (None: one per core); the results do not depend
     on it. progress: as in simulate(): True (a line on stderr), False/None,
-    or a callable taking the fraction done. logs: also return "logs", a
+    or a callable taking the fraction done (last 1.0); cspr.simulate_batch,
+    with or without client=, also calls a callable that requires two
+    positional arguments with (runs finished, total) (cspr.sim.takes_counts). logs: also return "logs", a
     list of SimResult (None for a failed run). lanes: True (default)
     advances four runs at once per thread, one per SIMD lane (runs on the
     rigid plant; elastic runs go one at a time beside them); False one run
@@ -847,7 +854,10 @@ class ElasticPlant:
     def step(self, tau: Any, n: int = 1) -> None: ...
     def pose(self) -> tuple[Any, Any]: ...
     def drums(self) -> tuple[Any, Any]: ...
+    def pose_rate(self) -> Any: ...
     def tensions(self, tau: Any = None) -> Any: ...
+    def pair_tensions(self, tau: Any = None) -> Any: ...
+    def cable_tensions(self, tau: Any = None) -> Any: ...
     def set_payload(self, kg: float) -> None: ...
     def hold_drums(self, hold: bool = True) -> None: ...
     def holding_torques(self) -> Any: ...

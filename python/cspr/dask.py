@@ -25,6 +25,8 @@ import re
 import numpy as np
 
 from . import _cspr
+from ._check import integer, invalid
+from .sim import progress_reporter
 
 __all__ = ["simulate_batch_on", "default_chunk_size"]
 
@@ -36,10 +38,8 @@ def default_chunk_size(runs: int, worker_threads: int) -> int:
     """About four chunks per worker thread (so that a slow or lost worker
     delays little), at most :data:`MAX_CHUNK` runs per chunk."""
     for name, v in (("runs", runs), ("worker_threads", worker_threads)):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-            raise TypeError(f"{name}: expected an integer, got {v!r}")
-        if v < 0:
-            raise ValueError(f"{name}: expected an integer >= 0, got {v!r}")
+        if integer(name, v) < 0:
+            raise invalid(name, f"expected an integer >= 0, got {v}")
     return max(1, min(MAX_CHUNK, math.ceil(runs / (4 * max(1, worker_threads)))))
 
 
@@ -68,11 +68,13 @@ def _check_runs(runs):
 def _chunk_size(client, n, chunk_size):
     if chunk_size is None:
         return default_chunk_size(n, sum(client.nthreads().values()))
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
-        raise _cspr.InvalidInputError(
-            f"`chunk_size` must be an integer >= 1 or None, got {chunk_size!r}"
-        )
-    return chunk_size
+    try:
+        size = integer("chunk_size", chunk_size)
+    except TypeError:
+        size = 0
+    if size < 1:
+        raise invalid("chunk_size", f"expected an integer >= 1 or None, got {chunk_size!r:.60}")
+    return size
 
 
 def _in_whole(err, start):
@@ -125,9 +127,25 @@ def _progress_arg(progress):
     if progress is None or isinstance(progress, bool) or callable(progress):
         return progress
     raise TypeError(
-        "progress must be True, False, None or a callable taking (finished, total), "
-        f"got {progress!r}"
+        "progress must be True, False, None or a callable taking the fraction done "
+        f"(or (finished, total)), got {progress!r:.60}"
     )
+
+
+def _check_client(client):
+    """`client` as a running dask.distributed Client: TypeError for another
+    object, ``cspr.InvalidInputError`` naming ``client`` for a client that
+    is closed or not connected."""
+    if not hasattr(client, "submit") or not hasattr(client, "nthreads"):
+        raise TypeError(f"client must be a dask.distributed Client, got {client!r:.80}")
+    status = getattr(client, "status", "running")
+    if status != "running":
+        raise invalid(
+            "client",
+            f"the Dask client is {status!r}, not running (it was closed, or never connected); "
+            "pass a connected Client",
+        )
+    return client
 
 
 def simulate_batch_on(client, robot, runs, threads=1, progress=True, logs=False, *,
@@ -136,22 +154,27 @@ def simulate_batch_on(client, robot, runs, threads=1, progress=True, logs=False,
 
     threads: Rust threads per chunk (default 1: the chunks themselves run
     in parallel on the workers' threads). progress: True shows dask's
-    progress bar, a callable gets (runs finished, total) as chunks finish,
-    False or None shows nothing. chunk_size: runs per chunk (None: see
+    progress bar, a callable gets the fraction of the runs finished as
+    chunks finish (last 1.0), or (runs finished, total) if it requires two
+    positional arguments (:func:`cspr.sim.takes_counts`), False or None
+    shows nothing. chunk_size: runs per chunk (None: see
     :func:`default_chunk_size`). Other arguments as ``cspr.simulate_batch``.
     """
     from distributed import as_completed
     from distributed import progress as dask_progress
 
-    if not hasattr(client, "submit") or not hasattr(client, "nthreads"):
-        raise TypeError(f"client must be a dask.distributed Client, got {client!r}")
+    _check_client(client)
     progress = _progress_arg(progress)
     runs = _check_runs(runs)
     n = len(runs)
+    report = progress_reporter(progress, n) if callable(progress) else None
     size = _chunk_size(client, n, chunk_size)
     starts = list(range(0, n, size))
     if not starts:
-        return run_chunk(robot, [], threads, logs, kwargs)
+        out = run_chunk(robot, [], threads, logs, kwargs)
+        if report is not None:
+            report(0)  # as the local batch: the last call says done
+        return out
     futures = [
         client.submit(run_chunk, robot, runs[s:s + size], threads, logs, kwargs, pure=False)
         for s in starts
@@ -173,8 +196,8 @@ def simulate_batch_on(client, robot, runs, threads=1, progress=True, logs=False,
             else:
                 results[s] = future.result()
             finished += min(size, n - s)
-            if callable(progress):
-                progress(finished, n)
+            if report is not None:
+                report(finished)
     except BaseException:
         client.cancel(futures)
         raise

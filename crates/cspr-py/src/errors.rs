@@ -8,6 +8,7 @@
 //! |-- ConvergenceError(CsprError)                forward kinematics did not converge
 //! |-- InfeasibleError(CsprError)                 no cable tensions within bounds hold the wrench
 //! |-- InternalError(CsprError)                   a bug: a Rust panic caught at the boundary
+//! |-- BusyError(CsprError, RuntimeError)         an object in use by another thread
 //! `-- FileError(CsprError, OSError)              a file could not be read or written
 //!     |-- MissingFileError(FileError, FileNotFoundError)
 //!     `-- ExistingFileError(FileError, FileExistsError)
@@ -46,6 +47,8 @@ pub enum Kind {
     ExistingFile,
     /// `InternalError`.
     Internal,
+    /// `BusyError`.
+    Busy,
 }
 
 /// A parent class: one of ours or a Python builtin.
@@ -67,6 +70,7 @@ impl Kind {
         Kind::MissingFile,
         Kind::ExistingFile,
         Kind::Internal,
+        Kind::Busy,
     ];
 
     fn name(self) -> &'static str {
@@ -81,6 +85,7 @@ impl Kind {
             Kind::MissingFile => "MissingFileError",
             Kind::ExistingFile => "ExistingFileError",
             Kind::Internal => "InternalError",
+            Kind::Busy => "BusyError",
         }
     }
 
@@ -94,6 +99,7 @@ impl Kind {
             }
             Kind::File => &[Base::Own(Kind::Cspr), Base::Builtin("OSError")],
             Kind::MissingFile => &[Base::Own(Kind::File), Base::Builtin("FileNotFoundError")],
+            Kind::Busy => &[Base::Own(Kind::Cspr), Base::Builtin("RuntimeError")],
             Kind::ExistingFile => &[Base::Own(Kind::File), Base::Builtin("FileExistsError")],
         }
     }
@@ -126,6 +132,10 @@ impl Kind {
             Kind::MissingFile => "The file does not exist. Also a FileNotFoundError.",
             Kind::ExistingFile => {
                 "The file exists and overwriting was not asked for. Also a FileExistsError."
+            }
+            Kind::Busy => {
+                "The object is in use by another thread (for example an ElasticPlant during \
+                 its step()): use one per thread. Also a RuntimeError."
             }
             Kind::Internal => {
                 "A bug in cspr (a Rust panic, caught before it reached Python): internal error, \
