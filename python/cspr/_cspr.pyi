@@ -57,6 +57,12 @@ __all__ = [
     "Sample",
     "PathPoint",
     "Repaired",
+    "InfeasibleError",
+    "distribute",
+    "max_min_margin",
+    "TENSION_METHODS",
+    "wrench_feasible",
+    "workspace_hull",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -84,7 +90,18 @@ class SingularError(CsprError):
     """A matrix is singular at the given pose (or the result is not finite)."""
 
 class ConvergenceError(CsprError):
-    """An iteration (forward kinematics) did not converge."""
+    """An iteration (forward kinematics, an equilibrium, a tension-distribution
+    solver) did not converge."""
+
+class InfeasibleError(CsprError):
+    """No cable tensions within their bounds hold the wrench at this pose (or
+    the closed-form method found none)."""
+
+    margin: float
+    """How far from feasible, N (< 0): the margin of the closed form's
+    tensions, or the max-min margin for min_norm and max_min."""
+    method: str
+    """The tension-distribution method, one of TENSION_METHODS."""
 
 class FileError(CsprError, OSError):
     """A file could not be read or written."""
@@ -971,3 +988,70 @@ class ElasticPlant:
     def timestep(self) -> float: ...
     @property
     def time(self) -> float: ...
+
+TENSION_METHODS: Tuple[str, ...]
+"""The tension-distribution methods: closed_form, improved_closed_form,
+min_norm, max_min (docs/statics.md)."""
+
+def distribute(
+    wrench_matrix: _Array,
+    wrench: _Array,
+    f_min: _Payload,
+    f_max: _Payload,
+    method: str = "min_norm",
+) -> _F64:
+    """The cable tensions (N) that hold `wrench` with the wrench matrix
+    (W f + wrench = 0) within f_min <= f <= f_max, by `method` (one of
+    TENSION_METHODS). wrench_matrix (n, m) or (N, n, m); wrench (n,) or
+    (N, n); f_min, f_max a float or (m,). Returns (m,) or (N, m). Raises
+    InfeasibleError where no tensions are found, SingularError where W W^T
+    is singular (closed forms)."""
+
+def max_min_margin(
+    wrench_matrix: _Array,
+    wrench: _Array,
+    f_min: _Payload,
+    f_max: _Payload,
+) -> Union[float, _F64]:
+    """The max-min margin (N): the largest t with W f + wrench = 0 and
+    f_min + t <= f <= f_max; >= 0 iff a feasible distribution exists. A
+    float, or (N,) for a batch."""
+
+def wrench_feasible(
+    robot: Any,
+    poses: _Array,
+    wrench: Optional[_Array] = None,
+    payload: float = 0.0,
+    method: str = "max_min",
+    f_min: Optional[_Payload] = None,
+    f_max: Optional[_Payload] = None,
+) -> Tuple[Any, Any]:
+    """Wrench feasibility of the poses of a CableRobot: (feasible (N,),
+    margin (N,)), or two scalars for one pose. With max_min or min_norm the
+    margin is the max-min margin (feasible iff >= 0); with a closed form,
+    the margin of its tensions. wrench=None: gravity with `payload` (kg)."""
+
+class _Hull(TypedDict):
+    volume: float
+    surface: float
+    vertices: _F64
+    triangles: npt.NDArray[np.int64]
+    center: _F64
+    center_feasible: bool
+
+def workspace_hull(
+    robot: Any,
+    center: _Array,
+    method: str = "closed_form",
+    f_min: Optional[_Payload] = None,
+    f_max: Optional[_Payload] = None,
+    wrench: Optional[_Array] = None,
+    subdivisions: int = 3,
+    tol: float = 1e-4,
+    payload: float = 0.0,
+    orientation: Optional[_Array] = None,
+    search_max: float = 12.0,
+) -> _Hull:
+    """The hull of a CableRobot's wrench-feasible workspace around `center`
+    (3,) at constant orientation, by ray bisection (docs/statics.md): volume
+    (m^3), surface (m^2), vertices (V, 3), triangles (T, 3)."""
