@@ -11,7 +11,7 @@ use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 
-use crate::convert::{common_rows, map_rows, parse, Integer, Real, Rows};
+use crate::convert::{common_rows, map_rows, parse, real_or, Integer, Rows};
 use crate::errors::to_py;
 use crate::guard::detached;
 use crate::robot::read_file;
@@ -415,23 +415,19 @@ impl PyCableRobot {
     /// ((m,) or (N, m), m), seeded by `guess` (one pose, default home).
     /// Levenberg-Marquardt to every |length residual| < `tol` (m); lengths
     /// that no pose has raise ConvergenceError with the residual.
-    #[pyo3(signature = (lengths, guess = None, tol = Real(1e-12), max_iter = Integer(100)),
+    #[pyo3(signature = (lengths, guess = None, tol = None, max_iter = None),
            text_signature = "(self, lengths, guess=None, tol=1e-12, max_iter=100)")]
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         lengths: &Obj<'py>,
         guess: Option<&Obj<'py>>,
-        tol: Real,
-        max_iter: Integer,
+        tol: Option<&Obj<'py>>,
+        max_iter: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let tol = crate::convert::real_or("tol", tol, 1e-12)?;
+        let tol = real_or("tol", tol, 1e-12)?;
         let max_iter = match max_iter.filter(|m| !m.is_none()) {
-            Some(m) => {
-                usize::try_from(crate::convert::Integer::parse("max_iter", m)?).map_err(|_| {
-                    crate::errors::invalid_input("max_iter", "max_iter must be >= 1".into())
-                })?
-            }
+            Some(m) => Integer::parse("max_iter", m)?,
             None => 100,
         };
         let m = self.inner.cable_count();
@@ -446,15 +442,15 @@ impl PyCableRobot {
             }
             _ => None,
         };
-        let max_iterations = usize::try_from(max_iter.0).map_err(|_| {
+        let max_iterations = usize::try_from(max_iter).map_err(|_| {
             to_py(Error::InvalidArgument {
                 field: "max_iter".into(),
-                value: max_iter.0.to_string(),
+                value: max_iter.to_string(),
                 reason: "must be an integer >= 1".into(),
             })
         })?;
         let opts = FkOptions {
-            tolerance: tol.0,
+            tolerance: tol,
             max_iterations,
             ..FkOptions::default()
         };

@@ -59,7 +59,7 @@ enum Base {
 
 impl Kind {
     /// Every class, parents before children.
-    pub const ALL: [Kind; 10] = [
+    pub const ALL: [Kind; 11] = [
         Kind::Cspr,
         Kind::InvalidInput,
         Kind::Parse,
