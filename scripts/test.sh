@@ -43,6 +43,7 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/lanes_doc.py --check
 "$PY" scripts/validate_mujoco.py --check
 "$PY" scripts/options_page.py --check
+"$PY" scripts/workspace_page.py --check
 # The stub matches the compiled module (names, signatures, defaults).
 "$PY" -m mypy.stubtest cspr._cspr
 "$PY" scripts/replay_screenshot.py --check

@@ -215,7 +215,18 @@ class Robot:
         <= 0 means the pair is slack."""
     def elastic_equilibrium(self, q: _Array, payload: float = 0.0) -> ElasticEquilibrium:
         """Elastic equilibrium at pose q, drums locked at IK(q): a named tuple
-        (position (3,) m, rotation (3, 3), tensions (4, 2) N, torques (4,) N m)."""
+        (position (3,) m, rotation (3, 3), tensions (4, 2) N, torques (4,) N m,
+        roll_pitch (2,) rad: the tilt, large where level_margin(q) < 0)."""
+    def level_split(self, q: _Array, payload: _Payload = 0.0) -> _F64:
+        """Drum-given split of the 8 cable tensions at the level pose q, N:
+        (4, 2) by pair then [upper, lower], (N, 4, 2) for a batch. The
+        stiffness-weighted least-norm solution of W T + w = 0, no sign
+        constraint: a negative entry is a cable that goes slack."""
+    def level_margin(self, q: _Array, payload: _Payload = 0.0) -> Union[float, _F64]:
+        """Smallest entry of level_split(q, payload), N: a float or (N,)."""
+    def level_capacity(self, q: _Array, payload: _Payload = 0.0) -> Union[float, _F64]:
+        """Best split's smallest tension at the level pose q (an LP over the
+        6x8 wrench matrix), N: a float or (N,); >= level_margin."""
     def natural_frequencies(self, q: _Array, payload: float = 0.0) -> _F64:
         """Natural frequencies (6,) Hz, ascending, at the elastic equilibrium
         of q with the drums locked."""
@@ -480,7 +491,8 @@ class Feasibility:
         """Names of the waypoints with a static pair tension <= 0."""
     def to_dict(self) -> Dict[str, Any]:
         """feasible; waypoints: index, name, q, payload (kg), tension (N, 4
-        values), feasible; segments: index, from, to, duration (s), payload,
+        values), feasible, level_margin (N, the weakest of the 8 cables held
+        level), level (no cable slack at rest); segments: index, from, to, duration (s), payload,
         min_tension (N), min_pair (0-based), min_time (s), min_az (m/s^2),
         min_az_time (s)."""
 
@@ -505,11 +517,12 @@ class Scenario:
         """Plans every move with the scenario's planner options overridden by
         planner_options (as in plan_pick_place); controller for rule taut."""
     def repaired(
-        self, robot: Robot, tension_min: float = 0.5
+        self, robot: Robot, tension_min: float = 0.5, level: bool = False
     ) -> Repaired:
         """A copy whose every waypoint holds at rest with static tensions >=
         tension_min (N), and the changes (index, name, field, old, new,
-        reason, text)."""
+        reason, text). level=True: every cable of the drum-given level split
+        >= tension_min instead (Robot.level_margin)."""
     @property
     def names(self) -> List[str]:
         """Waypoint names."""
@@ -542,9 +555,13 @@ def workspace(
     tension_min: float = 0.0,
     tension_max: float = ...,
     search: Tuple[float, float] = ...,
+    level: bool = False,
+    level_delta: float = 0.0,
 ) -> Dict[str, Any]:
     """The static workspace on the grid x * y * z (m): feasible_fraction,
-    yaw_width (nx, ny, nz, rad), feasible_at_zero (nx, ny, nz), x, y, z."""
+    yaw_width (nx, ny, nz, rad), feasible_at_zero (nx, ny, nz), x, y, z.
+    With level=True also level_margin and level_capacity (nx, ny, nz, N) at
+    yaw level_delta, level_fraction and capacity_fraction (>= tension_min)."""
 
 # ---- closed loop ----
 
@@ -811,12 +828,16 @@ def _paper_constants() -> Dict[str, Union[float, List[float]]]:
 # --- elastic-cable plant (docs/elastic.md) ---
 class ElasticEquilibrium(NamedTuple):
     """Elastic equilibrium: position (3,) m, rotation (3, 3) EE to world, cable
-    tensions (4, 2) N (pair, [upper, lower]), holding torques (4,) N m."""
+    tensions (4, 2) N (pair, [upper, lower]), holding torques (4,) N m, and
+    roll_pitch (2,) rad, how far the end-effector tilts (R = R_z R_y(pitch)
+    R_x(roll)): about 1e-5 rad where the pose can be held level, more where
+    level_margin < 0 and a cable goes slack."""
 
     position: _F64
     rotation: _F64
     tensions: _F64
     torques: _F64
+    roll_pitch: _F64
 
 @final
 class ElasticPlant:

@@ -42,3 +42,55 @@ def workspace_map(
     ax.set_title(title + " (white line: limit of yaw 0)")
     fig.tight_layout()
     return fig
+
+
+def level_map(
+    w: Mapping[str, np.ndarray],
+    tension_min: float,
+    waypoints: Optional[np.ndarray] = None,
+    names: Optional[Sequence[str]] = None,
+    title: str = "",
+):
+    """A matplotlib figure (on an Agg canvas) of three regions on the x-y
+    slice of `w` (``cspr.workspace(..., level=True)``, its first z), each
+    where its tension is >= `tension_min` (N): the 4-DOF pair model at yaw
+    ``level_delta`` (``feasible_at_zero``), the drum-given level split
+    (``level_margin``, the heat map, N) and the best split of eight
+    independent winches (``level_capacity``); waypoints as red crosses."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 5.0))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    x, y = np.asarray(w["x"]), np.asarray(w["y"])
+    margin = np.asarray(w["level_margin"])[:, :, 0].T
+    lim = max(float(np.abs(margin).max()), 1e-9)
+    im = ax.pcolormesh(x, y, margin, shading="auto", cmap="RdBu", vmin=-lim, vmax=lim)
+    fig.colorbar(im, ax=ax, label="weakest cable held level [N]")
+    pair = np.asarray(w["feasible_at_zero"])[:, :, 0].T.astype(float)
+    capacity = np.asarray(w["level_capacity"])[:, :, 0].T
+    for field, colour, style in (
+        (pair - 0.5, "black", "dotted"),
+        (margin - tension_min, "black", "solid"),
+        (capacity - tension_min, "black", "dashed"),
+    ):
+        if field.min() < 0 < field.max():
+            ax.contour(x, y, field, levels=[0.0], colors=colour, linestyles=style,
+                       linewidths=1.2)
+    if waypoints is not None:
+        wp = np.asarray(waypoints)
+        ax.plot(wp[:, 0], wp[:, 1], "r+", markersize=10, mew=2)
+        for k, q in enumerate(wp):
+            label = names[k] if names is not None else str(k)
+            ax.annotate(label, (q[0], q[1]), textcoords="offset points", xytext=(4, 4),
+                        color="red", fontsize=8)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal")
+    ax.set_title(
+        f"{title}\n>= {tension_min} N: level (solid), best split (dashed), pairs (dotted)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig

@@ -96,6 +96,9 @@ CALLS = {
     ),
     "Robot.elastic_equilibrium": (lambda: ROBOT.elastic_equilibrium, {"q": Q, "payload": 0.1}),
     "Robot.natural_frequencies": (lambda: ROBOT.natural_frequencies, {"q": Q, "payload": 0.1}),
+    "Robot.level_split": (lambda: ROBOT.level_split, {"q": Q, "payload": 0.1}),
+    "Robot.level_margin": (lambda: ROBOT.level_margin, {"q": Q, "payload": 0.1}),
+    "Robot.level_capacity": (lambda: ROBOT.level_capacity, {"q": Q, "payload": 0.1}),
     "tune_cascade_pd": (
         lambda: cspr.tune_cascade_pd, {"robot": ROBOT, "crossover": 260.0, "phase_margin_deg": 72.0}
     ),
@@ -122,7 +125,9 @@ CALLS = {
     "Scenario.from_toml": (lambda: cspr.Scenario.from_toml, {"path": "scenario.toml"}),
     "Scenario.from_toml_str": (lambda: cspr.Scenario.from_toml_str, {"text": SHORT}),
     "Scenario.plan": (lambda: SCENARIO.plan, {"robot": ROBOT, "controller": None, "samples": 200}),
-    "Scenario.repaired": (lambda: SCENARIO.repaired, {"robot": ROBOT, "tension_min": 0.2}),
+    "Scenario.repaired": (
+        lambda: SCENARIO.repaired, {"robot": ROBOT, "tension_min": 0.2, "level": False}
+    ),
     "Plan.sample_every": (lambda: PLAN.sample_every, {"dt": 1e-2}),
     "Plan.sample": (lambda: PLAN.sample, {"dt": 1e-2}),
     "Plan.feasibility": (lambda: PLAN.feasibility, {"robot": ROBOT, "rules": False}),
@@ -130,7 +135,8 @@ CALLS = {
     "workspace": (
         lambda: cspr.workspace,
         {"robot": ROBOT, "x": [0.4, 0.6], "y": [0.6], "z": [0.3], "payload": 0.1,
-         "tension_min": 0.0, "tension_max": 20.0, "search": (-1.0, 1.0)},
+         "tension_min": 0.0, "tension_max": 20.0, "search": (-1.0, 1.0), "level": True,
+         "level_delta": 0.1},
     ),
     "simulate": (
         lambda: cspr.simulate,

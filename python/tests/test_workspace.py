@@ -125,7 +125,12 @@ def test_cli_workspace_and_repair(tmp_path):
                  "--n", "9", "--out", str(tmp_path / "ws")], stdout=out, stderr=io.StringIO())
     assert code == 0, out.getvalue()
     assert (tmp_path / "ws" / "workspace_z0.250.png").exists()
+    assert (tmp_path / "ws" / "level_z0.250.png").exists()
     assert "NOT FEASIBLE" in out.getvalue()  # 1a at -9 deg with 0.5 N
+    # The level truth beside the pair model: 1a has a slack cable.
+    line = next(ln for ln in out.getvalue().splitlines() if ln.strip().startswith("1a"))
+    assert "SLACK CABLE" in line, line
+    assert "level" in out.getvalue() and "best split" in out.getvalue()
     out = io.StringIO()
     code = main(["plan", "--repair"], stdout=out, stderr=io.StringIO())
     assert code == 0

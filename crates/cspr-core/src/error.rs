@@ -90,6 +90,17 @@ pub enum Error {
         /// The pose [x, y, z, delta], m and rad.
         q: [f64; 4],
     },
+    /// A numerical solver (the LP or QP of a tension distribution) did not
+    /// finish with a solution.
+    #[error("{what} at pose q = {q:?}: the solver stopped with status {status}")]
+    SolverFailed {
+        /// Which computation.
+        what: &'static str,
+        /// The solver's final status.
+        status: String,
+        /// The pose [x, y, z, delta], m and rad.
+        q: [f64; 4],
+    },
     /// A pose is outside the frame box.
     #[error(
         "pose {field} = {q:?} is outside the frame [0, {width}] x [0, {length}] x [0, {height}] m"

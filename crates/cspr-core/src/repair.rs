@@ -9,13 +9,40 @@ use crate::dynamics::Payload;
 use crate::error::{check_finite, Error, Result};
 use crate::model::robot::Robot;
 use crate::scenario::Scenario;
+use crate::statics::level::level_yaw_range;
 use crate::statics::workspace::{intersect, nearest_in, static_tensions, yaw_range, StaticBounds};
+
+/// What a repaired waypoint must hold at rest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hold {
+    /// Every static pair tension `>= tension_min` (the 4-DOF pair model).
+    Pairs,
+    /// Every cable of the drum-given level split `>= tension_min`
+    /// ([`Robot::level_margin`]): the pose is held level, no cable slack.
+    Level,
+}
 
 /// Step of the upward search for a height that works, m.
 pub const REPAIR_Z_STEP: f64 = 1e-3;
 
 /// Resolution of the height found by the upward search, m.
 pub const REPAIR_Z_TOLERANCE: f64 = 1e-6;
+
+/// Largest static pair tension of a raised waypoint, in weights (m g with
+/// the payload held): the upward search stops below the plane where the
+/// cables turn horizontal (the structure matrix singular), where any
+/// `tension_min` is met by tensions that grow without bound.
+pub const REPAIR_MAX_TENSION_RATIO: f64 = 10.0;
+
+/// Whether the upward search may go on at `q`: every static pair tension
+/// with each payload below [`REPAIR_MAX_TENSION_RATIO`] weights (and the
+/// pose not singular).
+fn below_singular_plane(robot: &Robot, q: &Vector4<f64>, payloads: &[Payload]) -> bool {
+    payloads.iter().all(|p| {
+        let weight = (robot.mass() + p.mass) * robot.gravity();
+        static_tensions(robot, q, *p).is_ok_and(|t| t.amax() <= REPAIR_MAX_TENSION_RATIO * weight)
+    })
+}
 
 /// One change made by [`Scenario::repaired`].
 #[derive(Debug, Clone, PartialEq)]
@@ -72,7 +99,20 @@ fn violation(
     q: &Vector4<f64>,
     payloads: &[Payload],
     tension_min: f64,
+    hold: Hold,
 ) -> Result<Option<String>> {
+    if hold == Hold::Level {
+        for p in payloads {
+            let m = robot.level_margin(q, *p)?;
+            if m < tension_min {
+                return Ok(Some(format!(
+                    "weakest cable held level is {m:.3} N < {tension_min} N holding {} kg",
+                    p.mass
+                )));
+            }
+        }
+        return Ok(None);
+    }
     for p in payloads {
         let t = static_tensions(robot, q, *p)?;
         let (pair, v) = crate::dynamics::min_tension(&t);
@@ -93,7 +133,12 @@ fn common_yaw(
     xyz: [f64; 3],
     payloads: &[Payload],
     tension_min: f64,
+    hold: Hold,
 ) -> Result<Vec<(f64, f64)>> {
+    if hold == Hold::Level {
+        let search = StaticBounds::default().search;
+        return level_yaw_range(robot, xyz, payloads, tension_min, search);
+    }
     let mut ranges: Option<Vec<(f64, f64)>> = None;
     for p in payloads {
         let b = StaticBounds {
@@ -136,6 +181,21 @@ impl Scenario {
         robot: &Robot,
         tension_min: f64,
     ) -> Result<(Scenario, Vec<WaypointChange>)> {
+        self.repaired_to(robot, tension_min, Hold::Pairs)
+    }
+
+    /// [`Scenario::repaired`] with what each waypoint must hold: with
+    /// [`Hold::Level`], every cable of the drum-given level split
+    /// ([`Robot::level_margin`]) `>= tension_min` with each payload held
+    /// there, found by yaw, then by height, as above. A waypoint that no
+    /// yaw and no height below the frame's top makes level is an error that
+    /// names it.
+    pub fn repaired_to(
+        &self,
+        robot: &Robot,
+        tension_min: f64,
+        hold: Hold,
+    ) -> Result<(Scenario, Vec<WaypointChange>)> {
         check_finite("tension_min", tension_min)?;
         self.validate()?;
         let mut out = self.clone();
@@ -149,25 +209,29 @@ impl Scenario {
                 &self.moves[i - 1].to
             };
             robot.check_pose(&format!("waypoint {i} ({})", w.name), &w.q)?;
-            let Some(reason) = violation(robot, &w.q, payloads, tension_min)? else {
+            let Some(reason) = violation(robot, &w.q, payloads, tension_min, hold)? else {
                 continue;
             };
             let mut q = w.q;
-            let mut ranges = common_yaw(robot, [q.x, q.y, q.z], payloads, tension_min)?;
+            let mut ranges = common_yaw(robot, [q.x, q.y, q.z], payloads, tension_min, hold)?;
             if ranges.is_empty() {
                 let top = robot.params().frame.height;
                 let works = |z: f64| -> Result<bool> {
-                    Ok(!common_yaw(robot, [q.x, q.y, z], payloads, tension_min)?.is_empty())
+                    Ok(!common_yaw(robot, [q.x, q.y, z], payloads, tension_min, hold)?.is_empty())
                 };
                 let mut k = 1;
                 let (mut lo, mut hi) = loop {
                     let z = w.q.z + k as f64 * REPAIR_Z_STEP;
-                    if z > top {
+                    let raised = Vector4::new(q.x, q.y, z, q.w);
+                    if z > top || !below_singular_plane(robot, &raised, payloads) {
                         return Err(Error::invalid(
                             "tension_min",
                             tension_min,
                             format!(
-                                "no yaw and no height up to the frame's top {top} m holds waypoint {i} ({}) with it",
+                                "no yaw and no height holds waypoint {i} ({}) with it below the \
+                                 frame's top {top} m and the plane where the cables turn \
+                                 horizontal (static tensions above {REPAIR_MAX_TENSION_RATIO} \
+                                 times the weight from z = {z} m)",
                                 w.name
                             ),
                         ));
@@ -194,7 +258,7 @@ impl Scenario {
                     reason: format!("{reason}; no yaw works at this height"),
                 });
                 q.z = hi;
-                ranges = common_yaw(robot, [q.x, q.y, q.z], payloads, tension_min)?;
+                ranges = common_yaw(robot, [q.x, q.y, q.z], payloads, tension_min, hold)?;
             }
             let delta = nearest_in(&ranges, q.w).expect("a non-empty range");
             if delta != q.w {
@@ -254,16 +318,25 @@ mod tests {
             } else {
                 fixed.moves[i - 1].to.q
             };
-            assert!(violation(&robot, &q, p, 0.5).unwrap().is_none(), "{i}");
+            assert!(
+                violation(&robot, &q, p, 0.5, Hold::Pairs)
+                    .unwrap()
+                    .is_none(),
+                "{i}"
+            );
         }
         // The repaired yaw is on the edge: a little further back breaks the bound.
         let q = fixed.moves[0].to.q;
         let back = Vector4::new(q.x, q.y, q.z, q.w - 1e-9);
-        assert!(
-            violation(&robot, &back, &[Payload::NONE, Payload::point(0.15)], 0.5)
-                .unwrap()
-                .is_some()
-        );
+        assert!(violation(
+            &robot,
+            &back,
+            &[Payload::NONE, Payload::point(0.15)],
+            0.5,
+            Hold::Pairs
+        )
+        .unwrap()
+        .is_some());
         // Nothing to repair: no change, equal scenario.
         let (again, none) = fixed.repaired(&robot, 0.5).unwrap();
         assert!(none.is_empty());
@@ -287,21 +360,29 @@ mod tests {
         );
         let tmin = 1.5;
         let p = [Payload::NONE, Payload::point(0.3)];
-        assert!(common_yaw(&robot, [0.12, 0.12, 0.05], &p, tmin)
-            .unwrap()
-            .is_empty());
+        assert!(
+            common_yaw(&robot, [0.12, 0.12, 0.05], &p, tmin, Hold::Pairs)
+                .unwrap()
+                .is_empty()
+        );
         let (fixed, changes) = s.repaired(&robot, tmin).unwrap();
         let z = changes.iter().find(|c| c.field == "z").expect("raised");
         assert_eq!(z.name, "1a");
         let q = fixed.moves[0].to.q;
         assert_eq!(q.z, z.new);
-        assert!(violation(&robot, &q, &p, tmin).unwrap().is_none());
+        assert!(violation(&robot, &q, &p, tmin, Hold::Pairs)
+            .unwrap()
+            .is_none());
         // The smallest step: REPAIR_Z_TOLERANCE lower, no yaw works.
-        assert!(
-            common_yaw(&robot, [q.x, q.y, q.z - REPAIR_Z_TOLERANCE], &p, tmin)
-                .unwrap()
-                .is_empty()
-        );
+        assert!(common_yaw(
+            &robot,
+            [q.x, q.y, q.z - REPAIR_Z_TOLERANCE],
+            &p,
+            tmin,
+            Hold::Pairs
+        )
+        .unwrap()
+        .is_empty());
         // An impossible bound names the waypoint.
         let high = Scenario::from_objects(
             Waypoint::new("top", 0.6, 0.6, 1.15, 0.0),
@@ -311,5 +392,52 @@ mod tests {
         let e = high.repaired(&robot, 1e4).unwrap_err().to_string();
         assert!(e.contains("waypoint 0 (top)"), "{e}");
         assert!(s.repaired(&robot, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn level_repair_raises_a_pick_until_every_cable_is_taut() {
+        let robot = Robot::paper();
+        // Pick 4a of Table 3: no yaw holds it level at its height.
+        let s = Scenario::from_objects(
+            Waypoint::new("Q0", 0.6, 0.6, 0.6, 0.0),
+            &[Object {
+                name: "4".into(),
+                pick: Vector4::new(0.34, 0.32, 0.25, 6f64.to_radians()),
+                place: Vector4::new(0.6, 0.6, 0.5, 0.0),
+                payload: Payload::point(0.25),
+            }],
+            Waypoint::new("Q0", 0.6, 0.6, 0.6, 0.0),
+        );
+        let tmin = 0.2;
+        let p = [Payload::NONE, Payload::point(0.25)];
+        assert!(violation(&robot, &s.moves[0].to.q, &p, tmin, Hold::Level)
+            .unwrap()
+            .is_some());
+        // The pair model calls it fine at a nearby yaw.
+        let (_, pair_changes) = s.repaired(&robot, tmin).unwrap();
+        assert!(pair_changes.iter().all(|c| c.field == "delta"));
+        let (fixed, changes) = s.repaired_to(&robot, tmin, Hold::Level).unwrap();
+        let z = changes.iter().find(|c| c.field == "z").expect("raised");
+        assert_eq!(z.name, "4a");
+        let q = fixed.moves[0].to.q;
+        assert_eq!(fixed.moves[1].from.q, q);
+        assert!(q.z > 0.6, "{q}");
+        assert!(violation(&robot, &q, &p, tmin, Hold::Level)
+            .unwrap()
+            .is_none());
+        for pl in p {
+            assert!(robot.level_margin(&q, pl).unwrap() >= tmin);
+        }
+        // The smallest height: REPAIR_Z_TOLERANCE lower, no yaw is level.
+        let below = [q.x, q.y, q.z - REPAIR_Z_TOLERANCE];
+        assert!(common_yaw(&robot, below, &p, tmin, Hold::Level)
+            .unwrap()
+            .is_empty());
+        // No height makes 30 N level: the error names the waypoint.
+        let e = s
+            .repaired_to(&robot, 30.0, Hold::Level)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("waypoint 0 (Q0)"), "{e}");
     }
 }

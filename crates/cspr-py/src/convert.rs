@@ -404,6 +404,17 @@ impl Item for [Vector3<f64>; 4] {
     }
 }
 
+/// Eight cable values by pair, `[upper, lower]`: shape (4, 2).
+impl Item for [[f64; 2]; 4] {
+    const SHAPE: &'static [usize] = &[4, 2];
+    fn write(&self, out: &mut Vec<f64>) {
+        out.extend(self.iter().flatten());
+    }
+    fn all_finite(&self) -> bool {
+        self.iter().flatten().all(|v| v.is_finite())
+    }
+}
+
 /// `value` if it is finite, else [`Error::Singular`] naming `what` at pose `q`
 /// (e.g. a zero cable length): a finite input must never give a NaN result.
 pub fn finite<T: Item>(what: &'static str, q: &Vector4<f64>, value: T) -> Result<T> {

@@ -220,7 +220,8 @@ impl PyRobot {
     /// The elastic equilibrium at pose `q` (4,) with `payload` kg: drums
     /// locked at IK(q), zero net force and moment. A named tuple
     /// (position (3,) m, rotation (3, 3) EE to world, tensions (4, 2) N,
-    /// torques (4,) N m holding torques).
+    /// torques (4,) N m holding torques, roll_pitch (2,) rad: how far the
+    /// end-effector tilts, large where `level_margin(q, payload) < 0`).
     #[pyo3(signature = (q, payload = 0.0))]
     fn elastic_equilibrium<'py>(
         &self,
@@ -241,6 +242,7 @@ impl PyRobot {
                 rot.into_pyarray(py).into_any(),
                 pairs(py, &eq.tensions),
                 array1(py, eq.torques.as_slice()),
+                array1(py, &eq.roll_pitch()),
             ],
         )
     }

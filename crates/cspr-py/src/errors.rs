@@ -105,7 +105,9 @@ impl Kind {
                  matrix's reciprocal condition number (1-norm) is below 1e-8 (e.g. every cable \
                  horizontal), a cable is shorter than 1e-6 m, or the result is not finite."
             }
-            Kind::Convergence => "An iteration (forward kinematics) did not converge.",
+            Kind::Convergence => {
+                "An iteration (forward kinematics, an equilibrium, an LP) did not converge."
+            }
             Kind::File => "A file could not be read or written. Also an OSError.",
             Kind::MissingFile => "The file does not exist. Also a FileNotFoundError.",
             Kind::ExistingFile => {
@@ -134,7 +136,7 @@ impl Kind {
             | Error::NonFiniteResult { .. }
             | Error::NonUnitQuaternion { .. }
             | Error::TimestepTooLarge { .. } => Kind::InvalidInput,
-            Error::NoEquilibrium { .. } => Kind::Convergence,
+            Error::NoEquilibrium { .. } | Error::SolverFailed { .. } => Kind::Convergence,
             Error::Parse { .. } => Kind::Parse,
             Error::Singular { .. }
             | Error::IllConditioned { .. }

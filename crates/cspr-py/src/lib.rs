@@ -4,7 +4,7 @@
 //! - [`errors`], the exception hierarchy and the mapping from `cspr_core::Error`;
 //! - [`convert`], numpy in and out, shapes, batches;
 //! - [`guard`], Ctrl-C and panics at the boundary of the core's work;
-//! - [`robot`], `cspr.Robot`;
+//! - [`robot`], `cspr.Robot`; [`level`], its level statics (`level_split`, ...);
 //! - [`control`], `cspr.tune_cascade_pd` and `cspr.CascadePD`;
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
 //! - [`scenario`], `cspr.Scenario`;
@@ -20,6 +20,7 @@ pub mod convert;
 pub mod elastic;
 pub mod errors;
 pub mod guard;
+pub mod level;
 pub mod pairs;
 pub mod paper;
 pub mod pickle;

@@ -24,9 +24,12 @@ const CLASSES: [(&str, &str, &str); 6] = [
     ),
     (
         "ElasticEquilibrium",
-        "position rotation tensions torques",
+        "position rotation tensions torques roll_pitch",
         "Elastic equilibrium: position (3,) m, rotation (3, 3) EE to world, cable \
-         tensions (4, 2) N (pair, [upper, lower]), holding torques (4,) N m.",
+         tensions (4, 2) N (pair, [upper, lower]), holding torques (4,) N m, and \
+         roll_pitch (2,) rad, how far the end-effector tilts (R = R_z R_y(pitch) \
+         R_x(roll)): about 1e-5 rad where the pose can be held level, more where \
+         level_margin < 0 and a cable goes slack.",
     ),
     (
         "Sample",
@@ -56,7 +59,7 @@ pub enum Named {
     Gains = 0,
     /// `State(q, qd)`.
     State = 1,
-    /// `ElasticEquilibrium(position, rotation, tensions, torques)`.
+    /// `ElasticEquilibrium(position, rotation, tensions, torques, roll_pitch)`.
     ElasticEquilibrium = 2,
     /// `Sample(q, qd, qdd)`.
     Sample = 3,

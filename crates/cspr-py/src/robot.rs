@@ -499,7 +499,7 @@ impl PyRobot {
 }
 
 /// The payload argument, kg: finite and >= 0; `None` is no payload.
-fn payload_arg(ob: Option<&Obj<'_>>) -> PyResult<Arg<f64>> {
+pub(crate) fn payload_arg(ob: Option<&Obj<'_>>) -> PyResult<Arg<f64>> {
     scalar_or("payload", ob, 0.0, check_non_negative)
 }
 

@@ -401,7 +401,8 @@ impl PyFeasibility {
     }
 
     /// The report as a dict: feasible, waypoints (index, name, q, payload,
-    /// tension, feasible) and segments (index, from, to, duration, payload,
+    /// tension, feasible, level_margin (N, the weakest of the 8 cables held
+    /// level), level (level_margin > 0: no cable slack at rest)) and segments (index, from, to, duration, payload,
     /// min_tension, min_pair (0-based), min_time, min_az, min_az_time).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -415,6 +416,8 @@ impl PyFeasibility {
             e.set_item("payload", r.payload.mass)?;
             e.set_item("tension", r.tension.as_slice().to_vec())?;
             e.set_item("feasible", r.feasible())?;
+            e.set_item("level_margin", r.level_margin)?;
+            e.set_item("level", r.level())?;
             w.append(e)?;
         }
         d.set_item("waypoints", w)?;

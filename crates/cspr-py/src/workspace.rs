@@ -4,7 +4,10 @@
 use std::f64::consts::FRAC_PI_4;
 
 use cspr_core::error::check_finite;
+use cspr_core::repair::Hold;
+use cspr_core::statics::level::level_map;
 use cspr_core::statics::workspace::{self as ws, StaticBounds};
+use cspr_core::Payload;
 use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -76,8 +79,13 @@ impl PyRobot {
 /// arrays): a dict with x, y, z, yaw_width (nx, ny, nz; total width of the
 /// feasible yaw intervals in `search`, rad), feasible_at_zero (nx, ny, nz,
 /// bool) and feasible_fraction (share of grid points where some yaw works).
+/// With `level=True` also the level statics at yaw `level_delta` (rad):
+/// level_margin (nx, ny, nz; the weakest of the 8 cables of the drum-given
+/// split, N), level_capacity (the best
+/// split's, N), level_fraction and capacity_fraction (share of the grid
+/// points where they are >= tension_min).
 #[pyfunction]
-#[pyo3(signature = (robot, x, y, z, payload = 0.0, tension_min = 0.0, tension_max = f64::INFINITY, search = (-FRAC_PI_4, FRAC_PI_4)))]
+#[pyo3(signature = (robot, x, y, z, payload = 0.0, tension_min = 0.0, tension_max = f64::INFINITY, search = (-FRAC_PI_4, FRAC_PI_4), level = false, level_delta = 0.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn workspace<'py>(
     py: Python<'py>,
@@ -89,8 +97,11 @@ pub fn workspace<'py>(
     tension_min: f64,
     tension_max: f64,
     search: (f64, f64),
+    level: bool,
+    level_delta: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let b = bounds(payload, tension_min, tension_max, search)?;
+    check_finite("level_delta", level_delta).map_err(to_py)?;
     let (x, _) = parse("x", x, 0, check_finite)?;
     let (y, _) = parse("y", y, 0, check_finite)?;
     let (z, _) = parse("z", z, 0, check_finite)?;
@@ -114,6 +125,30 @@ pub fn workspace<'py>(
             .into_pyarray(py)
             .reshape(shape)?,
     )?;
+    if level {
+        let m = crate::guard::detached(py, || {
+            level_map(
+                robot,
+                &map.x,
+                &map.y,
+                &map.z,
+                level_delta,
+                Payload::point(payload),
+                true,
+            )
+        })?
+        .map_err(to_py)?;
+        d.set_item("level_fraction", m.level_fraction(tension_min))?;
+        d.set_item("capacity_fraction", m.capacity_fraction(tension_min))?;
+        d.set_item(
+            "level_margin",
+            m.margin.clone().into_pyarray(py).reshape(shape)?,
+        )?;
+        d.set_item(
+            "level_capacity",
+            m.capacity.clone().into_pyarray(py).reshape(shape)?,
+        )?;
+    }
     Ok(d)
 }
 
@@ -125,18 +160,24 @@ impl PyScenario {
     /// breaks the bound turns to the nearest feasible yaw; if none works it
     /// is raised by the smallest height step that works. Each change is a
     /// dict: index, name, field ("delta" in rad or "z" in m), old, new,
-    /// reason, text.
-    #[pyo3(signature = (robot, tension_min = 0.5))]
+    /// reason, text. With `level=True` a waypoint must instead be held
+    /// level with every one of the 8 cables of the drum-given split >=
+    /// tension_min (Robot.level_margin); one that no yaw and no height
+    /// makes level raises InvalidInputError naming it.
+    #[pyo3(signature = (robot, tension_min = 0.5, level = false))]
     fn repaired<'py>(
         &self,
         py: Python<'py>,
         robot: PyRef<'_, PyRobot>,
         tension_min: f64,
+        level: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let robot = robot.robot();
         let s = self.scenario();
+        let hold = if level { Hold::Level } else { Hold::Pairs };
         let (fixed, changes) =
-            crate::guard::detached(py, || s.repaired(robot, tension_min))?.map_err(to_py)?;
+            crate::guard::detached(py, || s.repaired_to(robot, tension_min, hold))?
+                .map_err(to_py)?;
         let list = PyList::empty(py);
         for c in &changes {
             let d = PyDict::new(py);

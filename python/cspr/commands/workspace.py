@@ -1,5 +1,7 @@
 """``cspr workspace``: heat maps of the static workspace (yaw-range width
-on x-y slices), with a scenario's waypoints marked and checked."""
+on x-y slices) and, beside them, the level region (every one of the 8
+cables taut with the drum-given split at yaw 0, docs/workspace.md), with a
+scenario's waypoints marked and checked."""
 
 from __future__ import annotations
 
@@ -21,8 +23,10 @@ def register(sub) -> None:
         help="heat maps of the yaw range where every static tension is within bounds",
         description="Evaluates the static workspace of the robot (cspr.workspace) on x-y "
         "slices at the given heights and writes one heat map of the feasible yaw-range "
-        "width per slice, with the scenario's waypoints marked; prints each waypoint's "
-        "yaw ranges.",
+        "width per slice and, beside it, the level region (where the drum-given split "
+        "of the 8 cable tensions at yaw 0 keeps every cable >= the tension floor) with "
+        "the best split's and the pair model's, with the scenario's waypoints marked; "
+        "prints each waypoint's yaw ranges and level margin.",
     )
     p.add_argument("--robot", metavar="FILE", help="robot .toml or .json (default: the paper's)")
     p.add_argument(
@@ -61,15 +65,17 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
         file=stdout,
     )
     ranges = robot.yaw_range(wp[:, :3], **bounds)
-    for name, q, r in zip(names, wp, ranges):
+    level = np.atleast_1d(robot.level_margin(wp, payload=args.payload))
+    for name, q, r, m in zip(names, wp, ranges, level):
         inside = any(lo <= q[3] <= hi for lo, hi in r)
         text = ", ".join(f"[{math.degrees(lo):.2f}, {math.degrees(hi):.2f}]" for lo, hi in r)
         print(
             f"  {name:<4} delta {math.degrees(q[3]):6.2f}: {text or 'none'}"
-            f"{'' if inside else '  NOT FEASIBLE'}",
+            f"{'' if inside else '  NOT FEASIBLE'}; weakest cable held level {m:.3f} N"
+            f"{'  SLACK CABLE' if m < args.tension_min or m <= 0 else ''}",
             file=stdout,
         )
-    from ..workspace_plot import workspace_map
+    from ..workspace_plot import level_map, workspace_map
 
     width, height = robot.frame_width, robot.frame_length
     margin = 0.02
@@ -77,13 +83,21 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     y = np.linspace(margin, height - margin, args.n)
     written = []
     for z in args.z:
-        w = cspr.workspace(robot, x, y, z, **bounds)
-        fig = workspace_map(w, wp, names, title=f"z = {z} m, payload {args.payload} kg")
-        name = f"workspace_z{z:.3f}.png"
-        with out.open(name) as f:
-            fig.savefig(f, format="png", dpi=110)
-        written.append(name)
-        print(f"z = {z} m: feasible fraction {w['feasible_fraction']:.3f}", file=stdout)
+        w = cspr.workspace(robot, x, y, z, **bounds, level=True)
+        title = f"z = {z} m, payload {args.payload} kg"
+        for name, fig in (
+            (f"workspace_z{z:.3f}.png", workspace_map(w, wp, names, title=title)),
+            (f"level_z{z:.3f}.png", level_map(w, args.tension_min, wp, names, title=title)),
+        ):
+            with out.open(name) as f:
+                fig.savefig(f, format="png", dpi=110)
+            written.append(name)
+        print(
+            f"z = {z} m: feasible fraction {w['feasible_fraction']:.3f} (some yaw, pairs); "
+            f"at yaw 0 pairs {np.mean(w['feasible_at_zero']):.3f}, level "
+            f"{w['level_fraction']:.3f}, best split {w['capacity_fraction']:.3f}",
+            file=stdout,
+        )
     out.finish()
     print(f"Wrote {', '.join(written)} to {out.path}", file=stdout)
     return 0

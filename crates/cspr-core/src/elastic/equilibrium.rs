@@ -64,6 +64,18 @@ fn potential(
     Ok(v)
 }
 
+impl ElasticEquilibrium {
+    /// `[roll, pitch]` of the equilibrium rotation, rad (`R = R_z(yaw)
+    /// R_y(pitch) R_x(roll)`): how far the end-effector tilts. Near zero
+    /// where the pose can be held level with every cable taut; where
+    /// [`Robot::level_margin`] is negative a cable goes slack and the
+    /// end-effector tilts until it hangs on the others (docs/workspace.md).
+    pub fn roll_pitch(&self) -> [f64; 2] {
+        let rpy = super::body::roll_pitch_yaw(&self.rotation);
+        [rpy.x, rpy.y]
+    }
+}
+
 impl Robot {
     /// The elastic equilibrium at pose `q` with `payload`: drums locked at
     /// IK(q), Newton from q (every cable unstretched there) on the net

@@ -217,18 +217,10 @@ impl WorkspaceMap {
 /// Largest number of grid points [`workspace`] evaluates.
 pub const MAX_WORKSPACE_POINTS: usize = 1_000_000;
 
-/// The static workspace on the grid `x * y * z` (m): yaw-range width and
-/// feasibility at yaw 0 at every point. A point outside the frame gives
-/// [`Error::OutsideFrame`]; more than [`MAX_WORKSPACE_POINTS`] points an
-/// [`Error::InvalidArgument`].
-pub fn workspace(
-    robot: &Robot,
-    x: &[f64],
-    y: &[f64],
-    z: &[f64],
-    bounds: &StaticBounds,
-) -> Result<WorkspaceMap> {
-    bounds.validate()?;
+/// The number of points of the grid `x * y * z`: an
+/// [`Error::InvalidArgument`] when it is empty or has more than
+/// [`MAX_WORKSPACE_POINTS`].
+pub fn grid_size(x: &[f64], y: &[f64], z: &[f64]) -> Result<usize> {
     let n = x
         .len()
         .checked_mul(y.len())
@@ -248,6 +240,22 @@ pub fn workspace(
             "x, y and z need >= 1 value each",
         ));
     }
+    Ok(n)
+}
+
+/// The static workspace on the grid `x * y * z` (m): yaw-range width and
+/// feasibility at yaw 0 at every point. A point outside the frame gives
+/// [`Error::OutsideFrame`]; more than [`MAX_WORKSPACE_POINTS`] points an
+/// [`Error::InvalidArgument`].
+pub fn workspace(
+    robot: &Robot,
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    bounds: &StaticBounds,
+) -> Result<WorkspaceMap> {
+    bounds.validate()?;
+    let n = grid_size(x, y, z)?;
     let mut yaw_width = Vec::with_capacity(n);
     let mut feasible_at_zero = Vec::with_capacity(n);
     let mut poller = crate::interrupt::Poller::default();

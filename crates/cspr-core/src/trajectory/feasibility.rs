@@ -41,6 +41,7 @@ impl Plan {
                 q,
                 payload,
                 tension,
+                level_margin: robot.level_margin(&q, payload)?,
             });
         }
         let mut segments = Vec::with_capacity(n);
@@ -109,12 +110,22 @@ pub struct WaypointReport {
     pub payload: Payload,
     /// Static pair tensions, N.
     pub tension: Vector4<f64>,
+    /// The smallest of the eight cable tensions of the drum-given split
+    /// that holds the pose level ([`Robot::level_margin`]), N.
+    pub level_margin: f64,
 }
 
 impl WaypointReport {
     /// `true` when every pair tension is > 0.
     pub fn feasible(&self) -> bool {
         self.tension.iter().all(|&t| t > 0.0)
+    }
+
+    /// `true` when the drum-given split keeps all eight cables taut
+    /// (`level_margin > 0`); `false`: a cable goes slack at rest and the
+    /// end-effector tilts.
+    pub fn level(&self) -> bool {
+        self.level_margin > 0.0
     }
 }
 
@@ -184,6 +195,11 @@ impl Feasibility {
     pub fn infeasible_waypoints(&self) -> impl Iterator<Item = &WaypointReport> {
         self.waypoints.iter().filter(|w| !w.feasible())
     }
+
+    /// The waypoints where a cable goes slack at rest (level margin <= 0).
+    pub fn slack_waypoints(&self) -> impl Iterator<Item = &WaypointReport> {
+        self.waypoints.iter().filter(|w| !w.level())
+    }
 }
 
 impl fmt::Display for Feasibility {
@@ -192,7 +208,7 @@ impl fmt::Display for Feasibility {
         writeln!(f, "Waypoints, static, with the payload held there:")?;
         writeln!(
             f,
-            "  {:>2} {:<6} {:>7} {:>7} {:>7} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}  ok",
+            "  {:>2} {:<6} {:>7} {:>7} {:>7} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}  ok  {:>9} level",
             "#",
             "name",
             "x [m]",
@@ -203,13 +219,14 @@ impl fmt::Display for Feasibility {
             "T1",
             "T2",
             "T3",
-            "T4"
+            "T4",
+            "cable min"
         )?;
         for w in &self.waypoints {
             let t = &w.tension;
             writeln!(
                 f,
-                "  {:>2} {:<6} {:>7.3} {:>7.3} {:>7.3} {:>9.2} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}  {}",
+                "  {:>2} {:<6} {:>7.3} {:>7.3} {:>7.3} {:>9.2} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}  {:<3} {:>9.3} {}",
                 w.index,
                 w.name,
                 w.q.x,
@@ -221,9 +238,15 @@ impl fmt::Display for Feasibility {
                 t[1],
                 t[2],
                 t[3],
-                if w.feasible() { "yes" } else { "NO" }
+                if w.feasible() { "yes" } else { "NO" },
+                w.level_margin,
+                if w.level() { "yes" } else { "SLACK" }
             )?;
         }
+        writeln!(
+            f,
+            "  (cable min: the weakest of the 8 cables held level, docs/workspace.md)"
+        )?;
         writeln!(f, "Segments, reference motion by inverse dynamics:")?;
         writeln!(
             f,
@@ -295,8 +318,24 @@ impl fmt::Display for Feasibility {
                 "Verified closed-loop minimum tension (rule taut): {m:.4} N"
             )?;
         }
+        let slack: Vec<&WaypointReport> = self.slack_waypoints().collect();
+        if !slack.is_empty() {
+            writeln!(
+                f,
+                "Slack cable at rest: {} of {} waypoints cannot be held level with all 8 cables taut; the end-effector tilts there:",
+                slack.len(),
+                self.waypoints.len()
+            )?;
+            for w in slack {
+                writeln!(
+                    f,
+                    "  waypoint {} ({}): weakest cable {:.3} N",
+                    w.index, w.name, w.level_margin
+                )?;
+            }
+        }
         if self.feasible() {
-            write!(f, "Feasible: every tension is positive.")
+            write!(f, "Feasible: every pair tension is positive.")
         } else {
             write!(f, "INFEASIBLE:")?;
             for w in self.infeasible_waypoints() {
