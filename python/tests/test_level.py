@@ -146,4 +146,4 @@ def test_level_repair_of_the_paper_task():
         assert ROBOT.level_margin(q) >= 0.5 - 1e-12, name
     # An impossible floor names the waypoint.
     with pytest.raises(cspr.InvalidInputError, match=r"waypoint 0 \(Q0\)"):
-        cspr.Scenario.paper().repaired(ROBOT, tension_min=30.0, level=True)
+        cspr.Scenario.paper().repaired(ROBOT, tension_min=100.0, level=True)

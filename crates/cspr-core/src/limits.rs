@@ -14,7 +14,7 @@ pub const MAX_STEPS: usize = 1 << 32;
 /// Most bytes of one run's log (2 GiB). A batch with logs shares it: each
 /// of its `n` logged runs may use `MAX_LOG_BYTES / n`. A run on the elastic
 /// plant counts its elastic log too (roll, pitch and eight cable tensions a
-/// row, [`crate::elastic::ElasticLog::ROW_BYTES`]).
+/// row, [`crate::sim::elastic::ElasticLog::ROW_BYTES`]).
 pub const MAX_LOG_BYTES: usize = 1 << 31;
 
 /// Most RK4 substeps per control period.
@@ -29,6 +29,10 @@ pub const MAX_FK_ITERATIONS: usize = 10_000;
 /// Largest robot or scenario file read from disk, bytes (16 MiB).
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
+/// Most cables (and winches) of a general robot
+/// ([`crate::model::CableRobot`]), checked before anything is allocated.
+pub const MAX_CABLES: usize = 1024;
+
 /// Reciprocal condition number (1-norm) of the structure matrix below
 /// which a pose is singular: the cable tensions that hold it would be
 /// about `1 / rcond` times the weight, and lose that many digits.
@@ -37,6 +41,13 @@ pub const MIN_RCOND: f64 = 1e-8;
 /// Shortest cable, m: below it the cable's direction, and with it the
 /// structure matrix and its rate, is not defined.
 pub const MIN_CABLE_LENGTH: f64 = 1e-6;
+
+/// Stiffest cable accepted, EA in N (`cables.ea` of a robot file): a 10 mm
+/// steel wire rope is about 1.6e7 N. Beyond about 1e13 N the cable forces
+/// of the paper robot round to more than a thousandth of its weight, so its
+/// elastic equilibrium could not be resolved
+/// ([`crate::elastic::equilibrium::MAX_FORCE_ROUNDING`]).
+pub const MAX_CABLE_EA: f64 = 1e10;
 
 thread_local! {
     static LOG_LIMIT: Cell<usize> = const { Cell::new(MAX_LOG_BYTES) };

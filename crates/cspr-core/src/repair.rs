@@ -6,7 +6,7 @@ use std::fmt;
 use nalgebra::Vector4;
 
 use crate::dynamics::Payload;
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, Error, Num, Result};
 use crate::model::robot::Robot;
 use crate::scenario::Scenario;
 use crate::statics::level::level_yaw_range;
@@ -226,13 +226,14 @@ impl Scenario {
                     if z > top || !below_singular_plane(robot, &raised, payloads) {
                         return Err(Error::invalid(
                             "tension_min",
-                            tension_min,
+                            Num(tension_min),
                             format!(
                                 "no yaw and no height holds waypoint {i} ({}) with it below the \
                                  frame's top {top} m and the plane where the cables turn \
                                  horizontal (static tensions above {REPAIR_MAX_TENSION_RATIO} \
-                                 times the weight from z = {z} m)",
-                                w.name
+                                 times the weight from z = {} m)",
+                                w.name,
+                                Num(z)
                             ),
                         ));
                     }
@@ -289,6 +290,19 @@ impl Scenario {
 mod tests {
     use super::*;
     use crate::scenario::{Object, Waypoint};
+
+    #[test]
+    fn an_absurd_tension_min_stops_below_the_singular_plane() {
+        let robot = Robot::paper();
+        for tension_min in [200.0, 1e3, 1e12] {
+            let e = Scenario::paper().repaired(&robot, tension_min).unwrap_err();
+            assert!(
+                matches!(e, Error::InvalidArgument { ref field, .. } if field == "tension_min"),
+                "{tension_min}: {e:?}"
+            );
+            assert!(e.to_string().contains("horizontal"), "{e}");
+        }
+    }
 
     #[test]
     fn paper_repair_matches_the_issue_figures() {
@@ -433,9 +447,10 @@ mod tests {
         assert!(common_yaw(&robot, below, &p, tmin, Hold::Level)
             .unwrap()
             .is_empty());
-        // No height makes 30 N level: the error names the waypoint.
+        // No height below the singular plane makes 100 N level: the error
+        // names the waypoint.
         let e = s
-            .repaired_to(&robot, 30.0, Hold::Level)
+            .repaired_to(&robot, 100.0, Hold::Level)
             .unwrap_err()
             .to_string();
         assert!(e.contains("waypoint 0 (Q0)"), "{e}");
