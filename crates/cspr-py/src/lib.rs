@@ -4,7 +4,7 @@
 //! - [`errors`], the exception hierarchy and the mapping from `cspr_core::Error`;
 //! - [`convert`], numpy in and out, shapes, batches;
 //! - [`guard`], Ctrl-C and panics at the boundary of the core's work;
-//! - [`robot`], `cspr.Robot`;
+//! - [`robot`], `cspr.Robot`; [`level`], its level statics (`level_split`, ...);
 //! - [`cable_robot`], `cspr.CableRobot`: any cable robot, its files and kinematics;
 //! - [`control`], `cspr.tune_cascade_pd` and `cspr.CascadePD`;
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
@@ -22,6 +22,7 @@ pub mod convert;
 pub mod elastic;
 pub mod errors;
 pub mod guard;
+pub mod level;
 pub mod pairs;
 pub mod paper;
 pub mod pickle;

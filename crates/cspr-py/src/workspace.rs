@@ -2,7 +2,10 @@
 //! workspace and waypoint repair.
 
 use cspr_core::error::check_finite;
+use cspr_core::repair::Hold;
+use cspr_core::statics::level::level_map;
 use cspr_core::statics::workspace::{self as ws, StaticBounds};
+use cspr_core::Payload;
 use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -96,9 +99,14 @@ impl PyRobot {
 /// arrays): a dict with x, y, z, yaw_width (nx, ny, nz; total width of the
 /// feasible yaw intervals in `search`, rad), feasible_at_zero (nx, ny, nz,
 /// bool) and feasible_fraction (share of grid points where some yaw works).
+/// With `level=True` also the level statics at yaw `level_delta` (rad):
+/// level_margin (nx, ny, nz; the weakest of the 8 cables of the drum-given
+/// split, N), level_capacity (the best
+/// split's, N), level_fraction and capacity_fraction (share of the grid
+/// points where they are >= tension_min).
 #[pyfunction]
-#[pyo3(signature = (robot, x, y, z, payload = None, tension_min = None, tension_max = None, search = None),
-       text_signature = "(robot, x, y, z, payload=0.0, tension_min=0.0, tension_max=inf, search=(-0.7853981633974483, 0.7853981633974483))")]
+#[pyo3(signature = (robot, x, y, z, payload = None, tension_min = None, tension_max = None, search = None, level = false, level_delta = None),
+       text_signature = "(robot, x, y, z, payload=0.0, tension_min=0.0, tension_max=inf, search=(-0.7853981633974483, 0.7853981633974483), level=False, level_delta=0.0)")]
 #[allow(clippy::too_many_arguments)]
 pub fn workspace<'py>(
     py: Python<'py>,
@@ -110,8 +118,11 @@ pub fn workspace<'py>(
     tension_min: Option<&Obj<'py>>,
     tension_max: Option<&Obj<'py>>,
     search: Option<&Obj<'py>>,
+    level: bool,
+    level_delta: Option<&Obj<'py>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let b = bounds(payload, tension_min, tension_max, search)?;
+    let level_delta = real_or("level_delta", level_delta, 0.0)?;
     // Each axis is checked against the point limit from its shape, before
     // it is copied (the core checks the product).
     let limit = ws::MAX_WORKSPACE_POINTS;
@@ -138,6 +149,30 @@ pub fn workspace<'py>(
             .into_pyarray(py)
             .reshape(shape)?,
     )?;
+    if level {
+        let m = crate::guard::detached(py, || {
+            level_map(
+                robot,
+                &map.x,
+                &map.y,
+                &map.z,
+                level_delta,
+                Payload::point(b.payload),
+                true,
+            )
+        })?
+        .map_err(to_py)?;
+        d.set_item("level_fraction", m.level_fraction(b.tension_min))?;
+        d.set_item("capacity_fraction", m.capacity_fraction(b.tension_min))?;
+        d.set_item(
+            "level_margin",
+            m.margin.clone().into_pyarray(py).reshape(shape)?,
+        )?;
+        d.set_item(
+            "level_capacity",
+            m.capacity.clone().into_pyarray(py).reshape(shape)?,
+        )?;
+    }
     Ok(d)
 }
 
@@ -149,19 +184,25 @@ impl PyScenario {
     /// breaks the bound turns to the nearest feasible yaw; if none works it
     /// is raised by the smallest height step that works. Each change is a
     /// dict: index, name, field ("delta" in rad or "z" in m), old, new,
-    /// reason, text.
-    #[pyo3(signature = (robot, tension_min = None), text_signature = "(self, /, robot, tension_min=0.5)")]
+    /// reason, text. With `level=True` a waypoint must instead be held
+    /// level with every one of the 8 cables of the drum-given split >=
+    /// tension_min (Robot.level_margin); one that no yaw and no height
+    /// makes level raises InvalidInputError naming it.
+    #[pyo3(signature = (robot, tension_min = None, level = false), text_signature = "(self, /, robot, tension_min=0.5, level=False)")]
     fn repaired<'py>(
         &self,
         py: Python<'py>,
         robot: PyRef<'_, PyRobot>,
         tension_min: Option<&Obj<'py>>,
+        level: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let tension_min = real_or("tension_min", tension_min, 0.5)?;
         let robot = robot.robot();
         let s = self.scenario();
+        let hold = if level { Hold::Level } else { Hold::Pairs };
         let (fixed, changes) =
-            crate::guard::detached(py, || s.repaired(robot, tension_min))?.map_err(to_py)?;
+            crate::guard::detached(py, || s.repaired_to(robot, tension_min, hold))?
+                .map_err(to_py)?;
         let list = PyList::empty(py);
         for c in &changes {
             let d = PyDict::new(py);

@@ -6,6 +6,8 @@
 //! - [`feasible`]: wrench feasibility of many poses, in parallel;
 //! - [`hull`]: the workspace hull by ray bisection, its volume and surface;
 //! - [`robot`]: all of these for a [`crate::model::CableRobot`] at its poses;
+//! - [`level`]: the eight cable tensions of the paper's robot held level
+//!   (the drum-given split, its margin, the best split);
 //! - [`workspace`]: the pair-tension statics of the paper's robot over
 //!   poses, yaw ranges and maps.
 
@@ -13,6 +15,7 @@ mod conic;
 pub mod distribution;
 pub mod feasible;
 pub mod hull;
+pub mod level;
 pub mod robot;
 pub mod workspace;
 
