@@ -42,6 +42,8 @@
 //! assert!(robot.level_margin(&q, Payload::NONE).unwrap() > 0.5);
 //! ```
 
+use std::cmp::Ordering;
+
 use nalgebra::{DMatrixView, Matrix3, SMatrix, SVector, Vector3, Vector4, Vector6};
 
 use crate::dynamics::Payload;
@@ -104,7 +106,10 @@ impl Robot {
             let rb = r * attach[j];
             let l = exits[j] - p - rb;
             let len = l.norm();
-            if !(len >= MIN_CABLE_LENGTH) {
+            if !matches!(
+                len.partial_cmp(&MIN_CABLE_LENGTH),
+                Some(Ordering::Greater | Ordering::Equal)
+            ) {
                 return Err(Error::ZeroLengthCable {
                     pair: j / 2,
                     length: len,
@@ -158,7 +163,7 @@ impl Robot {
             q: (*q).into(),
         };
         let eig = g.symmetric_eigenvalues();
-        if !(eig.min() > LEVEL_RCOND_MIN * eig.max()) {
+        if eig.min().partial_cmp(&(LEVEL_RCOND_MIN * eig.max())) != Some(Ordering::Greater) {
             return Err(singular());
         }
         let lambda = g.cholesky().ok_or_else(singular)?.solve(&st.wrench);
