@@ -393,6 +393,20 @@ class CableRobot:
         max_iter: int = 100,
     ) -> _F64:
         """Forward kinematics: the pose whose cable lengths are lengths ((m,) or (N, m))."""
+    def tension_distribution(
+        self,
+        pose: _Array,
+        wrench: Optional[_Array] = None,
+        method: str = "min_norm",
+        f_min: Union[None, float, _Array] = None,
+        f_max: Union[None, float, _Array] = None,
+        payload: float = 0.0,
+    ) -> _F64:
+        """Cable tensions (m,) or (N, m), N, with W f + wrench = 0 within [f_min, f_max], by `method` (one of TENSION_METHODS); InfeasibleError where none are found."""
+    def max_min_tension(
+        self, pose: _Array, wrench: Optional[_Array] = None, payload: float = 0.0
+    ) -> Union[float, _F64]:
+        """The max-min tension at `pose`, N (>= 0 iff feasible); (N,) for a batch."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
     def __reduce__(self) -> Tuple[Any, Tuple[str]]: ...
