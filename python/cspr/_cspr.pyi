@@ -355,8 +355,8 @@ class CableRobot:
         """Cable lengths at pose: (m,) for one pose, (N, m) for a batch, m."""
     def wrench_matrix(self, pose: _Array) -> _F64:
         """The wrench matrix W at pose: (n, m), or (N, n, m) for a batch."""
-    def gravity_wrench(self, pose: _Array, payload: float = 0.0) -> _F64:
-        """The gravity wrench at pose, (n,) or (N, n), N and N m."""
+    def gravity_wrench(self, pose: _Array, payload: _Payload = 0.0) -> _F64:
+        """The gravity wrench at pose, (n,) or (N, n), N and N m; payload a float or (N,), kg."""
     def forward_kinematics(
         self,
         lengths: _Array,

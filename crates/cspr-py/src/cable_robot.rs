@@ -11,7 +11,7 @@ use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 
-use crate::convert::{common_rows, map_rows, parse, Integer, Real, Rows};
+use crate::convert::{common_rows, map_rows, parse, real_or, scalar_or, Integer, Rows};
 use crate::errors::to_py;
 use crate::guard::detached;
 use crate::robot::read_file;
@@ -386,35 +386,47 @@ impl PyCableRobot {
 
     /// The gravity wrench at `pose` (n,) or (N, n), N and N m about the
     /// reference point: the platform's weight at its centre of mass and
-    /// `payload` (kg, >= 0) at the reference point.
-    #[pyo3(signature = (pose, payload = 0.0))]
+    /// `payload` (kg, >= 0; a float or (N,)) at the reference point.
+    #[pyo3(signature = (pose, payload = None), text_signature = "(self, pose, payload=0.0)")]
     fn gravity_wrench<'py>(
         &self,
         py: Python<'py>,
         pose: &Obj<'py>,
-        payload: f64,
+        payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        check_non_negative("payload", payload).map_err(to_py)?;
+        let payload = scalar_or("payload", payload, 0.0, check_non_negative)?;
+        let (poses, pose_rows) = self.poses("pose", pose)?;
+        let rows = common_rows(&[("pose", pose_rows), payload.shape()])?;
         let n = self.inner.dof();
-        self.per_pose(py, pose, &[n], |p, out| {
-            self.inner.gravity_wrench_into(p, payload, out)
-        })
+        check_output("pose", rows, n)?;
+        let out = map_rows(py, rows, |k| {
+            let mut v = vec![0.0; n];
+            let p = &poses[if pose_rows.is_some() { k } else { 0 }];
+            self.inner.gravity_wrench_into(p, payload.at(k), &mut v)?;
+            Ok(v)
+        })?;
+        array(py, rows, &[n], out.concat())
     }
 
     /// Forward kinematics: the pose whose cable lengths are `lengths`
     /// ((m,) or (N, m), m), seeded by `guess` (one pose, default home).
     /// Levenberg-Marquardt to every |length residual| < `tol` (m); lengths
     /// that no pose has raise ConvergenceError with the residual.
-    #[pyo3(signature = (lengths, guess = None, tol = Real(1e-12), max_iter = Integer(100)),
+    #[pyo3(signature = (lengths, guess = None, tol = None, max_iter = None),
            text_signature = "(self, lengths, guess=None, tol=1e-12, max_iter=100)")]
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         lengths: &Obj<'py>,
         guess: Option<&Obj<'py>>,
-        tol: Real,
-        max_iter: Integer,
+        tol: Option<&Obj<'py>>,
+        max_iter: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
+        let tol = real_or("tol", tol, 1e-12)?;
+        let max_iter = match max_iter.filter(|m| !m.is_none()) {
+            Some(m) => Integer::parse("max_iter", m)?,
+            None => 100,
+        };
         let m = self.inner.cable_count();
         let (flat, rows) = parse("lengths", lengths, m, check_non_negative)?;
         let guess = match guess {
@@ -427,15 +439,15 @@ impl PyCableRobot {
             }
             _ => None,
         };
-        let max_iterations = usize::try_from(max_iter.0).map_err(|_| {
+        let max_iterations = usize::try_from(max_iter).map_err(|_| {
             to_py(Error::InvalidArgument {
                 field: "max_iter".into(),
-                value: max_iter.0.to_string(),
+                value: max_iter.to_string(),
                 reason: "must be an integer >= 1".into(),
             })
         })?;
         let opts = FkOptions {
-            tolerance: tol.0,
+            tolerance: tol,
             max_iterations,
             ..FkOptions::default()
         };
