@@ -13,6 +13,7 @@ a call allocate without bound run under a memory cap in test_api_fuzz.py.)
 
 import inspect
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -47,9 +48,14 @@ BAD = [
 ]
 
 
+#: IPAnema 1 and a pose of it.
 CABLE = cspr.CableRobot.builtin("ipanema1")
 CABLE_POSE = np.array([0.1, 0.2, 1.0, 1.0, 0.0, 0.0, 0.0])
-_DATA = __import__("pathlib").Path(__file__).resolve().parents[2] / "crates" / "cspr-core" / "data"
+
+#: A planar point mass on three cables that all pull upwards (no cable
+#: pretensions the others, so the max-min margin is finite without f_max).
+PLANAR_W = np.array([[-0.6, 0.0, 0.6], [0.8, 1.0, 0.8]])
+_DATA = pathlib.Path(__file__).resolve().parents[2] / "crates" / "cspr-core" / "data"
 
 
 def elastic_plant():
@@ -206,6 +212,35 @@ CALLS = {
     "ElasticPlant.energy": (lambda: elastic_plant().energy, {}),
     "ElasticPlant.highest_frequency": (lambda: elastic_plant().highest_frequency, {}),
     "simd": (lambda: cspr.simd, {}),
+    "distribute": (
+        lambda: cspr.distribute,
+        {"wrench_matrix": PLANAR_W, "wrench": [0.0, -9.81], "f_min": 1.0, "f_max": 100.0,
+         "method": "min_norm"},
+    ),
+    "wrench_feasible": (
+        lambda: cspr.wrench_feasible,
+        {"robot": CABLE, "poses": CABLE_POSE, "wrench": None, "payload": 0.5,
+         "method": "max_min", "f_min": 1.0, "f_max": 100.0},
+    ),
+    "workspace_hull": (
+        lambda: cspr.workspace_hull,
+        {"robot": CABLE, "center": [0.0, 0.0, 1.0], "method": "closed_form", "f_min": 1.0,
+         "f_max": 10.0, "wrench": np.zeros(6), "subdivisions": 1, "tol": 1e-2, "payload": 0.0,
+         "orientation": [1.0, 0.0, 0.0, 0.0], "search_max": 4.0},
+    ),
+    "CableRobot.tension_distribution": (
+        lambda: CABLE.tension_distribution,
+        {"pose": CABLE_POSE, "wrench": None, "method": "min_norm", "f_min": 1.0,
+         "f_max": 100.0, "payload": 0.5},
+    ),
+    "CableRobot.max_min_tension": (
+        lambda: CABLE.max_min_tension,
+        {"pose": CABLE_POSE, "wrench": None, "payload": 0.5},
+    ),
+    "max_min_margin": (
+        lambda: cspr.max_min_margin,
+        {"wrench_matrix": PLANAR_W, "wrench": [0.0, -9.81], "f_min": 1.0, "f_max": 100.0},
+    ),
     "option_schema": (lambda: cspr.option_schema, {}),
 }
 

@@ -53,7 +53,12 @@ impl From<CableRobot> for PyCableRobot {
 }
 
 /// `flat` as a float64 array of shape `rows` then `item`.
-fn array<'py>(py: Python<'py>, rows: Rows, item: &[usize], flat: Vec<f64>) -> PyResult<Obj<'py>> {
+pub(crate) fn array<'py>(
+    py: Python<'py>,
+    rows: Rows,
+    item: &[usize],
+    flat: Vec<f64>,
+) -> PyResult<Obj<'py>> {
     let shape: Vec<usize> = rows.into_iter().chain(item.iter().copied()).collect();
     let a = ArrayD::from_shape_vec(IxDyn(&shape), flat)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
@@ -82,7 +87,7 @@ fn loaded(r: cspr_core::Result<CableRobot>) -> PyResult<PyCableRobot> {
 
 impl PyCableRobot {
     /// The poses of argument `name`, one or a batch, validated.
-    fn poses(&self, name: &'static str, ob: &Obj<'_>) -> PyResult<(Vec<Pose>, Rows)> {
+    pub(crate) fn poses(&self, name: &'static str, ob: &Obj<'_>) -> PyResult<(Vec<Pose>, Rows)> {
         let size = self.inner.kind().pose_size();
         let (flat, rows) = parse(name, ob, size, check_finite)?;
         let poses = flat
@@ -178,14 +183,18 @@ impl PyCableRobot {
 
     /// A robot from cspr TOML text.
     #[staticmethod]
-    fn from_toml_str(text: &str) -> PyResult<Self> {
-        loaded(CableRobot::from_toml_str(text))
+    fn from_toml_str(text: &Bound<'_, pyo3::types::PyString>) -> PyResult<Self> {
+        loaded(CableRobot::from_toml_str(&crate::robot::text_arg(
+            "text", text,
+        )?))
     }
 
     /// A robot from cspr JSON text.
     #[staticmethod]
-    fn from_json_str(text: &str) -> PyResult<Self> {
-        loaded(CableRobot::from_json_str(text))
+    fn from_json_str(text: &Bound<'_, pyo3::types::PyString>) -> PyResult<Self> {
+        loaded(CableRobot::from_json_str(&crate::robot::text_arg(
+            "text", text,
+        )?))
     }
 
     /// The paper's robot: 6 DOF, 8 cables, 4 winches (the drums).
@@ -387,7 +396,7 @@ impl PyCableRobot {
     /// The gravity wrench at `pose` (n,) or (N, n), N and N m about the
     /// reference point: the platform's weight at its centre of mass and
     /// `payload` (kg, >= 0; a float or (N,)) at the reference point.
-    #[pyo3(signature = (pose, payload = None), text_signature = "(self, pose, payload=0.0)")]
+    #[pyo3(signature = (pose, payload = None), text_signature = "($self, pose, payload=0.0)")]
     fn gravity_wrench<'py>(
         &self,
         py: Python<'py>,
