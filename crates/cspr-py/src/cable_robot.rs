@@ -11,7 +11,7 @@ use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 
-use crate::convert::{common_rows, map_rows, parse, real_or, Integer, Rows};
+use crate::convert::{common_rows, map_rows, parse, real_or, scalar_or, Integer, Rows};
 use crate::errors::to_py;
 use crate::guard::detached;
 use crate::robot::read_file;
@@ -395,7 +395,7 @@ impl PyCableRobot {
 
     /// The gravity wrench at `pose` (n,) or (N, n), N and N m about the
     /// reference point: the platform's weight at its centre of mass and
-    /// `payload` (kg, >= 0) at the reference point.
+    /// `payload` (kg, >= 0; a float or (N,)) at the reference point.
     #[pyo3(signature = (pose, payload = None), text_signature = "($self, pose, payload=0.0)")]
     fn gravity_wrench<'py>(
         &self,
@@ -403,12 +403,18 @@ impl PyCableRobot {
         pose: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let payload = crate::convert::real_or("payload", payload, 0.0)?;
-        check_non_negative("payload", payload).map_err(to_py)?;
+        let payload = scalar_or("payload", payload, 0.0, check_non_negative)?;
+        let (poses, pose_rows) = self.poses("pose", pose)?;
+        let rows = common_rows(&[("pose", pose_rows), payload.shape()])?;
         let n = self.inner.dof();
-        self.per_pose(py, pose, &[n], |p, out| {
-            self.inner.gravity_wrench_into(p, payload, out)
-        })
+        check_output("pose", rows, n)?;
+        let out = map_rows(py, rows, |k| {
+            let mut v = vec![0.0; n];
+            let p = &poses[if pose_rows.is_some() { k } else { 0 }];
+            self.inner.gravity_wrench_into(p, payload.at(k), &mut v)?;
+            Ok(v)
+        })?;
+        array(py, rows, &[n], out.concat())
     }
 
     /// Forward kinematics: the pose whose cable lengths are `lengths`
