@@ -103,7 +103,7 @@ impl Robot {
             let rb = r * attach[j];
             let l = exits[j] - p - rb;
             let len = l.norm();
-            if !(len >= MIN_CABLE_LENGTH) {
+            if len.is_nan() || len < MIN_CABLE_LENGTH {
                 return Err(Error::ZeroLengthCable {
                     pair: j / 2,
                     length: len,
@@ -157,7 +157,7 @@ impl Robot {
             q: (*q).into(),
         };
         let eig = g.symmetric_eigenvalues();
-        if !(eig.min() > LEVEL_RCOND_MIN * eig.max()) {
+        if eig.iter().any(|e| e.is_nan()) || eig.min() <= LEVEL_RCOND_MIN * eig.max() {
             return Err(singular());
         }
         let lambda = g.cholesky().ok_or_else(singular)?.solve(&st.wrench);
