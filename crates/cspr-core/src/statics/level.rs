@@ -161,7 +161,14 @@ impl Robot {
             return Err(singular());
         }
         let lambda = g.cholesky().ok_or_else(singular)?.solve(&st.wrench);
-        Ok(-(wk.transpose() * lambda))
+        let t = -(wk.transpose() * lambda);
+        if !t.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFiniteResult {
+                what: "level split (the payload's weight overflows)",
+                q: (*q).into(),
+            });
+        }
+        Ok(t)
     }
 
     /// The smallest entry of [`Robot::level_split`], N: `> 0` when the
