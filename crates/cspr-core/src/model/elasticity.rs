@@ -13,7 +13,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_non_negative, check_positive, Error, Num, Result};
 use crate::limits::MAX_CABLE_EA;
-use crate::model::robot::Robot;
 
 /// Default axial stiffness EA of a cable, N (1 mm braided UHMWPE at these loads).
 pub const DEFAULT_EA: f64 = 1.0e4;
@@ -112,95 +111,5 @@ impl CableElasticity {
             check_non_negative(&self.ca.field("cables.ca", j), *v)?;
         }
         Ok(())
-    }
-}
-
-impl Robot {
-    /// The cable elasticity of the robot file, or the defaults when it has
-    /// no `[cables]` table.
-    pub fn cable_elasticity(&self) -> CableElasticity {
-        self.params().cables.unwrap_or_default()
-    }
-
-    /// This robot with cable elasticity `cables`, validated.
-    pub fn with_cable_elasticity(&self, cables: CableElasticity) -> Result<Robot> {
-        let mut p = self.params().clone();
-        p.cables = Some(cables);
-        Robot::new(p)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::Error;
-
-    #[test]
-    fn toml_table_scalar_or_eight_with_defaults() {
-        let base = Robot::paper().to_toml();
-        assert!(!base.contains("[cables]"), "the paper robot has no table");
-        assert_eq!(
-            Robot::paper().cable_elasticity(),
-            CableElasticity::default()
-        );
-        let r = Robot::from_toml_str(&format!("{base}\n[cables]\nea = 2.0e4\n")).unwrap();
-        let c = r.cable_elasticity();
-        assert_eq!(c.ea.values(), [2.0e4; 8]);
-        assert_eq!(c.ca.values(), [DEFAULT_CA; 8]);
-        let r = Robot::from_toml_str(&format!(
-            "{base}\n[cables]\nca = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]\n"
-        ))
-        .unwrap();
-        assert_eq!(r.cable_elasticity().ca.values()[7], 7.0);
-        assert_eq!(Robot::from_toml_str(&r.to_toml()).unwrap(), r);
-        assert_eq!(Robot::from_json_str(&r.to_json()).unwrap(), r);
-    }
-
-    #[test]
-    fn bad_values_are_named() {
-        let r = Robot::paper();
-        for (c, field, value) in [
-            (CableElasticity::uniform(0.0, 1.0), "cables.ea", 0.0),
-            (CableElasticity::uniform(-5.0, 1.0), "cables.ea", -5.0),
-            (CableElasticity::uniform(1e4, -1.0), "cables.ca", -1.0),
-        ] {
-            let e = r.with_cable_elasticity(c).unwrap_err();
-            match e {
-                Error::NonPositive { field: f, value: v }
-                | Error::Negative { field: f, value: v } => {
-                    assert_eq!((f.as_str(), v), (field, value))
-                }
-                e => panic!("{e:?}"),
-            }
-        }
-        let mut each = [1e4; 8];
-        each[5] = f64::NAN;
-        let e = r
-            .with_cable_elasticity(CableElasticity {
-                ea: PerCable::Each(each),
-                ca: PerCable::All(0.0),
-            })
-            .unwrap_err();
-        assert!(
-            matches!(e, Error::NonFinite { ref field, .. } if field == "cables.ea[5]"),
-            "{e:?}"
-        );
-        for ea in [2e10, 1e15, 1e300] {
-            let e = r
-                .with_cable_elasticity(CableElasticity::uniform(ea, 1.0))
-                .unwrap_err();
-            assert!(
-                matches!(e, Error::InvalidArgument { ref field, .. } if field == "cables.ea"),
-                "{e:?}"
-            );
-        }
-        assert!(r
-            .with_cable_elasticity(CableElasticity::uniform(MAX_CABLE_EA, 1.0))
-            .is_ok());
-        let base = Robot::paper().to_toml();
-        let e = Robot::from_toml_str(&format!("{base}\n[cables]\nea = [1.0, 2.0]\n")).unwrap_err();
-        assert!(e.to_string().contains("8 numbers"), "{e}");
-        let e = Robot::from_toml_str(&format!("{base}\n[cables]\nstiffness = 1.0\n")).unwrap_err();
-        assert!(e.to_string().contains("stiffness"), "{e}");
     }
 }

@@ -22,7 +22,7 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-use super::distribution::Problem;
+use super::problem::Problem;
 
 /// Relative and absolute tolerances of the interior-point solves (duality
 /// gap, feasibility).

@@ -16,6 +16,7 @@ pub mod distribution;
 pub mod feasible;
 pub mod hull;
 pub mod level;
+pub mod problem;
 pub mod robot;
 pub mod workspace;
 
