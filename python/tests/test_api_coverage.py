@@ -236,7 +236,7 @@ CALLS = {
     ),
     "CableRobot.tension_distribution": (
         lambda: CABLE.tension_distribution,
-        {"pose": CABLE_POSE, "wrench": None, "method": "min_norm", "f_min": 1.0,
+        {"pose": CABLE_POSE, "wrench": np.zeros(6), "method": "min_norm", "f_min": 1.0,
          "f_max": 100.0, "payload": 0.5},
     ),
     "CableRobot.max_min_tension": (
