@@ -190,7 +190,16 @@ impl Robot {
         let st = self.level_statics(q, payload)?;
         let (f_min, f_max) = ([0.0; CABLES], [f64::INFINITY; CABLES]);
         let w = DMatrixView::from_slice(st.wrench_matrix.as_slice(), WRENCH, CABLES);
-        max_min_margin(&Problem::new(w, st.wrench.as_slice(), &f_min, &f_max)?)
+        let capacity = max_min_margin(&Problem::new(w, st.wrench.as_slice(), &f_min, &f_max)?)?;
+        // The pair sums bound every split, so an unbounded answer is the
+        // solver losing the scale of a weight far beyond any payload.
+        if !capacity.is_finite() {
+            return Err(Error::NonFiniteResult {
+                what: "level capacity (the payload's weight is beyond the solver's range)",
+                q: (*q).into(),
+            });
+        }
+        Ok(capacity)
     }
 
     /// The static 4-DOF pair tensions at `q` holding `payload`, N:
