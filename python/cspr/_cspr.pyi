@@ -1050,7 +1050,8 @@ def max_min_margin(
 ) -> Union[float, _F64]:
     """The max-min margin (N): the largest t with W f + wrench = 0 and
     f_min + t <= f <= f_max; >= 0 iff a feasible distribution exists. A
-    float, or (N,) for a batch."""
+    float, or (N,) for a batch. +inf where t is unbounded: an f_max of inf
+    with cables that can pretension each other."""
 
 def wrench_feasible(
     robot: Any,
@@ -1064,7 +1065,8 @@ def wrench_feasible(
     """Wrench feasibility of the poses of a CableRobot: (feasible (N,),
     margin (N,)), or two scalars for one pose. With max_min or min_norm the
     margin is the max-min margin (feasible iff >= 0); with a closed form,
-    the margin of its tensions. wrench=None: gravity with `payload` (kg)."""
+    the margin of its tensions (+inf where unbounded, as in max_min_margin).
+    wrench=None: gravity with `payload` (kg)."""
 
 class _Hull(TypedDict):
     volume: float

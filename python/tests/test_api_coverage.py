@@ -331,9 +331,29 @@ def valid_call(calls, name):
     assert finite(out), f"{name} returned non-finite {out!r}"
 
 
+#: The calls whose documented answer may be infinite: a max-min margin is
+#: +inf where it is unbounded (an f_max of inf with cables that can
+#: pretension each other) and -inf where no f <= f_max holds the wrench
+#: (their docstrings say so).
+INFINITE_MARGIN = {"max_min_margin", "wrench_feasible"}
+
+
+def documented_margin(name, out):
+    """Whether `out` of `name` is a margin (or (feasible, margin)) with no
+    NaN whose infinities are the documented ones: feasible iff >= 0."""
+    if name not in INFINITE_MARGIN:
+        return False
+    feasible, margin = out if isinstance(out, tuple) else (None, out)
+    margin = np.asarray(margin, dtype=float)
+    if np.isnan(margin).any():
+        return False
+    return feasible is None or bool(np.all(np.asarray(feasible) == (margin >= 0)))
+
+
 def hostile_call(calls, name, arg, bad, typed=TYPED):
     """The call `name` of `calls` with argument `arg` replaced by `bad`:
-    a typed error with a message, or finite output."""
+    a typed error with a message, or finite output (or a documented
+    unbounded margin)."""
     make, kw = calls[name]
     f = make()
     try:
@@ -341,7 +361,8 @@ def hostile_call(calls, name, arg, bad, typed=TYPED):
     except typed as e:
         assert str(e), f"{name}({arg}={bad!r}): {type(e).__name__} without a message"
         return
-    assert finite(out), f"{name}({arg}={bad!r}) returned non-finite {out!r}"
+    assert finite(out) or documented_margin(name, out), \
+        f"{name}({arg}={bad!r}) returned non-finite {out!r}"
 
 
 @pytest.mark.parametrize("name", list(CALLS))

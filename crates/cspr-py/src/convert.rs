@@ -185,10 +185,36 @@ pub fn numpy_empty<'py>(
 /// or integer dtype): a bool, a string, a complex number is refused with a
 /// `TypeError` naming the argument (unlike a plain `f64` argument, which
 /// takes `True` as 1.0).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Real(pub f64);
+///
+/// As a `#[pyfunction]` argument (`payload: Real`, default `Real::of(0.0)`)
+/// a wrong type is a `TypeError` that pyo3 prefixes with the argument's
+/// name; an int beyond the float range is kept until [`Real::named`] gives
+/// the value, whose `InvalidInputError` names the argument.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Real {
+    value: f64,
+    /// The repr of an int beyond the float range, if it was one.
+    too_large: Option<String>,
+}
 
 impl Real {
+    /// The argument with value `value` (a signature's default).
+    pub const fn of(value: f64) -> Self {
+        Self {
+            value,
+            too_large: None,
+        }
+    }
+
+    /// The value of the argument `name`: an int that was beyond the float
+    /// range is an `InvalidInputError` naming it.
+    pub fn named(&self, name: &str) -> PyResult<f64> {
+        match &self.too_large {
+            None => Ok(self.value),
+            Some(shown) => Err(too_large_for_a_float(name, shown)),
+        }
+    }
+
     /// Parses the argument `name`.
     pub fn parse(name: &str, ob: &Bound<'_, PyAny>) -> PyResult<f64> {
         if ob
@@ -198,14 +224,21 @@ impl Real {
             return Err(not_a_number(name, ob, "an array"));
         }
         check_numeric(name, ob)?;
-        ob.extract::<f64>().map_err(|_| {
-            let shown: String = crate::control::repr(ob).chars().take(40).collect();
-            invalid_input(
-                name,
-                format!("{name} = {shown}... is too large for a float (beyond 1.8e308)"),
-            )
-        })
+        ob.extract::<f64>()
+            .map_err(|_| too_large_for_a_float(name, &shown(ob)))
     }
+}
+
+/// The first 40 characters of `ob`'s repr, for a message.
+fn shown(ob: &Bound<'_, PyAny>) -> String {
+    crate::control::repr(ob).chars().take(40).collect()
+}
+
+fn too_large_for_a_float(name: &str, shown: &str) -> PyErr {
+    invalid_input(
+        name,
+        format!("{name} = {shown}... is too large for a float (beyond 1.8e308)"),
+    )
 }
 
 /// A real-number argument `name` ([`Real::parse`]), `None` giving `default`.
@@ -220,28 +253,65 @@ impl<'py> FromPyObject<'_, 'py> for Real {
     type Error = PyErr;
 
     fn extract(ob: pyo3::Borrowed<'_, 'py, PyAny>) -> PyResult<Self> {
-        Real::parse("the argument", &ob.to_owned()).map(Real)
+        let ob = ob.to_owned();
+        match Real::parse("the argument", &ob) {
+            Ok(value) => Ok(Real::of(value)),
+            // Not a TypeError: the type was right, the value too large; it
+            // is reported by `named`, with the argument's name.
+            Err(e) if !e.is_instance_of::<PyTypeError>(ob.py()) => Ok(Real {
+                value: f64::NAN,
+                too_large: Some(shown(&ob)),
+            }),
+            Err(e) => Err(e),
+        }
     }
 }
 
 /// An integer argument: a Python int or a numpy integer, not a bool (nor a
 /// float, even a whole one).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Integer(pub i64);
+///
+/// As a `#[pyfunction]` argument it works as [`Real`] does: an int beyond
+/// 64 bits is reported by [`Integer::named`], with the argument's name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Integer {
+    value: i64,
+    out_of_range: Option<String>,
+}
 
 impl Integer {
+    /// The argument with value `value` (a signature's default).
+    pub const fn of(value: i64) -> Self {
+        Self {
+            value,
+            out_of_range: None,
+        }
+    }
+
+    /// The value of the argument `name`: an int beyond 64 bits is an
+    /// `InvalidInputError` naming it.
+    pub fn named(&self, name: &str) -> PyResult<i64> {
+        match &self.out_of_range {
+            None => Ok(self.value),
+            Some(shown) => Err(out_of_range(name, shown)),
+        }
+    }
+
+    /// The value of the argument `name` as a count (>= 0).
+    pub fn count(&self, name: &str) -> PyResult<usize> {
+        let v = self.named(name)?;
+        usize::try_from(v).map_err(|_| invalid_input(name, format!("{name} = {v} must be >= 0")))
+    }
+
     /// Parses the integer argument `name` (a Python int or a numpy integer,
     /// not a bool or a float); the errors name it.
     pub fn parse(name: &str, ob: &Bound<'_, PyAny>) -> PyResult<i64> {
-        Self::extract_named(name, ob).map(|i| i.0)
+        Self::extract_named(name, ob)?.named(name)
     }
 
+    /// The argument `name`: a TypeError unless an integer; one beyond 64
+    /// bits is kept for [`Integer::named`].
     fn extract_named(name: &str, ob: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let shown = || {
-            ob.repr()
-                .map(|r| r.to_string().chars().take(40).collect::<String>())
-                .unwrap_or_default()
-        };
+        let shown = || shown(ob);
         let integral = !ob.is_instance_of::<pyo3::types::PyBool>()
             && (ob.is_instance_of::<pyo3::types::PyInt>()
                 || ob
@@ -255,13 +325,21 @@ impl Integer {
                 shown()
             )));
         }
-        ob.extract::<i64>().map(Integer).map_err(|_| {
-            invalid_input(
-                name,
-                format!("{name} = {}... is out of range (beyond 64 bits)", shown()),
-            )
+        Ok(match ob.extract::<i64>() {
+            Ok(value) => Integer::of(value),
+            Err(_) => Integer {
+                value: 0,
+                out_of_range: Some(shown()),
+            },
         })
     }
+}
+
+fn out_of_range(name: &str, shown: &str) -> PyErr {
+    invalid_input(
+        name,
+        format!("{name} = {shown}... is out of range (beyond 64 bits)"),
+    )
 }
 
 impl<'py> FromPyObject<'_, 'py> for Integer {

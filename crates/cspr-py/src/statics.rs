@@ -25,7 +25,7 @@ use pyo3::types::PyDict;
 
 use crate::cable_robot::{array, PyCableRobot};
 use crate::control::Obj;
-use crate::convert::{common_rows, parse, read_array, Real, Rows};
+use crate::convert::{common_rows, parse, read_array, Integer, Real, Rows};
 use crate::errors::{at_row, invalid_input, to_py};
 
 /// A parsed batch of tension-distribution problems.
@@ -242,7 +242,7 @@ impl PyCableRobot {
     /// `gravity_wrench`; else the external wrench (n,). `f_min`, `f_max`:
     /// None (the cables' own), a float or (m,). Raises InfeasibleError
     /// (with `margin` and `method`) where no tensions are found.
-    #[pyo3(signature = (pose, wrench = None, method = "min_norm", f_min = None, f_max = None, payload = Real(0.0)),
+    #[pyo3(signature = (pose, wrench = None, method = "min_norm", f_min = None, f_max = None, payload = Real::of(0.0)),
            text_signature = "($self, pose, wrench=None, method='min_norm', f_min=None, f_max=None, payload=0.0)")]
     #[allow(clippy::too_many_arguments)]
     fn tension_distribution<'py>(
@@ -256,7 +256,7 @@ impl PyCableRobot {
         payload: Real,
     ) -> PyResult<Obj<'py>> {
         let method: Method = method.parse().map_err(to_py)?;
-        let load = load(self, wrench, payload.0, f_min, f_max)?;
+        let load = load(self, wrench, payload.named("payload")?, f_min, f_max)?;
         let m = self.robot().cable_count();
         let (out, rows) = each_pose(py, self, pose, |p| {
             self.robot().tension_distribution(p, &load, method)
@@ -272,7 +272,7 @@ impl PyCableRobot {
     /// f_min + t <= f <= f_max (the cables' own limits) hold the platform
     /// (wrench as in `tension_distribution`); >= 0 iff feasible. A float,
     /// or (N,) for a batch.
-    #[pyo3(signature = (pose, wrench = None, payload = Real(0.0)),
+    #[pyo3(signature = (pose, wrench = None, payload = Real::of(0.0)),
            text_signature = "($self, pose, wrench=None, payload=0.0)")]
     fn max_min_tension<'py>(
         &self,
@@ -281,7 +281,7 @@ impl PyCableRobot {
         wrench: Option<&Obj<'py>>,
         payload: Real,
     ) -> PyResult<Obj<'py>> {
-        let load = load(self, wrench, payload.0, None, None)?;
+        let load = load(self, wrench, payload.named("payload")?, None, None)?;
         let (out, rows) = each_pose(py, self, pose, |p| self.robot().max_min_tension(p, &load))?;
         match rows {
             None => Ok(out[0].into_pyobject(py)?.into_any()),
@@ -297,7 +297,7 @@ impl PyCableRobot {
 /// bounds as in `CableRobot.tension_distribution`. Parallel over poses,
 /// the same answer whatever the thread count.
 #[pyfunction]
-#[pyo3(signature = (robot, poses, wrench = None, payload = Real(0.0), method = "max_min", f_min = None, f_max = None),
+#[pyo3(signature = (robot, poses, wrench = None, payload = Real::of(0.0), method = "max_min", f_min = None, f_max = None),
        text_signature = "(robot, poses, wrench=None, payload=0.0, method='max_min', f_min=None, f_max=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn wrench_feasible<'py>(
@@ -311,7 +311,7 @@ pub fn wrench_feasible<'py>(
     f_max: Option<&Obj<'py>>,
 ) -> PyResult<(Obj<'py>, Obj<'py>)> {
     let method: Method = method.parse().map_err(to_py)?;
-    let load = load(&robot, wrench, payload.0, f_min, f_max)?;
+    let load = load(&robot, wrench, payload.named("payload")?, f_min, f_max)?;
     let (list, rows) = robot.poses("poses", poses)?;
     let r = robot.robot();
     let out =
@@ -338,7 +338,7 @@ pub fn wrench_feasible<'py>(
 /// surface (m^2), vertices (V, 3), triangles (T, 3), center,
 /// center_feasible.
 #[pyfunction]
-#[pyo3(signature = (robot, center, method = "closed_form", f_min = None, f_max = None, wrench = None, subdivisions = 3, tol = Real(1e-4), payload = Real(0.0), orientation = None, search_max = Real(12.0)),
+#[pyo3(signature = (robot, center, method = "closed_form", f_min = None, f_max = None, wrench = None, subdivisions = Integer::of(3), tol = Real::of(1e-4), payload = Real::of(0.0), orientation = None, search_max = Real::of(12.0)),
        text_signature = "(robot, center, method='closed_form', f_min=None, f_max=None, wrench=None, subdivisions=3, tol=0.0001, payload=0.0, orientation=None, search_max=12.0)")]
 #[allow(clippy::too_many_arguments)]
 pub fn workspace_hull<'py>(
@@ -349,14 +349,14 @@ pub fn workspace_hull<'py>(
     f_min: Option<&Obj<'py>>,
     f_max: Option<&Obj<'py>>,
     wrench: Option<&Obj<'py>>,
-    subdivisions: usize,
+    subdivisions: Integer,
     tol: Real,
     payload: Real,
     orientation: Option<&Obj<'py>>,
     search_max: Real,
 ) -> PyResult<Bound<'py, PyDict>> {
     let method: Method = method.parse().map_err(to_py)?;
-    let load = load(&robot, wrench, payload.0, f_min, f_max)?;
+    let load = load(&robot, wrench, payload.named("payload")?, f_min, f_max)?;
     let (c, rows) = parse("center", center, 3, check_finite)?;
     if rows.is_some() {
         return Err(invalid_input(
@@ -381,9 +381,9 @@ pub fn workspace_hull<'py>(
         }
     };
     let options = HullOptions {
-        subdivisions,
-        tol: tol.0,
-        search_max: search_max.0,
+        subdivisions: subdivisions.count("subdivisions")?,
+        tol: tol.named("tol")?,
+        search_max: search_max.named("search_max")?,
     };
     let r = robot.robot();
     let hull = crate::guard::detached(py, || {

@@ -498,6 +498,12 @@ fn lp_margin(lp: &mut Conic, p: &Problem<'_>) -> Result<f64> {
     match lp.solve(p) {
         Outcome::Solved => Ok(lp.x()[p.cables()]),
         Outcome::Infeasible => Ok(f64::NEG_INFINITY),
+        // `t <= f_max_j - f_min_j` bounds the LP when every f_max is finite:
+        // an unbounded answer then is the solver losing the problem's scale.
+        Outcome::Unbounded if p.f_max.iter().all(|f| f.is_finite()) => Err(solver_failed(
+            Method::MaxMin,
+            "reported unbounded although every f_max is finite".into(),
+        )),
         Outcome::Unbounded => Ok(f64::INFINITY),
         Outcome::Failed(status) => Err(solver_failed(Method::MaxMin, format!("{status:?}"))),
     }

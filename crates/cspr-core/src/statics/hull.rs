@@ -8,8 +8,8 @@
 //! distance `lambda` to the boundary is bisected on `[0, search_max]`: the
 //! first test is at `search_max`, then at the midpoints, moving the lower
 //! end up where the pose is feasible and the upper end down where not,
-//! while the bracket is wider than `tol`; the vertex is at the last
-//! midpoint. This is WireX's `CWorkspaceHull` (octahedron subdivision,
+//! while the bracket is wider than `tol` and a float lies between its
+//! ends; the vertex is at the last midpoint. This is WireX's `CWorkspaceHull` (octahedron subdivision,
 //! line search, properties), so that its published numbers can be matched
 //! exactly. The hull is exact only for a star-shaped workspace seen from
 //! the centre.
@@ -238,6 +238,11 @@ pub fn ray_bisection<S>(
             hi = lambda;
         }
         lambda = (lo + hi) / 2.0;
+        if lambda == lo || lambda == hi {
+            // No float lies between the ends: a `tol` below their spacing
+            // (5e-324, say) ends here, after at most about 2100 tests.
+            break;
+        }
     }
     lambda
 }
@@ -404,6 +409,33 @@ mod tests {
             false
         });
         assert!(l > 0.0 && l <= opts.tol);
+    }
+
+    #[test]
+    fn a_tolerance_below_the_float_spacing_ends_at_adjacent_floats() {
+        // The bracket cannot shrink below the spacing of the floats at the
+        // boundary: the bisection stops there instead of looping forever.
+        let opts = HullOptions {
+            tol: 5e-324,
+            ..HullOptions::default()
+        };
+        let mut tests = 0;
+        let l = ray_bisection(
+            &mut tests,
+            &Vector3::zeros(),
+            &Vector3::x(),
+            &opts,
+            &|n, p| {
+                *n += 1;
+                p[0] <= 1.0
+            },
+        );
+        assert!((l - 1.0).abs() <= f64::EPSILON, "{l}");
+        assert!(tests < 2200, "{tests} tests");
+        let l = ray_bisection(&mut (), &Vector3::zeros(), &Vector3::x(), &opts, &|_, _| {
+            false
+        });
+        assert!((0.0..=5e-324).contains(&l), "{l}");
     }
 
     #[test]
