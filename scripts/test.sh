@@ -3,11 +3,17 @@
 # into a local virtualenv (.venv) so nothing outside the checkout changes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Each command is echoed with the seconds since the start, so that a slow
+# step shows in the log.
+PS4='+ [${SECONDS} s] '
+set -x
 
 python3 -m venv .venv
 PY=.venv/bin/python
 "$PY" -m pip install --quiet --upgrade pip
-"$PY" -m pip install --quiet ".[test,mujoco,viz,dask]"
+# One build profile (`ci` in Cargo.toml) for the extension and the Rust
+# tests, so that every crate is compiled once.
+MATURIN_PEP517_ARGS="--profile ci" "$PY" -m pip install --quiet ".[test,mujoco,viz,dask]"
 "$PY" -m pip install --quiet mypy
 
 # Chromium, for the browser tests of the 3D replay (python/tests/test_replay.py),
@@ -25,14 +31,14 @@ fi
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 if cargo nextest --version >/dev/null 2>&1; then
-  cargo nextest run --workspace --exclude cspr-py --no-fail-fast
+  cargo nextest run --workspace --exclude cspr-py --no-fail-fast --cargo-profile ci
 else
   echo "scripts/test.sh: cargo-nextest is not installed; running cargo test instead" \
     "(cargo install cargo-nextest --locked for nextest)" >&2
-  cargo test --workspace --exclude cspr-py --no-fail-fast --quiet --lib --bins --tests
+  cargo test --workspace --exclude cspr-py --no-fail-fast --quiet --lib --bins --tests --profile ci
 fi
-cargo test --workspace --exclude cspr-py --doc --quiet
-cargo bench --no-run --quiet
+cargo test --workspace --exclude cspr-py --doc --quiet --profile ci
+cargo bench --no-run --quiet --profile ci
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 "$PY" -m pytest python/tests -q

@@ -243,9 +243,11 @@ def test_workspace_heights_close_together_get_their_own_maps(tmp_path, capsys):
     out = tmp_path / "ws"
     assert cli.main(["workspace", "--z", "0.3", "0.3001", "0.45", "--n", "3", "--out", str(out)]) == 0
     pngs = sorted(n for n in os.listdir(out) if n.endswith(".png"))
-    assert pngs == ["workspace_z0.300.png", "workspace_z0.3001.png", "workspace_z0.450.png"]
+    heights = ["z0.300", "z0.3001", "z0.450"]
+    # Each height has its pair map and its level map.
+    assert pngs == sorted(f"{kind}_{h}.png" for kind in ("workspace", "level") for h in heights)
     digests = {outdir.digest(str(out / n)) for n in pngs}
-    assert len(digests) == 3
+    assert len(digests) == 6
     capsys.readouterr()
     assert cli.main(["workspace", "--z", "0.3", "0.30", "--out", str(tmp_path / "b")]) == 1
     err = capsys.readouterr().err
