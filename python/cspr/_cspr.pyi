@@ -384,7 +384,9 @@ class CableRobot:
     def wrench_matrix(self, pose: _Array) -> _F64:
         """The wrench matrix W at pose: (n, m), or (N, n, m) for a batch."""
     def gravity_wrench(self, pose: _Array, payload: _Payload = 0.0) -> _F64:
-        """The gravity wrench at pose, (n,) or (N, n), N and N m; payload a float or (N,), kg."""
+        """The gravity wrench at pose, (n,) or (N, n), N and N m about the
+        reference point: the platform and the payload (a float or (N,), kg)
+        weigh at the centre of mass."""
     def forward_kinematics(
         self,
         lengths: _Array,

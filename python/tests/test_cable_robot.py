@@ -108,9 +108,11 @@ def test_gravity_wrench_of_the_wirex_file_has_the_cog_lever():
     r = cspr.CableRobot.from_wirex(WIREX)
     w = r.gravity_wrench(r.home, payload=2.0)
     g = 9.81
-    np.testing.assert_allclose(w, [0, 0, -27 * g, -25 * g, 0, 0], rtol=0, atol=1e-12)
+    # 25 kg and the 2 kg payload at the centre of mass (0, 1, 0.2) m.
+    np.testing.assert_allclose(w, [0, 0, -27 * g, -27 * g, 0, 0], rtol=0, atol=1e-12)
     batch = r.gravity_wrench(r.home, payload=[0.0, 2.0, 4.0])
     np.testing.assert_allclose(batch[:, 2], [-25 * g, -27 * g, -29 * g], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(batch[:, 3], [-25 * g, -27 * g, -29 * g], rtol=0, atol=1e-12)
 
 
 def test_files_round_trip_and_pickle(tmp_path):

@@ -394,8 +394,8 @@ impl PyCableRobot {
     }
 
     /// The gravity wrench at `pose` (n,) or (N, n), N and N m about the
-    /// reference point: the platform's weight at its centre of mass and
-    /// `payload` (kg, >= 0; a float or (N,)) at the reference point.
+    /// reference point: the weight of the platform and of `payload` (kg,
+    /// >= 0; a float or (N,)), both at the platform's centre of mass.
     #[pyo3(signature = (pose, payload = None), text_signature = "($self, pose, payload=0.0)")]
     fn gravity_wrench<'py>(
         &self,

@@ -205,9 +205,10 @@ impl CableRobot {
     }
 
     /// The gravity wrench on the platform at `pose` (n entries, N and
-    /// N m about the reference point): the platform's weight at its centre
-    /// of mass, and `payload` (kg, >= 0) as a point mass at the reference
-    /// point. The cables hold it when `W f + w = 0`.
+    /// N m about the reference point): the weight of the platform and of
+    /// `payload` (kg, >= 0, carried at the centre of mass), acting at the
+    /// centre of mass: `((m + m_p) g ; (R c) x (m + m_p) g)`. The cables
+    /// hold it when `W f + w = 0`.
     pub fn gravity_wrench(&self, pose: &Pose, payload: f64) -> Result<DVector<f64>> {
         let mut out = DVector::zeros(self.dof());
         self.gravity_wrench_into(pose, payload, out.as_mut_slice())?;
@@ -232,7 +233,7 @@ impl CableRobot {
         }
         match self.kind() {
             PlatformKind::Spatial => {
-                let moment = (pose.rotation() * Vector3::from(p.com)).cross(&(g * p.mass));
+                let moment = (pose.rotation() * Vector3::from(p.com)).cross(&force);
                 out.copy_from_slice(&[force.x, force.y, force.z, moment.x, moment.y, moment.z]);
             }
             PlatformKind::Point => out.copy_from_slice(force.as_slice()),

@@ -220,7 +220,7 @@ proptest! {
         let p = r.platform();
         let energy = |x: &Pose| {
             let com = x.position() + x.rotation() * Vector3::from(p.com);
-            r.gravity() * (p.mass * com.z + payload * x.position().z)
+            r.gravity() * (p.mass + payload) * com.z
         };
         let w = r.gravity_wrench(&pose, payload).unwrap();
         let h = 1e-5;
@@ -332,8 +332,8 @@ fn gravity_wrench_of_each_kind() {
     let g = 9.81;
     let r = CableRobot::from_wirex_str(include_str!("../../data/wirex/IPAnema.wcrfx")).unwrap();
     let w = r.gravity_wrench(&r.home(), 2.0).unwrap();
-    // 25 kg at (0, 1, 0.2) and 2 kg at the reference point.
-    let expected = [0.0, 0.0, -27.0 * g, -25.0 * g, 0.0, 0.0];
+    // 25 kg and the 2 kg payload at the centre of mass (0, 1, 0.2).
+    let expected = [0.0, 0.0, -27.0 * g, -27.0 * g, 0.0, 0.0];
     for k in 0..6 {
         assert!((w[k] - expected[k]).abs() < 1e-12, "{w}");
     }
