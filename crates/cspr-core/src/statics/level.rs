@@ -235,9 +235,8 @@ pub fn level_yaw_range(
         ..Default::default()
     };
     bounds.validate()?;
-    let (lo, hi) = search;
     let pose = |d: f64| Vector4::new(xyz[0], xyz[1], xyz[2], d);
-    robot.check_pose("xyz", &pose(lo))?;
+    robot.check_pose("xyz", &pose(search.0))?;
     let ok = |d: f64| -> Result<bool> {
         for p in payloads {
             match robot.level_margin(&pose(d), *p) {
@@ -248,38 +247,7 @@ pub fn level_yaw_range(
         }
         Ok(true)
     };
-    let n = LEVEL_YAW_BRACKETS;
-    let mut out = Vec::new();
-    let (mut prev_d, mut prev_ok) = (lo, ok(lo)?);
-    let mut open = prev_ok.then_some(lo);
-    for k in 1..=n {
-        let d = lo + (hi - lo) * (k as f64 / n as f64);
-        let now = ok(d)?;
-        if now != prev_ok {
-            let (mut a, mut b) = (prev_d, d);
-            loop {
-                let mid = 0.5 * (a + b);
-                if mid <= a || mid >= b {
-                    break;
-                }
-                if ok(mid)? == prev_ok {
-                    a = mid;
-                } else {
-                    b = mid;
-                }
-            }
-            if now {
-                open = Some(b);
-            } else if let Some(start) = open.take() {
-                out.push((start, a));
-            }
-        }
-        (prev_d, prev_ok) = (d, now);
-    }
-    if let Some(start) = open {
-        out.push((start, hi));
-    }
-    Ok(out)
+    super::workspace::feasible_intervals(search, LEVEL_YAW_BRACKETS, ok)
 }
 
 /// The level statics on a grid of positions at one yaw: see [`level_map`].

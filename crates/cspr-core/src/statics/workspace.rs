@@ -145,19 +145,30 @@ fn margin(robot: &Robot, q: &Vector4<f64>, b: &StaticBounds) -> Result<f64> {
 pub fn yaw_range(robot: &Robot, xyz: [f64; 3], bounds: &StaticBounds) -> Result<Vec<(f64, f64)>> {
     bounds.validate()?;
     let pose = |d: f64| Vector4::new(xyz[0], xyz[1], xyz[2], d);
-    let (lo, hi) = bounds.search;
-    robot.check_pose("xyz", &pose(lo))?;
-    let m = |d: f64| margin(robot, &pose(d), bounds);
-    let n = yaw_cells(bounds);
-    let at = |k: usize| lo + (hi - lo) * (k as f64 / n as f64);
+    robot.check_pose("xyz", &pose(bounds.search.0))?;
+    let m = |d: f64| Ok(margin(robot, &pose(d), bounds)? >= 0.0);
+    feasible_intervals(bounds.search, yaw_cells(bounds), m)
+}
+
+/// The intervals `(lo, hi)` (ascending) of `search` where `ok` holds: `ok`
+/// is evaluated on a scan of `cells` equal cells, and each change between
+/// neighbours is bisected to full double precision, keeping the feasible
+/// side. The yaw ranges of the pair and the level statics share it.
+pub(crate) fn feasible_intervals(
+    search: (f64, f64),
+    cells: usize,
+    mut ok: impl FnMut(f64) -> Result<bool>,
+) -> Result<Vec<(f64, f64)>> {
+    let (lo, hi) = search;
+    let at = |k: usize| lo + (hi - lo) * (k as f64 / cells as f64);
     let mut out = Vec::new();
     let mut prev_d = lo;
-    let mut prev_ok = m(lo)? >= 0.0;
+    let mut prev_ok = ok(lo)?;
     let mut open = prev_ok.then_some(lo);
-    for k in 1..=n {
+    for k in 1..=cells {
         let d = at(k);
-        let ok = m(d)? >= 0.0;
-        if ok != prev_ok {
+        let now = ok(d)?;
+        if now != prev_ok {
             // The edge lies in (prev_d, d]: bisect, keeping the feasible side.
             let (mut a, mut b) = (prev_d, d);
             loop {
@@ -165,20 +176,20 @@ pub fn yaw_range(robot: &Robot, xyz: [f64; 3], bounds: &StaticBounds) -> Result<
                 if mid <= a || mid >= b {
                     break;
                 }
-                if (m(mid)? >= 0.0) == prev_ok {
+                if ok(mid)? == prev_ok {
                     a = mid;
                 } else {
                     b = mid;
                 }
             }
-            if ok {
+            if now {
                 open = Some(b);
             } else if let Some(start) = open.take() {
                 out.push((start, a));
             }
         }
         prev_d = d;
-        prev_ok = ok;
+        prev_ok = now;
     }
     if let Some(start) = open {
         out.push((start, hi));
