@@ -11,7 +11,7 @@
 //! reference point. Duality: `dL/dt = -Wᵀ ẋ` with `ẋ = (v ; ω)` (world
 //! frame), `v` for a point, `(v_x, v_z)` in the plane.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
 
 use crate::error::{check_all_finite, check_non_negative, Error, Result};
 use crate::kinematics::FkOptions;
@@ -28,6 +28,27 @@ pub struct CableState {
     /// The attachment in world axes about the reference point, R b_i, m.
     pub lever: Vector3<f64>,
 }
+
+/// The turns (scaled axes, rad) of the seed's orientation from which
+/// [`CableRobot::forward_kinematics`] restarts where the first
+/// Levenberg-Marquardt run stalls: 0.4 rad about each axis both ways, and
+/// 0.25 rad about each axis of the eight diagonals.
+pub const FK_RESTART_TURNS: [[f64; 3]; 14] = [
+    [0.4, 0.0, 0.0],
+    [-0.4, 0.0, 0.0],
+    [0.0, 0.4, 0.0],
+    [0.0, -0.4, 0.0],
+    [0.0, 0.0, 0.4],
+    [0.0, 0.0, -0.4],
+    [0.25, 0.25, 0.25],
+    [0.25, 0.25, -0.25],
+    [0.25, -0.25, 0.25],
+    [0.25, -0.25, -0.25],
+    [-0.25, 0.25, 0.25],
+    [-0.25, 0.25, -0.25],
+    [-0.25, -0.25, 0.25],
+    [-0.25, -0.25, -0.25],
+];
 
 impl CableRobot {
     /// [`Error::InvalidArgument`] naming `field` when `pose` is not of
@@ -257,9 +278,12 @@ impl CableRobot {
     /// the Jacobian `-Wᵀ`, seeded by `guess` (default: home), each step
     /// limited to `max_step_position` (m) and `max_step_yaw` (rad, any
     /// rotation) of `opts`. Converged when every |residual| is below
-    /// `opts.tolerance` (m); lengths that no pose has (inconsistent, for
-    /// m > n) end with [`Error::PoseNoConvergence`] and the residual,
-    /// never a pose.
+    /// `opts.tolerance` (m). A spatial platform whose run stalls in a
+    /// local minimum of the residual is solved again from the seed turned
+    /// by each of [`FK_RESTART_TURNS`] (each run up to
+    /// `opts.max_iterations`). Lengths that no pose has (inconsistent, for
+    /// m > n) end with [`Error::PoseNoConvergence`] and the smallest
+    /// residual met, never a pose.
     ///
     /// Errors: [`Error::WrongSize`], non-finite or negative lengths,
     /// fewer cables than DOF ([`Error::InvalidArgument`]), a guess of
@@ -283,7 +307,7 @@ impl CableRobot {
             ));
         }
         opts.validate()?;
-        let mut pose = match guess {
+        let seed = match guess {
             Some(g) => {
                 self.check_pose_kind("guess", g)?;
                 *g
@@ -291,8 +315,45 @@ impl CableRobot {
             None => self.home(),
         };
         let target = DVector::from_column_slice(lengths);
+        // Levenberg-Marquardt from the seed; where it stalls in a local
+        // minimum of the residual (the length map of a rotating platform
+        // has them), again from the seed's position turned by each of
+        // FK_RESTART_TURNS, keeping the smallest residual for the error.
+        let mut best = match self.fk_from(seed, &target, opts)? {
+            Ok(pose) => return Ok(pose),
+            Err(stalled) => stalled,
+        };
+        let residual = |e: &Error| match e {
+            Error::PoseNoConvergence { residual, .. } => *residual,
+            _ => f64::INFINITY,
+        };
+        if self.kind() == PlatformKind::Spatial {
+            for turn in FK_RESTART_TURNS {
+                let rotation = UnitQuaternion::from_scaled_axis(Vector3::from(turn));
+                let start = Pose::spatial(seed.position(), rotation * seed.rotation());
+                match self.fk_from(start, &target, opts)? {
+                    Ok(pose) => return Ok(pose),
+                    Err(stalled) if residual(&stalled) < residual(&best) => best = stalled,
+                    Err(_) => {}
+                }
+            }
+        }
+        Err(best)
+    }
+
+    /// Levenberg-Marquardt on the length residual from `pose`: the pose
+    /// where every residual is below the tolerance, or (inner) the
+    /// [`Error::PoseNoConvergence`] where it stalls or runs out of
+    /// iterations. The outer error is an interrupt or a kinematics error.
+    fn fk_from(
+        &self,
+        mut pose: Pose,
+        target: &DVector<f64>,
+        opts: &FkOptions,
+    ) -> Result<std::result::Result<Pose, Error>> {
+        let n = self.dof();
         let residual_at =
-            |p: &Pose| -> Result<DVector<f64>> { Ok(self.cable_lengths(p)? - &target) };
+            |p: &Pose| -> Result<DVector<f64>> { Ok(self.cable_lengths(p)? - target) };
         let mut r = residual_at(&pose)?;
         let mut lambda = 1e-3;
         let translation = match self.kind() {
@@ -302,7 +363,7 @@ impl CableRobot {
         for k in 0..opts.max_iterations {
             crate::interrupt::poll(k, "forward_kinematics")?;
             if r.amax() < opts.tolerance {
-                return Ok(pose);
+                return Ok(Ok(pose));
             }
             let jac = -self.wrench_matrix(&pose)?.transpose();
             let jtj = jac.transpose() * &jac;
@@ -335,13 +396,13 @@ impl CableRobot {
                 lambda *= 4.0;
             }
             if !improved {
-                return Err(self.unconverged(k + 1, &r, opts, &pose));
+                return Ok(Err(self.unconverged(k + 1, &r, opts, &pose)));
             }
         }
         if r.amax() < opts.tolerance {
-            return Ok(pose);
+            return Ok(Ok(pose));
         }
-        Err(self.unconverged(opts.max_iterations, &r, opts, &pose))
+        Ok(Err(self.unconverged(opts.max_iterations, &r, opts, &pose)))
     }
 
     fn unconverged(

@@ -172,6 +172,28 @@ fn check_fk(r: &CableRobot, pose: &Pose) -> std::result::Result<(), TestCaseErro
     Ok(())
 }
 
+#[test]
+fn fk_leaves_a_local_minimum_of_the_residual() {
+    // From home, Levenberg-Marquardt stalls at a pose whose lengths are
+    // 8.6 mm off; a restart from a turned seed finds the pose.
+    let r = CableRobot::builtin("ipanema1").unwrap();
+    let pose = Pose::spatial(
+        Vector3::new(-0.11279544431237165, 0.5902471008939856, 1.0),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            0.9699025768269138,
+            -0.14017056773958353,
+            0.13751338584559494,
+            -0.14398358280497042,
+        )),
+    );
+    let lengths = r.cable_lengths(&pose).unwrap();
+    let back = r
+        .forward_kinematics(lengths.as_slice(), None, &FkOptions::default())
+        .unwrap();
+    assert!((back.position() - pose.position()).amax() < 1e-9);
+    assert!(back.rotation().angle_to(&pose.rotation()) < 1e-9);
+}
+
 proptest! {
     #[test]
     fn spatial_duality_rate_and_fk(pose in spatial_pose(), xd in prop::array::uniform6(-1.0..1.0f64)) {
