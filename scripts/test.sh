@@ -1,8 +1,22 @@
 #!/usr/bin/env bash
 # Every test, Rust and Python, from a fresh clone. Installs what it needs
 # into a local virtualenv (.venv) so nothing outside the checkout changes.
+#
+#     scripts/test.sh          # every unit, property and integration test
+#     scripts/test.sh --full   # also the long studies: every docs check
+#                              # (generated blocks up to date), the 10 000-run
+#                              # Monte Carlo and a minute of fuzzing
 set -euo pipefail
 cd "$(dirname "$0")/.."
+full=0
+case "${1:-}" in
+  "") ;;
+  --full) full=1 ;;
+  *)
+    echo "usage: scripts/test.sh [--full]" >&2
+    exit 2
+    ;;
+esac
 # Each command is echoed with the seconds since the start, so that a slow
 # step shows in the log.
 PS4='+ [${SECONDS} s] '
@@ -42,7 +56,12 @@ cargo bench --no-run --quiet --profile ci
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 "$PY" -m pytest python/tests -q
+# The stub matches the compiled module (names, signatures, defaults).
+"$PY" -m mypy.stubtest cspr._cspr
 
+if [ "$full" = 0 ]; then
+  exit 0
+fi
 # Every docs script, in --check mode: the generated blocks of its page are up to date.
 "$PY" scripts/paper_table.py --check
 "$PY" scripts/bench_table.py --check
@@ -50,8 +69,6 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 "$PY" scripts/validate_mujoco.py --check
 "$PY" scripts/options_page.py --check
 "$PY" scripts/workspace_page.py --check
-# The stub matches the compiled module (names, signatures, defaults).
-"$PY" -m mypy.stubtest cspr._cspr
 "$PY" scripts/replay_screenshot.py --check
 "$PY" scripts/scale_doc.py --check
 "$PY" examples/monte_carlo.py --check
