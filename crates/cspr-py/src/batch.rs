@@ -21,7 +21,8 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString};
 
-use crate::control::{pose, repr, ControllerArg, Obj};
+use crate::control::{pose, ControllerArg, Obj};
+use crate::convert::repr;
 use crate::errors::{invalid_input, to_py};
 use crate::progress::Progress;
 use crate::robot::PyRobot;

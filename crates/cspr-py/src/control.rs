@@ -13,7 +13,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{to_numpy, vec4, Check};
+use crate::convert::{repr, to_numpy, vec4, Check};
 use crate::errors::{invalid_input, to_py};
 use crate::results::Named;
 use crate::robot::PyRobot;
@@ -89,14 +89,6 @@ pub fn str_option(field: &str, value: &Obj<'_>) -> PyResult<String> {
             format!("`{field}` must be a string, got {}", repr(value)),
         )
     })
-}
-
-/// `repr(value)`, for messages.
-pub fn repr(value: &Obj<'_>) -> String {
-    value
-        .repr()
-        .map(|r| r.to_string())
-        .unwrap_or_else(|_| "?".into())
 }
 
 /// A single (4,) argument with finite entries (a pose, a rate, a gain vector).

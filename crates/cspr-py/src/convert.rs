@@ -229,9 +229,17 @@ impl Real {
     }
 }
 
+/// `repr(value)`, for messages.
+pub fn repr(value: &Bound<'_, PyAny>) -> String {
+    value
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
 /// The first 40 characters of `ob`'s repr, for a message.
 fn shown(ob: &Bound<'_, PyAny>) -> String {
-    crate::control::repr(ob).chars().take(40).collect()
+    repr(ob).chars().take(40).collect()
 }
 
 fn too_large_for_a_float(name: &str, shown: &str) -> PyErr {

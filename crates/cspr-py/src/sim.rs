@@ -17,8 +17,8 @@ use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-use crate::control::{choice, pose, repr, ControllerArg, Obj};
-use crate::convert::{common_rows, scalar, to_numpy, vec4};
+use crate::control::{choice, pose, ControllerArg, Obj};
+use crate::convert::{common_rows, repr, scalar, to_numpy, vec4};
 use crate::errors::{invalid_input, to_py};
 use crate::progress::Progress;
 use crate::results::Named;
