@@ -172,6 +172,45 @@ impl Robot {
         Ok(t)
     }
 
+    /// The drum-given split map at the level pose `q`: the 8x6 matrix
+    /// `S = K W^T (W K W^T)^-1` (unitless force columns, 1/m moment
+    /// columns) whose product `S w` with the wrench `w` (N, N m) that the
+    /// cables must supply to the end-effector is the eight cable
+    /// tensions, N, in the order of [`Robot::level_split_vector`]. It does
+    /// not depend on the payload: at rest `w` is minus the gravity wrench
+    /// and `S w` the level split; in a rigid level motion `w = (m (a + g
+    /// e_z); I_z delta'' e_z)` with the payload's mass and inertia in `m`
+    /// and `I_z`.
+    ///
+    /// Errors: those of [`Robot::level_statics`] (a pose outside the frame
+    /// or non-finite, a cable shorter than [`MIN_CABLE_LENGTH`]) and
+    /// [`Error::Singular`] as for [`Robot::level_split`].
+    pub fn level_split_map(&self, q: &Vector4<f64>) -> Result<SMatrix<f64, CABLES, WRENCH>> {
+        let st = self.level_statics(q, Payload::NONE)?;
+        let ea = self.cable_elasticity().ea.values();
+        let k = SVector::<f64, CABLES>::from_fn(|j, _| ea[j] / st.lengths[j]);
+        let wk = st.wrench_matrix * SMatrix::<f64, CABLES, CABLES>::from_diagonal(&k);
+        let g = wk * st.wrench_matrix.transpose();
+        let singular = || Error::Singular {
+            what: "level stiffness matrix W K W^T",
+            q: (*q).into(),
+        };
+        let eig = g.symmetric_eigenvalues();
+        if eig.iter().any(|e| e.is_nan()) || eig.min() <= LEVEL_RCOND_MIN * eig.max() {
+            return Err(singular());
+        }
+        // S^T = G^-1 (W K): G is symmetric.
+        let st_t = g.cholesky().ok_or_else(singular)?.solve(&wk);
+        let s = st_t.transpose();
+        if !s.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFiniteResult {
+                what: "level split map",
+                q: (*q).into(),
+            });
+        }
+        Ok(s)
+    }
+
     /// The smallest entry of [`Robot::level_split`], N: `> 0` when the
     /// pose can be held level with every cable taut.
     pub fn level_margin(&self, q: &Vector4<f64>, payload: Payload) -> Result<f64> {
@@ -464,6 +503,65 @@ mod tests {
             let pairs = robot.static_pair_tensions(&q, p).unwrap();
             prop_assert!(cap <= 0.5 * pairs.min() + 1e-8, "{cap} > {}", 0.5 * pairs.min());
         }
+    }
+
+    #[test]
+    fn split_map_gives_the_split_at_rest_and_the_pair_tensions_in_motion() {
+        let robot = Robot::paper();
+        let p = Payload {
+            mass: 0.2,
+            inertia_z: 1e-3,
+        };
+        for q in [
+            Vector4::new(0.6, 0.6, 0.6, 0.0),
+            Vector4::new(0.3, 0.8, 0.3, 0.2),
+            Vector4::new(0.9, 0.25, 0.45, -0.3),
+        ] {
+            let s = robot.level_split_map(&q).unwrap();
+            // At rest: minus the gravity wrench gives the level split.
+            let st = robot.level_statics(&q, p).unwrap();
+            let rest = s * (-st.wrench);
+            let split = robot.level_split_vector(&q, p).unwrap();
+            assert!(
+                (rest - split).amax() < 1e-12 * split.amax(),
+                "{rest} {split}"
+            );
+            // In a level motion the pair sums are the 4-DOF pair tensions
+            // of EE inverse dynamics, A^-1 (M Q'' - w_g).
+            let qdd = Vector4::new(0.7, -1.1, 2.3, 4.0);
+            let m = robot.mass_diagonal(p);
+            let g = robot.gravity();
+            let w = Vector6::new(
+                m[0] * qdd.x,
+                m[1] * qdd.y,
+                m[2] * (qdd.z + g),
+                0.0,
+                0.0,
+                m[3] * qdd.w,
+            );
+            let t = s * w;
+            // The wrench is supplied exactly.
+            assert!((st.wrench_matrix * t - w).amax() < 1e-12 * w.amax());
+            let (_, pairs) = robot
+                .inverse_dynamics_with_tension(&q, &Vector4::zeros(), &qdd, p)
+                .unwrap();
+            for i in 0..PAIRS {
+                let sum = t[2 * i] + t[2 * i + 1];
+                assert!(
+                    (sum - pairs[i]).abs() < 1e-11 * pairs.amax(),
+                    "{i}: {sum} {}",
+                    pairs[i]
+                );
+            }
+        }
+        assert!(matches!(
+            robot.level_split_map(&Vector4::new(0.5, 0.6, 1.1, 0.1)),
+            Err(Error::Singular { .. })
+        ));
+        assert!(matches!(
+            robot.level_split_map(&Vector4::new(0.5, f64::NAN, 0.5, 0.1)),
+            Err(Error::NonFinite { ref field, .. }) if field == "q.y"
+        ));
     }
 
     #[test]
