@@ -211,6 +211,7 @@ mod planner_tests {
             DurationRule::Tension,
             DurationRule::Optimal,
             DurationRule::Taut,
+            DurationRule::Level,
         ] {
             let o = PlannerOptions {
                 rule,

@@ -41,6 +41,8 @@
 //! and [`feasibility`] (the report of static and reference tensions).
 
 pub mod feasibility;
+#[cfg(test)]
+mod level_tests;
 pub mod optimal;
 pub mod options;
 pub mod path;

@@ -21,12 +21,20 @@
 //! (bang-bang); the bounds hold at both ends of every interval, with that
 //! interval's `u` (the "interpolation" discretisation of TOPP-RA), so the
 //! switch of `u` at a grid point does not break them there.
+//!
+//! **Eight cables** ([`OptimalBounds::cables`], rule `level`). In the rigid
+//! 6-DOF level motion along `Q(s)` the cables supply the wrench
+//! `w = (m (a + g e_z); I_z delta'' e_z)` (payload in `m` and `I_z`), affine
+//! in `(u, x)` through `Q'' = Q_s u + Q_ss x`, and the drums split it as
+//! `T = S(Q) w` ([`Robot::level_split_map`]). So the eight cable tensions
+//! are `a u + b x + c` too, computed once per grid point, and they take the
+//! place of the four pair rows.
 
-use nalgebra::Vector4;
+use nalgebra::{SVector, Vector4, Vector6};
 
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
-use crate::model::robot::Robot;
+use crate::model::robot::{Robot, CABLES};
 
 use super::Path;
 
@@ -171,6 +179,11 @@ pub struct OptimalBounds<'a> {
     pub tension_max: f64,
     /// Highest |drum torque|, N m (`None`: unbounded).
     pub torque_max: Option<f64>,
+    /// `Some(floor)`: bound the eight cable tensions of the rigid level
+    /// motion (the drum-given split) in `[floor, tension_max]`, N, instead
+    /// of the pair tensions (then `floor` above is not used). Default
+    /// `None`.
+    pub cables: Option<f64>,
 }
 
 impl<'a> OptimalBounds<'a> {
@@ -183,6 +196,7 @@ impl<'a> OptimalBounds<'a> {
             floor,
             tension_max: opts.tension_max.unwrap_or(f64::INFINITY),
             torque_max: opts.torque_max,
+            cables: None,
         }
     }
 }
@@ -192,6 +206,7 @@ impl std::fmt::Debug for OptimalBounds<'_> {
         f.debug_struct("OptimalBounds")
             .field("tension_max", &self.tension_max)
             .field("torque_max", &self.torque_max)
+            .field("cables", &self.cables)
             .finish_non_exhaustive()
     }
 }
@@ -209,9 +224,42 @@ struct Stage {
     qb: Vector4<f64>,
     qc: Vector4<f64>,
     qf: Vector4<f64>,
+    /// The eight cable tensions of the rigid level motion, `a u + b x + c`
+    /// (only with [`OptimalBounds::cables`]).
+    cable: Option<CableStage>,
 }
 
-fn stage(robot: &Robot, path: &Path, s: f64, payload: Payload) -> Result<Stage> {
+/// The cable tensions `a u + b x + c` of the level motion at one grid point, N.
+#[derive(Debug, Clone, Copy)]
+struct CableStage {
+    a: SVector<f64, CABLES>,
+    b: SVector<f64, CABLES>,
+    c: SVector<f64, CABLES>,
+}
+
+/// The cable tensions of the rigid level motion at the path point `p`
+/// holding `payload`: `S(Q) w` with `w` affine in `(u, x)`.
+fn cable_stage(robot: &Robot, p: &super::PathPoint, payload: Payload) -> Result<CableStage> {
+    let s = robot.level_split_map(&p.q)?;
+    let m = robot.mass_diagonal(payload);
+    let w = |acc: &Vector4<f64>, g: f64| {
+        Vector6::new(
+            m[0] * acc.x,
+            m[1] * acc.y,
+            m[2] * (acc.z + g),
+            0.0,
+            0.0,
+            m[3] * acc.w,
+        )
+    };
+    Ok(CableStage {
+        a: s * w(&p.dq, 0.0),
+        b: s * w(&p.ddq, 0.0),
+        c: s * w(&Vector4::zeros(), robot.gravity()),
+    })
+}
+
+fn stage(robot: &Robot, path: &Path, s: f64, payload: Payload, cables: bool) -> Result<Stage> {
     let p = path.eval(s);
     let z = Vector4::zeros();
     let id = |qd: &Vector4<f64>, qdd: &Vector4<f64>| {
@@ -225,6 +273,11 @@ fn stage(robot: &Robot, path: &Path, s: f64, payload: Payload) -> Result<Stage> 
     let (tau_p, _) = id(&p.dq, &z)?;
     let (tau_m, _) = id(&(-p.dq), &z)?;
     let quad = (tau_p + tau_m) / 2.0 - tau_c;
+    let cable = if cables {
+        Some(cable_stage(robot, &p, payload)?)
+    } else {
+        None
+    };
     Ok(Stage {
         q: p.q,
         ta: t_a - t_c,
@@ -234,14 +287,19 @@ fn stage(robot: &Robot, path: &Path, s: f64, payload: Payload) -> Result<Stage> 
         qb: tau_b - tau_c + quad,
         qc: tau_c,
         qf: (tau_p - tau_m) / 2.0,
+        cable,
     })
 }
 
-/// Constraints `alpha u + beta x <= gamma` of one stage, at most 32
-/// (16 at each end of the interval).
+/// Most constraints at one grid point: eight cable floors and ceilings and
+/// eight drum torque rows.
+const POINT_ROWS: usize = 3 * CABLES;
+
+/// Constraints `alpha u + beta x <= gamma` of one stage, at most
+/// `2 POINT_ROWS` (at both ends of the interval).
 struct Rows {
     n: usize,
-    r: [[f64; 3]; 32],
+    r: [[f64; 3]; 2 * POINT_ROWS],
 }
 
 impl Rows {
@@ -258,7 +316,7 @@ impl Rows {
     fn new() -> Self {
         Rows {
             n: 0,
-            r: [[0.0; 3]; 32],
+            r: [[0.0; 3]; 2 * POINT_ROWS],
         }
     }
 
@@ -276,11 +334,21 @@ impl Rows {
         let mut push = |alpha: f64, beta: f64, gamma: f64| {
             self.push(alpha + 2.0 * ds * beta, beta, gamma);
         };
+        if let (Some(c), Some(lo)) = (&st.cable, b.cables) {
+            for j in 0..CABLES {
+                push(-c.a[j], -c.b[j], c.c[j] - lo);
+                if b.tension_max.is_finite() {
+                    push(c.a[j], c.b[j], b.tension_max - c.c[j]);
+                }
+            }
+        }
         for i in 0..4 {
             // floor <= a u + b x + c <= max.
-            push(-st.ta[i], -st.tb[i], st.tc[i] - floor[i]);
-            if b.tension_max.is_finite() {
-                push(st.ta[i], st.tb[i], b.tension_max - st.tc[i]);
+            if b.cables.is_none() {
+                push(-st.ta[i], -st.tb[i], st.tc[i] - floor[i]);
+                if b.tension_max.is_finite() {
+                    push(st.ta[i], st.tb[i], b.tension_max - st.tc[i]);
+                }
             }
             if let Some(m) = b.torque_max {
                 let c = st.qc[i] + st.qf[i] * friction_speed;
@@ -309,7 +377,7 @@ fn u_range(rows: &[[f64; 3]], x: f64) -> (f64, f64) {
 /// `x + 2 ds u` in `[next_lo, next_hi]`: the exact projection on `x`
 /// (Fourier-Motzkin elimination of `u`). `None` when empty.
 fn controllable(rows: &[[f64; 3]], ds: f64, next: (f64, f64)) -> Option<(f64, f64)> {
-    let mut all = [[0.0; 3]; 34];
+    let mut all = [[0.0; 3]; 2 * POINT_ROWS + 2];
     let n = rows.len();
     all[..n].copy_from_slice(rows);
     // x + 2 ds u <= next_hi and -(x + 2 ds u) <= -next_lo.
@@ -371,7 +439,7 @@ pub fn optimal_profile(
         .enumerate()
         .map(|(k, &si)| {
             crate::interrupt::poll(k, "planning")?;
-            stage(robot, path, si, payload)
+            stage(robot, path, si, payload, bounds.cables.is_some())
         })
         .collect::<Result<Vec<_>>>()?;
     let floors: Vec<Vector4<f64>> = stages
@@ -444,6 +512,31 @@ fn reachability(
 
 /// The error for a grid point where no speed keeps the bounds.
 fn infeasible(s: f64, st: &Stage, floor: &Vector4<f64>, b: &OptimalBounds<'_>) -> Error {
+    if let (Some(c), Some(lo)) = (&st.cable, b.cables) {
+        // The cable with the lowest static margin.
+        let (j, margin) = (0..CABLES)
+            .map(|j| (j, (c.c[j] - lo).min(b.tension_max - c.c[j])))
+            .fold((0, f64::INFINITY), |m, x| if x.1 < m.1 { x } else { m });
+        let torque = b.torque_max.map_or(String::new(), |m| {
+            format!(
+                "; largest static drum torque {:.4} N m (torque_max {m} N m)",
+                st.qc.amax()
+            )
+        });
+        return Error::invalid(
+            "planner.tension_min",
+            lo,
+            format!(
+                "no time law keeps the 8 cable tensions of the level motion in [{lo}, {}] N at s = {s:.6} m, pose {:?}: cable {} (pair {} {}) has static level tension {:.4} N (margin {margin:.4} N){torque}",
+                b.tension_max,
+                <[f64; 4]>::from(st.q),
+                j + 1,
+                j / 2 + 1,
+                if j % 2 == 0 { "upper" } else { "lower" },
+                c.c[j]
+            ),
+        );
+    }
     // The pair with the lowest static margin.
     let (pair, margin) = (0..4)
         .map(|i| (i, (st.tc[i] - floor[i]).min(b.tension_max - st.tc[i])))
@@ -479,6 +572,7 @@ mod tests {
             floor: &floor,
             tension_max: 12.0,
             torque_max: None,
+            cables: None,
         };
         let p = Payload::point(0.1);
         let prof = optimal_profile(&robot, &path, p, 400, &bounds).unwrap();
@@ -502,7 +596,7 @@ mod tests {
         }
         // At every grid point the tensions of (u_i, x_i) are in bounds (collocation).
         for k in 0..prof.u.len() {
-            let st = stage(&robot, &path, prof.s[k], p).unwrap();
+            let st = stage(&robot, &path, prof.s[k], p, false).unwrap();
             let t = st.ta * prof.u[k] + st.tb * prof.sd[k].powi(2) + st.tc;
             assert!(
                 t.min() >= 0.5 - 1e-7 && t.max() <= 12.0 + 1e-7,
@@ -516,13 +610,13 @@ mod tests {
         let (_, t) = robot
             .inverse_dynamics_with_tension(&q.q, &(q.dq * sd), &(q.ddq * sd * sd + q.dq * sdd), p)
             .unwrap();
-        let st = stage(&robot, &path, s, p).unwrap();
+        let st = stage(&robot, &path, s, p, false).unwrap();
         assert!((st.ta * sdd + st.tb * sd * sd + st.tc - t).amax() < 1e-9);
         // Bang-bang: on most intervals some pair sits at a bound at one end.
         let active = (0..prof.u.len())
             .filter(|&k| {
                 [k, k + 1].iter().any(|&j| {
-                    let st = stage(&robot, &path, prof.s[j], p).unwrap();
+                    let st = stage(&robot, &path, prof.s[j], p, false).unwrap();
                     let t = st.ta * prof.u[k] + st.tb * prof.sd[j].powi(2) + st.tc;
                     (t.min() - 0.5).abs() < 1e-6 || (t.max() - 12.0).abs() < 1e-6
                 })
@@ -542,6 +636,7 @@ mod tests {
                 floor: &f,
                 tension_max: 20.0,
                 torque_max: None,
+                cables: None,
             };
             optimal_profile(&robot, &path, Payload::NONE, n, &b)
                 .unwrap()
@@ -564,6 +659,7 @@ mod tests {
             floor: &f,
             tension_max: f64::INFINITY,
             torque_max: None,
+            cables: None,
         };
         let p = Payload::point(0.2);
         let fast = optimal_profile(&robot, &path, p, 400, &free).unwrap();
@@ -605,6 +701,7 @@ mod tests {
             floor: &f,
             tension_max: f64::INFINITY,
             torque_max: None,
+            cables: None,
         };
         let e = optimal_profile(&robot, &path, Payload::NONE, 200, &bounds)
             .unwrap_err()
@@ -625,6 +722,7 @@ mod tests {
             floor: &f,
             tension_max: 20.0,
             torque_max: None,
+            cables: None,
         };
         let raw = optimal_profile(&robot, &path, Payload::NONE, 300, &bounds).unwrap();
         let sm = raw.smoothed(0.05);

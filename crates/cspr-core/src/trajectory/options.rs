@@ -29,6 +29,13 @@ pub enum DurationRule {
     /// optimal law with a tension floor and a smoothing window chosen per
     /// segment (see `trajectory::taut`).
     Taut,
+    /// The time-optimal law of rule `optimal` (TOPP-RA) under the eight
+    /// cable tensions of the rigid 6-DOF level motion instead of the four
+    /// pair tensions: the drum-given split `S(Q) w` of the wrench `w = (m
+    /// (a + g e_z); I_z delta'' e_z)` stays in `[tension_min,
+    /// tension_max]` at the `samples + 1` grid points of `s`, and every
+    /// drum torque within `torque_max`. `time_law` is not used.
+    Level,
 }
 
 /// Options of the pick-and-place planner.
@@ -57,7 +64,9 @@ pub struct PlannerOptions {
     pub rule: DurationRule,
     /// Lowest reference Z acceleration allowed by rule `az`, m/s^2 (< 0). Default -0.8 * 9.81.
     pub az_min: f64,
-    /// Lowest pair tension allowed by rule `tension`, N. Default 0.
+    /// Lowest pair tension allowed by rules `tension`, `optimal` and
+    /// `taut`, and lowest cable tension of the level motion allowed by
+    /// rule `level`, N. Default 0.
     pub tension_min: f64,
     /// Durations are multiples of this, s. Default 1e-3.
     pub grid: f64,
@@ -68,7 +77,8 @@ pub struct PlannerOptions {
     /// Longest duration tried, s; planning fails beyond. Default 60, at
     /// most [`MAX_DURATION`].
     pub max_duration: f64,
-    /// Highest pair tension allowed by rules `optimal` and `taut`, N.
+    /// Highest pair tension allowed by rules `optimal` and `taut` (highest
+    /// cable tension of the level motion for rule `level`), N.
     /// Default [`DEFAULT_TENSION_MAX`]. Rules `optimal` and `taut` need it
     /// or `torque_max`: with neither, stopping at the end of a downward
     /// move takes no time (an unbounded upward pull), and the optimum
@@ -143,14 +153,16 @@ impl PlannerOptions {
         if let Some(t) = self.torque_max {
             check_positive("planner.torque_max", t)?;
         }
-        if matches!(self.rule, DurationRule::Optimal | DurationRule::Taut)
-            && self.tension_max.is_none()
+        if matches!(
+            self.rule,
+            DurationRule::Optimal | DurationRule::Taut | DurationRule::Level
+        ) && self.tension_max.is_none()
             && self.torque_max.is_none()
         {
             return Err(Error::invalid(
                 "planner.tension_max",
                 "None",
-                "rules `optimal` and `taut` need tension_max or torque_max: without an upper bound a downward move stops in no time",
+                "rules `optimal`, `taut` and `level` need tension_max or torque_max: without an upper bound a downward move stops in no time",
             ));
         }
         if check_positive("planner.grid", self.grid)? < MIN_GRID {

@@ -101,6 +101,33 @@ impl Segment {
                 )?;
                 return seg.with_profile(prof, opts);
             }
+            DurationRule::Level => {
+                let floor = |_: usize, _: &Vector4<f64>| Vector4::repeat(opts.tension_min);
+                let bounds = OptimalBounds {
+                    cables: Some(opts.tension_min),
+                    ..OptimalBounds::of(opts, &floor)
+                };
+                // Name the segment in the refusal.
+                let prof = optimal_profile(robot, &seg.path, payload, opts.samples, &bounds)
+                    .map_err(|e| match e {
+                        Error::InvalidArgument {
+                            field,
+                            value,
+                            reason,
+                        } => Error::InvalidArgument {
+                            field,
+                            value,
+                            reason: format!(
+                                "rule `level` on the segment from {:?} to {:?} (payload {} kg): {reason}",
+                                <[f64; 4]>::from(*a),
+                                <[f64; 4]>::from(*b),
+                                payload.mass
+                            ),
+                        },
+                        e => e,
+                    })?;
+                return seg.with_profile(prof, opts);
+            }
             DurationRule::Taut => {
                 let own;
                 let c = match controller {
@@ -153,7 +180,7 @@ impl Segment {
             // T = 1 s, so the bound holds from T* = sqrt(min g / az_min) on.
             // The grid point at or above T* is the answer up to round-off;
             // stepping from it checks that and keeps the grid-shortest result.
-            DurationRule::Az | DurationRule::Optimal | DurationRule::Taut => {
+            DurationRule::Az | DurationRule::Optimal | DurationRule::Taut | DurationRule::Level => {
                 let guess = if g_min < 0.0 {
                     ((g_min / opts.az_min).sqrt() / opts.grid).ceil() as u64
                 } else {
