@@ -533,7 +533,8 @@ class Segment:
         """"cubic" or "quintic" (rules az and tension)."""
     @property
     def rule(self) -> str:
-        """The rule that chose the duration: "az", "tension", "optimal", "taut"."""
+        """The rule that chose the duration: "az", "tension", "optimal", "taut",
+        "level"."""
     @property
     def taut(self) -> Optional[Dict[str, float]]:
         """Rule taut's choice: floor_cap (N), window (s), closed_loop_min (N),
@@ -589,7 +590,9 @@ def plan_pick_place(
     times; rule "optimal" is the time-optimal law with the reference
     tensions in [tension_min, tension_max] (and |tau| <= torque_max, N m);
     rule "taut" the shortest law whose closed-loop tensions with
-    `controller` stay above tension_min (docs/planning.md). h0, h1: minimum rise above a and descent to b; b0, b2:
+    `controller` stay above tension_min (docs/planning.md); rule "level"
+    the time-optimal law with the 8 cable tensions of the rigid level
+    motion (the drum-given split) in [tension_min, tension_max]. h0, h1: minimum rise above a and descent to b; b0, b2:
     horizontal extents of the blends; b1: their height (m). An unknown
     option raises TypeError, a bad value InvalidInputError naming
     "planner.<option>"."""
@@ -798,12 +801,12 @@ class _PlannerOptions(TypedDict, total=False):
     """Horizontal extent of the second blend, m. Default 0.1."""
     time_law: Literal["cubic", "quintic"]
     """Time law. Default `cubic`."""
-    rule: Literal["az", "tension", "optimal", "taut"]
+    rule: Literal["az", "tension", "optimal", "taut", "level"]
     """Duration rule. Default `az`."""
     az_min: float
     """Lowest reference Z acceleration allowed by rule `az`, m/s^2 (< 0). Default -0.8 * 9.81."""
     tension_min: float
-    """Lowest pair tension allowed by rule `tension`, N. Default 0."""
+    """Lowest pair tension allowed by rules `tension`, `optimal` and `taut`, and lowest cable tension of the level motion allowed by rule `level`, N. Default 0."""
     grid: float
     """Durations are multiples of this, s. Default 1e-3."""
     samples: int
@@ -811,7 +814,7 @@ class _PlannerOptions(TypedDict, total=False):
     max_duration: float
     """Longest duration tried, s; planning fails beyond. Default 60, at most `MAX_DURATION`."""
     tension_max: Optional[float]
-    """Highest pair tension allowed by rules `optimal` and `taut`, N. Default `DEFAULT_TENSION_MAX`. Rules `optimal` and `taut` need it or `torque_max`: with neither, stopping at the end of a downward move takes no time (an unbounded upward pull), and the optimum depends on the grid."""
+    """Highest pair tension allowed by rules `optimal` and `taut` (highest cable tension of the level motion for rule `level`), N. Default `DEFAULT_TENSION_MAX`. Rules `optimal` and `taut` need it or `torque_max`: with neither, stopping at the end of a downward move takes no time (an unbounded upward pull), and the optimum depends on the grid."""
     torque_max: Optional[float]
     """Highest drum torque magnitude `|tau_i|` allowed by rules `optimal` and `taut`, N m, with the drum inertia and friction terms included. Default none (unbounded)."""
 # /generated:option-sets

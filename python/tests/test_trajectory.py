@@ -370,7 +370,7 @@ def test_feasibility_report_gains_rule_durations(robot):
 
 def test_planner_schema_is_the_one_source(robot):
     sch = cspr.option_schema()["planner"]
-    assert sch["rule"]["choices"] == ["az", "tension", "optimal", "taut"]
+    assert sch["rule"]["choices"] == ["az", "tension", "optimal", "taut", "level"]
     assert set(cspr.Scenario.paper().planner) == set(sch)
     with pytest.raises(TypeError):
         cspr.plan_pick_place(robot, QA, QB, rule=3)

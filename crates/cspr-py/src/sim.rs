@@ -540,7 +540,8 @@ impl<'py> RunArgs<'py> {
 ///   default of the convergence study).
 /// - on_slack: "flag" (record every slack interval and go on) or "stop".
 /// - slack_threshold: a pair at or below it is slack, N (default 0).
-/// - tension_min: the planner's lower tension bound for rule="tension", N
+/// - tension_min: the planner's lower tension bound for rule="tension"
+///   (pair tensions) or rule="level" (the 8 cable tensions), N
 ///   (a planner option; None: the scenario's).
 /// - progress: a callable taking the fraction done (about every 1 %, last
 ///   1.0), or True for a line on stderr (cspr.sim.text_progress).

@@ -118,7 +118,8 @@ impl PySegment {
         serde_name(self.inner.time_law())
     }
 
-    /// The rule that chose the duration: "az", "tension", "optimal" or "taut".
+    /// The rule that chose the duration: "az", "tension", "optimal", "taut"
+    /// or "level".
     #[getter]
     fn rule(&self) -> String {
         serde_name(self.inner.rule())
@@ -215,7 +216,7 @@ impl PySegment {
 
 /// Plans one pick-and-place segment from pose `qa` to `qb` carrying
 /// `payload` (kg). `planner_options`: h0, h1, b0, b1, b2 (m),
-/// time_law="cubic"|"quintic", rule="az"|"tension"|"optimal"|"taut",
+/// time_law="cubic"|"quintic", rule="az"|"tension"|"optimal"|"taut"|"level",
 /// az_min (m/s^2), tension_min (N), grid (s), samples, max_duration (s),
 /// tension_max (N), torque_max (N m). `controller`: the CascadePD that
 /// rule taut verifies in closed loop (None: the default controller).

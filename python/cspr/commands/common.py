@@ -98,7 +98,8 @@ PLANNER = (
         choices=choices("planner", "rule"),
         help="duration rule: reference z'' >= az-min (paper), planned tensions >= tension-min, "
         "time-optimal under the tension bounds (optimal), or the shortest plan whose "
-        "closed-loop tensions stay above tension-min (taut, docs/planning.md)",
+        "closed-loop tensions stay above tension-min (taut, docs/planning.md), or "
+        "time-optimal under the 8 cable tensions of the rigid level motion (level)",
     ),
     option(
         "--az-min",
