@@ -814,9 +814,9 @@ class _PlannerOptions(TypedDict, total=False):
     max_duration: float
     """Longest duration tried, s; planning fails beyond. Default 60, at most `MAX_DURATION`."""
     tension_max: Optional[float]
-    """Highest pair tension allowed by rules `optimal` and `taut` (highest cable tension of the level motion for rule `level`), N. Default `DEFAULT_TENSION_MAX`. Rules `optimal` and `taut` need it or `torque_max`: with neither, stopping at the end of a downward move takes no time (an unbounded upward pull), and the optimum depends on the grid."""
+    """Highest pair tension allowed by rules `optimal` and `taut` (highest cable tension of the level motion for rule `level`), N. Default `DEFAULT_TENSION_MAX`. Rules `optimal`, `taut` and `level` need it or `torque_max`: with neither, stopping at the end of a downward move takes no time (an unbounded upward pull), and the optimum depends on the grid."""
     torque_max: Optional[float]
-    """Highest drum torque magnitude `|tau_i|` allowed by rules `optimal` and `taut`, N m, with the drum inertia and friction terms included. Default none (unbounded)."""
+    """Highest drum torque magnitude `|tau_i|` allowed by rules `optimal`, `taut` and `level`, N m, with the drum inertia and friction terms included. Default none (unbounded)."""
 # /generated:option-sets
 
 _Controller = Union[CascadePD, _ControllerOptions, None]
@@ -896,7 +896,8 @@ def simulate(
     scenario's, or None (the scenario's controller options; the defaults
     for a plan). on_slack: "flag" or "stop". slack_threshold (N): a pair at
     or below it is slack. tension_min (N): the planner's bound for
-    rule="tension". progress: called with the fraction done, last 1.0
+    rule="tension" (pair tensions) or rule="level" (the 8 cable tensions).
+    progress: called with the fraction done, last 1.0
     (True: a line on stderr). plant: "cspr" (rigid model, run without the
     GIL), "mujoco" (cspr.mujoco.MujocoPlant, timestep dt / substeps;
     ImportError when not installed) or a PlantObject. Options of the wrong

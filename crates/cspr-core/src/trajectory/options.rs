@@ -79,13 +79,13 @@ pub struct PlannerOptions {
     pub max_duration: f64,
     /// Highest pair tension allowed by rules `optimal` and `taut` (highest
     /// cable tension of the level motion for rule `level`), N.
-    /// Default [`DEFAULT_TENSION_MAX`]. Rules `optimal` and `taut` need it
-    /// or `torque_max`: with neither, stopping at the end of a downward
+    /// Default [`DEFAULT_TENSION_MAX`]. Rules `optimal`, `taut` and `level`
+    /// need it or `torque_max`: with neither, stopping at the end of a downward
     /// move takes no time (an unbounded upward pull), and the optimum
     /// depends on the grid.
     pub tension_max: Option<f64>,
-    /// Highest drum torque magnitude `|tau_i|` allowed by rules `optimal`
-    /// and `taut`, N m, with the drum inertia and friction terms included.
+    /// Highest drum torque magnitude `|tau_i|` allowed by rules `optimal`,
+    /// `taut` and `level`, N m, with the drum inertia and friction terms included.
     /// Default none (unbounded).
     pub torque_max: Option<f64>,
 }
