@@ -22,7 +22,7 @@ pub struct Segment {
     pub(super) duration: f64,
     pub(super) payload: Payload,
     pub(super) samples: usize,
-    /// The time law of rules `optimal` and `taut` (then `law` is unused).
+    /// The time law of rules `optimal`, `taut` and `level` (then `law` is unused).
     pub(super) profile: Option<Arc<Profile>>,
     /// The rule that chose the duration.
     pub(super) rule: DurationRule,
@@ -258,7 +258,7 @@ impl Segment {
         self.rule
     }
 
-    /// The time law of rules `optimal` and `taut`.
+    /// The time law of rules `optimal`, `taut` and `level`.
     pub fn profile(&self) -> Option<&Profile> {
         self.profile.as_deref()
     }
