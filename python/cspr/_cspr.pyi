@@ -535,7 +535,8 @@ class Segment:
         """"cubic" or "quintic" (rules az and tension)."""
     @property
     def rule(self) -> str:
-        """The rule that chose the duration: "az", "tension", "optimal", "taut"."""
+        """The rule that chose the duration: "az", "tension", "optimal", "taut",
+        "level"."""
     @property
     def taut(self) -> Optional[Dict[str, float]]:
         """Rule taut's choice: floor_cap (N), window (s), closed_loop_min (N),
@@ -591,7 +592,9 @@ def plan_pick_place(
     times; rule "optimal" is the time-optimal law with the reference
     tensions in [tension_min, tension_max] (and |tau| <= torque_max, N m);
     rule "taut" the shortest law whose closed-loop tensions with
-    `controller` stay above tension_min (docs/planning.md). h0, h1: minimum rise above a and descent to b; b0, b2:
+    `controller` stay above tension_min (docs/planning.md); rule "level"
+    the time-optimal law with the 8 cable tensions of the rigid level
+    motion (the drum-given split) in [tension_min, tension_max]. h0, h1: minimum rise above a and descent to b; b0, b2:
     horizontal extents of the blends; b1: their height (m). An unknown
     option raises TypeError, a bad value InvalidInputError naming
     "planner.<option>"."""
@@ -800,12 +803,12 @@ class _PlannerOptions(TypedDict, total=False):
     """Horizontal extent of the second blend, m. Default 0.1."""
     time_law: Literal["cubic", "quintic"]
     """Time law. Default `cubic`."""
-    rule: Literal["az", "tension", "optimal", "taut"]
+    rule: Literal["az", "tension", "optimal", "taut", "level"]
     """Duration rule. Default `az`."""
     az_min: float
     """Lowest reference Z acceleration allowed by rule `az`, m/s^2 (< 0). Default -0.8 * 9.81."""
     tension_min: float
-    """Lowest pair tension allowed by rule `tension`, N. Default 0."""
+    """Lowest pair tension allowed by rules `tension`, `optimal` and `taut`, and lowest cable tension of the level motion allowed by rule `level`, N. Default 0."""
     grid: float
     """Durations are multiples of this, s. Default 1e-3."""
     samples: int
@@ -813,9 +816,9 @@ class _PlannerOptions(TypedDict, total=False):
     max_duration: float
     """Longest duration tried, s; planning fails beyond. Default 60, at most `MAX_DURATION`."""
     tension_max: Optional[float]
-    """Highest pair tension allowed by rules `optimal` and `taut`, N. Default `DEFAULT_TENSION_MAX`. Rules `optimal` and `taut` need it or `torque_max`: with neither, stopping at the end of a downward move takes no time (an unbounded upward pull), and the optimum depends on the grid."""
+    """Highest pair tension allowed by rules `optimal` and `taut` (highest cable tension of the level motion for rule `level`), N. Default `DEFAULT_TENSION_MAX`. Rules `optimal`, `taut` and `level` need it or `torque_max`: with neither, stopping at the end of a downward move takes no time (an unbounded upward pull), and the optimum depends on the grid."""
     torque_max: Optional[float]
-    """Highest drum torque magnitude `|tau_i|` allowed by rules `optimal` and `taut`, N m, with the drum inertia and friction terms included. Default none (unbounded)."""
+    """Highest drum torque magnitude `|tau_i|` allowed by rules `optimal`, `taut` and `level`, N m, with the drum inertia and friction terms included. Default none (unbounded)."""
 # /generated:option-sets
 
 _Controller = Union[CascadePD, _ControllerOptions, None]
@@ -895,7 +898,8 @@ def simulate(
     scenario's, or None (the scenario's controller options; the defaults
     for a plan). on_slack: "flag" or "stop". slack_threshold (N): a pair at
     or below it is slack. tension_min (N): the planner's bound for
-    rule="tension". progress: called with the fraction done, last 1.0
+    rule="tension" (pair tensions) or rule="level" (the 8 cable tensions).
+    progress: called with the fraction done, last 1.0
     (True: a line on stderr). plant: "cspr" (rigid model, run without the
     GIL), "mujoco" (cspr.mujoco.MujocoPlant, timestep dt / substeps;
     ImportError when not installed) or a PlantObject. Options of the wrong
