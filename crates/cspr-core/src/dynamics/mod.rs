@@ -9,6 +9,17 @@
 //!
 //! The model holds only while every `T_i > 0`; tensions are returned with
 //! every evaluation so that slack is always visible ([`slack_mask`]).
+//!
+//! The dynamics of any [`CableRobot`](crate::model::CableRobot) (every
+//! platform kind, m cables, k winches) are in [`platform`] (the rigid
+//! platform: mass matrix, velocity terms, gravity, forward dynamics and
+//! an RK4 step), [`winch`] (the winch law) and [`inverse`] (the wrench,
+//! cable forces and winch torques along a motion); docs/robots.md,
+//! "Dynamics".
+
+pub mod inverse;
+pub mod platform;
+pub mod winch;
 
 use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
