@@ -374,3 +374,41 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_angular_momentum_about_the_centre_of_mass_changes_at_the_moment_about_it() {
+    let r = offset_robot();
+    let forces: Vec<f64> = (0..r.cable_count())
+        .map(|i| 60.0 + 7.0 * i as f64)
+        .collect();
+    let load = ExternalLoad::default();
+    let h = 1e-4;
+    let spin = |p: &Pose, v: &[f64]| {
+        let b = r.body(p, 0.0).unwrap();
+        b.inertia * r.twist_vectors(v).1
+    };
+    let (start, twist) = (tilted(&r), TWIST.to_vec());
+    let (mut mid, mut end) = (vec![0.0; 6], vec![0.0; 6]);
+    let pose_mid = r
+        .platform_step(&start, &twist, &forces, &load, h, &mut mid)
+        .unwrap();
+    let pose_end = r
+        .platform_step(&pose_mid, &mid, &forces, &load, h, &mut end)
+        .unwrap();
+    let rate = (spin(&pose_end, &end) - spin(&start, &twist)) / (2.0 * h);
+    let mut applied = vec![0.0; 6];
+    r.cable_wrench_into(&pose_mid, &forces, &mut applied)
+        .unwrap();
+    let c = r.body(&pose_mid, 0.0).unwrap().com;
+    let force = Vector3::new(applied[0], applied[1], applied[2]);
+    // Gravity acts at the centre of mass: no moment about it.
+    let moment = Vector3::new(applied[3], applied[4], applied[5]) - c.cross(&force);
+    for i in 0..3 {
+        assert!(
+            (rate[i] - moment[i]).abs() < 1e-6 * moment.norm(),
+            "{i}: {} vs {}",
+            rate[i],
+            moment[i]
+        );
+    }
+}

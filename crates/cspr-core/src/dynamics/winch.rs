@@ -143,3 +143,7 @@ impl CableRobot {
         Ok(())
     }
 }
+
+#[cfg(test)]
+#[path = "winch_tests.rs"]
+mod tests;
