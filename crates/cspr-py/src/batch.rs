@@ -28,7 +28,7 @@ use crate::progress::Progress;
 use crate::robot::PyRobot;
 use crate::scenario::PyScenario;
 use crate::schema;
-use crate::sim::PySimResult;
+use crate::sim_result::PySimResult;
 use crate::trajectory::{with_planner_options, PyPlan};
 use cspr_core::trajectory::PlannerOptions;
 

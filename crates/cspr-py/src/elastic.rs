@@ -4,9 +4,9 @@
 
 use cspr_core::elastic::{ElasticPlant, ElasticState, STATE_LEN};
 use cspr_core::error::{check_non_negative, check_positive};
-use cspr_core::sim::elastic::{ElasticParts, ElasticRun, ElasticSummary};
+use cspr_core::sim::elastic::ElasticRun;
 use cspr_core::{Error, Payload, Robot};
-use numpy::ndarray::{Array2, Array3};
+use numpy::ndarray::Array2;
 use std::sync::{Mutex, MutexGuard, TryLockError};
 
 use numpy::{IntoPyArray, PyArray1};
@@ -17,7 +17,7 @@ use crate::control::{pose, Obj};
 use crate::errors::{invalid_input, new_error, to_py, Kind};
 use crate::results::Named;
 use crate::robot::PyRobot;
-use crate::sim::PySimResult;
+use crate::sim_result::PySimResult;
 
 /// A (n,) argument of real numbers (a list, a tuple, an array of any
 /// integer or float dtype) with finite entries; the error names `name`.
@@ -346,86 +346,9 @@ impl PyRobot {
     }
 }
 
-/// What an elastic run adds to its SimResult.
-pub struct ElasticExtra {
-    roll_pitch: Py<PyAny>,
-    cable_tension: Py<PyAny>,
-    summary: ElasticSummary,
-}
-
-impl ElasticExtra {
-    /// roll_pitch, cable_tension (shared, not copied) and the summary, for pickling.
-    pub fn parts(&self, py: Python<'_>) -> (Py<PyAny>, Py<PyAny>, &ElasticSummary) {
-        (
-            self.roll_pitch.clone_ref(py),
-            self.cable_tension.clone_ref(py),
-            &self.summary,
-        )
-    }
-
-    /// The parts of [`ElasticExtra::parts`] put back together.
-    pub fn from_parts(
-        roll_pitch: Py<PyAny>,
-        cable_tension: Py<PyAny>,
-        summary: ElasticSummary,
-    ) -> Self {
-        ElasticExtra {
-            roll_pitch,
-            cable_tension,
-            summary,
-        }
-    }
-}
-
 /// The SimResult of an elastic run, with roll_pitch and cable_tension.
 pub fn result(py: Python<'_>, run: ElasticRun) -> PyResult<PySimResult> {
     PySimResult::new(py, run.into())
-}
-
-/// The Python parts of an elastic run's [`ElasticParts`]: roll_pitch
-/// (N, 2) and cable_tension (N, 4, 2) arrays, moved, not copied.
-pub fn extra(py: Python<'_>, parts: ElasticParts) -> PyResult<ElasticExtra> {
-    let log = parts.log.unwrap_or_default();
-    let n = log.roll_pitch.len() / 2;
-    let rp = Array2::from_shape_vec((n, 2), log.roll_pitch)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    let ct = Array3::from_shape_vec((n, 4, 2), log.cable_tension)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    Ok(ElasticExtra {
-        roll_pitch: rp.into_pyarray(py).into_any().unbind(),
-        cable_tension: ct.into_pyarray(py).into_any().unbind(),
-        summary: parts.summary,
-    })
-}
-
-/// Adds the elastic summary to the summary dict `d` under "elastic":
-/// cable_slack (pair, side, start, end, min_tension), max_roll, max_pitch
-/// (rad), lowest_frequency (time, q, payload, frequency Hz),
-/// waypoint_frequencies, highest_frequency (Hz), timestep (s).
-pub fn add_summary<'py>(py: Python<'py>, d: &Obj<'py>, e: &ElasticExtra) -> PyResult<()> {
-    let text = serde_json::to_string(&e.summary)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    d.set_item(
-        "elastic",
-        py.import("json")?.call_method1("loads", (text,))?,
-    )
-}
-
-#[pymethods]
-impl PySimResult {
-    /// Roll and pitch (N, 2), rad, at the control instants; None for a run
-    /// on the rigid plant (which holds them at zero).
-    #[getter]
-    fn roll_pitch(&self, py: Python<'_>) -> Option<Py<PyAny>> {
-        self.elastic.as_ref().map(|e| e.roll_pitch.clone_ref(py))
-    }
-
-    /// Cable tensions (N, 4, 2): pair i, [upper, lower], N, minimum over
-    /// the step's substeps; None for a run on the rigid plant.
-    #[getter]
-    fn cable_tension(&self, py: Python<'_>) -> Option<Py<PyAny>> {
-        self.elastic.as_ref().map(|e| e.cable_tension.clone_ref(py))
-    }
 }
 
 /// `plant="elastic"` arm of simulate/track: runs without the GIL.

@@ -32,6 +32,7 @@ pub mod robot;
 pub mod scenario;
 pub mod schema;
 pub mod sim;
+pub mod sim_result;
 pub mod simd;
 pub mod statics;
 pub mod trajectory;
@@ -63,7 +64,7 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyScenario>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::track, m)?)?;
-    m.add_class::<sim::PySimResult>()?;
+    m.add_class::<sim_result::PySimResult>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
     results::register(m)?;

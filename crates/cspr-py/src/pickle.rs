@@ -22,10 +22,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyString, PyTuple};
 
 use crate::control::{Obj, PyCascadePd};
-use crate::elastic::ElasticExtra;
 use crate::errors::{invalid_input, to_py};
 use crate::scenario::PyScenario;
-use crate::sim::{PySimResult, SimResultParts};
+use crate::sim_result::ElasticExtra;
+use crate::sim_result::{PySimResult, SimResultParts};
 
 /// `text` as a `T`, or a ParseError naming what was being unpickled.
 fn from_json<T: serde::de::DeserializeOwned>(what: &str, text: &str) -> PyResult<T> {
