@@ -6,6 +6,7 @@
 //! - [`guard`], Ctrl-C and panics at the boundary of the core's work;
 //! - [`robot`], `cspr.Robot`; [`level`], its level statics (`level_split`, ...);
 //! - [`cable_robot`], `cspr.CableRobot`: any cable robot, its files and kinematics;
+//! - [`dynamics`], `CableRobot`'s rigid-platform dynamics (`mass_matrix`, `forward_dynamics`, `inverse_dynamics`, `step`, `energy`);
 //! - [`control`], `cspr.tune_cascade_pd` and `cspr.CascadePD`;
 //! - [`trajectory`], `cspr.plan_pick_place`, `cspr.Segment`, `cspr.Plan`, `cspr.Feasibility`;
 //! - [`scenario`], `cspr.Scenario`;
@@ -19,6 +20,7 @@ pub mod batch;
 pub mod cable_robot;
 pub mod control;
 pub mod convert;
+pub mod dynamics;
 pub mod elastic;
 pub mod errors;
 pub mod guard;
