@@ -409,6 +409,43 @@ class CableRobot:
         self, pose: _Array, wrench: Optional[_Array] = None, payload: float = 0.0
     ) -> Union[float, _F64]:
         """The max-min tension at `pose`, N (>= 0 iff feasible); (N,) for a batch."""
+    def mass_matrix(self, pose: _Array, payload: float = 0.0) -> _F64:
+        """The mass matrix M (n, n) at one pose carrying `payload` (kg): kg, kg m, kg m^2 about the reference point, world axes."""
+    def forward_dynamics(
+        self,
+        pose: _Array,
+        twist: _Array,
+        forces: _Array,
+        wrench: Optional[_Array] = None,
+        payload: float = 0.0,
+    ) -> _F64:
+        """The acceleration (n,), m/s^2 and rad/s^2, with M a + C + G = W f + wrench; twist (n,) m/s and rad/s, forces (m,) N, wrench N and N m, payload kg."""
+    def inverse_dynamics(
+        self,
+        pose: _Array,
+        twist: _Array,
+        accel: _Array,
+        method: str = "min_norm",
+        f_min: Union[None, float, _Array] = None,
+        f_max: Union[None, float, _Array] = None,
+        wrench: Optional[_Array] = None,
+        payload: float = 0.0,
+    ) -> Dict[str, Any]:
+        """A dict: "wrench" (n,) N and N m the cables supply, "forces" (m,) N, "margin" N, "winch_rates" (k,) rad/s, "winch_accelerations" (k,) rad/s^2, "winch_torques" (k,) N m (> 0 reels in)."""
+    def step(
+        self,
+        pose: _Array,
+        twist: _Array,
+        forces: _Array,
+        h: float,
+        wrench: Optional[_Array] = None,
+        payload: float = 0.0,
+    ) -> Tuple[_F64, _F64]:
+        """One RK4 step of h s with the forces (m,) N held: (pose, twist (n,) m/s and rad/s)."""
+    def energy(
+        self, pose: _Array, twist: _Array, payload: float = 0.0
+    ) -> Tuple[float, float]:
+        """(kinetic, potential) energy, J; the potential is m g z of the centre of mass."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
     def __reduce__(self) -> Tuple[Any, Tuple[str]]: ...

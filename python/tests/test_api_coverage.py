@@ -243,6 +243,29 @@ CALLS = {
         lambda: CABLE.max_min_tension,
         {"pose": CABLE_POSE, "wrench": None, "payload": 0.5},
     ),
+    "CableRobot.mass_matrix": (
+        lambda: CABLE.mass_matrix, {"pose": CABLE_POSE, "payload": 0.5}
+    ),
+    "CableRobot.forward_dynamics": (
+        lambda: CABLE.forward_dynamics,
+        {"pose": CABLE_POSE, "twist": np.full(6, 0.1), "forces": np.full(8, 20.0),
+         "wrench": np.zeros(6), "payload": 0.5},
+    ),
+    "CableRobot.inverse_dynamics": (
+        lambda: CABLE.inverse_dynamics,
+        {"pose": CABLE_POSE, "twist": np.full(6, 0.1), "accel": np.full(6, 0.1),
+         "method": "min_norm", "f_min": 1.0, "f_max": 1000.0, "wrench": np.zeros(6),
+         "payload": 0.5},
+    ),
+    "CableRobot.step": (
+        lambda: CABLE.step,
+        {"pose": CABLE_POSE, "twist": np.full(6, 0.1), "forces": np.full(8, 20.0),
+         "h": 1e-3, "wrench": np.zeros(6), "payload": 0.5},
+    ),
+    "CableRobot.energy": (
+        lambda: CABLE.energy,
+        {"pose": CABLE_POSE, "twist": np.full(6, 0.1), "payload": 0.5},
+    ),
     "max_min_margin": (
         lambda: cspr.max_min_margin,
         {"wrench_matrix": PLANAR_W, "wrench": [0.0, -9.81], "f_min": 1.0, "f_max": 100.0},

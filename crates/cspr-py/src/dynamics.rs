@@ -257,12 +257,37 @@ impl PyCableRobot {
         let r = self.robot();
         let pose = self.one_pose("pose", pose)?;
         let twist = vector("twist", twist, r.dof())?;
-        crate::guard::detached(py, || {
+        let (kinetic, potential) = crate::guard::detached(py, || {
             Ok::<_, cspr_core::Error>((
                 r.kinetic_energy(&pose, &twist, payload)?,
                 r.potential_energy(&pose, payload)?,
             ))
         })?
-        .map_err(to_py)
+        .map_err(to_py)?;
+        // An energy beyond f64 names the argument that made it so: the
+        // payload when the platform alone gives a finite one.
+        let overflow = |what: &str, alone: cspr_core::Result<f64>, other: &str| {
+            let field = if alone.is_ok_and(f64::is_finite) {
+                "payload"
+            } else {
+                other
+            };
+            invalid_input(field, format!("{field}: the {what} energy overflows f64"))
+        };
+        if !kinetic.is_finite() {
+            return Err(overflow(
+                "kinetic",
+                r.kinetic_energy(&pose, &twist, 0.0),
+                "twist",
+            ));
+        }
+        if !potential.is_finite() {
+            return Err(overflow(
+                "potential",
+                r.potential_energy(&pose, 0.0),
+                "pose",
+            ));
+        }
+        Ok((kinetic, potential))
     }
 }
