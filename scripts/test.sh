@@ -76,3 +76,4 @@ fi
 scripts/fuzz.sh
 "$PY" scripts/planning_page.py --check
 "$PY" scripts/elastic_page.py --check
+"$PY" scripts/test_timings.py --check

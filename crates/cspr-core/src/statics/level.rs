@@ -149,19 +149,8 @@ impl Robot {
         payload: Payload,
     ) -> Result<SVector<f64, CABLES>> {
         let st = self.level_statics(q, payload)?;
-        let ea = self.cable_elasticity().ea.values();
-        let k = SVector::<f64, CABLES>::from_fn(|j, _| ea[j] / st.lengths[j]);
-        let wk = st.wrench_matrix * SMatrix::<f64, CABLES, CABLES>::from_diagonal(&k);
-        let g = wk * st.wrench_matrix.transpose();
-        let singular = || Error::Singular {
-            what: "level stiffness matrix W K W^T",
-            q: (*q).into(),
-        };
-        let eig = g.symmetric_eigenvalues();
-        if eig.iter().any(|e| e.is_nan()) || eig.min() <= LEVEL_RCOND_MIN * eig.max() {
-            return Err(singular());
-        }
-        let lambda = g.cholesky().ok_or_else(singular)?.solve(&st.wrench);
+        let (wk, g) = self.level_stiffness(q, &st)?;
+        let lambda = g.solve(&st.wrench);
         let t = -(wk.transpose() * lambda);
         if !t.iter().all(|v| v.is_finite()) {
             return Err(Error::NonFiniteResult {
@@ -187,6 +176,31 @@ impl Robot {
     /// [`Error::Singular`] as for [`Robot::level_split`].
     pub fn level_split_map(&self, q: &Vector4<f64>) -> Result<SMatrix<f64, CABLES, WRENCH>> {
         let st = self.level_statics(q, Payload::NONE)?;
+        let (wk, g) = self.level_stiffness(q, &st)?;
+        // S^T = G^-1 (W K): G is symmetric.
+        let st_t = g.solve(&wk);
+        let s = st_t.transpose();
+        if !s.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFiniteResult {
+                what: "level split map",
+                q: (*q).into(),
+            });
+        }
+        Ok(s)
+    }
+
+    /// `W K` and the Cholesky factor of the stiffness matrix `W K W^T`
+    /// (`K = diag(EA / L)`) of the level geometry `st` at `q`: an
+    /// [`Error::Singular`] where its condition falls below
+    /// [`LEVEL_RCOND_MIN`]. The split and its map both solve with it.
+    fn level_stiffness(
+        &self,
+        q: &Vector4<f64>,
+        st: &LevelStatics,
+    ) -> Result<(
+        SMatrix<f64, WRENCH, CABLES>,
+        nalgebra::Cholesky<f64, nalgebra::Const<WRENCH>>,
+    )> {
         let ea = self.cable_elasticity().ea.values();
         let k = SVector::<f64, CABLES>::from_fn(|j, _| ea[j] / st.lengths[j]);
         let wk = st.wrench_matrix * SMatrix::<f64, CABLES, CABLES>::from_diagonal(&k);
@@ -199,16 +213,7 @@ impl Robot {
         if eig.iter().any(|e| e.is_nan()) || eig.min() <= LEVEL_RCOND_MIN * eig.max() {
             return Err(singular());
         }
-        // S^T = G^-1 (W K): G is symmetric.
-        let st_t = g.cholesky().ok_or_else(singular)?.solve(&wk);
-        let s = st_t.transpose();
-        if !s.iter().all(|v| v.is_finite()) {
-            return Err(Error::NonFiniteResult {
-                what: "level split map",
-                q: (*q).into(),
-            });
-        }
-        Ok(s)
+        Ok((wk, g.cholesky().ok_or_else(singular)?))
     }
 
     /// The smallest entry of [`Robot::level_split`], N: `> 0` when the
