@@ -464,6 +464,19 @@ impl Error {
     }
 }
 
+/// [`Error::WrongSize`] naming `field` unless `got == expected`.
+pub fn check_len(field: &str, got: usize, expected: usize) -> Result<()> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(Error::WrongSize {
+            field: field.to_string(),
+            expected,
+            got,
+        })
+    }
+}
+
 /// Checks that `value` is finite; the error names `field`.
 pub fn check_finite(field: &str, value: f64) -> Result<f64> {
     if value.is_finite() {

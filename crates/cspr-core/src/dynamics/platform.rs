@@ -437,18 +437,7 @@ impl CableRobot {
     }
 }
 
-/// [`Error::WrongSize`] naming `field` unless `got == expected`.
-pub(crate) fn check_len(field: &str, got: usize, expected: usize) -> Result<()> {
-    if got == expected {
-        Ok(())
-    } else {
-        Err(Error::WrongSize {
-            field: field.to_string(),
-            expected,
-            got,
-        })
-    }
-}
+pub(crate) use crate::error::check_len;
 
 #[cfg(test)]
 #[path = "platform_tests.rs"]

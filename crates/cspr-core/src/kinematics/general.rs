@@ -13,7 +13,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
 
-use crate::error::{check_all_finite, check_non_negative, Error, Result};
+use crate::error::{check_all_finite, check_len, check_non_negative, Error, Result};
 use crate::kinematics::FkOptions;
 use crate::model::cable_robot::{check_cable_length, CableRobot};
 use crate::model::platform::{PlatformKind, Pose};
@@ -105,7 +105,7 @@ impl CableRobot {
     /// allocating.
     pub fn cable_lengths_into(&self, pose: &Pose, out: &mut [f64]) -> Result<()> {
         self.check_pose_kind("pose", pose)?;
-        self.check_out("lengths", out.len(), self.cable_count())?;
+        check_len("lengths", out.len(), self.cable_count())?;
         let rot = Self::rotation_of(pose);
         for (i, o) in out.iter_mut().enumerate() {
             *o = check_cable_length(i, self.cable_vector(&rot, &pose.position(), i).norm(), pose)?;
@@ -122,18 +122,6 @@ impl CableRobot {
         (0..self.cable_count())
             .map(|i| self.cable_state(pose, &rot, i))
             .collect()
-    }
-
-    fn check_out(&self, field: &str, got: usize, expected: usize) -> Result<()> {
-        if got == expected {
-            Ok(())
-        } else {
-            Err(Error::WrongSize {
-                field: field.to_string(),
-                expected,
-                got,
-            })
-        }
     }
 
     /// The wrench matrix W (n x m) at `pose` (module docs).
@@ -154,8 +142,8 @@ impl CableRobot {
     /// allocation-free, for batches.
     pub fn wrench_matrix_into(&self, pose: &Pose, w: &mut DMatrix<f64>) -> Result<()> {
         self.check_pose_kind("pose", pose)?;
-        self.check_out("wrench_matrix rows", w.nrows(), self.dof())?;
-        self.check_out("wrench_matrix columns", w.ncols(), self.cable_count())?;
+        check_len("wrench_matrix rows", w.nrows(), self.dof())?;
+        check_len("wrench_matrix columns", w.ncols(), self.cable_count())?;
         let rot = Self::rotation_of(pose);
         for i in 0..self.cable_count() {
             let c = self.cable_state(pose, &rot, i)?;
@@ -177,7 +165,7 @@ impl CableRobot {
     /// for spatial, `v` for point, `(v_x, v_z)` for planar) as linear and
     /// angular velocity in space.
     fn twist(&self, velocity: &[f64]) -> Result<(Vector3<f64>, Vector3<f64>)> {
-        self.check_out("velocity", velocity.len(), self.dof())?;
+        check_len("velocity", velocity.len(), self.dof())?;
         check_all_finite("velocity", velocity)?;
         let v = velocity;
         Ok(match self.kind() {
@@ -241,7 +229,7 @@ impl CableRobot {
     pub fn gravity_wrench_into(&self, pose: &Pose, payload: f64, out: &mut [f64]) -> Result<()> {
         self.check_pose_kind("pose", pose)?;
         check_non_negative("payload", payload)?;
-        self.check_out("wrench", out.len(), self.dof())?;
+        check_len("wrench", out.len(), self.dof())?;
         let p = self.platform();
         let g = Vector3::new(0.0, 0.0, -self.gravity());
         let force = g * (p.mass + payload);
@@ -295,7 +283,7 @@ impl CableRobot {
         opts: &FkOptions,
     ) -> Result<Pose> {
         let (n, m) = (self.dof(), self.cable_count());
-        self.check_out("lengths", lengths.len(), m)?;
+        check_len("lengths", lengths.len(), m)?;
         for (i, &l) in lengths.iter().enumerate() {
             check_non_negative(&format!("lengths[{i}]"), l)?;
         }
