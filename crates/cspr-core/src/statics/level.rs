@@ -216,6 +216,23 @@ impl Robot {
         Ok((wk, g.cholesky().ok_or_else(singular)?))
     }
 
+    /// The wrench (N, N m) the cables supply to the end-effector in a rigid
+    /// level motion with acceleration `qdd` (m/s^2 and rad/s^2) under the
+    /// gravity `g` (m/s^2), payload included: `w = (m (a + g e_z); I_z
+    /// delta'' e_z)` with `m` and `I_z` from [`Robot::mass_diagonal`]. It
+    /// is linear in `(qdd, g)`, so `g = 0` gives the acceleration part.
+    pub fn level_wrench(&self, payload: Payload, qdd: &Vector4<f64>, g: f64) -> Vector6<f64> {
+        let m = self.mass_diagonal(payload);
+        Vector6::new(
+            m[0] * qdd.x,
+            m[1] * qdd.y,
+            m[2] * (qdd.z + g),
+            0.0,
+            0.0,
+            m[3] * qdd.w,
+        )
+    }
+
     /// The smallest entry of [`Robot::level_split`], N: `> 0` when the
     /// pose can be held level with every cable taut.
     pub fn level_margin(&self, q: &Vector4<f64>, payload: Payload) -> Result<f64> {
@@ -502,16 +519,7 @@ mod tests {
             // In a level motion the pair sums are the 4-DOF pair tensions
             // of EE inverse dynamics, A^-1 (M Q'' - w_g).
             let qdd = Vector4::new(0.7, -1.1, 2.3, 4.0);
-            let m = robot.mass_diagonal(p);
-            let g = robot.gravity();
-            let w = Vector6::new(
-                m[0] * qdd.x,
-                m[1] * qdd.y,
-                m[2] * (qdd.z + g),
-                0.0,
-                0.0,
-                m[3] * qdd.w,
-            );
+            let w = robot.level_wrench(p, &qdd, robot.gravity());
             let t = s * w;
             // The wrench is supplied exactly.
             assert!((st.wrench_matrix * t - w).amax() < 1e-12 * w.amax());

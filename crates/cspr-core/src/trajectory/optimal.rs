@@ -30,7 +30,7 @@
 //! are `a u + b x + c` too, computed once per grid point, and they take the
 //! place of the four pair rows.
 
-use nalgebra::{SVector, Vector4, Vector6};
+use nalgebra::{SVector, Vector4};
 
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
@@ -241,17 +241,7 @@ struct CableStage {
 /// holding `payload`: `S(Q) w` with `w` affine in `(u, x)`.
 fn cable_stage(robot: &Robot, p: &super::PathPoint, payload: Payload) -> Result<CableStage> {
     let s = robot.level_split_map(&p.q)?;
-    let m = robot.mass_diagonal(payload);
-    let w = |acc: &Vector4<f64>, g: f64| {
-        Vector6::new(
-            m[0] * acc.x,
-            m[1] * acc.y,
-            m[2] * (acc.z + g),
-            0.0,
-            0.0,
-            m[3] * acc.w,
-        )
-    };
+    let w = |acc: &Vector4<f64>, g: f64| robot.level_wrench(payload, acc, g);
     Ok(CableStage {
         a: s * w(&p.dq, 0.0),
         b: s * w(&p.ddq, 0.0),
