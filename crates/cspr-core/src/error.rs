@@ -462,6 +462,23 @@ impl Error {
             reason: reason.into(),
         }
     }
+
+    /// An [`Error::InvalidArgument`] with its reason rewritten by `f` (to
+    /// name where it arose: a segment, a move); any other error as it is.
+    pub(crate) fn explained(self, f: impl FnOnce(String) -> String) -> Self {
+        match self {
+            Error::InvalidArgument {
+                field,
+                value,
+                reason,
+            } => Error::InvalidArgument {
+                field,
+                value,
+                reason: f(reason),
+            },
+            e => e,
+        }
+    }
 }
 
 /// [`Error::WrongSize`] naming `field` unless `got == expected`.

@@ -230,17 +230,10 @@ impl Scenario {
                 Some(controller),
             );
             // Name the move in the planner's refusals (duration bound, tension).
-            segments.push(seg.map_err(|e| match e {
-                Error::InvalidArgument {
-                    field,
-                    value,
-                    reason,
-                } => Error::InvalidArgument {
-                    field,
-                    value,
-                    reason: format!("{reason} (moves[{k}]: {} -> {})", m.from.name, m.to.name),
-                },
-                e => e,
+            segments.push(seg.map_err(|e| {
+                e.explained(|reason| {
+                    format!("{reason} (moves[{k}]: {} -> {})", m.from.name, m.to.name)
+                })
             })?);
         }
         let names = std::iter::once(&self.start)

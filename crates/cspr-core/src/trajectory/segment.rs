@@ -109,22 +109,15 @@ impl Segment {
                 };
                 // Name the segment in the refusal.
                 let prof = optimal_profile(robot, &seg.path, payload, opts.samples, &bounds)
-                    .map_err(|e| match e {
-                        Error::InvalidArgument {
-                            field,
-                            value,
-                            reason,
-                        } => Error::InvalidArgument {
-                            field,
-                            value,
-                            reason: format!(
+                    .map_err(|e| {
+                        e.explained(|reason| {
+                            format!(
                                 "rule `level` on the segment from {:?} to {:?} (payload {} kg): {reason}",
                                 <[f64; 4]>::from(*a),
                                 <[f64; 4]>::from(*b),
                                 payload.mass
-                            ),
-                        },
-                        e => e,
+                            )
+                        })
                     })?;
                 return seg.with_profile(prof, opts);
             }
