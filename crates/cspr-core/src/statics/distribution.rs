@@ -57,6 +57,7 @@ use nalgebra::DVector;
 use super::conic::{Conic, Outcome, Program, SOLVER_TOL};
 use super::problem::check_len;
 pub use super::problem::Problem;
+use super::simplex::SmallLp;
 use crate::error::{Error, Result};
 use crate::math::dense::cholesky_solve;
 
@@ -138,6 +139,15 @@ pub struct Distribution {
     /// Their margin ([`Problem::margin_of`]), N, `>= 0`.
     pub margin: f64,
 }
+
+/// Steps of the active-set method of `min_norm`, per cable, before
+/// clarabel takes over.
+const ACTIVE_SET_STEPS: usize = 4;
+
+/// Relative size of the round-off the active-set method of `min_norm`
+/// ignores when it asks whether a cable crosses its bound or a multiplier
+/// has the wrong sign.
+const ROUND_OFF: f64 = 1e-12;
 
 /// Where a cable stands in an active-set computation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -225,6 +235,10 @@ pub struct TensionSolver {
     qp: Option<Conic>,
     /// The LP of `max_min` and of the max-min margin, set up on first use.
     lp: Option<Conic>,
+    /// The simplex that solves the max-min LP first.
+    small: SmallLp,
+    /// The tensions of the last max-min LP (m).
+    lp_f: Vec<f64>,
     /// The active set of the last `min_norm` answer (empty: none).
     previous: Vec<Fix>,
     /// Whether `solve_into` tries `previous` first.
@@ -239,6 +253,8 @@ impl TensionSolver {
             work: Work::default(),
             qp: None,
             lp: None,
+            small: SmallLp::default(),
+            lp_f: Vec::new(),
             previous: Vec::new(),
             warm: true,
         }
@@ -327,12 +343,29 @@ impl TensionSolver {
     /// The max-min margin of `p` (module doc), N: `>= 0` iff a feasible
     /// distribution exists; `+inf` or `-inf` as documented there.
     pub fn max_min_margin(&mut self, p: &Problem<'_>) -> Result<f64> {
-        let lp = self.lp.get_or_insert_with(|| Conic::new(Program::MaxMin));
-        let margin = lp_margin(lp, p)?;
+        let margin = self.max_min_lp(p)?;
         if margin.is_nan() {
             return Err(overflow(Method::MaxMin));
         }
         Ok(margin)
+    }
+
+    /// The max-min LP's optimum `t` (`+inf` unbounded, `-inf` infeasible),
+    /// with its tensions in `self.lp_f` where `t` is finite: the simplex of
+    /// [`super::simplex`] where it certifies its answer, else clarabel.
+    fn max_min_lp(&mut self, p: &Problem<'_>) -> Result<f64> {
+        let m = p.cables();
+        self.lp_f.clear();
+        self.lp_f.resize(m, 0.0);
+        if let Some(t) = self.small.max_min(p, &mut self.lp_f) {
+            return Ok(t);
+        }
+        let lp = self.lp.get_or_insert_with(|| Conic::new(Program::MaxMin));
+        let t = lp_margin(lp, p)?;
+        if t.is_finite() {
+            self.lp_f.copy_from_slice(&lp.x()[..m]);
+        }
+        Ok(t)
     }
 
     fn closed_form(&mut self, p: &Problem<'_>, f: &mut [f64], improved: bool) -> Result<f64> {
@@ -418,6 +451,82 @@ impl TensionSolver {
         })
     }
 
+    /// The `min_norm` answer by the primal active-set method (Nocedal and
+    /// Wright, Algorithm 16.3) from the feasible tensions of the max-min
+    /// LP in `self.lp_f`. Each step solves the problem exactly with the
+    /// cables of the working set fixed at their bounds ([`Work::project`]);
+    /// a cable that would cross a bound on the way there stops the step and
+    /// joins the set, and at the step's end a fixed cable whose multiplier
+    /// has the wrong sign leaves it. It ends when every multiplier has its
+    /// sign: the KKT conditions, checked again by
+    /// [`TensionSolver::min_norm_on_active_set`]. `false`, with `f`
+    /// unspecified, if it does not end within [`ACTIVE_SET_STEPS`] or a
+    /// system is singular; clarabel then solves.
+    fn min_norm_by_active_sets(&mut self, p: &Problem<'_>, f: &mut [f64]) -> bool {
+        let m = p.cables();
+        self.work.state.clear();
+        self.work.state.resize(m, Fix::Free);
+        for _ in 0..ACTIVE_SET_STEPS * m {
+            if !self.work.project(p, false, f) {
+                return false;
+            }
+            // The step from the current point `lp_f` towards `f`, cut at
+            // the first bound it crosses by more than round-off (a cable
+            // that only touches its bound, as symmetric poses have
+            // several, stays free).
+            let eps = ROUND_OFF * (1.0 + f.iter().fold(0.0_f64, |a, v| a.max(v.abs())));
+            let current = &mut self.lp_f;
+            let mut cut: Option<(usize, Fix, f64)> = None;
+            for j in 0..m {
+                if self.work.state[j] != Fix::Free {
+                    continue;
+                }
+                let d = f[j] - current[j];
+                let (bound, fix) = if f[j] < p.f_min[j] - eps {
+                    (p.f_min[j], Fix::Lower)
+                } else if f[j] > p.f_max[j] + eps {
+                    (p.f_max[j], Fix::Upper)
+                } else {
+                    continue;
+                };
+                let alpha = ((bound - current[j]) / d).clamp(0.0, 1.0);
+                if cut.is_none_or(|(_, _, a)| alpha < a) {
+                    cut = Some((j, fix, alpha));
+                }
+            }
+            if let Some((j, fix, alpha)) = cut {
+                for (c, fj) in current.iter_mut().zip(f.iter()) {
+                    *c += alpha * (fj - *c);
+                }
+                current[j] = if fix == Fix::Lower {
+                    p.f_min[j]
+                } else {
+                    p.f_max[j]
+                };
+                self.work.state[j] = fix;
+                continue;
+            }
+            current.copy_from_slice(f);
+            // The fixed cable whose multiplier is most negative leaves.
+            let mut worst: Option<(usize, f64)> = None;
+            for j in 0..m {
+                let mu = match self.work.state[j] {
+                    Fix::Free => continue,
+                    Fix::Lower => f[j] + self.work.wty(p, j),
+                    Fix::Upper => -(f[j] + self.work.wty(p, j)),
+                };
+                if mu < -eps && worst.is_none_or(|(_, w)| mu < w) {
+                    worst = Some((j, mu));
+                }
+            }
+            match worst {
+                Some((j, _)) => self.work.state[j] = Fix::Free,
+                None => return self.min_norm_on_active_set(p, f),
+            }
+        }
+        false
+    }
+
     fn min_norm(&mut self, p: &Problem<'_>, f: &mut [f64]) -> Result<f64> {
         let m = p.cables();
         if self.warm && self.previous.len() == m {
@@ -428,16 +537,24 @@ impl TensionSolver {
             }
         }
         self.previous.clear();
+        let infeasible = |margin| Error::Infeasible {
+            method: Method::MinNorm.name(),
+            margin,
+        };
+        let margin = self.max_min_lp(p)?;
+        if margin < 0.0 {
+            return Err(infeasible(margin));
+        }
+        if margin.is_finite() && self.min_norm_by_active_sets(p, f) {
+            if self.warm {
+                self.previous.extend_from_slice(&self.work.state);
+            }
+            return Ok(p.margin_of(f));
+        }
         let qp = self.qp.get_or_insert_with(|| Conic::new(Program::MinNorm));
         match qp.solve(p) {
             Outcome::Solved => {}
-            Outcome::Infeasible => {
-                let lp = self.lp.get_or_insert_with(|| Conic::new(Program::MaxMin));
-                return Err(Error::Infeasible {
-                    method: Method::MinNorm.name(),
-                    margin: lp_margin(lp, p)?,
-                });
-            }
+            Outcome::Infeasible => return Err(infeasible(margin)),
             // Unbounded cannot happen with the objective |f|^2.
             Outcome::Unbounded => {
                 return Err(solver_failed(Method::MinNorm, "DualInfeasible".into()));
@@ -484,10 +601,9 @@ impl TensionSolver {
     /// The max-min LP into `f`; returns its optimum `t` (`+inf` unbounded,
     /// `-inf` infeasible; `f` then unspecified).
     fn max_min_into(&mut self, p: &Problem<'_>, f: &mut [f64]) -> Result<f64> {
-        let lp = self.lp.get_or_insert_with(|| Conic::new(Program::MaxMin));
-        let t = lp_margin(lp, p)?;
+        let t = self.max_min_lp(p)?;
         if t.is_finite() {
-            f.copy_from_slice(&lp.x()[..p.cables()]);
+            f.copy_from_slice(&self.lp_f);
         }
         Ok(t)
     }

@@ -349,3 +349,68 @@ proptest! {
         check_random(&rp);
     }
 }
+
+/// clarabel's `min_norm` answer, polished on its active set as the solver
+/// does when the active-set iteration does not settle.
+fn min_norm_by_clarabel(p: &Problem<'_>) -> Option<Vec<f64>> {
+    let mut qp = Conic::new(Program::MinNorm);
+    if qp.solve(p) != Outcome::Solved {
+        return None;
+    }
+    Some(qp.x().to_vec())
+}
+
+/// Where the active-set method ends, from the max-min LP's tensions, its
+/// answer is clarabel's.
+fn active_sets_agree(p: &Problem<'_>) -> bool {
+    let mut solver = TensionSolver::new(Method::MinNorm);
+    let mut f = vec![0.0; p.cables()];
+    let margin = solver.max_min_lp(p).unwrap();
+    if !(margin >= 0.0 && margin.is_finite()) || !solver.min_norm_by_active_sets(p, &mut f) {
+        return false;
+    }
+    let reference = min_norm_by_clarabel(p).expect("clarabel solves what the iteration settles");
+    // clarabel's interior point stops 1e-10 short of the bounds.
+    let tol = 1e-6 * (1.0 + f.iter().fold(0.0_f64, |a, v| a.max(v.abs())));
+    for (a, b) in f.iter().zip(&reference) {
+        assert!((a - b).abs() <= tol, "{f:?} vs clarabel {reference:?}");
+    }
+    true
+}
+
+#[test]
+fn the_active_set_iteration_settles_on_ipanema_and_agrees_with_clarabel() {
+    let wrench = [0.0, 0.0, -9.81 * 5.0, 0.0, 0.0, 0.0];
+    let (mut settled, mut feasible) = (0, 0);
+    for ix in 0..7 {
+        for iy in 0..5 {
+            for iz in 0..5 {
+                let r = Vector3::new(
+                    -1.5 + 0.5 * ix as f64,
+                    -1.0 + 0.5 * iy as f64,
+                    0.3 + 0.35 * iz as f64,
+                );
+                let w = ipanema_wrench_matrix(r);
+                let p = Problem::new(w.as_view(), &wrench, &[1.0; 8], &[100.0; 8]).unwrap();
+                if max_min_margin(&p).unwrap() > 1e-6 {
+                    feasible += 1;
+                    settled += active_sets_agree(&p) as usize;
+                }
+            }
+        }
+    }
+    assert!(feasible > 50, "{feasible} feasible poses");
+    assert_eq!(settled, feasible);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// On random problems the active-set iteration, where it settles,
+    /// gives clarabel's answer.
+    #[test]
+    fn the_active_set_iteration_agrees_with_clarabel(rp in random_problem()) {
+        active_sets_agree(&rp.problem());
+    }
+}
+

@@ -18,6 +18,7 @@ pub mod hull;
 pub mod level;
 pub mod problem;
 pub mod robot;
+mod simplex;
 pub mod workspace;
 
 #[cfg(test)]
