@@ -301,9 +301,12 @@ impl TensionSolver {
     /// `min_norm` warm-starts: it first tries the active set (the cables at
     /// a bound) of its previous answer, solving the equality-constrained
     /// problem on it exactly and accepting it if it meets the optimality
-    /// (KKT) conditions; otherwise, and on a cold start, it solves the QP
-    /// with clarabel and then polishes clarabel's answer the same way on
-    /// its active set, so that the cables at a bound are exactly at it.
+    /// (KKT) conditions. Otherwise, and on a cold start, it runs the
+    /// primal active-set method from the max-min LP's tensions, and only
+    /// if that does not end, solves the QP with clarabel and polishes
+    /// clarabel's answer the same way on its active set. Either way the
+    /// cables at a bound are exactly at it. The max-min LP is solved by the
+    /// certified simplex of `docs/statics.md`, with clarabel behind it.
     pub fn solve_into(&mut self, p: &Problem<'_>, out: &mut [f64]) -> Result<f64> {
         check_len("out", out.len(), p.cables())?;
         let margin = self.solve_unchecked(p, out)?;
@@ -490,7 +493,7 @@ impl TensionSolver {
                     continue;
                 };
                 let alpha = ((bound - current[j]) / d).clamp(0.0, 1.0);
-                if cut.is_none_or(|(_, _, a)| alpha < a) {
+                if cut.map_or(true, |(_, _, a)| alpha < a) {
                     cut = Some((j, fix, alpha));
                 }
             }
@@ -509,13 +512,13 @@ impl TensionSolver {
             current.copy_from_slice(f);
             // The fixed cable whose multiplier is most negative leaves.
             let mut worst: Option<(usize, f64)> = None;
-            for j in 0..m {
+            for (j, fj) in f.iter().enumerate() {
                 let mu = match self.work.state[j] {
                     Fix::Free => continue,
-                    Fix::Lower => f[j] + self.work.wty(p, j),
-                    Fix::Upper => -(f[j] + self.work.wty(p, j)),
+                    Fix::Lower => fj + self.work.wty(p, j),
+                    Fix::Upper => -(fj + self.work.wty(p, j)),
                 };
-                if mu < -eps && worst.is_none_or(|(_, w)| mu < w) {
+                if mu < -eps && worst.map_or(true, |(_, w)| mu < w) {
                     worst = Some((j, mu));
                 }
             }

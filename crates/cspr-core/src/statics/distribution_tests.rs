@@ -366,7 +366,8 @@ fn active_sets_agree(p: &Problem<'_>) -> bool {
     let mut solver = TensionSolver::new(Method::MinNorm);
     let mut f = vec![0.0; p.cables()];
     let margin = solver.max_min_lp(p).unwrap();
-    if !(margin >= 0.0 && margin.is_finite()) || !solver.min_norm_by_active_sets(p, &mut f) {
+    let usable = margin >= 0.0 && margin.is_finite();
+    if !usable || !solver.min_norm_by_active_sets(p, &mut f) {
         return false;
     }
     let reference = min_norm_by_clarabel(p).expect("clarabel solves what the iteration settles");
@@ -413,4 +414,3 @@ proptest! {
         active_sets_agree(&rp.problem());
     }
 }
-

@@ -15,8 +15,8 @@
 //!
 //! has `p <= 2 m` rows `a_k^T x <= b_k`. Its dual, `min b^T z` subject to
 //! `sum_k z_k a_k = e_t`, `z >= 0`, has only `d` equality rows: a tableau of
-//! `d x (p + d)` solved by the two-phase simplex with Bland's rule, which
-//! cannot cycle. At the dual optimum the `d` rows of its basis are the
+//! `d x (p + d)` solved by the two-phase simplex, by Dantzig's rule and then
+//! Bland's, which cannot cycle. At the dual optimum the `d` rows of its basis are the
 //! active rows of the primal vertex `x`.
 //!
 //! The answer is **certified**: `x` must meet every primal row within a
@@ -34,6 +34,9 @@ pub(crate) const MAX_REDUNDANCY: usize = 8;
 /// far fewer on the problems of this size).
 const MAX_PIVOTS: usize = 500;
 
+/// Pivots by Dantzig's rule before Bland's takes over.
+const DANTZIG_PIVOTS: usize = 50;
+
 /// Smallest tableau entry the ratio test pivots on (the rows `a_k` have
 /// entries of size at most 1).
 const PIVOT_EPS: f64 = 1e-11;
@@ -49,7 +52,8 @@ pub(crate) struct SmallLp {
     q: Vec<f64>,
     /// Row-major n x n lower-triangular `L` with `W = L Q_row^T`.
     l: Vec<f64>,
-    /// The least-norm solution `f0` (m), then scratch.
+    /// The least-norm solution `f0` (m); while the bases are built, the
+    /// squared remainders of the unit vectors.
     f0: Vec<f64>,
     /// Scratch vector (m).
     v: Vec<f64>,
@@ -57,8 +61,8 @@ pub(crate) struct SmallLp {
     a: Vec<f64>,
     /// Primal right-hand sides (p).
     b: Vec<f64>,
-    /// The tableau, row-major d x (p + d + 1), the last column its
-    /// right-hand side.
+    /// The tableau, row-major (d + 1) x (p + d + 1): d constraint rows,
+    /// then the reduced costs; the last column is the right-hand side.
     tab: Vec<f64>,
     /// Column of each tableau row's basic variable (d).
     basis: Vec<usize>,
@@ -91,7 +95,7 @@ impl SmallLp {
         let width = rows + d + 1;
         for i in 0..d {
             let z = self.tab[i * width + width - 1];
-            if !(z >= -1e-12) {
+            if z.is_nan() || z < -1e-12 {
                 return None;
             }
         }
@@ -100,14 +104,14 @@ impl SmallLp {
                 .map(|i| self.tab[i * width + width - 1] * self.a[self.basis[i] * d + c])
                 .sum();
             let target = if c == r { 1.0 } else { 0.0 };
-            if !((sum - target).abs() <= 1e-9) {
+            if (sum - target).is_nan() || (sum - target).abs() > 1e-9 {
                 return None;
             }
         }
         let tol = 1e3 * REL_TOL * scale;
         for k in 0..rows {
             let ax: f64 = (0..d).map(|i| self.a[k * d + i] * self.x[i]).sum();
-            if !(ax <= self.b[k] + tol) {
+            if ax.is_nan() || ax > self.b[k] + tol {
                 return None;
             }
         }
@@ -154,23 +158,35 @@ impl SmallLp {
             self.l[k * n + k] = norm;
         }
         // The null space: each column is the unit vector whose remainder
-        // after the columns so far is largest (>= 1/sqrt(m) of it exists).
-        for col in n..m {
-            let mut best = (0, 0.0);
-            for e in 0..m {
-                self.remainder(m, col, e);
-                let norm = self.v.iter().map(|x| x * x).sum::<f64>();
-                if norm > best.1 {
-                    best = (e, norm);
-                }
+        // after the columns so far is largest. The squared remainders are
+        // the diagonal of the projector on their complement, kept in `v`;
+        // they sum to the columns still missing, so the largest is at least
+        // 1/m of one.
+        self.f0.clear();
+        self.f0.resize(m, 1.0);
+        for col in 0..n {
+            for j in 0..m {
+                self.f0[j] -= self.q[j + m * col] * self.q[j + m * col];
             }
-            if best.1 < 0.25 / m as f64 {
+        }
+        for col in n..m {
+            let (e, best) =
+                self.f0
+                    .iter()
+                    .enumerate()
+                    .fold(
+                        (0, f64::NEG_INFINITY),
+                        |a, (j, &v)| if v > a.1 { (j, v) } else { a },
+                    );
+            if best.is_nan() || best < 0.25 / m as f64 {
                 return false;
             }
-            self.remainder(m, col, best.0);
+            self.remainder(m, col, e);
             let norm = self.v.iter().map(|x| x * x).sum::<f64>().sqrt();
             for j in 0..m {
-                self.q[j + m * col] = self.v[j] / norm;
+                let x = self.v[j] / norm;
+                self.q[j + m * col] = x;
+                self.f0[j] -= x * x;
             }
         }
         // f0 = Q_row c with L c = -w.
@@ -238,8 +254,10 @@ impl SmallLp {
     /// artificial variable left in the basis.
     fn solve_dual(&mut self, d: usize, rows: usize, scale: f64) -> bool {
         let width = rows + d + 1;
+        // d constraint rows, then the reduced costs (their last entry minus
+        // the objective).
         self.tab.clear();
-        self.tab.resize(d * width, 0.0);
+        self.tab.resize((d + 1) * width, 0.0);
         self.basis.clear();
         for i in 0..d {
             for k in 0..rows {
@@ -250,15 +268,16 @@ impl SmallLp {
         }
         // The right-hand side e_t (>= 0, as phase 1 needs).
         self.tab[(d - 1) * width + width - 1] = 1.0;
-        // Phase 1: minimise the sum of the artificial variables.
-        if !self.simplex(d, rows, rows + d, |k| if k >= rows { 1.0 } else { 0.0 }, 1.0) {
+        // Phase 1: minimise the sum of the artificial variables, whose
+        // reduced costs are those of the z columns less every row.
+        for k in 0..rows {
+            self.tab[d * width + k] = -(0..d).map(|i| self.tab[i * width + k]).sum::<f64>();
+        }
+        self.tab[d * width + width - 1] = -1.0;
+        if !self.simplex(d, rows, rows + d, 1.0) {
             return false;
         }
-        let residual: f64 = (0..d)
-            .filter(|&i| self.basis[i] >= rows)
-            .map(|i| self.tab[i * width + width - 1])
-            .sum();
-        if residual > 1e-9 {
+        if -self.tab[d * width + width - 1] > 1e-9 {
             // The dual is infeasible: the primal is unbounded or infeasible.
             return false;
         }
@@ -275,37 +294,40 @@ impl SmallLp {
             };
             self.pivot(d, width, i, k);
         }
-        // Phase 2: minimise b^T z over the dual's own variables.
-        let b = std::mem::take(&mut self.b);
-        let done = self.simplex(d, rows, rows, |k| b[k], scale);
-        self.b = b;
-        done
+        // Phase 2: minimise b^T z; the reduced costs b_k - sum_i b_B(i) T_ik.
+        for k in 0..width {
+            let mut rc = if k < rows { self.b[k] } else { 0.0 };
+            for i in 0..d {
+                rc -= self.b[self.basis[i]] * self.tab[i * width + k];
+            }
+            self.tab[d * width + k] = rc;
+        }
+        self.simplex(d, rows, rows, scale)
     }
 
-    /// Bland's-rule simplex over the columns `0..enter` of the tableau with
-    /// costs `cost`; `true` at an optimum, `false` if unbounded or stalled.
-    fn simplex(
-        &mut self,
-        d: usize,
-        rows: usize,
-        enter: usize,
-        cost: impl Fn(usize) -> f64,
-        scale: f64,
-    ) -> bool {
+    /// The simplex over the columns `0..enter` of the tableau: Dantzig's
+    /// rule (the most negative reduced cost enters) for the first
+    /// [`DANTZIG_PIVOTS`] pivots, then Bland's (the first negative one),
+    /// which cannot cycle. `true` at an optimum, `false` if unbounded or
+    /// stalled.
+    fn simplex(&mut self, d: usize, rows: usize, enter: usize, scale: f64) -> bool {
         let width = rows + d + 1;
         let tol = REL_TOL * scale;
-        for _ in 0..MAX_PIVOTS {
-            // The first column of negative reduced cost enters.
-            let entering = (0..enter).find(|&k| {
-                if self.basis.contains(&k) {
-                    return false;
-                }
-                let mut rc = cost(k);
-                for i in 0..d {
-                    rc -= cost(self.basis[i]) * self.tab[i * width + k];
-                }
-                rc < -tol
-            });
+        for pivots in 0..MAX_PIVOTS {
+            let costs = &self.tab[d * width..d * width + enter];
+            let entering = if pivots < DANTZIG_PIVOTS {
+                costs
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &rc)| rc < -tol)
+                    .fold(None, |a: Option<(usize, f64)>, (k, &rc)| match a {
+                        Some((_, best)) if best <= rc => a,
+                        _ => Some((k, rc)),
+                    })
+                    .map(|(k, _)| k)
+            } else {
+                costs.iter().position(|&rc| rc < -tol)
+            };
             let Some(k) = entering else {
                 return true;
             };
@@ -334,13 +356,14 @@ impl SmallLp {
         false
     }
 
-    /// Pivots the tableau on row `i`, column `k`.
+    /// Pivots the tableau (its d rows and the reduced costs) on row `i`,
+    /// column `k`.
     fn pivot(&mut self, d: usize, width: usize, i: usize, k: usize) {
         let piv = self.tab[i * width + k];
         for c in 0..width {
             self.tab[i * width + c] /= piv;
         }
-        for r in 0..d {
+        for r in 0..=d {
             if r == i {
                 continue;
             }
@@ -369,7 +392,7 @@ impl SmallLp {
             let (piv, big) = (c..d)
                 .map(|r| (r, self.sys[r * d + c].abs()))
                 .fold((c, -1.0), |a, b| if b.1 > a.1 { b } else { a });
-            if !(big > 1e-12) {
+            if big.is_nan() || big <= 1e-12 {
                 return false;
             }
             if piv != c {
@@ -448,9 +471,9 @@ mod tests {
                 + p.wrench[i];
             assert!(r.abs() <= 1e-9 * scale, "residual {r} in row {i}");
         }
-        for j in 0..p.cables() {
-            assert!(f[j] - p.f_min[j] >= t - 1e-9 * scale, "cable {j}");
-            assert!(f[j] <= p.f_max[j] + 1e-9 * scale, "cable {j}");
+        for (j, fj) in f.iter().enumerate() {
+            assert!(fj - p.f_min[j] >= t - 1e-9 * scale, "cable {j}");
+            assert!(*fj <= p.f_max[j] + 1e-9 * scale, "cable {j}");
         }
         true
     }
