@@ -3,6 +3,12 @@
 //! Every variant carries the offending values, so that a message names the
 //! field and the value that caused it.
 
+/// Length of the pose an error reports: the reduced pose [x, y, z, delta]
+/// of the paper robot (m and rad). The model's
+/// [`DOF`](crate::model::sizes::DOF), named here because the errors stand
+/// in the floor below the model (the model checks that the two agree).
+pub const POSE_LEN: usize = 4;
+
 /// Result alias used across the crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -88,7 +94,7 @@ pub enum Error {
         /// Which matrix.
         what: &'static str,
         /// The pose [x, y, z, delta], m and rad.
-        q: [f64; 4],
+        q: [f64; POSE_LEN],
     },
     /// A pose is outside the frame box.
     #[error(
@@ -99,7 +105,7 @@ pub enum Error {
         /// Which pose, e.g. `forward_kinematics` or `moves[2].to`.
         field: String,
         /// The pose [x, y, z, delta].
-        q: [f64; 4],
+        q: [f64; POSE_LEN],
         /// Frame width W, m.
         width: f64,
         /// Frame length L, m.
@@ -121,7 +127,7 @@ pub enum Error {
         /// Requested tolerance, m.
         tolerance: f64,
         /// Last iterate [x, y, z, delta].
-        q: [f64; 4],
+        q: [f64; POSE_LEN],
     },
     /// A file could not be read or written.
     #[error("{path}: {message}")]
@@ -172,7 +178,7 @@ pub enum Error {
         /// Which matrix or quantity.
         what: &'static str,
         /// The pose [x, y, z, delta], m and rad.
-        q: [f64; 4],
+        q: [f64; POSE_LEN],
         /// Reciprocal condition number found (0 for a zero-length cable).
         rcond: f64,
         /// The threshold it is compared with.
@@ -193,7 +199,7 @@ pub enum Error {
         /// The shortest allowed ([`crate::limits::MIN_CABLE_LENGTH`]), m.
         min: f64,
         /// The pose [x, y, z, delta], m and rad.
-        q: [f64; 4],
+        q: [f64; POSE_LEN],
     },
     /// A result is not finite although every input is: the inputs are so
     /// large (a rate, a torque) that the computation overflows.
@@ -202,7 +208,7 @@ pub enum Error {
         /// Which result.
         what: &'static str,
         /// The pose [x, y, z, delta], m and rad.
-        q: [f64; 4],
+        q: [f64; POSE_LEN],
     },
     /// The plant left the frame box during a run.
     #[error(
@@ -215,7 +221,7 @@ pub enum Error {
         /// Control instant at which the pose was outside, s.
         time: f64,
         /// The pose [x, y, z, delta] there.
-        q: [f64; 4],
+        q: [f64; POSE_LEN],
         /// Frame width W, m.
         width: f64,
         /// Frame length L, m.
@@ -345,7 +351,7 @@ pub enum Error {
     )]
     NoEquilibrium {
         /// The rigid pose [x, y, z, delta].
-        q: [f64; 4],
+        q: [f64; POSE_LEN],
         /// Payload, kg.
         payload: f64,
         /// |net force, net moment| at the last iterate, N and N m.
@@ -566,7 +572,7 @@ pub fn check_at_most(field: &str, value: usize, limit: usize, unit: &'static str
 #[inline]
 pub fn check_result<const R: usize, const C: usize>(
     what: &'static str,
-    q: &[f64; 4],
+    q: &[f64; POSE_LEN],
     value: nalgebra::SMatrix<f64, R, C>,
 ) -> Result<nalgebra::SMatrix<f64, R, C>> {
     if value.iter().all(|v| v.is_finite()) {

@@ -1,16 +1,25 @@
 //! Small dense linear algebra of the hot paths, hand-written for the fixed
-//! 4x4 size of the paper robot's reduced model: products summed in a fixed
+//! sizes of the paper robot's reduced model: products summed in a fixed
 //! order, an `L D L^T` solve and a Gaussian elimination with partial
 //! pivoting. Each is generic over [`Lane`] where the lanes use it, so the
 //! scalar path and the SIMD lanes run the same operations bit for bit.
+//!
+//! The products and the `L D L^T` solve take any fixed size (the model
+//! calls them at its sizes, `crate::model::sizes`); the elimination is
+//! unrolled by hand for systems of [`ORDER`] unknowns.
 
-use nalgebra::{Matrix4, SMatrix, Vector4};
+use nalgebra::{SMatrix, SVector};
 
 use crate::math::Lane;
 
-/// The rows of the 4x4 identity, the right-hand side that makes
-/// [`solve4_columns`] give the inverse.
-pub(crate) const IDENTITY_ROWS: [[f64; 4]; 4] = [
+/// Order of the square systems [`solve4_columns`] solves: its elimination
+/// is unrolled by hand for four unknowns (the reduced model's pose
+/// coordinates, one per cable pair).
+pub const ORDER: usize = 4;
+
+/// The rows of the [`ORDER`] x [`ORDER`] identity, the right-hand side
+/// that makes [`solve4_columns`] give the inverse.
+pub(crate) const IDENTITY_ROWS: [[f64; ORDER]; ORDER] = [
     [1.0, 0.0, 0.0, 0.0],
     [0.0, 1.0, 0.0, 0.0],
     [0.0, 0.0, 1.0, 0.0],
@@ -21,14 +30,18 @@ pub(crate) const IDENTITY_ROWS: [[f64; 4]; 4] = [
 /// `a * b.transpose()`), written out so that it is inlined into each
 /// instruction-set copy of `Robot::accel` (see `crate::math::simd`).
 #[inline(always)]
-pub(crate) fn mul_tr<T: Lane>(a: &Matrix4<T>, b: &Matrix4<T>) -> Matrix4<T> {
-    let mut m = Matrix4::from([[T::zero(); 4]; 4]);
-    for j in 0..4 {
-        for i in 0..4 {
-            m[(i, j)] = a[(i, 0)] * b[(j, 0)]
-                + a[(i, 1)] * b[(j, 1)]
-                + a[(i, 2)] * b[(j, 2)]
-                + a[(i, 3)] * b[(j, 3)];
+pub(crate) fn mul_tr<T: Lane, const R: usize, const C: usize, const K: usize>(
+    a: &SMatrix<T, R, K>,
+    b: &SMatrix<T, C, K>,
+) -> SMatrix<T, R, C> {
+    let mut m = SMatrix::<T, R, C>::from([[T::zero(); R]; C]);
+    for j in 0..C {
+        for i in 0..R {
+            let mut s = a[(i, 0)] * b[(j, 0)];
+            for k in 1..K {
+                s = s + a[(i, k)] * b[(j, k)];
+            }
+            m[(i, j)] = s;
         }
     }
     m
@@ -37,19 +50,39 @@ pub(crate) fn mul_tr<T: Lane>(a: &Matrix4<T>, b: &Matrix4<T>) -> Matrix4<T> {
 /// `m^T v`, each entry summed from the first term (written out: a hot path
 /// at [`crate::math::F64x4`] must be one function).
 #[inline(always)]
-pub(crate) fn tr_mul<T: Lane>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
-    let dot = |j| m[(0, j)] * v[0] + m[(1, j)] * v[1] + m[(2, j)] * v[2] + m[(3, j)] * v[3];
-    Vector4::new(dot(0), dot(1), dot(2), dot(3))
+pub(crate) fn tr_mul<T: Lane, const R: usize, const C: usize>(
+    m: &SMatrix<T, R, C>,
+    v: &SVector<T, R>,
+) -> SVector<T, C> {
+    let mut out = SVector::<T, C>::from([T::zero(); C]);
+    for j in 0..C {
+        let mut s = m[(0, j)] * v[0];
+        for i in 1..R {
+            s = s + m[(i, j)] * v[i];
+        }
+        out[j] = s;
+    }
+    out
 }
 
 /// `m v`, each entry summed from the first term, as [`tr_mul`].
 #[inline(always)]
-pub(crate) fn mul<T: Lane>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
-    let dot = |i| m[(i, 0)] * v[0] + m[(i, 1)] * v[1] + m[(i, 2)] * v[2] + m[(i, 3)] * v[3];
-    Vector4::new(dot(0), dot(1), dot(2), dot(3))
+pub(crate) fn mul<T: Lane, const R: usize, const C: usize>(
+    m: &SMatrix<T, R, C>,
+    v: &SVector<T, C>,
+) -> SVector<T, R> {
+    let mut out = SVector::<T, R>::from([T::zero(); R]);
+    for i in 0..R {
+        let mut s = m[(i, 0)] * v[0];
+        for j in 1..C {
+            s = s + m[(i, j)] * v[j];
+        }
+        out[i] = s;
+    }
+    out
 }
 
-/// Solves `s x = rhs` for a symmetric positive definite 4x4 `s` by an
+/// Solves `s x = rhs` for a symmetric positive definite `s` by an
 /// `L D L^T` factorisation, reading only the lower triangle of `s`; with
 /// the lanes where `s` is not positive definite (a pivot not > 0, or NaN),
 /// whose `x` is then meaningless.
@@ -58,13 +91,16 @@ pub(crate) fn mul<T: Lane>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
 /// inverted once so that the substitutions only multiply. This keeps the
 /// dependency chain short, which sets the cost of the serial RK4 stages.
 #[inline(always)]
-pub(crate) fn ldlt_solve<T: Lane>(s: &Matrix4<T>, rhs: &Vector4<T>) -> (Vector4<T>, T::Mask) {
+pub(crate) fn ldlt_solve<T: Lane, const N: usize>(
+    s: &SMatrix<T, N, N>,
+    rhs: &SVector<T, N>,
+) -> (SVector<T, N>, T::Mask) {
     // Unit lower triangle L (below the diagonal) and 1 / D.
-    let mut l = Matrix4::<T>::from([[T::zero(); 4]; 4]);
-    let mut d = [T::zero(); 4];
-    let mut inv_d = [T::zero(); 4];
+    let mut l = SMatrix::<T, N, N>::from([[T::zero(); N]; N]);
+    let mut d = [T::zero(); N];
+    let mut inv_d = [T::zero(); N];
     let mut failed = T::none();
-    for j in 0..4 {
+    for j in 0..N {
         let mut dj = s[(j, j)];
         for k in 0..j {
             dj -= l[(j, k)] * l[(j, k)] * d[k];
@@ -73,7 +109,7 @@ pub(crate) fn ldlt_solve<T: Lane>(s: &Matrix4<T>, rhs: &Vector4<T>) -> (Vector4<
         failed = failed | !dj.gt(T::zero());
         d[j] = dj;
         inv_d[j] = T::one() / dj;
-        for i in j + 1..4 {
+        for i in j + 1..N {
             let mut v = s[(i, j)];
             for k in 0..j {
                 v -= l[(i, k)] * l[(j, k)] * d[k];
@@ -83,17 +119,17 @@ pub(crate) fn ldlt_solve<T: Lane>(s: &Matrix4<T>, rhs: &Vector4<T>) -> (Vector4<
     }
     // L z = rhs, D y = z, L^T x = y.
     let mut x = *rhs;
-    for i in 0..4 {
+    for i in 0..N {
         for k in 0..i {
             let v = l[(i, k)] * x[k];
             x[i] -= v;
         }
     }
-    for i in 0..4 {
+    for i in 0..N {
         x[i] *= inv_d[i];
     }
-    for i in (0..4).rev() {
-        for k in i + 1..4 {
+    for i in (0..N).rev() {
+        for k in i + 1..N {
             let v = l[(k, i)] * x[k];
             x[i] -= v;
         }
@@ -113,13 +149,13 @@ pub(crate) fn ldlt_solve<T: Lane>(s: &Matrix4<T>, rhs: &Vector4<T>) -> (Vector4<
 /// the inverse dynamics use it).
 #[inline(always)]
 pub(crate) fn solve4_columns<const C: usize>(
-    a: &Matrix4<f64>,
-    b: &[[f64; C]; 4],
-) -> Option<SMatrix<f64, 4, C>> {
-    let mut m: [[f64; 4]; 4] =
+    a: &SMatrix<f64, ORDER, ORDER>,
+    b: &[[f64; C]; ORDER],
+) -> Option<SMatrix<f64, ORDER, C>> {
+    let mut m: [[f64; ORDER]; ORDER] =
         std::array::from_fn(|i| [a[(i, 0)], a[(i, 1)], a[(i, 2)], a[(i, 3)]]);
     let mut r = *b;
-    let mut inv_pivot = [0.0; 4];
+    let mut inv_pivot = [0.0; ORDER];
     // One elimination step per column, each with constant row indices so
     // that the whole elimination unrolls into straight-line code.
     let ok = eliminate::<0, C>(&mut m, &mut r, &mut inv_pivot)
@@ -130,10 +166,10 @@ pub(crate) fn solve4_columns<const C: usize>(
         return None;
     }
     // Back substitution, row by row on all columns at once.
-    let mut x = [[0.0; C]; 4];
-    for i in (0..4).rev() {
+    let mut x = [[0.0; C]; ORDER];
+    for i in (0..ORDER).rev() {
         let mut v = r[i];
-        for k in i + 1..4 {
+        for k in i + 1..ORDER {
             let (f, xk) = (m[i][k], x[k]);
             for (v, xk) in v.iter_mut().zip(&xk) {
                 *v -= f * xk;
@@ -153,12 +189,12 @@ pub(crate) fn solve4_columns<const C: usize>(
 /// the pivot is zero or not a number.
 #[inline(always)]
 fn eliminate<const J: usize, const C: usize>(
-    m: &mut [[f64; 4]; 4],
-    r: &mut [[f64; C]; 4],
-    inv_pivot: &mut [f64; 4],
+    m: &mut [[f64; ORDER]; ORDER],
+    r: &mut [[f64; C]; ORDER],
+    inv_pivot: &mut [f64; ORDER],
 ) -> bool {
     let mut p = J;
-    for i in J + 1..4 {
+    for i in J + 1..ORDER {
         if m[i][J].abs() > m[p][J].abs() {
             p = i;
         }
@@ -166,7 +202,7 @@ fn eliminate<const J: usize, const C: usize>(
     // Rows J and p swapped, by selects on constant indices (no indexing by
     // the pivot's row).
     let (mj, rj) = (m[J], r[J]);
-    for i in J + 1..4 {
+    for i in J + 1..ORDER {
         if p == i {
             m[J] = m[i];
             r[J] = r[i];
@@ -179,9 +215,9 @@ fn eliminate<const J: usize, const C: usize>(
     let ok = pivot != 0.0 && !pivot.is_nan();
     inv_pivot[J] = 1.0 / pivot;
     let (row, rhs) = (m[J], r[J]);
-    for i in J + 1..4 {
+    for i in J + 1..ORDER {
         let f = m[i][J] * inv_pivot[J];
-        for k in J + 1..4 {
+        for k in J + 1..ORDER {
             m[i][k] -= f * row[k];
         }
         for (v, p) in r[i].iter_mut().zip(&rhs) {
@@ -194,6 +230,7 @@ fn eliminate<const J: usize, const C: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Matrix4, Vector4};
 
     proptest::proptest! {
         #[test]

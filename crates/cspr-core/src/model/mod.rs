@@ -1,6 +1,9 @@
 //! The model: the immutable description of a robot, and the paper's
 //! constants.
 //!
+//! - [`sizes`]: the named sizes of the reduced model ([`DOF`], [`PAIRS`],
+//!   [`CABLES`]) and its vector and matrix types ([`PoseVector`],
+//!   [`PairVector`], [`StructureMatrix`], ...);
 //! - [`robot`]: the paper's 8-cable, 4-drum robot (frame, end-effector,
 //!   cable pairs, drums) and its files;
 //! - [`elasticity`]: EA and CA of the eight cables, robot data that the
@@ -17,7 +20,12 @@ pub mod io;
 pub mod paper;
 pub mod platform;
 pub mod robot;
+pub mod sizes;
 
 pub use cable_robot::{Cable, CableRobot, CableRobotSpec, Winch};
 pub use platform::{Platform, PlatformKind, Pose};
 pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
+pub use sizes::{
+    PairMatrix, PairVector, PoseMatrix, PoseVector, StructureMatrix, CABLES, DOF, PAIRS,
+    QUATERNION,
+};

@@ -8,19 +8,15 @@
 //! The geometry is data: any anchor layout that forms four vertical
 //! parallelograms can be loaded.
 
-use nalgebra::{Vector3, Vector4};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, check_positive, Error, Result};
 use crate::model::elasticity::CableElasticity;
 use crate::model::io::text::{json_error, read_text, toml_error};
+use crate::model::sizes::{PairVector, PoseVector};
 
-/// Number of cable pairs (and drums) of the paper's robot.
-pub const PAIRS: usize = 4;
-
-/// Number of cables of the paper's robot: an upper and a lower cable per
-/// pair, in the order pair 1 upper, pair 1 lower, pair 2 upper, ...
-pub const CABLES: usize = 2 * PAIRS;
+pub use crate::model::sizes::{CABLES, PAIRS};
 
 /// Frame box `W x L x H`, from corner 1 at the origin.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -92,10 +88,10 @@ pub struct RobotParams {
     pub end_effector: EndEffector,
     /// The four cable pairs, in drum order.
     #[serde(deserialize_with = "exact")]
-    pub pairs: [CablePair; 4],
+    pub pairs: [CablePair; PAIRS],
     /// The four drums.
     #[serde(deserialize_with = "exact")]
-    pub drums: [Drum; 4],
+    pub drums: [Drum; PAIRS],
     /// g, gravity, m/s^2 (acts along -Z). Paper: 9.81.
     pub gravity: f64,
     /// Elasticity of the eight cables (the `[cables]` table), used by the
@@ -138,7 +134,7 @@ impl RobotParams {
                 inertia_z: m * (w * w + l * l) / 12.0,
             },
             pairs,
-            drums: [drum; 4],
+            drums: [drum; PAIRS],
             gravity: 9.81,
             cables: None,
         }
@@ -160,17 +156,17 @@ const ANCHOR_EPS: f64 = 1e-9;
 pub struct Robot {
     params: RobotParams,
     /// Upper exit of each pair, world frame.
-    pub(crate) exits: [Vector3<f64>; 4],
+    pub(crate) exits: [Vector3<f64>; PAIRS],
     /// Upper attachment of each pair, EE frame.
-    pub(crate) attach: [Vector3<f64>; 4],
+    pub(crate) attach: [Vector3<f64>; PAIRS],
     /// Drum radius r_i.
-    pub(crate) radius: Vector4<f64>,
+    pub(crate) radius: PairVector,
     /// Drum inertia J_i.
-    pub(crate) inertia: Vector4<f64>,
+    pub(crate) inertia: PairVector,
     /// Drum friction nu_i.
-    pub(crate) friction: Vector4<f64>,
-    pub(crate) home: Vector4<f64>,
-    pub(crate) home_lengths: Vector4<f64>,
+    pub(crate) friction: PairVector,
+    pub(crate) home: PairVector,
+    pub(crate) home_lengths: PairVector,
 }
 
 impl TryFrom<RobotParams> for Robot {
@@ -229,8 +225,8 @@ impl Robot {
                 });
             }
         }
-        for i in 0..4 {
-            for j in (i + 1)..4 {
+        for i in 0..PAIRS {
+            for j in (i + 1)..PAIRS {
                 for (what, a, b) in [
                     ("exit_upper", p.pairs[i].exit_upper, p.pairs[j].exit_upper),
                     (
@@ -251,18 +247,18 @@ impl Robot {
             }
         }
         let f = p.frame;
-        let home = Vector4::new(f.width / 2.0, f.length / 2.0, f.height / 2.0, 0.0);
+        let home = PoseVector::new(f.width / 2.0, f.length / 2.0, f.height / 2.0, 0.0);
         let mut robot = Robot {
             exits: std::array::from_fn(|i| v3(p.pairs[i].exit_upper)),
             attach: std::array::from_fn(|i| v3(p.pairs[i].attach_upper)),
-            radius: Vector4::from_fn(|i, _| p.drums[i].radius),
-            inertia: Vector4::from_fn(|i, _| p.drums[i].inertia),
-            friction: Vector4::from_fn(|i, _| p.drums[i].friction),
-            home_lengths: Vector4::zeros(),
+            radius: PairVector::from_fn(|i, _| p.drums[i].radius),
+            inertia: PairVector::from_fn(|i, _| p.drums[i].inertia),
+            friction: PairVector::from_fn(|i, _| p.drums[i].friction),
+            home_lengths: PairVector::zeros(),
             home,
             params: params.clone(),
         };
-        for i in 0..4 {
+        for i in 0..PAIRS {
             let l = robot.exits[i] - home.xyz() - robot.attach[i];
             if l.norm() < ANCHOR_EPS {
                 return Err(Error::CoincidentAnchors {
@@ -331,27 +327,27 @@ impl Robot {
     }
 
     /// Home pose Q0 = (W/2, L/2, H/2, 0): where every motor angle is zero.
-    pub fn home(&self) -> Vector4<f64> {
+    pub fn home(&self) -> PoseVector {
         self.home
     }
 
     /// Cable lengths at home, L0_i = L_i(Q0), m (eq 3 for the default geometry).
-    pub fn home_lengths(&self) -> Vector4<f64> {
+    pub fn home_lengths(&self) -> PairVector {
         self.home_lengths
     }
 
     /// Drum radii r_i, m.
-    pub fn drum_radius(&self) -> Vector4<f64> {
+    pub fn drum_radius(&self) -> PairVector {
         self.radius
     }
 
     /// Drum inertias J_i, kg m^2.
-    pub fn drum_inertia(&self) -> Vector4<f64> {
+    pub fn drum_inertia(&self) -> PairVector {
         self.inertia
     }
 
     /// Drum viscous friction nu_i, N m s/rad.
-    pub fn drum_friction(&self) -> Vector4<f64> {
+    pub fn drum_friction(&self) -> PairVector {
         self.friction
     }
 
@@ -372,7 +368,7 @@ impl Robot {
 
     /// Checks that the position of `q` lies inside the frame box and that
     /// every entry is finite. `field` names the pose in the error.
-    pub fn check_pose(&self, field: &str, q: &Vector4<f64>) -> Result<()> {
+    pub fn check_pose(&self, field: &str, q: &PoseVector) -> Result<()> {
         for (i, name) in ["x", "y", "z", "delta"].iter().enumerate() {
             // Format the field name only for the error.
             if !q[i].is_finite() {
@@ -396,7 +392,7 @@ impl Robot {
     /// Whether the position of `q` lies inside the frame box (boundary
     /// included; `false` for NaN).
     #[inline]
-    pub fn inside(&self, q: &Vector4<f64>) -> bool {
+    pub fn inside(&self, q: &PoseVector) -> bool {
         let f = &self.params.frame;
         (0.0..=f.width).contains(&q.x)
             && (0.0..=f.length).contains(&q.y)
@@ -406,7 +402,7 @@ impl Robot {
     /// [`Error::LeftFrame`] at time `t` (s) when the plant pose `q` is not
     /// inside the frame box (or not finite).
     #[inline]
-    pub fn check_inside(&self, t: f64, q: &Vector4<f64>) -> Result<()> {
+    pub fn check_inside(&self, t: f64, q: &PoseVector) -> Result<()> {
         if self.inside(q) && q.w.is_finite() {
             return Ok(());
         }

@@ -1,0 +1,61 @@
+//! The named sizes of the paper robot's reduced model, and the vector and
+//! matrix types spelled with them: the one home of every fixed size that
+//! the rigid model, the controller, the planner and the lanes share.
+//!
+//! The reduced pose has [`DOF`] coordinates and the robot [`PAIRS`] cable
+//! pairs (one drum and one motor each). Both are four for the paper's
+//! robot, so nalgebra would accept one for the other: the names say which
+//! is meant. The floor below the model keeps its own names for its sizes
+//! ([`crate::math::lane::WIDTH`], [`crate::error::POSE_LEN`]), checked
+//! here to agree.
+//!
+//! The aliases take the number type of the hot paths
+//! ([`crate::math::Lane`]: `f64`, or [`crate::math::F64x4`] for four runs
+//! in the SIMD lanes), `f64` unless told.
+
+use nalgebra::{SMatrix, SVector};
+
+/// Degrees of freedom of the reduced model: the coordinates of the pose
+/// q = (x, y, z, yaw), in m, m, m, rad. Its rates, accelerations and the
+/// generalised forces (wrenches: force N, moment about z N m) have as many.
+pub const DOF: usize = 4;
+
+/// Number of cable pairs of the paper's robot, and of its drums and
+/// motors (one drum, one motor per pair).
+pub const PAIRS: usize = 4;
+
+/// Number of cables of the paper's robot: an upper and a lower cable per
+/// pair, in the order pair 1 upper, pair 1 lower, pair 2 upper, ...
+pub const CABLES: usize = 2 * PAIRS;
+
+/// Number of components of a rotation quaternion (w, i, j, k) in a state
+/// vector (the elastic plant's end-effector orientation).
+pub const QUATERNION: usize = 4;
+
+/// A vector over the pose coordinates: the pose q (m, rad), its rates
+/// q' (m/s, rad/s) and accelerations q'' (m/s^2, rad/s^2), a wrench or
+/// generalised force (N, N m), or the mass diagonal (kg, kg m^2).
+pub type PoseVector<T = f64> = SVector<T, DOF>;
+
+/// A matrix from pose space to pose space: a gain matrix, an effective
+/// mass, the Jacobian of a map of the pose.
+pub type PoseMatrix<T = f64> = SMatrix<T, DOF, DOF>;
+
+/// A vector over the cable pairs (and so over the drums and motors):
+/// pair tensions T_i (N), drum torques tau (N m), motor angles alpha
+/// (rad) and their rates, cable lengths (m), drum radii, inertias and
+/// frictions.
+pub type PairVector<T = f64> = SVector<T, PAIRS>;
+
+/// A matrix from pair space to pair space (e.g. `A^T A`, or a gain over
+/// the drums).
+pub type PairMatrix<T = f64> = SMatrix<T, PAIRS, PAIRS>;
+
+/// The structure (wrench) matrix A(q), [`DOF`] x [`PAIRS`]: column `i` is
+/// the wrench on the end-effector of a unit tension of pair `i`, so the
+/// cable wrench is `A T` (rows in N and N m per N: -, m).
+pub type StructureMatrix<T = f64> = SMatrix<T, DOF, PAIRS>;
+
+// The floor below keeps its own names for the same sizes.
+const _: () = assert!(crate::error::POSE_LEN == DOF);
+const _: () = assert!(crate::math::linalg::ORDER == DOF && DOF == PAIRS);
