@@ -21,7 +21,6 @@ pub mod inverse;
 pub mod platform;
 pub mod winch;
 
-use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_all_finite, check_non_negative, check_result, Error, Result};
@@ -30,6 +29,7 @@ use crate::limits::MIN_CABLE_LENGTH;
 use crate::math::linalg::{ldlt_solve, mul, mul_tr, solve4_columns, tr_mul, IDENTITY_ROWS};
 use crate::math::Lane;
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, PoseVector, StructureMatrix, DOF, PAIRS};
 
 /// An object carried by the end-effector: a point mass at the EE centre
 /// unless `inertia_z` is given.
@@ -77,33 +77,33 @@ impl From<f64> for Payload {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Accel<T: Lane = f64> {
     /// Q'', m/s^2 and rad/s^2.
-    pub qdd: Vector4<T>,
+    pub qdd: PoseVector<T>,
     /// Pair tensions T_i, N.
-    pub tension: Vector4<T>,
+    pub tension: PairVector<T>,
     /// Drum rates alpha', rad/s.
-    pub alpha_d: Vector4<T>,
+    pub alpha_d: PairVector<T>,
     /// Drum accelerations alpha'', rad/s^2.
-    pub alpha_dd: Vector4<T>,
+    pub alpha_dd: PairVector<T>,
 }
 
 /// `true` for each pair whose tension is at or below `min` (N).
 #[inline]
-pub fn slack_mask(tension: &Vector4<f64>, min: f64) -> [bool; 4] {
+pub fn slack_mask(tension: &PairVector, min: f64) -> [bool; PAIRS] {
     std::array::from_fn(|i| tension[i] <= min)
 }
 
 /// Index and value of the lowest pair tension, N.
 #[inline]
-pub fn min_tension(tension: &Vector4<f64>) -> (usize, f64) {
+pub fn min_tension(tension: &PairVector) -> (usize, f64) {
     let i = tension.imin();
     (i, tension[i])
 }
 
 /// `m diag(s)`: column `i` of `m` scaled by `s[i]`, without a matrix product.
 #[inline(always)]
-fn scale_columns<T: Lane>(mut m: Matrix4<T>, s: &Vector4<T>) -> Matrix4<T> {
-    for j in 0..4 {
-        for i in 0..4 {
+fn scale_columns<T: Lane>(mut m: StructureMatrix<T>, s: &PairVector<T>) -> StructureMatrix<T> {
+    for j in 0..PAIRS {
+        for i in 0..DOF {
             m[(i, j)] *= s[j];
         }
     }
@@ -114,39 +114,39 @@ fn scale_columns<T: Lane>(mut m: Matrix4<T>, s: &Vector4<T>) -> Matrix4<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct InverseDynamics {
     /// Drum torques, N m.
-    pub tau: Vector4<f64>,
+    pub tau: PairVector,
     /// Pair tensions, N.
-    pub tension: Vector4<f64>,
+    pub tension: PairVector,
     /// Drum rates alpha' = -A^T Q' / r, rad/s.
-    pub alpha_d: Vector4<f64>,
+    pub alpha_d: PairVector,
 }
 
 impl Robot {
     /// Diagonal of M = diag(m, m, m, I_z) with the payload, kg and kg m^2.
     #[inline]
-    pub fn mass_diagonal(&self, payload: Payload) -> Vector4<f64> {
+    pub fn mass_diagonal(&self, payload: Payload) -> PoseVector {
         self.mass_diagonal_in(payload.mass, payload.inertia_z)
     }
 
     /// [`Robot::mass_diagonal`] for a payload of `mass` (kg) and
     /// `inertia_z` (kg m^2) in each lane.
     #[inline(always)]
-    fn mass_diagonal_in<T: Lane>(&self, mass: T, inertia_z: T) -> Vector4<T> {
+    fn mass_diagonal_in<T: Lane>(&self, mass: T, inertia_z: T) -> PoseVector<T> {
         let m = T::splat(self.mass()) + mass;
-        Vector4::new(m, m, m, T::splat(self.inertia_z()) + inertia_z)
+        PoseVector::new(m, m, m, T::splat(self.inertia_z()) + inertia_z)
     }
 
     /// Gravity wrench w_g = (0, 0, -m g, 0) with the payload, N.
     #[inline]
-    pub fn gravity_wrench(&self, payload: Payload) -> Vector4<f64> {
+    pub fn gravity_wrench(&self, payload: Payload) -> PoseVector {
         self.gravity_wrench_in(payload.mass)
     }
 
     /// [`Robot::gravity_wrench`] for a payload of `mass` (kg) in each lane.
     #[inline(always)]
-    fn gravity_wrench_in<T: Lane>(&self, mass: T) -> Vector4<T> {
+    fn gravity_wrench_in<T: Lane>(&self, mass: T) -> PoseVector<T> {
         let z = T::zero();
-        Vector4::new(
+        PoseVector::new(
             z,
             z,
             -(T::splat(self.mass()) + mass) * T::splat(self.gravity()),
@@ -155,16 +155,20 @@ impl Robot {
     }
 
     /// Drum rates alpha' = -A^T Q' / r at pose `q`, rad/s.
-    pub fn motor_rates(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64> {
+    pub fn motor_rates(&self, q: &PoseVector, qd: &PoseVector) -> PairVector {
         self.motor_rates_from(&self.cables(q), qd)
     }
 
     /// [`Robot::motor_rates`] from the cable geometry `c` of the pose.
     #[inline(always)]
-    pub(crate) fn motor_rates_from<T: Lane>(&self, c: &Cables<T>, qd: &Vector4<T>) -> Vector4<T> {
+    pub(crate) fn motor_rates_from<T: Lane>(
+        &self,
+        c: &Cables<T>,
+        qd: &PoseVector<T>,
+    ) -> PairVector<T> {
         let at_qd = tr_mul(&structure_from(c), qd);
         let rate = |i: usize| -at_qd[i] / T::splat(self.radius[i]);
-        Vector4::new(rate(0), rate(1), rate(2), rate(3))
+        PairVector::new(rate(0), rate(1), rate(2), rate(3))
     }
 
     /// Forward dynamics with all intermediate terms: Q'', pair tensions,
@@ -175,9 +179,9 @@ impl Robot {
     #[inline]
     pub fn accel(
         &self,
-        q: &Vector4<f64>,
-        qd: &Vector4<f64>,
-        tau: &Vector4<f64>,
+        q: &PoseVector,
+        qd: &PoseVector,
+        tau: &PairVector,
         payload: Payload,
     ) -> Result<Accel> {
         crate::math::simd::dispatch! {{
@@ -198,9 +202,9 @@ impl Robot {
     #[inline(always)]
     pub(crate) fn accel_in<T: Lane>(
         &self,
-        q: &Vector4<T>,
-        qd: &Vector4<T>,
-        tau: &Vector4<T>,
+        q: &PoseVector<T>,
+        qd: &PoseVector<T>,
+        tau: &PairVector<T>,
         mass: T,
         inertia_z: T,
     ) -> (Accel<T>, T::Mask) {
@@ -211,7 +215,8 @@ impl Robot {
             l[0].lt(min_length) | l[1].lt(min_length) | l[2].lt(min_length) | l[3].lt(min_length);
         // Entry by entry, written out (a hot path at `F64x4` must be one
         // function, and nalgebra's element-wise operators are iterators).
-        let v = |f: &dyn Fn(usize) -> T| Vector4::new(f(0), f(1), f(2), f(3));
+        let v = |f: &dyn Fn(usize) -> T| PairVector::new(f(0), f(1), f(2), f(3));
+        let pose = |f: &dyn Fn(usize) -> T| PoseVector::new(f(0), f(1), f(2), f(3));
         let (inertia, friction) = (&self.inertia, &self.friction);
         let (j, nu) = (v(&|i| T::splat(inertia[i])), v(&|i| T::splat(friction[i])));
         let inv_r = v(&|i| T::splat(1.0 / self.radius[i]));
@@ -225,12 +230,12 @@ impl Robot {
         // M_eff = M + B J B^T = M + sum_i J_i b_i b_i^T.
         let mut meff = mul_tr(&scale_columns(b, &j), &b);
         let md = self.mass_diagonal_in(mass, inertia_z);
-        for i in 0..4 {
+        for i in 0..DOF {
             meff[(i, i)] += md[i];
         }
         let drive = v(&|i| tau[i] - j[i] * bias[i] + nu[i] * alpha_d[i]);
         let (b_drive, g) = (mul(&b, &drive), self.gravity_wrench_in(mass));
-        let rhs = v(&|i| b_drive[i] + g[i]);
+        let rhs = pose(&|i| b_drive[i] + g[i]);
         let (qdd, singular) = ldlt_solve(&meff, &rhs);
         let bt_qdd = tr_mul(&b, &qdd);
         let alpha_dd = v(&|i| -(bt_qdd[i] + bias[i]));
@@ -250,7 +255,7 @@ impl Robot {
     /// failed: a cable too short, else a singular effective mass.
     #[cold]
     #[inline(never)]
-    pub(crate) fn accel_error(&self, q: &Vector4<f64>) -> Error {
+    pub(crate) fn accel_error(&self, q: &PoseVector) -> Error {
         // A NaN or infinite pose is a divergence, not a singular matrix.
         if !q.iter().all(|v| v.is_finite()) {
             return Error::NonFiniteResult {
@@ -270,11 +275,11 @@ impl Robot {
     /// Forward dynamics: Q''(q, q', tau, payload).
     pub fn forward_dynamics(
         &self,
-        q: &Vector4<f64>,
-        qd: &Vector4<f64>,
-        tau: &Vector4<f64>,
+        q: &PoseVector,
+        qd: &PoseVector,
+        tau: &PairVector,
         payload: Payload,
-    ) -> Result<Vector4<f64>> {
+    ) -> Result<PoseVector> {
         let qdd = self.accel(q, qd, tau, payload)?.qdd;
         check_result("forward dynamics", &(*q).into(), qdd)
     }
@@ -283,11 +288,11 @@ impl Robot {
     /// A value <= 0 means the pair is slack and the rigid model does not hold.
     pub fn cable_tensions(
         &self,
-        q: &Vector4<f64>,
-        qd: &Vector4<f64>,
-        tau: &Vector4<f64>,
+        q: &PoseVector,
+        qd: &PoseVector,
+        tau: &PairVector,
         payload: Payload,
-    ) -> Result<Vector4<f64>> {
+    ) -> Result<PairVector> {
         let tension = self.accel(q, qd, tau, payload)?.tension;
         check_result("cable tensions", &(*q).into(), tension)
     }
@@ -296,13 +301,13 @@ impl Robot {
     /// (q, q'), and the pair tensions they imply (N).
     pub fn inverse_dynamics_with_tension(
         &self,
-        q: &Vector4<f64>,
-        qd: &Vector4<f64>,
-        qdd: &Vector4<f64>,
+        q: &PoseVector,
+        qd: &PoseVector,
+        qdd: &PoseVector,
         payload: Payload,
-    ) -> Result<(Vector4<f64>, Vector4<f64>)> {
+    ) -> Result<(PairVector, PairVector)> {
         let id = self.inverse_dynamics_from(&self.cables(q), q, qd, qdd, payload)?;
-        let qa: [f64; 4] = (*q).into();
+        let qa: [f64; DOF] = (*q).into();
         Ok((
             check_result("inverse dynamics", &qa, id.tau)?,
             check_result("inverse dynamics tensions", &qa, id.tension)?,
@@ -316,9 +321,9 @@ impl Robot {
     pub(crate) fn inverse_dynamics_from(
         &self,
         c: &Cables,
-        q: &Vector4<f64>,
-        qd: &Vector4<f64>,
-        qdd: &Vector4<f64>,
+        q: &PoseVector,
+        qd: &PoseVector,
+        qdd: &PoseVector,
         payload: Payload,
     ) -> Result<InverseDynamics> {
         self.check_cable_lengths(q, c)?;
@@ -326,14 +331,14 @@ impl Robot {
         let wrench = self.mass_diagonal(payload).component_mul(qdd) - self.gravity_wrench(payload);
         // One elimination gives the tensions and A^-1 for the condition
         // check: the rows of [wrench | I].
-        let rhs: [[f64; 5]; 4] = std::array::from_fn(|i| {
+        let rhs: [[f64; 1 + DOF]; DOF] = std::array::from_fn(|i| {
             let e = IDENTITY_ROWS[i];
             [wrench[i], e[0], e[1], e[2], e[3]]
         });
         let solved = solve4_columns(&a, &rhs);
-        let inv = solved.map(|x| x.fixed_columns::<4>(1).into_owned());
+        let inv = solved.map(|x| x.fixed_columns::<DOF>(1).into_owned());
         check_rcond_from("structure matrix", q, &a, inv.as_ref())?;
-        let tension: Vector4<f64> = solved
+        let tension: PairVector = solved
             .ok_or(Error::Singular {
                 what: "structure matrix",
                 q: (*q).into(),
@@ -356,29 +361,29 @@ impl Robot {
     /// Inverse dynamics: tau(q, q', q'', payload), N m.
     pub fn inverse_dynamics(
         &self,
-        q: &Vector4<f64>,
-        qd: &Vector4<f64>,
-        qdd: &Vector4<f64>,
+        q: &PoseVector,
+        qd: &PoseVector,
+        qdd: &PoseVector,
         payload: Payload,
-    ) -> Result<Vector4<f64>> {
+    ) -> Result<PairVector> {
         Ok(self.inverse_dynamics_with_tension(q, qd, qdd, payload)?.0)
     }
 
     /// Holding torques (statics): tau = r A^-1 (-w_g), N m.
     ///
     /// ```
-    /// use nalgebra::Vector4;
+    /// use cspr_core::model::PoseVector;
     /// let robot = cspr_core::Robot::paper();
-    /// let tau = robot.holding_torques(&Vector4::new(0.6, 0.6, 0.2, 0.0), 0.0.into()).unwrap();
+    /// let tau = robot.holding_torques(&PoseVector::new(0.6, 0.6, 0.2, 0.0), 0.0.into()).unwrap();
     /// assert!((tau[0] - 0.238559).abs() < 1e-6);
     /// ```
-    pub fn holding_torques(&self, q: &Vector4<f64>, payload: Payload) -> Result<Vector4<f64>> {
-        let z = Vector4::zeros();
+    pub fn holding_torques(&self, q: &PoseVector, payload: Payload) -> Result<PairVector> {
+        let z = PoseVector::zeros();
         self.inverse_dynamics(q, &z, &z, payload)
     }
 
     /// Mechanical energy: 1/2 Q'^T M Q' + 1/2 sum J alpha'^2 + m g z, J.
-    pub fn energy(&self, q: &Vector4<f64>, qd: &Vector4<f64>, payload: Payload) -> f64 {
+    pub fn energy(&self, q: &PoseVector, qd: &PoseVector, payload: Payload) -> f64 {
         let md = self.mass_diagonal(payload);
         let ad = self.motor_rates(q, qd);
         0.5 * qd.component_mul(qd).dot(&md)
@@ -387,7 +392,7 @@ impl Robot {
     }
 
     /// Power into the mechanical energy: -tau . alpha' - sum nu alpha'^2, W.
-    pub fn power(&self, q: &Vector4<f64>, qd: &Vector4<f64>, tau: &Vector4<f64>) -> f64 {
+    pub fn power(&self, q: &PoseVector, qd: &PoseVector, tau: &PairVector) -> f64 {
         let ad = self.motor_rates(q, qd);
         -tau.dot(&ad) - ad.component_mul(&ad).dot(&self.friction)
     }
@@ -395,9 +400,9 @@ impl Robot {
     /// Checks a state and torque for non-finite entries; errors name the argument.
     pub fn check_inputs(
         &self,
-        q: &Vector4<f64>,
-        qd: &Vector4<f64>,
-        tau: &Vector4<f64>,
+        q: &PoseVector,
+        qd: &PoseVector,
+        tau: &PairVector,
         payload: Payload,
     ) -> Result<()> {
         check_all_finite("q", q.as_slice())?;

@@ -8,24 +8,25 @@
 
 pub mod general;
 
-use nalgebra::{Matrix4, Vector3, Vector4};
+use nalgebra::Vector3;
 
 use crate::error::{check_all_finite, check_at_most, check_positive, Error, Result};
 use crate::limits::{MAX_FK_ITERATIONS, MIN_CABLE_LENGTH, MIN_RCOND};
 use crate::math::linalg::{solve4_columns, IDENTITY_ROWS};
 use crate::math::{trig::sin_cos, Lane};
 use crate::model::robot::Robot;
+use crate::model::sizes::{InverseStructureMatrix, PairVector, PoseVector, StructureMatrix, PAIRS};
 
 /// Cable geometry of the four pairs at one pose (of one run, or of four
 /// runs in the lanes of [`crate::math::F64x4`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cables<T: Lane = f64> {
     /// Unit vectors u_i, from the end-effector to the frame.
-    pub unit: [Vector3<T>; 4],
+    pub unit: [Vector3<T>; PAIRS],
     /// Lengths L_i, m.
-    pub length: Vector4<T>,
+    pub length: PairVector<T>,
     /// Attachment offsets R_z(delta) b_i in world axes, m.
-    pub lever: [Vector3<T>; 4],
+    pub lever: [Vector3<T>; PAIRS],
 }
 
 /// Options of [`Robot::forward_kinematics`].
@@ -78,14 +79,15 @@ impl FkOptions {
 /// one (or one with a non-finite entry). The inverse comes from Gaussian
 /// elimination with partial pivoting, the same one that solves for the
 /// tensions in the inverse dynamics.
-pub fn rcond(a: &Matrix4<f64>) -> f64 {
+pub fn rcond(a: &StructureMatrix) -> f64 {
     rcond_from(a, solve4_columns(a, &IDENTITY_ROWS).as_ref())
 }
 
 /// [`rcond`] of `a` from its inverse `inv` (`None`: `a` is singular).
 #[inline(always)]
-fn rcond_from(a: &Matrix4<f64>, inv: Option<&Matrix4<f64>>) -> f64 {
-    let norm1 = |m: &Matrix4<f64>| {
+fn rcond_from(a: &StructureMatrix, inv: Option<&InverseStructureMatrix>) -> f64 {
+    // The 1-norm of `a` or of its inverse (the same type while DOF == PAIRS).
+    let norm1 = |m: &StructureMatrix| {
         let col = |j: usize| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs() + m[(3, j)].abs();
         col(0).max(col(1)).max(col(2).max(col(3)))
     };
@@ -107,7 +109,7 @@ impl Robot {
     /// [`MIN_CABLE_LENGTH`] (its direction, and with it the structure
     /// matrix and its rate, is then not defined).
     #[inline]
-    pub fn check_cable_lengths(&self, q: &Vector4<f64>, c: &Cables) -> Result<()> {
+    pub fn check_cable_lengths(&self, q: &PoseVector, c: &Cables) -> Result<()> {
         let (pair, length) = (c.length.imin(), c.length.min());
         if length < MIN_CABLE_LENGTH {
             return Err(Error::ZeroLengthCable {
@@ -124,7 +126,7 @@ impl Robot {
     /// every cable at least [`MIN_CABLE_LENGTH`] long and the reciprocal
     /// condition number [`rcond`] of A(q) at least [`MIN_RCOND`]
     /// ([`Error::IllConditioned`] otherwise, e.g. all cables horizontal).
-    pub fn check_conditioning(&self, q: &Vector4<f64>) -> Result<()> {
+    pub fn check_conditioning(&self, q: &PoseVector) -> Result<()> {
         let c = self.cables(q);
         self.check_cable_lengths(q, &c)?;
         check_rcond("structure matrix", q, &structure_from(&c))
@@ -135,11 +137,11 @@ impl Robot {
     /// Always inlined: it is the first part of every dynamics evaluation,
     /// and a call would pass its 28 values through memory.
     #[inline(always)]
-    pub fn cables<T: Lane>(&self, q: &Vector4<T>) -> Cables<T> {
+    pub fn cables<T: Lane>(&self, q: &PoseVector<T>) -> Cables<T> {
         let lever = self.levers(q.w);
         let l = self.vectors_from_levers(q, &lever);
-        let length = Vector4::new(norm(&l[0]), norm(&l[1]), norm(&l[2]), norm(&l[3]));
-        let inv_length = Vector4::new(
+        let length = PairVector::new(norm(&l[0]), norm(&l[1]), norm(&l[2]), norm(&l[3]));
+        let inv_length = PairVector::new(
             T::one() / length[0],
             T::one() / length[1],
             T::one() / length[2],
@@ -157,7 +159,7 @@ impl Robot {
     }
 
     /// Cable vectors l_i (end-effector to frame) at pose `q`, m.
-    pub fn cable_vectors(&self, q: &Vector4<f64>) -> [Vector3<f64>; 4] {
+    pub fn cable_vectors(&self, q: &PoseVector) -> [Vector3<f64>; PAIRS] {
         self.vectors_from_levers(q, &self.levers(q.w))
     }
 
@@ -165,7 +167,7 @@ impl Robot {
     /// The sine and cosine are [`sin_cos`], the same in the scalar path and
     /// in the lanes.
     #[inline(always)]
-    fn levers<T: Lane>(&self, delta: T) -> [Vector3<T>; 4] {
+    fn levers<T: Lane>(&self, delta: T) -> [Vector3<T>; PAIRS] {
         let (s, c) = sin_cos(delta);
         each_pair(|i| {
             let b = &self.attach[i];
@@ -178,9 +180,9 @@ impl Robot {
     #[inline(always)]
     fn vectors_from_levers<T: Lane>(
         &self,
-        q: &Vector4<T>,
-        lever: &[Vector3<T>; 4],
-    ) -> [Vector3<T>; 4] {
+        q: &PoseVector<T>,
+        lever: &[Vector3<T>; PAIRS],
+    ) -> [Vector3<T>; PAIRS] {
         each_pair(|i| {
             let (f, b) = (&self.exits[i], &lever[i]);
             Vector3::new(
@@ -192,35 +194,35 @@ impl Robot {
     }
 
     /// Cable lengths L_i at pose `q`, m.
-    pub fn cable_lengths(&self, q: &Vector4<f64>) -> Vector4<f64> {
+    pub fn cable_lengths(&self, q: &PoseVector) -> PairVector {
         self.cables(q).length
     }
 
     /// Motor angles alpha_i = (L_i(q) - L0_i) / r_i, eq (6), rad.
     /// alpha > 0 pays cable out.
-    pub fn motor_angles(&self, q: &Vector4<f64>) -> Vector4<f64> {
+    pub fn motor_angles(&self, q: &PoseVector) -> PairVector {
         self.motor_angles_from(&self.cables(q))
     }
 
     /// [`Robot::motor_angles`] from the cable geometry `c` of the pose.
     #[inline(always)]
-    pub(crate) fn motor_angles_from<T: Lane>(&self, c: &Cables<T>) -> Vector4<T> {
+    pub(crate) fn motor_angles_from<T: Lane>(&self, c: &Cables<T>) -> PairVector<T> {
         let (l, home, r) = (&c.length, &self.home_lengths, &self.radius);
         let angle = |i: usize| (l[i] - T::splat(home[i])) / T::splat(r[i]);
-        Vector4::new(angle(0), angle(1), angle(2), angle(3))
+        PairVector::new(angle(0), angle(1), angle(2), angle(3))
     }
 
     /// Structure matrix A(q): column i is `[u_i ; (R_z(delta) b_i x u_i) . z]`,
     /// so that the cable wrench on the end-effector is `A T`. The moment row
     /// uses the true lever (rho = sqrt(w^2 + l^2)/2 for the paper's box), not
     /// eq (11)'s d. Duality: dL/dt = -A^T dq/dt.
-    pub fn structure_matrix(&self, q: &Vector4<f64>) -> Matrix4<f64> {
+    pub fn structure_matrix(&self, q: &PoseVector) -> StructureMatrix {
         structure_from(&self.cables(q))
     }
 
     /// Time derivative of the structure matrix, dA/dt at pose `q` and pose
     /// rate `qd`.
-    pub fn structure_matrix_dot(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Matrix4<f64> {
+    pub fn structure_matrix_dot(&self, q: &PoseVector, qd: &PoseVector) -> StructureMatrix {
         structure_dot_from(&self.cables(q), qd)
     }
 
@@ -237,19 +239,19 @@ impl Robot {
     /// singular iterate.
     ///
     /// ```
-    /// use nalgebra::Vector4;
+    /// use cspr_core::model::PoseVector;
     /// let robot = cspr_core::Robot::paper();
-    /// let q = Vector4::new(0.3, 0.8, 0.4, 0.2);
+    /// let q = PoseVector::new(0.3, 0.8, 0.4, 0.2);
     /// let alpha = robot.motor_angles(&q);
     /// let back = robot.forward_kinematics(&alpha, None, &Default::default()).unwrap();
     /// assert!((back - q).amax() < 1e-10);
     /// ```
     pub fn forward_kinematics(
         &self,
-        alpha: &Vector4<f64>,
-        guess: Option<&Vector4<f64>>,
+        alpha: &PairVector,
+        guess: Option<&PoseVector>,
         opts: &FkOptions,
-    ) -> Result<Vector4<f64>> {
+    ) -> Result<PoseVector> {
         check_all_finite("alpha", alpha.as_slice())?;
         if let Some(g) = guess {
             check_all_finite("guess", g.as_slice())?;
@@ -292,7 +294,7 @@ impl Robot {
 
 /// [`Error::IllConditioned`] naming `what` when [`rcond`] of `a` is below
 /// [`MIN_RCOND`].
-pub(crate) fn check_rcond(what: &'static str, q: &Vector4<f64>, a: &Matrix4<f64>) -> Result<()> {
+pub(crate) fn check_rcond(what: &'static str, q: &PoseVector, a: &StructureMatrix) -> Result<()> {
     check_rcond_from(what, q, a, solve4_columns(a, &IDENTITY_ROWS).as_ref())
 }
 
@@ -300,9 +302,9 @@ pub(crate) fn check_rcond(what: &'static str, q: &Vector4<f64>, a: &Matrix4<f64>
 #[inline(always)]
 pub(crate) fn check_rcond_from(
     what: &'static str,
-    q: &Vector4<f64>,
-    a: &Matrix4<f64>,
-    inv: Option<&Matrix4<f64>>,
+    q: &PoseVector,
+    a: &StructureMatrix,
+    inv: Option<&InverseStructureMatrix>,
 ) -> Result<()> {
     let r = rcond_from(a, inv);
     if r >= MIN_RCOND {
@@ -319,9 +321,9 @@ pub(crate) fn check_rcond_from(
 
 /// Structure matrix from precomputed cable geometry.
 #[inline(always)]
-pub(crate) fn structure_from<T: Lane>(c: &Cables<T>) -> Matrix4<T> {
+pub(crate) fn structure_from<T: Lane>(c: &Cables<T>) -> StructureMatrix<T> {
     // Column-major: entry i is column i, [u_i ; (b_i x u_i) . z].
-    Matrix4::from(each_pair(|i| {
+    StructureMatrix::from(each_pair(|i| {
         let u = &c.unit[i];
         let b = &c.lever[i];
         [u.x, u.y, u.z, b.x * u.y - b.y * u.x]
@@ -332,17 +334,17 @@ pub(crate) fn structure_from<T: Lane>(c: &Cables<T>) -> Matrix4<T> {
 /// `std::array::from_fn` or `map`, which the compiler may leave as calls:
 /// a hot path at [`crate::math::F64x4`] must be one function).
 #[inline(always)]
-pub(crate) fn each_pair<V>(f: impl Fn(usize) -> V) -> [V; 4] {
+pub(crate) fn each_pair<V>(f: impl Fn(usize) -> V) -> [V; PAIRS] {
     [f(0), f(1), f(2), f(3)]
 }
 
 /// dA/dt from precomputed cable geometry and the pose rate.
 #[inline]
-pub(crate) fn structure_dot_from(c: &Cables, qd: &Vector4<f64>) -> Matrix4<f64> {
+pub(crate) fn structure_dot_from(c: &Cables, qd: &PoseVector) -> StructureMatrix {
     let pd = qd.xyz();
     let wd = qd.w;
     let inv_length = c.length.map(|x| 1.0 / x);
-    Matrix4::from(std::array::from_fn(|i| {
+    StructureMatrix::from(std::array::from_fn(|i| {
         let u = &c.unit[i];
         let b = &c.lever[i];
         // d(R b)/dt = delta' z x (R b)
@@ -366,14 +368,17 @@ pub(crate) fn structure_dot_from(c: &Cables, qd: &Vector4<f64>) -> Matrix4<f64> 
 /// Q'' = 0. With l' = -p' - delta' z x (R b) and, at Q'' = 0,
 /// l'' = delta'^2 (R b)_xy: L'' = (|l'|^2 - (u . l')^2) / L + u . l''.
 #[inline(always)]
-pub(crate) fn structure_dot_tr_mul_from<T: Lane>(c: &Cables<T>, qd: &Vector4<T>) -> Vector4<T> {
+pub(crate) fn structure_dot_tr_mul_from<T: Lane>(
+    c: &Cables<T>,
+    qd: &PoseVector<T>,
+) -> PairVector<T> {
     let pair = |i| velocity_product(c, qd, i);
-    Vector4::new(pair(0), pair(1), pair(2), pair(3))
+    PairVector::new(pair(0), pair(1), pair(2), pair(3))
 }
 
 /// Entry `i` of [`structure_dot_tr_mul_from`].
 #[inline(always)]
-fn velocity_product<T: Lane>(c: &Cables<T>, qd: &Vector4<T>, i: usize) -> T {
+fn velocity_product<T: Lane>(c: &Cables<T>, qd: &PoseVector<T>, i: usize) -> T {
     let (pd, wd) = (Vector3::new(qd.x, qd.y, qd.z), qd.w);
     let u = &c.unit[i];
     let b = &c.lever[i];

@@ -111,23 +111,28 @@ impl Lane for f64 {
     }
 }
 
+/// Number of lanes of [`F64x4`] and [`Mask4`]: four `f64` in one 256-bit
+/// register. The same as `<F64x4 as Lane>::LANES`, which the code above
+/// this module spells.
+pub const WIDTH: usize = 4;
+
 /// Four `f64` lanes, one run each. Each operation is the `f64` operation
 /// lane by lane; the compiler turns the lane loops into one AVX2 instruction
 /// (x86-64-v3) or two SSE2 instructions (baseline).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[repr(C, align(32))]
-pub struct F64x4(pub [f64; 4]);
+pub struct F64x4(pub [f64; WIDTH]);
 
 /// A per-lane boolean of [`F64x4`]: all 64 bits of a lane set for true,
 /// none for false, as a vector compare gives it, so that
 /// [`Lane::select`] is a bitwise blend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Mask4([u64; 4]);
+pub struct Mask4([u64; WIDTH]);
 
 impl Mask4 {
     /// The mask of the four booleans.
     #[inline(always)]
-    pub fn from_bools(b: [bool; 4]) -> Mask4 {
+    pub fn from_bools(b: [bool; WIDTH]) -> Mask4 {
         Mask4(b.map(bits_of))
     }
 
@@ -206,17 +211,17 @@ impl Neg for F64x4 {
 impl num_traits::Zero for F64x4 {
     #[inline(always)]
     fn zero() -> Self {
-        F64x4([0.0; 4])
+        F64x4([0.0; WIDTH])
     }
     fn is_zero(&self) -> bool {
-        self.0 == [0.0; 4]
+        self.0 == [0.0; WIDTH]
     }
 }
 
 impl num_traits::One for F64x4 {
     #[inline(always)]
     fn one() -> Self {
-        F64x4([1.0; 4])
+        F64x4([1.0; WIDTH])
     }
 }
 
@@ -246,10 +251,10 @@ impl Not for Mask4 {
 
 impl Lane for F64x4 {
     type Mask = Mask4;
-    const LANES: usize = 4;
+    const LANES: usize = WIDTH;
     #[inline(always)]
     fn splat(v: f64) -> Self {
-        F64x4([v; 4])
+        F64x4([v; WIDTH])
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -279,7 +284,7 @@ impl Lane for F64x4 {
     }
     #[inline(always)]
     fn none() -> Mask4 {
-        Mask4([0; 4])
+        Mask4([0; WIDTH])
     }
     #[inline(never)]
     fn std_sin_cos(self) -> (Self, Self) {

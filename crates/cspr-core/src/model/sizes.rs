@@ -6,7 +6,7 @@
 //! pairs (one drum and one motor each). Both are four for the paper's
 //! robot, so nalgebra would accept one for the other: the names say which
 //! is meant. The floor below the model keeps its own names for its sizes
-//! ([`crate::math::lane::WIDTH`], [`crate::error::POSE_LEN`]), checked
+//! ([`crate::math::linalg::ORDER`], [`crate::error::POSE_LEN`]), checked
 //! here to agree.
 //!
 //! The aliases take the number type of the hot paths
@@ -55,6 +55,10 @@ pub type PairMatrix<T = f64> = SMatrix<T, PAIRS, PAIRS>;
 /// the wrench on the end-effector of a unit tension of pair `i`, so the
 /// cable wrench is `A T` (rows in N and N m per N: -, m).
 pub type StructureMatrix<T = f64> = SMatrix<T, DOF, PAIRS>;
+
+/// The inverse of a square [`StructureMatrix`], [`PAIRS`] x [`DOF`]: row
+/// `i` gives the tension of pair `i` that a wrench needs.
+pub type InverseStructureMatrix<T = f64> = SMatrix<T, PAIRS, DOF>;
 
 // The floor below keeps its own names for the same sizes.
 const _: () = assert!(crate::error::POSE_LEN == DOF);
