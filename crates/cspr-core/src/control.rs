@@ -8,7 +8,6 @@
 //! - [`ControlLoop`]: the controller at its control period with zero-order
 //!   hold on a [`Reference`].
 
-use nalgebra::Vector4;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +17,7 @@ use crate::error::{
 };
 use crate::kinematics::Cables;
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, PAIRS};
 use crate::reference::{RefSample, Reference};
 
 /// Which feedforward term the controller adds.
@@ -195,9 +195,9 @@ pub fn tune_cascade_pd(
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Gains {
     /// Proportional gains Kp_i, N m/rad.
-    pub kp: Vector4<f64>,
+    pub kp: PairVector,
     /// Derivative gains Kd_i, N m s/rad.
-    pub kd: Vector4<f64>,
+    pub kd: PairVector,
 }
 
 impl Gains {
@@ -207,14 +207,14 @@ impl Gains {
         check_positive("kp", kp)?;
         check_non_negative("kd", kd)?;
         Ok(Gains {
-            kp: Vector4::repeat(kp),
-            kd: Vector4::repeat(kd),
+            kp: PairVector::repeat(kp),
+            kd: PairVector::repeat(kd),
         })
     }
 
     /// Checks every `kp[i]` finite and > 0 and every `kd[i]` finite and >= 0.
     pub fn validate(&self) -> Result<()> {
-        for i in 0..4 {
+        for i in 0..PAIRS {
             check_positive(&format!("kp[{i}]"), self.kp[i])?;
             check_non_negative(&format!("kd[{i}]"), self.kd[i])?;
         }
@@ -225,10 +225,10 @@ impl Gains {
     pub fn tuned(robot: &Robot, crossover: f64, phase_margin_deg: f64) -> Result<Self> {
         let (j, nu) = (robot.drum_inertia(), robot.drum_friction());
         let mut g = Gains {
-            kp: Vector4::zeros(),
-            kd: Vector4::zeros(),
+            kp: PairVector::zeros(),
+            kd: PairVector::zeros(),
         };
-        for i in 0..4 {
+        for i in 0..PAIRS {
             (g.kp[i], g.kd[i]) = tune_cascade_pd(j[i], nu[i], crossover, phase_margin_deg)?;
         }
         Ok(g)
@@ -254,13 +254,13 @@ impl Gains {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
     /// Drum torques tau = tau_ff + tau_fb, N m (> 0 reels in).
-    pub tau: Vector4<f64>,
+    pub tau: PairVector,
     /// Feedforward part, N m.
-    pub tau_ff: Vector4<f64>,
+    pub tau_ff: PairVector,
     /// Feedback (PD) part, N m.
-    pub tau_fb: Vector4<f64>,
+    pub tau_fb: PairVector,
     /// Reference motor angles alpha* = IK(Q*), rad.
-    pub alpha_ref: Vector4<f64>,
+    pub alpha_ref: PairVector,
     /// The reference sample the output was computed from.
     pub reference: RefSample,
 }
@@ -357,7 +357,7 @@ impl CascadePd {
     ///
     /// Errors when A(Q*) is singular.
     #[inline]
-    pub fn feedforward(&self, r: &RefSample) -> Result<Vector4<f64>> {
+    pub fn feedforward(&self, r: &RefSample) -> Result<PairVector> {
         Ok(self.reference_terms(&self.model.cables(&r.q), r)?.tau)
     }
 
@@ -391,8 +391,8 @@ impl CascadePd {
     pub fn compute(
         &self,
         r: &RefSample,
-        alpha: &Vector4<f64>,
-        alpha_d: &Vector4<f64>,
+        alpha: &PairVector,
+        alpha_d: &PairVector,
     ) -> Result<ControlOutput> {
         crate::math::simd::dispatch! {{
         let c = self.model.cables(&r.q);
@@ -428,15 +428,15 @@ impl CascadePd {
 /// a real loop.
 ///
 /// ```
-/// use nalgebra::Vector4;
+/// use cspr_core::model::{PairVector, PoseVector};
 /// use cspr_core::{control::{CascadePd, ControlLoop}, ControllerConfig, RefSample, Robot, SampledReference};
 /// let robot = Robot::paper();
-/// let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
+/// let q = PoseVector::new(0.6, 0.6, 0.6, 0.0);
 /// let reference = SampledReference::new(1e-3, vec![RefSample { q, ..Default::default() }]).unwrap();
 /// let pd = CascadePd::new(&robot, &ControllerConfig::default()).unwrap();
 /// let mut ctrl = ControlLoop::new(&pd, &reference, 1e-3).unwrap();
 /// // On the reference pose at rest the torque is the holding torque.
-/// let out = ctrl.update(0.0, &robot.motor_angles(&q), &Vector4::zeros()).unwrap();
+/// let out = ctrl.update(0.0, &robot.motor_angles(&q), &PairVector::zeros()).unwrap();
 /// let hold = robot.holding_torques(&q, 0.0.into()).unwrap();
 /// assert!((out.tau - hold).amax() < 1e-12);
 /// ```
@@ -494,8 +494,8 @@ impl<'a, R: Reference + ?Sized> ControlLoop<'a, R> {
     pub fn update(
         &mut self,
         t: f64,
-        alpha: &Vector4<f64>,
-        alpha_d: &Vector4<f64>,
+        alpha: &PairVector,
+        alpha_d: &PairVector,
     ) -> Result<&ControlOutput> {
         check_non_negative("t", t)?;
         // Control instant index of t. The tolerance, a millionth of a period,
@@ -518,6 +518,7 @@ mod tests {
     use super::*;
     use crate::sim::testing::{pd as controller, Wave};
     use crate::Payload;
+    use nalgebra::Vector4;
     use nalgebra::{Complex, Matrix4};
 
     #[test]

@@ -1,43 +1,44 @@
 //! Fixed-step integration: a generic, allocation-free classical RK4, and the
 //! robot's 8-dimensional state `x = (Q, Q')`.
 
-use nalgebra::{SVector, Vector4};
+use nalgebra::SVector;
 
 use crate::dynamics::{Accel, Payload};
 use crate::error::{check_result, Result};
 use crate::math::Lane;
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, PoseVector, StateVector, DOF, STATE};
 
 /// The robot's mechanical state. `Copy`, 64 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct State {
     /// Pose Q = [x, y, z, delta], m and rad.
-    pub q: Vector4<f64>,
+    pub q: PoseVector,
     /// Pose rate Q', m/s and rad/s.
-    pub qd: Vector4<f64>,
+    pub qd: PoseVector,
 }
 
 impl State {
     /// At rest at pose `q`.
-    pub fn at_rest(q: Vector4<f64>) -> Self {
+    pub fn at_rest(q: PoseVector) -> Self {
         State {
             q,
-            qd: Vector4::zeros(),
+            qd: PoseVector::zeros(),
         }
     }
 
     /// As a vector `(Q, Q')`.
     #[inline]
-    pub fn to_vector(&self) -> SVector<f64, 8> {
-        SVector::<f64, 8>::from_fn(|i, _| if i < 4 { self.q[i] } else { self.qd[i - 4] })
+    pub fn to_vector(&self) -> StateVector {
+        StateVector::from_fn(|i, _| if i < DOF { self.q[i] } else { self.qd[i - DOF] })
     }
 
     /// From a vector `(Q, Q')`.
     #[inline]
-    pub fn from_vector(x: &SVector<f64, 8>) -> Self {
+    pub fn from_vector(x: &StateVector) -> Self {
         State {
-            q: x.fixed_rows::<4>(0).into_owned(),
-            qd: x.fixed_rows::<4>(4).into_owned(),
+            q: x.fixed_rows::<DOF>(0).into_owned(),
+            qd: x.fixed_rows::<DOF>(DOF).into_owned(),
         }
     }
 }
@@ -119,14 +120,14 @@ pub(crate) fn rk4<T: Lane, const N: usize, F: Rhs<T, N>>(
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Rk4<T: Lane> {
     /// The state `(Q, Q')` at the end of the step.
-    pub next: SVector<T, 8>,
+    pub next: StateVector<T>,
     /// Pair tensions at the start of the step (its first stage), N.
-    pub tension: Vector4<T>,
+    pub tension: PairVector<T>,
     /// Lanes where a stage failed ([`Robot::accel_in`]); their `next` and
     /// `tension` are meaningless.
     pub failed: T::Mask,
     /// In a failed lane, the pose of its first failed stage.
-    pub failed_at: Vector4<T>,
+    pub failed_at: PoseVector<T>,
 }
 
 impl Robot {
@@ -135,7 +136,7 @@ impl Robot {
     pub fn state_derivative(
         &self,
         x: &State,
-        tau: &Vector4<f64>,
+        tau: &PairVector,
         payload: Payload,
     ) -> Result<(State, Accel)> {
         let a = self.accel(&x.q, &x.qd, tau, payload)?;
@@ -145,22 +146,16 @@ impl Robot {
     /// One RK4 step of size `h` (s) with `tau` held constant (zero-order hold).
     ///
     /// ```
-    /// use nalgebra::Vector4;
+    /// use cspr_core::model::PoseVector;
     /// use cspr_core::{Payload, Robot, State};
     /// let robot = Robot::paper();
-    /// let q = Vector4::new(0.6, 0.6, 0.2, 0.0);
+    /// let q = PoseVector::new(0.6, 0.6, 0.2, 0.0);
     /// let hold = robot.holding_torques(&q, Payload::NONE).unwrap();
     /// let next = robot.rk4_step(&State::at_rest(q), &hold, 1e-3, Payload::NONE).unwrap();
     /// assert!((next.q - q).amax() < 1e-12);
     /// ```
     #[inline]
-    pub fn rk4_step(
-        &self,
-        x: &State,
-        tau: &Vector4<f64>,
-        h: f64,
-        payload: Payload,
-    ) -> Result<State> {
+    pub fn rk4_step(&self, x: &State, tau: &PairVector, h: f64, payload: Payload) -> Result<State> {
         crate::math::simd::dispatch! {{
         let step = self.rk4_in(&x.to_vector(), tau, payload.mass, payload.inertia_z, h);
         if step.failed {
@@ -179,8 +174,8 @@ impl Robot {
     #[inline(always)]
     pub(crate) fn rk4_in<T: Lane>(
         &self,
-        x: &SVector<T, 8>,
-        tau: &Vector4<T>,
+        x: &StateVector<T>,
+        tau: &PairVector<T>,
         mass: T,
         inertia_z: T,
         h: T,
@@ -192,7 +187,7 @@ impl Robot {
             inertia_z,
             tension: None,
             failed: T::none(),
-            failed_at: Vector4::from([T::zero(); 4]),
+            failed_at: PoseVector::from([T::zero(); DOF]),
         };
         let next = match rk4(&mut stage, T::zero(), x, h) {
             Ok(next) => next,
@@ -200,7 +195,7 @@ impl Robot {
         };
         Rk4 {
             next,
-            tension: stage.tension.unwrap_or_else(Vector4::zeros),
+            tension: stage.tension.unwrap_or_else(PairVector::zeros),
             failed: stage.failed,
             failed_at: stage.failed_at,
         }
@@ -211,20 +206,20 @@ impl Robot {
 /// the step reports.
 struct Stage<'a, T: Lane> {
     robot: &'a Robot,
-    tau: &'a Vector4<T>,
+    tau: &'a PairVector<T>,
     mass: T,
     inertia_z: T,
-    tension: Option<Vector4<T>>,
+    tension: Option<PairVector<T>>,
     failed: T::Mask,
-    failed_at: Vector4<T>,
+    failed_at: PoseVector<T>,
 }
 
-impl<T: Lane> Rhs<T, 8> for Stage<'_, T> {
+impl<T: Lane> Rhs<T, STATE> for Stage<'_, T> {
     type Error = std::convert::Infallible;
     #[inline(always)]
-    fn eval(&mut self, _t: T, v: &SVector<T, 8>) -> Result<SVector<T, 8>, Self::Error> {
-        let q = Vector4::new(v[0], v[1], v[2], v[3]);
-        let qd = Vector4::new(v[4], v[5], v[6], v[7]);
+    fn eval(&mut self, _t: T, v: &StateVector<T>) -> Result<StateVector<T>, Self::Error> {
+        let q = PoseVector::new(v[0], v[1], v[2], v[3]);
+        let qd = PoseVector::new(v[4], v[5], v[6], v[7]);
         let (a, bad) = self
             .robot
             .accel_in(&q, &qd, self.tau, self.mass, self.inertia_z);
@@ -236,7 +231,7 @@ impl<T: Lane> Rhs<T, 8> for Stage<'_, T> {
         // The first stage of an RK4 step is evaluated at the step's start.
         self.tension.get_or_insert(a.tension);
         let d = &a.qdd;
-        Ok(SVector::<T, 8>::from([
+        Ok(StateVector::<T>::from([
             qd[0], qd[1], qd[2], qd[3], d[0], d[1], d[2], d[3],
         ]))
     }
@@ -245,6 +240,7 @@ impl<T: Lane> Rhs<T, 8> for Stage<'_, T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector4;
 
     fn fig6_torques() -> Vector4<f64> {
         Vector4::from_fn(|i, _| 0.4956 + 0.1 * i as f64)

@@ -2,12 +2,11 @@
 //! rigid-cable plant of `docs/model.md` integrated by RK4 ([`RigidPlant`]).
 //! The elastic-cable plant is [`crate::elastic::ElasticPlant`].
 
-use nalgebra::Vector4;
-
 use crate::dynamics::Payload;
 use crate::error::Result;
 use crate::integrate::State;
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, PAIRS};
 
 /// A plant the closed loop drives: anything that reports its pose and its
 /// drum angles and rates, and advances over a control period under held
@@ -22,15 +21,15 @@ pub trait Plant {
     fn state(&self) -> Result<State>;
     /// Drum angles alpha (rad) and rates alpha' (rad/s) now, as the
     /// controller measures them.
-    fn drums(&self) -> Result<(Vector4<f64>, Vector4<f64>)>;
+    fn drums(&self) -> Result<(PairVector, PairVector)>;
     /// Advances the plant by `dt` (s) in `substeps` equal steps with the
     /// drum torques `tau` (N m) held and `payload` carried. Calls
     /// `observe(j, tension)` once per substep `j` (in order) with the pair
     /// tensions of that substep (N); [`RigidPlant`] gives them at the
     /// substep's start, under `tau`.
-    fn advance<F: FnMut(usize, &Vector4<f64>)>(
+    fn advance<F: FnMut(usize, &PairVector)>(
         &mut self,
-        tau: &Vector4<f64>,
+        tau: &PairVector,
         payload: Payload,
         dt: f64,
         substeps: usize,
@@ -38,7 +37,7 @@ pub trait Plant {
     ) -> Result<()>;
     /// Per-cable tensions now: pair `i`, `[upper, lower]`, N. Default
     /// `None`: the plant knows pair tensions only (the rigid model).
-    fn cable_tensions(&self) -> Result<Option<[[f64; 2]; 4]>> {
+    fn cable_tensions(&self) -> Result<Option<[[f64; 2]; PAIRS]>> {
         Ok(None)
     }
     /// Roll and pitch of the end-effector now, rad. Default `None`: the
@@ -76,7 +75,7 @@ impl Plant for RigidPlant<'_> {
     }
 
     #[inline]
-    fn drums(&self) -> Result<(Vector4<f64>, Vector4<f64>)> {
+    fn drums(&self) -> Result<(PairVector, PairVector)> {
         // One cable geometry for both measurements.
         let c = self.robot.cables(&self.x.q);
         Ok((
@@ -86,9 +85,9 @@ impl Plant for RigidPlant<'_> {
     }
 
     #[inline]
-    fn advance<F: FnMut(usize, &Vector4<f64>)>(
+    fn advance<F: FnMut(usize, &PairVector)>(
         &mut self,
-        tau: &Vector4<f64>,
+        tau: &PairVector,
         payload: Payload,
         dt: f64,
         substeps: usize,

@@ -5,20 +5,19 @@
 //! [`SampledReference`], arrays sampled at the control rate that come from a
 //! user's own planner.
 
-use nalgebra::Vector4;
-
 use crate::dynamics::Payload;
 use crate::error::{check_all_finite, Error, Result};
+use crate::model::sizes::PoseVector;
 
 /// One sample of a reference.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RefSample {
     /// Q*, m and rad.
-    pub q: Vector4<f64>,
+    pub q: PoseVector,
     /// Q*', m/s and rad/s.
-    pub qd: Vector4<f64>,
+    pub qd: PoseVector,
     /// Q*'', m/s^2 and rad/s^2.
-    pub qdd: Vector4<f64>,
+    pub qdd: PoseVector,
     /// The payload carried at this time.
     pub payload: Payload,
     /// Index of the segment this time falls in (0 for a single piece).
@@ -57,7 +56,7 @@ impl SampledReference {
             return Err(Error::invalid("q_ref", "[]", "needs at least one sample"));
         }
         // The field names are formatted only for a failing row.
-        let finite = |v: &nalgebra::Vector4<f64>| v.iter().all(|x| x.is_finite());
+        let finite = |v: &PoseVector| v.iter().all(|x| x.is_finite());
         for (k, s) in samples.iter().enumerate() {
             let good = finite(&s.q)
                 && finite(&s.qd)
@@ -121,6 +120,7 @@ impl Reference for SampledReference {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector4;
 
     #[test]
     fn sampled_reference_holds_and_validates() {

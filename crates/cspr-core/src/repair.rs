@@ -3,11 +3,10 @@
 
 use std::fmt;
 
-use nalgebra::Vector4;
-
 use crate::dynamics::Payload;
 use crate::error::{check_finite, Error, Num, Result};
 use crate::model::robot::Robot;
+use crate::model::sizes::PoseVector;
 use crate::scenario::Scenario;
 use crate::statics::level::level_yaw_range;
 use crate::statics::workspace::{intersect, nearest_in, static_tensions, yaw_range, StaticBounds};
@@ -37,7 +36,7 @@ pub const REPAIR_MAX_TENSION_RATIO: f64 = 10.0;
 /// Whether the upward search may go on at `q`: every static pair tension
 /// with each payload below [`REPAIR_MAX_TENSION_RATIO`] weights (and the
 /// pose not singular).
-fn below_singular_plane(robot: &Robot, q: &Vector4<f64>, payloads: &[Payload]) -> bool {
+fn below_singular_plane(robot: &Robot, q: &PoseVector, payloads: &[Payload]) -> bool {
     payloads.iter().all(|p| {
         let weight = (robot.mass() + p.mass) * robot.gravity();
         static_tensions(robot, q, *p).is_ok_and(|t| t.amax() <= REPAIR_MAX_TENSION_RATIO * weight)
@@ -96,7 +95,7 @@ fn held_payloads(s: &Scenario) -> Vec<Vec<Payload>> {
 /// Why `q` breaks `tension_min` with one of `payloads`, if it does.
 fn violation(
     robot: &Robot,
-    q: &Vector4<f64>,
+    q: &PoseVector,
     payloads: &[Payload],
     tension_min: f64,
     hold: Hold,
@@ -222,7 +221,7 @@ impl Scenario {
                 let mut k = 1;
                 let (mut lo, mut hi) = loop {
                     let z = w.q.z + k as f64 * REPAIR_Z_STEP;
-                    let raised = Vector4::new(q.x, q.y, z, q.w);
+                    let raised = PoseVector::new(q.x, q.y, z, q.w);
                     if z > top || !below_singular_plane(robot, &raised, payloads) {
                         return Err(Error::invalid(
                             "tension_min",
@@ -290,6 +289,7 @@ impl Scenario {
 mod tests {
     use super::*;
     use crate::scenario::{Object, Waypoint};
+    use nalgebra::Vector4;
 
     #[test]
     fn an_absurd_tension_min_stops_below_the_singular_plane() {

@@ -10,7 +10,6 @@
 //! assert_eq!(cspr_core::Reference::segments(&plan), 11);
 //! ```
 
-use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 use toml::de::{DeTable, DeValue};
 
@@ -19,6 +18,7 @@ use crate::dynamics::Payload;
 use crate::error::{check_finite, check_non_negative, Error, Result};
 use crate::model::io::text::{line_at, read_text, span_of, toml_error};
 use crate::model::robot::Robot;
+use crate::model::sizes::{PoseVector, DOF};
 use crate::trajectory::{DurationRule, Plan, PlannerOptions, Segment};
 
 /// A named pose.
@@ -28,7 +28,7 @@ pub struct Waypoint {
     /// Name, e.g. `Q0` or `1a`.
     pub name: String,
     /// Pose `[x, y, z, delta]`, m and rad.
-    pub q: Vector4<f64>,
+    pub q: PoseVector,
 }
 
 impl Waypoint {
@@ -36,7 +36,7 @@ impl Waypoint {
     pub fn new(name: impl Into<String>, x: f64, y: f64, z: f64, delta_deg: f64) -> Self {
         Waypoint {
             name: name.into(),
-            q: Vector4::new(x, y, z, delta_deg.to_radians()),
+            q: PoseVector::new(x, y, z, delta_deg.to_radians()),
         }
     }
 }
@@ -60,9 +60,9 @@ pub struct Object {
     /// Name; its waypoints are called `<name>a` (pick) and `<name>b` (place).
     pub name: String,
     /// Pick pose.
-    pub pick: Vector4<f64>,
+    pub pick: PoseVector,
     /// Place pose.
-    pub place: Vector4<f64>,
+    pub place: PoseVector,
     /// The object.
     pub payload: Payload,
 }
@@ -126,14 +126,14 @@ impl Scenario {
     /// objects, 11 segments, default planner and controller options.
     pub fn paper() -> Self {
         // (x_a, y_a, z_a, delta_a deg), (x_b, y_b, z_b, delta_b deg), mass kg
-        const TABLE3: [([f64; 4], [f64; 4], f64); 5] = [
+        const TABLE3: [([f64; DOF], [f64; DOF], f64); 5] = [
             ([0.16, 0.86, 0.25, -9.0], [0.80, 0.80, 0.35, 0.0], 0.150),
             ([0.38, 0.63, 0.25, 8.0], [0.80, 0.65, 0.35, 0.0], 0.200),
             ([0.23, 0.43, 0.25, -4.0], [0.80, 0.50, 0.35, 0.0], 0.100),
             ([0.34, 0.32, 0.25, 6.0], [0.80, 0.35, 0.35, 0.0], 0.250),
             ([0.21, 0.18, 0.25, -7.0], [0.80, 0.20, 0.35, 0.0], 0.050),
         ];
-        let pose = |p: [f64; 4]| Waypoint::new("", p[0], p[1], p[2], p[3]).q;
+        let pose = |p: [f64; DOF]| Waypoint::new("", p[0], p[1], p[2], p[3]).q;
         let objects: Vec<Object> = TABLE3
             .iter()
             .enumerate()
@@ -184,11 +184,11 @@ impl Scenario {
             if gap.is_nan() || gap > 1e-9 {
                 return Err(Error::invalid(
                     format!("moves[{k}].from"),
-                    format!("{} {:?}", m.from.name, <[f64; 4]>::from(m.from.q)),
+                    format!("{} {:?}", m.from.name, <[f64; DOF]>::from(m.from.q)),
                     format!(
                         "must equal the previous waypoint {} {:?}",
                         at.name,
-                        <[f64; 4]>::from(at.q)
+                        <[f64; DOF]>::from(at.q)
                     ),
                 ));
             }
@@ -427,6 +427,7 @@ impl ScenarioFile {
 mod tests {
     use super::*;
     use crate::reference::Reference;
+    use nalgebra::Vector4;
 
     const PAPER_TOML: &str = include_str!("../../../scenarios/paper.toml");
 

@@ -16,7 +16,7 @@
 
 use std::cell::OnceCell;
 
-use nalgebra::{SVector, Vector4};
+use nalgebra::SVector;
 use num_traits::{One, Zero};
 
 use super::run::{Outcome, Prepared, RunReference};
@@ -25,12 +25,18 @@ use crate::error::{Error, Result};
 use crate::integrate::{Rk4, State};
 use crate::math::{F64x4, Lane, Mask4};
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, PoseVector, StateVector};
 use crate::sim::{check_plant_state, initial_state, RunState, SimResult, Tick};
 
+/// Chunks of a batch per thread, for balance.
+const CHUNKS_PER_THREAD: usize = 4;
+
 /// Runs per chunk of a batch of `runs` runs on `threads` threads: about
-/// four chunks per thread (for balance), at least one lane-full.
+/// [`CHUNKS_PER_THREAD`] chunks per thread (for balance), at least one
+/// lane-full.
 pub(crate) fn chunk_len(runs: usize, threads: usize) -> usize {
-    runs.div_ceil(4 * threads.max(1)).max(4)
+    runs.div_ceil(CHUNKS_PER_THREAD * threads.max(1))
+        .max(F64x4::LANES)
 }
 
 /// A run in a lane.
@@ -47,7 +53,7 @@ struct Begun {
     dt: f64,
     substeps: usize,
     out: ControlOutput,
-    alpha: Vector4<f64>,
+    alpha: PairVector,
 }
 
 /// Runs the `n` runs `prepare(i)` four at a time and returns their
@@ -64,13 +70,13 @@ pub(crate) fn simulate_lanes<'a>(
     crate::math::simd::dispatch! {{
     let jobs: Vec<OnceCell<Prepared<'a>>> = (0..n).map(|_| OnceCell::new()).collect();
     let mut out: Vec<Outcome> = (0..n).map(|_| None).collect();
-    let mut lanes: [Option<InLane<'_, 'a>>; 4] = [None, None, None, None];
+    let mut lanes: [Option<InLane<'_, 'a>>; F64x4::LANES] = [None, None, None, None];
     let mut next = 0;
-    let mut state = SVector::<F64x4, 8>::zeros();
+    let mut state = StateVector::<F64x4>::zeros();
     loop {
         // 1. Each lane begins the next control step of its run, or takes
         //    the next run of the chunk when its run is over.
-        let mut starts: [Option<f64>; 4] = [None; 4];
+        let mut starts: [Option<f64>; F64x4::LANES] = [None; F64x4::LANES];
         for (l, slot) in lanes.iter_mut().enumerate() {
             loop {
                 if slot.is_none() {
@@ -115,7 +121,7 @@ pub(crate) fn simulate_lanes<'a>(
         // The drums of the four lanes at once (as `RigidPlant::drums`),
         // then each lane's controller.
         let (alpha, alpha_d) = lane_drums(robot, &state);
-        let mut begun: [Option<Begun>; 4] = [None; 4];
+        let mut begun: [Option<Begun>; F64x4::LANES] = [None; F64x4::LANES];
         for (l, slot) in lanes.iter_mut().enumerate() {
             let (Some(t), Some(lane)) = (starts[l], slot.as_mut()) else {
                 continue;
@@ -138,7 +144,7 @@ pub(crate) fn simulate_lanes<'a>(
             break;
         }
         // 2. The plant step, the four lanes at once.
-        let mut tau = Vector4::<F64x4>::zeros();
+        let mut tau = PairVector::<F64x4>::zeros();
         let (mut mass, mut inertia_z, mut h) = (F64x4::zero(), F64x4::zero(), F64x4::one());
         let mut substeps = 0;
         for (l, b) in begun.iter().enumerate() {
@@ -152,13 +158,13 @@ pub(crate) fn simulate_lanes<'a>(
                 substeps = substeps.max(b.substeps);
             }
         }
-        let mut min_tension = [Vector4::repeat(f64::INFINITY); 4];
-        let mut failed: [Option<Error>; 4] = [None, None, None, None];
+        let mut min_tension = [PairVector::repeat(f64::INFINITY); F64x4::LANES];
+        let mut failed: [Option<Error>; F64x4::LANES] = [None, None, None, None];
         for j in 0..substeps {
             let advancing =
                 Mask4::from_bools(std::array::from_fn(|l| begun[l].is_some_and(|b| j < b.substeps) && failed[l].is_none()));
             let step = lane_step(robot, &state, &tau, mass, inertia_z, h);
-            for l in (0..4).filter(|&l| advancing.get(l)) {
+            for l in (0..F64x4::LANES).filter(|&l| advancing.get(l)) {
                 let (Some(b), Some(lane)) = (&begun[l], &mut lanes[l]) else {
                     continue;
                 };
@@ -182,7 +188,7 @@ pub(crate) fn simulate_lanes<'a>(
             let ended = match failed[l].take() {
                 Some(e) => Err(e),
                 None => {
-                    let x = SVector::<f64, 8>::from_fn(|r, _| state[r].lane(l));
+                    let x = StateVector::from_fn(|r, _| state[r].lane(l));
                     let tick = Tick {
                         control: b.out,
                         alpha: b.alpha,
@@ -211,8 +217,8 @@ pub(crate) fn simulate_lanes<'a>(
 #[inline]
 fn lane_step(
     robot: &Robot,
-    x: &SVector<F64x4, 8>,
-    tau: &Vector4<F64x4>,
+    x: &StateVector<F64x4>,
+    tau: &PairVector<F64x4>,
     mass: F64x4,
     inertia_z: F64x4,
     h: F64x4,
@@ -228,8 +234,8 @@ fn lane_step(
 #[inline(never)]
 fn lane_step_baseline(
     robot: &Robot,
-    x: &SVector<F64x4, 8>,
-    tau: &Vector4<F64x4>,
+    x: &StateVector<F64x4>,
+    tau: &PairVector<F64x4>,
     mass: F64x4,
     inertia_z: F64x4,
     h: F64x4,
@@ -247,8 +253,8 @@ fn lane_step_baseline(
 #[inline(never)]
 unsafe fn lane_step_v3(
     robot: &Robot,
-    x: &SVector<F64x4, 8>,
-    tau: &Vector4<F64x4>,
+    x: &StateVector<F64x4>,
+    tau: &PairVector<F64x4>,
     mass: F64x4,
     inertia_z: F64x4,
     h: F64x4,
@@ -260,7 +266,7 @@ unsafe fn lane_step_v3(
 /// `RigidPlant::drums` measures them; compiled per instruction-set level
 /// as [`lane_step`].
 #[inline]
-fn lane_drums(robot: &Robot, x: &SVector<F64x4, 8>) -> (Vector4<F64x4>, Vector4<F64x4>) {
+fn lane_drums(robot: &Robot, x: &StateVector<F64x4>) -> (PairVector<F64x4>, PairVector<F64x4>) {
     #[cfg(target_arch = "x86_64")]
     if crate::math::simd::use_v3() {
         // SAFETY: `use_v3` is true only when the CPU supports x86-64-v3.
@@ -270,15 +276,18 @@ fn lane_drums(robot: &Robot, x: &SVector<F64x4, 8>) -> (Vector4<F64x4>, Vector4<
 }
 
 #[inline(always)]
-fn drums_in<T: Lane>(robot: &Robot, x: &SVector<T, 8>) -> (Vector4<T>, Vector4<T>) {
-    let q = Vector4::new(x[0], x[1], x[2], x[3]);
-    let qd = Vector4::new(x[4], x[5], x[6], x[7]);
+fn drums_in<T: Lane>(robot: &Robot, x: &StateVector<T>) -> (PairVector<T>, PairVector<T>) {
+    let q = PoseVector::new(x[0], x[1], x[2], x[3]);
+    let qd = PoseVector::new(x[4], x[5], x[6], x[7]);
     let c = robot.cables(&q);
     (robot.motor_angles_from(&c), robot.motor_rates_from(&c, &qd))
 }
 
 #[inline(never)]
-fn lane_drums_baseline(robot: &Robot, x: &SVector<F64x4, 8>) -> (Vector4<F64x4>, Vector4<F64x4>) {
+fn lane_drums_baseline(
+    robot: &Robot,
+    x: &StateVector<F64x4>,
+) -> (PairVector<F64x4>, PairVector<F64x4>) {
     drums_in(robot, x)
 }
 
@@ -290,13 +299,16 @@ fn lane_drums_baseline(robot: &Robot, x: &SVector<F64x4, 8>) -> (Vector4<F64x4>,
     enable = "avx,avx2,fma,bmi1,bmi2,f16c,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2"
 )]
 #[inline(never)]
-unsafe fn lane_drums_v3(robot: &Robot, x: &SVector<F64x4, 8>) -> (Vector4<F64x4>, Vector4<F64x4>) {
+unsafe fn lane_drums_v3(
+    robot: &Robot,
+    x: &StateVector<F64x4>,
+) -> (PairVector<F64x4>, PairVector<F64x4>) {
     drums_in(robot, x)
 }
 
 /// Lane `l` of a vector of lanes.
 #[inline(always)]
-fn lane_of(v: &Vector4<F64x4>, l: usize) -> Vector4<f64> {
+fn lane_of<const N: usize>(v: &SVector<F64x4, N>, l: usize) -> SVector<f64, N> {
     v.map(|x| x.lane(l))
 }
 

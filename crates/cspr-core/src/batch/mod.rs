@@ -19,13 +19,13 @@
 //! use std::sync::Arc;
 //! use cspr_core::batch::{simulate_batch, BatchControl, Run, Source};
 //! use cspr_core::{RefSample, Robot, SampledReference};
-//! use nalgebra::Vector4;
+//! use cspr_core::model::PoseVector;
 //! let robot = Robot::paper();
-//! let hold = RefSample { q: Vector4::new(0.6, 0.6, 0.6, 0.0), ..Default::default() };
+//! let hold = RefSample { q: PoseVector::new(0.6, 0.6, 0.6, 0.0), ..Default::default() };
 //! let source = Source::Reference(Arc::new(SampledReference::new(1e-3, vec![hold; 50]).unwrap()));
 //! let runs: Vec<Run> = [0.0, 0.01]
 //!     .iter()
-//!     .map(|&dz| Run { source: source.clone(), q0_offset: Vector4::new(0.0, 0.0, dz, 0.0), ..Default::default() })
+//!     .map(|&dz| Run { source: source.clone(), q0_offset: PoseVector::new(0.0, 0.0, dz, 0.0), ..Default::default() })
 //!     .collect();
 //! let out = simulate_batch(&robot, &runs, Some(2), &BatchControl::default()).unwrap();
 //! let err: Vec<f64> = out.iter().map(|o| o.as_ref().unwrap().as_ref().unwrap().summary.overall.max_error_z).collect();

@@ -4,8 +4,6 @@
 
 use std::sync::Arc;
 
-use nalgebra::Vector4;
-
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -13,6 +11,7 @@ use crate::control::{CascadePd, ControllerConfig};
 use crate::error::{check_all_finite, check_finite, check_non_negative, Error, Result};
 use crate::integrate::State;
 use crate::model::robot::Robot;
+use crate::model::sizes::PoseVector;
 use crate::reference::Reference;
 use crate::scenario::Scenario;
 use crate::sim::{simulate, SimOptions, SimResult};
@@ -167,7 +166,7 @@ pub struct Run {
     pub controller: ControllerSpec,
     /// Added to the initial pose (the first reference pose at rest, or
     /// `options.initial`), m and rad. Default zero.
-    pub q0_offset: Vector4<f64>,
+    pub q0_offset: PoseVector,
     /// Simulation options. Default [`SimOptions::default`] without the log
     /// (`keep_log: false`).
     pub options: SimOptions,
@@ -182,7 +181,7 @@ impl Default for Run {
             payloads: None,
             model_error: ModelError::NONE,
             controller: ControllerSpec::Scenario,
-            q0_offset: Vector4::zeros(),
+            q0_offset: PoseVector::zeros(),
             options: SimOptions {
                 keep_log: false,
                 ..SimOptions::default()
@@ -213,7 +212,7 @@ impl Run {
         if self.plant == PlantKind::Elastic {
             let why =
                 "the elastic plant starts at the elastic equilibrium of the first reference pose";
-            if self.q0_offset != Vector4::zeros() {
+            if self.q0_offset != PoseVector::zeros() {
                 return Err(Error::invalid(
                     "q0_offset",
                     format!("{:?}", self.q0_offset.as_slice()),

@@ -415,6 +415,7 @@ impl Robot {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Matrix4, Vector4};
 
     #[test]
     fn mul_tr_is_nalgebras_product_bit_for_bit() {

@@ -1,11 +1,12 @@
 //! The end-effector as a rigid body: unit quaternion (w, x, y, z) of the
 //! rotation R (EE to world), its rate, the Z-Y-X angles, the body inertia.
 
-use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
 use crate::model::robot::Robot;
+use crate::model::sizes::{QuaternionVector, DOF};
 
 /// Iteration cap of the rotation extraction in [`quaternion`] (an
 /// orthonormal matrix converges in a few; the cap only bounds the loop).
@@ -14,7 +15,7 @@ const MAX_ROTATION_ITERATIONS: usize = 100;
 /// R of the quaternion `q` = (w, x, y, z), normalised first (the stages of
 /// an RK4 step carry a quaternion that is unit only to O(h^5)).
 #[inline]
-pub fn rotation(q: &Vector4<f64>) -> Matrix3<f64> {
+pub fn rotation(q: &QuaternionVector) -> Matrix3<f64> {
     UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
         .to_rotation_matrix()
         .into_inner()
@@ -24,7 +25,11 @@ pub fn rotation(q: &Vector4<f64>) -> Matrix3<f64> {
 /// part, by a bounded iteration). Errors: an entry of `r` that is not
 /// finite ([`Error::NonFiniteResult`] naming `what` at pose `q`), on which
 /// the iteration would never converge.
-pub fn quaternion(what: &'static str, q: &[f64; 4], r: &Matrix3<f64>) -> Result<Vector4<f64>> {
+pub fn quaternion(
+    what: &'static str,
+    q: &[f64; DOF],
+    r: &Matrix3<f64>,
+) -> Result<QuaternionVector> {
     if !r.iter().all(|v| v.is_finite()) {
         return Err(Error::NonFiniteResult { what, q: *q });
     }
@@ -36,18 +41,18 @@ pub fn quaternion(what: &'static str, q: &[f64; 4], r: &Matrix3<f64>) -> Result<
     )
     .into();
     let u = u.quaternion();
-    let v = Vector4::new(u.w, u.i, u.j, u.k);
+    let v = QuaternionVector::new(u.w, u.i, u.j, u.k);
     // One sign convention: w >= 0.
     Ok(if v[0] < 0.0 { -v } else { v })
 }
 
 /// q' = 1/2 [0, omega] (x) q, omega in world axes (Hamilton product).
 #[inline]
-pub fn quaternion_rate(q: &Vector4<f64>, omega: &Vector3<f64>) -> Vector4<f64> {
+pub fn quaternion_rate(q: &QuaternionVector, omega: &Vector3<f64>) -> QuaternionVector {
     let v = Vector3::new(q[1], q[2], q[3]);
     let w = -omega.dot(&v);
     let xyz = omega * q[0] + omega.cross(&v);
-    Vector4::new(w, xyz.x, xyz.y, xyz.z) * 0.5
+    QuaternionVector::new(w, xyz.x, xyz.y, xyz.z) * 0.5
 }
 
 /// `exp([theta]x)`: the rotation by the vector `theta` (rad).

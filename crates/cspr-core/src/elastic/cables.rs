@@ -3,10 +3,12 @@
 //! Cable `j` (0..8) is pair `j / 2`, upper for even `j`, lower for odd `j`.
 //! Its rest length comes from drum `i = j / 2`: `s_j = L0_i + r_i alpha_i`.
 
-use nalgebra::{Matrix3, Vector3, Vector4};
+use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{Error, Result};
 use crate::model::robot::Robot;
+use crate::model::sizes::PairVector;
+use crate::model::sizes::CABLES;
 
 /// `"upper"` or `"lower"` for cable `j`.
 pub fn side(j: usize) -> &'static str {
@@ -54,17 +56,17 @@ pub fn tension(k: f64, c: f64, e: f64, ed: f64) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CableSet {
     /// Frame exits f_j, world frame, m.
-    pub exit: [Vector3<f64>; 8],
+    pub exit: [Vector3<f64>; CABLES],
     /// Attachments b_j, EE frame, m.
-    pub attach: [Vector3<f64>; 8],
+    pub attach: [Vector3<f64>; CABLES],
     /// Home length L0 of each cable's pair, m.
-    pub home_length: [f64; 8],
+    pub home_length: [f64; CABLES],
     /// EA, N.
-    pub ea: [f64; 8],
+    pub ea: [f64; CABLES],
     /// CA, N s.
-    pub ca: [f64; 8],
+    pub ca: [f64; CABLES],
     /// Drum radius r of each pair, m.
-    pub radius: Vector4<f64>,
+    pub radius: PairVector,
 }
 
 /// Geometry and tension of one cable at one state.
@@ -126,18 +128,18 @@ impl CableSet {
         r: &Matrix3<f64>,
         v: &Vector3<f64>,
         omega: &Vector3<f64>,
-        alpha: &Vector4<f64>,
-        alpha_d: &Vector4<f64>,
-    ) -> Result<(Vector3<f64>, Vector3<f64>, [f64; 8])> {
-        let rest: [f64; 8] =
+        alpha: &PairVector,
+        alpha_d: &PairVector,
+    ) -> Result<(Vector3<f64>, Vector3<f64>, [f64; CABLES])> {
+        let rest: [f64; CABLES] =
             std::array::from_fn(|j| self.home_length[j] + self.radius[j / 2] * alpha[j / 2]);
         if let Some(j) = rest.iter().position(|&s| s <= 0.0) {
             return Err(Self::wound_past_exit(j, rest[j]));
         }
-        let mut tension_of = [0.0; 8];
-        let mut f = [[0.0; 8]; 3];
-        let mut m = [[0.0; 8]; 3];
-        for j in 0..8 {
+        let mut tension_of = [0.0; CABLES];
+        let mut f = [[0.0; CABLES]; 3];
+        let mut m = [[0.0; CABLES]; 3];
+        for j in 0..CABLES {
             let lever = r * self.attach[j];
             let l = self.exit[j] - p - lever;
             let length = l.norm();
@@ -160,7 +162,7 @@ impl CableSet {
                 m[a][j] = mj[a];
             }
         }
-        let sum = |x: &[f64; 8]| x.iter().fold(0.0, |s, v| s + v);
+        let sum = |x: &[f64; CABLES]| x.iter().fold(0.0, |s, v| s + v);
         Ok((
             Vector3::new(sum(&f[0]), sum(&f[1]), sum(&f[2])),
             Vector3::new(sum(&m[0]), sum(&m[1]), sum(&m[2])),
@@ -213,6 +215,7 @@ impl CableSet {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector4;
 
     #[test]
     fn tension_is_continuous_and_never_pushes() {

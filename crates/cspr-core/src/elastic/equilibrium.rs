@@ -2,7 +2,7 @@
 //! the end-effector position and rotation at which the net force and moment
 //! vanish (Newton on the six equations).
 
-use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix6, SVector, Vector3};
 
 use super::body::{exp_rotation, rotation_z};
 use super::plant::{by_pair, CableTensions, ElasticModel};
@@ -11,6 +11,8 @@ use crate::dynamics::Payload;
 use crate::error::{Error, Num, Nums, Result};
 use crate::model::elasticity::CableElasticity;
 use crate::model::robot::Robot;
+use crate::model::sizes::CABLES;
+use crate::model::sizes::{PairVector, PoseVector, DOF};
 
 /// Iteration cap of the Newton solve.
 const MAX_ITERATIONS: usize = 200;
@@ -25,9 +27,9 @@ pub struct ElasticEquilibrium {
     /// Per-cable tensions: pair i, [upper, lower], N.
     pub tensions: CableTensions,
     /// Holding torques tau_i = r_i (T_iu + T_il), N m.
-    pub torques: Vector4<f64>,
+    pub torques: PairVector,
     /// Drum angles alpha = IK(Q), rad.
-    pub alpha: Vector4<f64>,
+    pub alpha: PairVector,
     /// Newton iterations done.
     pub iterations: usize,
 }
@@ -38,8 +40,8 @@ fn residual(
     m: f64,
     p: &Vector3<f64>,
     r: &Matrix3<f64>,
-    alpha: &Vector4<f64>,
-) -> Result<(SVector<f64, 6>, [f64; 8])> {
+    alpha: &PairVector,
+) -> Result<(SVector<f64, 6>, [f64; CABLES])> {
     let (w, t) = generalised_forces(model, p, r, alpha)?;
     let mut res: SVector<f64, 6> = w.fixed_rows::<6>(0).into_owned();
     res[2] -= m * model.gravity;
@@ -52,11 +54,11 @@ fn potential(
     m: f64,
     p: &Vector3<f64>,
     r: &Matrix3<f64>,
-    alpha: &Vector4<f64>,
+    alpha: &PairVector,
 ) -> Result<f64> {
     let z = Vector3::zeros();
     let mut v = m * model.gravity * p.z;
-    for j in 0..8 {
+    for j in 0..CABLES {
         let c = model.cables.cable(j, p, r, &z, &z, alpha[j / 2], 0.0)?;
         if c.stretch > 0.0 {
             v += 0.5 * c.stiffness * c.stretch * c.stretch;
@@ -110,7 +112,7 @@ impl Robot {
     /// ```
     pub fn elastic_equilibrium(
         &self,
-        q: &Vector4<f64>,
+        q: &PoseVector,
         payload: Payload,
     ) -> Result<ElasticEquilibrium> {
         self.elastic_equilibrium_named("q", q, payload)
@@ -121,7 +123,7 @@ impl Robot {
     pub(crate) fn elastic_equilibrium_named(
         &self,
         field: &str,
-        q: &Vector4<f64>,
+        q: &PoseVector,
         payload: Payload,
     ) -> Result<ElasticEquilibrium> {
         self.check_pose(field, q)?;
@@ -148,7 +150,7 @@ impl Robot {
     /// [`Error::NoEquilibrium`] when neither the payload nor the cables
     /// are to blame.
     #[cold]
-    fn blame(&self, field: &str, q: &Vector4<f64>, payload: Payload, why: Error) -> Error {
+    fn blame(&self, field: &str, q: &PoseVector, payload: Payload, why: Error) -> Error {
         let newton = matches!(why, Error::NoEquilibrium { .. });
         let original = why.clone();
         let why = match why {
@@ -200,17 +202,17 @@ impl Robot {
 fn solve(
     robot: &Robot,
     model: &ElasticModel,
-    q: &Vector4<f64>,
+    q: &PoseVector,
     payload: Payload,
 ) -> Result<ElasticEquilibrium> {
     let m = robot.mass() + payload.mass;
     let weight = m * model.gravity;
-    let pose: [f64; 4] = (*q).into();
+    let pose: [f64; DOF] = (*q).into();
     let alpha = robot.motor_angles(q);
     let mut p = q.xyz();
     let mut r = rotation_z(q.w);
     // 1e-11 m g, or the rounding floor of the cable forces (stiff cables).
-    let floor: f64 = (0..8)
+    let floor: f64 = (0..CABLES)
         .map(|j| model.cables.ea[j] / model.cables.home_length[j] * model.cables.exit[j].norm())
         .sum::<f64>()
         * 8.0
@@ -308,7 +310,7 @@ fn solve(
     }
     let tensions = by_pair(&t);
     let torques =
-        Vector4::from_fn(|i, _| model.cables.radius[i] * (tensions[i][0] + tensions[i][1]));
+        PairVector::from_fn(|i, _| model.cables.radius[i] * (tensions[i][0] + tensions[i][1]));
     let eq = ElasticEquilibrium {
         position: p,
         rotation: r,
@@ -340,6 +342,7 @@ mod tests {
     use super::*;
     use crate::elastic::body::roll_pitch_yaw;
     use crate::elastic::CableElasticity;
+    use nalgebra::Vector4;
 
     #[test]
     fn home_sag_matches_the_closed_form() {
@@ -410,6 +413,7 @@ mod tests {
 mod bounds_tests {
     use super::*;
     use crate::elastic::{CableElasticity, ElasticPlant};
+    use nalgebra::Vector4;
 
     fn field_of(e: &Error) -> &str {
         match e {

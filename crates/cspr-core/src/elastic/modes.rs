@@ -3,13 +3,14 @@
 //! matrix, solved as a symmetric eigenproblem after a Cholesky transform;
 //! and the RK4 step limit that the highest frequency sets.
 
-use nalgebra::{Cholesky, DMatrix, Matrix3, SMatrix, SymmetricEigen, Vector3, Vector4, Vector6};
+use nalgebra::{Cholesky, DMatrix, Matrix3, SMatrix, SymmetricEigen, Vector3, Vector6};
 
 use super::plant::{Body, ElasticModel, ElasticPlant};
 use super::stiffness::stiffness;
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
 use crate::model::robot::Robot;
+use crate::model::sizes::{PoseVector, DOF, PAIRS};
 
 /// RK4's stability limit on the imaginary axis, |h w| <= 2 sqrt(2).
 pub const RK4_LIMIT: f64 = 2.0 * std::f64::consts::SQRT_2;
@@ -23,7 +24,7 @@ const MAX_EIGEN_ITERATIONS: usize = 10_000;
 /// ([`Error::NonFiniteResult`] at pose `q`, where the eigensolver would
 /// never converge), M not positive definite.
 fn eigen<const N: usize>(
-    q: &[f64; 4],
+    q: &[f64; DOF],
     k: &SMatrix<f64, N, N>,
     m: &SMatrix<f64, N, N>,
 ) -> Result<Vec<f64>> {
@@ -94,7 +95,7 @@ impl Robot {
     /// let f = robot.natural_frequencies(&robot.home(), Payload::NONE).unwrap();
     /// assert!(f[0] > 15.0 && f[0] < 19.0 && f[5] > 48.0 && f[5] < 55.0, "{f}");
     /// ```
-    pub fn natural_frequencies(&self, q: &Vector4<f64>, payload: Payload) -> Result<Vector6<f64>> {
+    pub fn natural_frequencies(&self, q: &PoseVector, payload: Payload) -> Result<Vector6<f64>> {
         let eq = self.elastic_equilibrium(q, payload)?;
         let model = ElasticModel::new(self);
         let k: SMatrix<f64, 6, 6> =
@@ -126,7 +127,7 @@ impl ElasticPlant {
         let model = self.model();
         let x = self.state_vector();
         let b = Body::of(&x);
-        let q: [f64; 4] = self.pose().0.into();
+        let q: [f64; DOF] = self.pose().0.into();
         let k = stiffness(model, &b.p, &b.r, &b.alpha, false)?;
         let m6 = ee_mass(model, &b.r, self.payload());
         let w2max = if hold_drums {
@@ -135,7 +136,7 @@ impl ElasticPlant {
         } else {
             let mut m = SMatrix::<f64, 10, 10>::zeros();
             m.fixed_view_mut::<6, 6>(0, 0).copy_from(&m6);
-            for i in 0..4 {
+            for i in 0..PAIRS {
                 m[(6 + i, 6 + i)] = model.drum_inertia[i];
             }
             eigen(&q, &k, &m)?[9]

@@ -5,7 +5,7 @@
 //! of R (4), v (3, m/s), omega (3, rad/s, world axes), alpha (4, rad),
 //! alpha' (4, rad/s).
 
-use nalgebra::{Matrix3, SVector, Vector3, Vector4};
+use nalgebra::{Matrix3, SVector, Vector3};
 
 use super::body::{body_inertia, quaternion_rate, roll_pitch_yaw, rotation, yaw_rate};
 use super::cables::{side, CableSet};
@@ -13,6 +13,7 @@ use crate::dynamics::Payload;
 use crate::error::{check_all_finite, Error, Result};
 use crate::integrate::{rk4_step, State};
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, PoseVector, CABLES, DOF, PAIRS, QUATERNION};
 use crate::plant::Plant;
 
 /// Length of the elastic state.
@@ -25,11 +26,11 @@ pub type ElasticState = SVector<f64, STATE_LEN>;
 pub const QUATERNION_TOLERANCE: f64 = 1e-9;
 
 /// Per-cable tensions: pair `i`, `[upper, lower]`, N.
-pub type CableTensions = [[f64; 2]; 4];
+pub type CableTensions = [[f64; 2]; PAIRS];
 
 /// Eight cable values as four pairs of `[upper, lower]`.
 #[inline]
-pub fn by_pair(t: &[f64; 8]) -> CableTensions {
+pub fn by_pair(t: &[f64; CABLES]) -> CableTensions {
     std::array::from_fn(|i| [t[2 * i], t[2 * i + 1]])
 }
 
@@ -45,9 +46,9 @@ pub struct ElasticModel {
     /// g, m/s^2.
     pub gravity: f64,
     /// Drum inertias J, kg m^2.
-    pub drum_inertia: Vector4<f64>,
+    pub drum_inertia: PairVector,
     /// Drum friction nu, N m s/rad.
-    pub drum_friction: Vector4<f64>,
+    pub drum_friction: PairVector,
     /// Frame box W, L, H, m.
     pub frame: [f64; 3],
 }
@@ -59,8 +60,8 @@ pub(crate) struct Body {
     pub r: Matrix3<f64>,
     pub v: Vector3<f64>,
     pub omega: Vector3<f64>,
-    pub alpha: Vector4<f64>,
-    pub alpha_d: Vector4<f64>,
+    pub alpha: PairVector,
+    pub alpha_d: PairVector,
 }
 
 impl Body {
@@ -68,11 +69,11 @@ impl Body {
     pub fn of(x: &ElasticState) -> Self {
         Body {
             p: x.fixed_rows::<3>(0).into_owned(),
-            r: rotation(&x.fixed_rows::<4>(3).into_owned()),
+            r: rotation(&x.fixed_rows::<QUATERNION>(3).into_owned()),
             v: x.fixed_rows::<3>(7).into_owned(),
             omega: x.fixed_rows::<3>(10).into_owned(),
-            alpha: x.fixed_rows::<4>(13).into_owned(),
-            alpha_d: x.fixed_rows::<4>(17).into_owned(),
+            alpha: x.fixed_rows::<PAIRS>(13).into_owned(),
+            alpha_d: x.fixed_rows::<PAIRS>(17).into_owned(),
         }
     }
 }
@@ -95,13 +96,16 @@ impl ElasticModel {
     /// Net cable force and moment about the EE centre (world axes) and the
     /// eight tensions, at a body state.
     #[inline(always)]
-    pub(crate) fn cable_wrench(&self, b: &Body) -> Result<(Vector3<f64>, Vector3<f64>, [f64; 8])> {
+    pub(crate) fn cable_wrench(
+        &self,
+        b: &Body,
+    ) -> Result<(Vector3<f64>, Vector3<f64>, [f64; CABLES])> {
         self.cables
             .wrench(&b.p, &b.r, &b.v, &b.omega, &b.alpha, &b.alpha_d)
     }
 
     /// The eight cable tensions at state `x`, N.
-    pub fn tensions(&self, x: &ElasticState) -> Result<[f64; 8]> {
+    pub fn tensions(&self, x: &ElasticState) -> Result<[f64; CABLES]> {
         Ok(self.cable_wrench(&Body::of(x))?.2)
     }
 
@@ -112,10 +116,10 @@ impl ElasticModel {
     pub fn derivative(
         &self,
         x: &ElasticState,
-        tau: &Vector4<f64>,
+        tau: &PairVector,
         payload: Payload,
         hold_drums: bool,
-    ) -> Result<(ElasticState, [f64; 8])> {
+    ) -> Result<(ElasticState, [f64; CABLES])> {
         crate::math::simd::dispatch! {{
         let b = Body::of(x);
         let (force, moment, t) = self.cable_wrench(&b)?;
@@ -127,12 +131,12 @@ impl ElasticModel {
         let gyro = w_body.cross(&ib.component_mul(&w_body));
         let dw_body = (b.r.tr_mul(&moment) - gyro).component_div(&ib);
         let domega = b.r * dw_body;
-        let q = x.fixed_rows::<4>(3).into_owned();
+        let q = x.fixed_rows::<QUATERNION>(3).into_owned();
         let dq = quaternion_rate(&q, &b.omega);
         let alpha_dd = if hold_drums {
-            Vector4::zeros()
+            PairVector::zeros()
         } else {
-            let pair = Vector4::from_fn(|i, _| t[2 * i] + t[2 * i + 1]);
+            let pair = PairVector::from_fn(|i, _| t[2 * i] + t[2 * i + 1]);
             (self.cables.radius.component_mul(&pair)
                 - tau
                 - self.drum_friction.component_mul(&b.alpha_d))
@@ -140,11 +144,11 @@ impl ElasticModel {
         };
         let mut d = ElasticState::zeros();
         d.fixed_rows_mut::<3>(0).copy_from(&b.v);
-        d.fixed_rows_mut::<4>(3).copy_from(&dq);
+        d.fixed_rows_mut::<QUATERNION>(3).copy_from(&dq);
         d.fixed_rows_mut::<3>(7).copy_from(&acc);
         d.fixed_rows_mut::<3>(10).copy_from(&domega);
-        d.fixed_rows_mut::<4>(13).copy_from(&b.alpha_d);
-        d.fixed_rows_mut::<4>(17).copy_from(&alpha_dd);
+        d.fixed_rows_mut::<PAIRS>(13).copy_from(&b.alpha_d);
+        d.fixed_rows_mut::<PAIRS>(17).copy_from(&alpha_dd);
         Ok((d, t))
         }}
     }
@@ -161,7 +165,7 @@ impl ElasticModel {
             + 0.5 * wb.dot(&ib.component_mul(&wb))
             + 0.5 * b.alpha_d.dot(&self.drum_inertia.component_mul(&b.alpha_d))
             + m * self.gravity * b.p.z;
-        for j in 0..8 {
+        for j in 0..CABLES {
             let c = self
                 .cables
                 .cable(j, &b.p, &b.r, &b.v, &b.omega, b.alpha[j / 2], 0.0)?;
@@ -177,9 +181,9 @@ impl ElasticModel {
     #[inline]
     pub fn check_in_frame(&self, x: &ElasticState, t: f64) -> Result<()> {
         let p: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
-        let r = rotation(&x.fixed_rows::<4>(3).into_owned());
+        let r = rotation(&x.fixed_rows::<QUATERNION>(3).into_owned());
         let [w, l, h] = self.frame;
-        let a: [Vector3<f64>; 8] = std::array::from_fn(|j| p + r * self.cables.attach[j]);
+        let a: [Vector3<f64>; CABLES] = std::array::from_fn(|j| p + r * self.cables.attach[j]);
         let inside = |a: &Vector3<f64>| {
             (0.0..=w).contains(&a.x) && (0.0..=l).contains(&a.y) && (0.0..=h).contains(&a.z)
         };
@@ -232,16 +236,16 @@ fn check_energy(
 /// everything at rest. Errors: a rotation that is not finite
 /// ([`Error::NonFiniteResult`] at the rigid pose `q`).
 pub fn state_at(
-    q: &[f64; 4],
+    q: &[f64; DOF],
     p: &Vector3<f64>,
     r: &Matrix3<f64>,
-    alpha: &Vector4<f64>,
+    alpha: &PairVector,
 ) -> Result<ElasticState> {
     let quat = super::body::quaternion("rotation", q, r)?;
     let mut x = ElasticState::zeros();
     x.fixed_rows_mut::<3>(0).copy_from(p);
-    x.fixed_rows_mut::<4>(3).copy_from(&quat);
-    x.fixed_rows_mut::<4>(13).copy_from(alpha);
+    x.fixed_rows_mut::<QUATERNION>(3).copy_from(&quat);
+    x.fixed_rows_mut::<PAIRS>(13).copy_from(alpha);
     Ok(x)
 }
 
@@ -267,7 +271,7 @@ pub struct ElasticPlant {
     t: f64,
     payload: Payload,
     hold_drums: bool,
-    hold_torques: Vector4<f64>,
+    hold_torques: PairVector,
 }
 
 impl ElasticPlant {
@@ -279,11 +283,11 @@ impl ElasticPlant {
     /// bounds (see [`Robot::elastic_equilibrium`], the pose named `q0`), a
     /// bad payload, a start with a cable attachment outside the frame
     /// ([`Error::InvalidArgument`] naming `q0`).
-    pub fn new(robot: &Robot, q0: &Vector4<f64>, payload: Payload, settle: bool) -> Result<Self> {
+    pub fn new(robot: &Robot, q0: &PoseVector, payload: Payload, settle: bool) -> Result<Self> {
         robot.check_pose("q0", q0)?;
         payload.validate()?;
         let model = ElasticModel::new(robot);
-        let pose: [f64; 4] = (*q0).into();
+        let pose: [f64; DOF] = (*q0).into();
         let (x, hold) = if settle {
             let eq = robot.elastic_equilibrium_named("q0", q0, payload)?;
             let x = state_at(&pose, &eq.position, &eq.rotation, &eq.alpha)?;
@@ -291,7 +295,7 @@ impl ElasticPlant {
         } else {
             let alpha = robot.motor_angles(q0);
             let x = state_at(&pose, &q0.xyz(), &super::body::rotation_z(q0.w), &alpha)?;
-            (x, Vector4::zeros())
+            (x, PairVector::zeros())
         };
         let mut plant = ElasticPlant {
             model,
@@ -331,7 +335,7 @@ impl ElasticPlant {
     pub fn set_state(&mut self, x: &ElasticState) -> Result<()> {
         check_all_finite("state", x.as_slice())?;
         let mut x = *x;
-        let n = x.fixed_rows::<4>(3).norm();
+        let n = x.fixed_rows::<QUATERNION>(3).norm();
         if (n - 1.0).abs() > QUATERNION_TOLERANCE {
             return Err(Error::NonUnitQuaternion {
                 field: "state[3..7]".into(),
@@ -339,7 +343,7 @@ impl ElasticPlant {
                 tolerance: QUATERNION_TOLERANCE,
             });
         }
-        x.fixed_rows_mut::<4>(3).unscale_mut(n);
+        x.fixed_rows_mut::<QUATERNION>(3).unscale_mut(n);
         self.model.check_in_frame(&x, self.t)?;
         // The rest lengths must be positive.
         self.model.tensions(&x)?;
@@ -373,16 +377,16 @@ impl ElasticPlant {
     }
 
     /// The holding torques of the settled start, N m (zero without `settle`).
-    pub fn holding_torques(&self) -> Vector4<f64> {
+    pub fn holding_torques(&self) -> PairVector {
         self.hold_torques
     }
 
     /// `(Q, roll_pitch)`: Q = (x, y, z, yaw) of the EE centre, m and rad, and
     /// (roll, pitch), rad, with R = R_z(yaw) R_y(pitch) R_x(roll).
-    pub fn pose(&self) -> (Vector4<f64>, [f64; 2]) {
+    pub fn pose(&self) -> (PoseVector, [f64; 2]) {
         let b = Body::of(&self.x);
         let rpy = roll_pitch_yaw(&b.r);
-        (Vector4::new(b.p.x, b.p.y, b.p.z, rpy.z), [rpy.x, rpy.y])
+        (PoseVector::new(b.p.x, b.p.y, b.p.z, rpy.z), [rpy.x, rpy.y])
     }
 
     /// Per-cable tensions at the current state: pair `i`, `[upper, lower]`, N.
@@ -401,9 +405,9 @@ impl ElasticPlant {
     /// start. Errors: a non-finite state, an attachment outside the frame
     /// (with the time and the cable), a cable wound past its exit.
     #[inline]
-    pub fn step(&mut self, tau: &Vector4<f64>, h: f64) -> Result<[f64; 8]> {
+    pub fn step(&mut self, tau: &PairVector, h: f64) -> Result<[f64; CABLES]> {
         crate::math::simd::dispatch! {{
-        let mut start = [0.0; 8];
+        let mut start = [0.0; CABLES];
         let (model, payload, hold) = (&self.model, self.payload, self.hold_drums);
         let mut first = true;
         let f = |_t: f64, x: &ElasticState| {
@@ -422,8 +426,8 @@ impl ElasticPlant {
                 value: next[i],
             });
         }
-        let n = next.fixed_rows::<4>(3).norm();
-        next.fixed_rows_mut::<4>(3).unscale_mut(n);
+        let n = next.fixed_rows::<QUATERNION>(3).norm();
+        next.fixed_rows_mut::<QUATERNION>(3).unscale_mut(n);
         self.model.check_in_frame(&next, t_next)?;
         self.x = next;
         self.t = t_next;
@@ -434,9 +438,9 @@ impl ElasticPlant {
     /// [`Plant::advance`] with the eight cable tensions at each substep's
     /// start: `observe(j, tensions)`.
     #[inline]
-    pub fn advance_cables<F: FnMut(usize, &[f64; 8])>(
+    pub fn advance_cables<F: FnMut(usize, &[f64; CABLES])>(
         &mut self,
-        tau: &Vector4<f64>,
+        tau: &PairVector,
         payload: Payload,
         dt: f64,
         substeps: usize,
@@ -460,30 +464,30 @@ impl Plant for ElasticPlant {
         let (q, _) = self.pose();
         Ok(State {
             q,
-            qd: Vector4::new(b.v.x, b.v.y, b.v.z, yaw_rate(&b.r, &b.omega)),
+            qd: PoseVector::new(b.v.x, b.v.y, b.v.z, yaw_rate(&b.r, &b.omega)),
         })
     }
 
     #[inline]
-    fn drums(&self) -> Result<(Vector4<f64>, Vector4<f64>)> {
+    fn drums(&self) -> Result<(PairVector, PairVector)> {
         Ok((
-            self.x.fixed_rows::<4>(13).into_owned(),
-            self.x.fixed_rows::<4>(17).into_owned(),
+            self.x.fixed_rows::<PAIRS>(13).into_owned(),
+            self.x.fixed_rows::<PAIRS>(17).into_owned(),
         ))
     }
 
     /// Pair tensions T_iu + T_il at each substep's start.
     #[inline]
-    fn advance<F: FnMut(usize, &Vector4<f64>)>(
+    fn advance<F: FnMut(usize, &PairVector)>(
         &mut self,
-        tau: &Vector4<f64>,
+        tau: &PairVector,
         payload: Payload,
         dt: f64,
         substeps: usize,
         mut observe: F,
     ) -> Result<()> {
         self.advance_cables(tau, payload, dt, substeps, |j, t| {
-            observe(j, &Vector4::from_fn(|i, _| t[2 * i] + t[2 * i + 1]))
+            observe(j, &PairVector::from_fn(|i, _| t[2 * i] + t[2 * i + 1]))
         })
     }
 

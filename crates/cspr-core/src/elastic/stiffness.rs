@@ -7,10 +7,12 @@
 //! equation); K = -d(forces)/dx, exact (not symmetrised; symmetrise for
 //! modes). Gravity is constant and adds nothing.
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector4};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::plant::{Body, ElasticModel};
 use crate::error::Result;
+use crate::model::sizes::CABLES;
+use crate::model::sizes::{PairVector, PAIRS};
 
 /// 10 x 10 tangent stiffness.
 pub type Stiffness = SMatrix<f64, 10, 10>;
@@ -26,21 +28,21 @@ pub fn generalised_forces(
     model: &ElasticModel,
     p: &Vector3<f64>,
     r: &Matrix3<f64>,
-    alpha: &Vector4<f64>,
-) -> Result<(SVector<f64, 10>, [f64; 8])> {
+    alpha: &PairVector,
+) -> Result<(SVector<f64, 10>, [f64; CABLES])> {
     let b = Body {
         p: *p,
         r: *r,
         v: Vector3::zeros(),
         omega: Vector3::zeros(),
         alpha: *alpha,
-        alpha_d: Vector4::zeros(),
+        alpha_d: PairVector::zeros(),
     };
     let (f, m, t) = model.cable_wrench(&b)?;
     let mut w = SVector::<f64, 10>::zeros();
     w.fixed_rows_mut::<3>(0).copy_from(&f);
     w.fixed_rows_mut::<3>(3).copy_from(&m);
-    for i in 0..4 {
+    for i in 0..PAIRS {
         w[6 + i] = model.cables.radius[i] * (t[2 * i] + t[2 * i + 1]);
     }
     Ok((w, t))
@@ -53,12 +55,12 @@ pub fn stiffness(
     model: &ElasticModel,
     p: &Vector3<f64>,
     r: &Matrix3<f64>,
-    alpha: &Vector4<f64>,
+    alpha: &PairVector,
     as_if_taut: bool,
 ) -> Result<Stiffness> {
     let z = Vector3::zeros();
     let mut k = Stiffness::zeros();
-    for j in 0..8 {
+    for j in 0..CABLES {
         let i = j / 2;
         let c = model.cables.cable(j, p, r, &z, &z, alpha[i], 0.0)?;
         if c.stretch <= 0.0 && !as_if_taut {
@@ -101,6 +103,7 @@ mod tests {
     use super::super::body::exp_rotation;
     use super::*;
     use crate::Robot;
+    use nalgebra::Vector4;
 
     #[test]
     fn stiffness_matches_finite_differences() {

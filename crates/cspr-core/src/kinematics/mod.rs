@@ -403,6 +403,7 @@ fn norm<T: Lane>(v: &Vector3<T>) -> T {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Matrix4, Vector4};
     use proptest::prelude::*;
 
     fn workspace_pose() -> impl Strategy<Value = Vector4<f64>> {

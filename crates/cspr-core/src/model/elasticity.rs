@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_non_negative, check_positive, Error, Num, Result};
 use crate::limits::MAX_CABLE_EA;
+use crate::model::sizes::CABLES;
 
 /// Default axial stiffness EA of a cable, N (1 mm braided UHMWPE at these loads).
 pub const DEFAULT_EA: f64 = 1.0e4;
@@ -29,14 +30,14 @@ pub enum PerCable {
     /// The same value for every cable.
     All(f64),
     /// One value per cable: pair 1 upper, pair 1 lower, pair 2 upper, ...
-    Each([f64; 8]),
+    Each([f64; CABLES]),
 }
 
 impl PerCable {
     /// The eight values.
-    pub fn values(&self) -> [f64; 8] {
+    pub fn values(&self) -> [f64; CABLES] {
         match *self {
-            PerCable::All(v) => [v; 8],
+            PerCable::All(v) => [v; CABLES],
             PerCable::Each(v) => v,
         }
     }

@@ -6,10 +6,10 @@
 //! assert_eq!(paper::fig6_torques()[3], paper::FIG6_TAU0 + 3.0 * paper::FIG6_TAU_STEP);
 //! ```
 
-use nalgebra::Vector4;
+use crate::model::sizes::{PairVector, DOF};
 
 /// Fig. 6: the start pose, at rest, m and rad.
-pub const FIG6_Q0: [f64; 4] = [0.6, 0.6, 0.2, 0.0];
+pub const FIG6_Q0: [f64; DOF] = [0.6, 0.6, 0.2, 0.0];
 
 /// Fig. 6: the torque of motor 1, N m.
 pub const FIG6_TAU0: f64 = 0.4956;
@@ -19,8 +19,8 @@ pub const FIG6_TAU0: f64 = 0.4956;
 pub const FIG6_TAU_STEP: f64 = 0.1;
 
 /// The held torques of Fig. 6, N m.
-pub fn fig6_torques() -> Vector4<f64> {
-    Vector4::from_fn(|i, _| FIG6_TAU0 + FIG6_TAU_STEP * i as f64)
+pub fn fig6_torques() -> PairVector {
+    PairVector::from_fn(|i, _| FIG6_TAU0 + FIG6_TAU_STEP * i as f64)
 }
 
 /// Eq (30): the proportional gain the paper prints, N m/rad.

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::model::io::text::line_at;
+use nalgebra::Vector4;
 
 fn expect_err(p: RobotParams) -> Error {
     Robot::new(p).expect_err("must be rejected")

@@ -28,14 +28,27 @@ pub const PAIRS: usize = 4;
 /// pair, in the order pair 1 upper, pair 1 lower, pair 2 upper, ...
 pub const CABLES: usize = 2 * PAIRS;
 
+/// Length of the rigid model's mechanical state x = (q, q'): the pose and
+/// its rate.
+pub const STATE: usize = 2 * DOF;
+
 /// Number of components of a rotation quaternion (w, i, j, k) in a state
 /// vector (the elastic plant's end-effector orientation).
 pub const QUATERNION: usize = 4;
+
+/// A rotation quaternion (w, i, j, k) as it is stored in a state vector,
+/// not necessarily of unit norm (nalgebra's `Quaternion` and
+/// `UnitQuaternion` where it is used as a rotation).
+pub type QuaternionVector = SVector<f64, QUATERNION>;
 
 /// A vector over the pose coordinates: the pose q (m, rad), its rates
 /// q' (m/s, rad/s) and accelerations q'' (m/s^2, rad/s^2), a wrench or
 /// generalised force (N, N m), or the mass diagonal (kg, kg m^2).
 pub type PoseVector<T = f64> = SVector<T, DOF>;
+
+/// The rigid model's state x = (q, q') as one vector (m, rad, m/s, rad/s),
+/// what the RK4 integrates.
+pub type StateVector<T = f64> = SVector<T, STATE>;
 
 /// A matrix from pose space to pose space: a gain matrix, an effective
 /// mass, the Jacobian of a map of the pose.

@@ -1,7 +1,5 @@
 //! The running bookkeeping of a run: per-segment figures and slack intervals.
 
-use nalgebra::Vector4;
-
 use super::log::{Log, SegmentSummary, SimResult, SlackInterval, SlackStop, Summary};
 use super::options::{OnSlack, SimOptions};
 use super::period::Tick;
@@ -9,13 +7,14 @@ use crate::dynamics::slack_mask;
 use crate::error::{Error, Result};
 use crate::integrate::State;
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, PoseVector, PAIRS};
 use crate::reference::RefSample;
 
 /// Running figures of one segment.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Acc {
     steps: usize,
-    max_err: Vector4<f64>,
+    max_err: PoseVector,
     max_err_3d: f64,
     min_t: f64,
     max_t: f64,
@@ -27,7 +26,7 @@ impl Default for Acc {
     fn default() -> Self {
         Acc {
             steps: 0,
-            max_err: Vector4::zeros(),
+            max_err: PoseVector::zeros(),
             max_err_3d: 0.0,
             min_t: f64::INFINITY,
             max_t: f64::NEG_INFINITY,
@@ -84,7 +83,7 @@ impl Acc {
 #[derive(Debug)]
 pub(crate) struct SlackTracker {
     min: f64,
-    open: [Option<SlackInterval>; 4],
+    open: [Option<SlackInterval>; PAIRS],
     closed: Vec<SlackInterval>,
     first: Option<SlackStop>,
 }
@@ -93,7 +92,7 @@ impl SlackTracker {
     pub(crate) fn new(min: f64) -> Self {
         SlackTracker {
             min,
-            open: [None; 4],
+            open: [None; PAIRS],
             // Room for the usual few; more grows the list, only on slack.
             closed: Vec::with_capacity(64),
             first: None,
@@ -101,7 +100,7 @@ impl SlackTracker {
     }
 
     /// Records the tensions at one substep start; returns whether any pair is slack.
-    fn observe(&mut self, t: f64, tension: &Vector4<f64>, segment: usize) -> bool {
+    fn observe(&mut self, t: f64, tension: &PairVector, segment: usize) -> bool {
         let slack = slack_mask(tension, self.min);
         for (i, &is_slack) in slack.iter().enumerate() {
             match (&mut self.open[i], is_slack) {
@@ -209,7 +208,7 @@ impl Book {
 
     /// Records the pair tensions at one substep start `ts` (s) of segment `seg`.
     #[inline]
-    pub fn observe(&mut self, ts: f64, tension: &Vector4<f64>, seg: usize) {
+    pub fn observe(&mut self, ts: f64, tension: &PairVector, seg: usize) {
         let Some(a) = self.acc.get_mut(seg) else {
             self.bad_segment = Some(seg);
             return;

@@ -2,7 +2,6 @@
 //! with a recorder that logs roll, pitch and the eight cable tensions, and
 //! tracks slack per cable.
 
-use nalgebra::Vector4;
 use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::control::CascadePd;
@@ -12,6 +11,8 @@ use crate::elastic::plant::ElasticPlant;
 use crate::error::Result;
 use crate::integrate::State;
 use crate::model::robot::Robot;
+use crate::model::sizes::CABLES;
+use crate::model::sizes::{PairVector, DOF};
 use crate::reference::Reference;
 use crate::sim::{simulate_plant, Plant, SimOptions, SimResult};
 
@@ -69,7 +70,7 @@ pub struct WaypointFrequency {
     /// Time the reference reaches the waypoint, s.
     pub time: f64,
     /// The reference pose there [x, y, z, delta].
-    pub q: [f64; 4],
+    pub q: [f64; DOF],
     /// The payload there, kg.
     pub payload: f64,
     /// Lowest of the six natural frequencies (drums locked), Hz.
@@ -134,13 +135,13 @@ struct Recorder<'a> {
     plant: &'a mut ElasticPlant,
     log: Option<ElasticLog>,
     tension_min: f64,
-    open: [Option<CableSlack>; 8],
+    open: [Option<CableSlack>; CABLES],
     closed: Vec<CableSlack>,
     max_rp: [f64; 2],
 }
 
 impl Recorder<'_> {
-    fn observe(&mut self, t: f64, tensions: &[f64; 8]) {
+    fn observe(&mut self, t: f64, tensions: &[f64; CABLES]) {
         for (j, &tj) in tensions.iter().enumerate() {
             let slack = tj <= self.tension_min;
             match (&mut self.open[j], slack) {
@@ -170,13 +171,13 @@ impl Plant for Recorder<'_> {
         self.plant.state()
     }
 
-    fn drums(&self) -> Result<(Vector4<f64>, Vector4<f64>)> {
+    fn drums(&self) -> Result<(PairVector, PairVector)> {
         self.plant.drums()
     }
 
-    fn advance<F: FnMut(usize, &Vector4<f64>)>(
+    fn advance<F: FnMut(usize, &PairVector)>(
         &mut self,
-        tau: &Vector4<f64>,
+        tau: &PairVector,
         payload: Payload,
         dt: f64,
         substeps: usize,
@@ -188,7 +189,7 @@ impl Plant for Recorder<'_> {
             self.max_rp[1].max(rp[1].abs()),
         ];
         let h = dt / substeps as f64;
-        let mut low = [f64::INFINITY; 8];
+        let mut low = [f64::INFINITY; CABLES];
         for j in 0..substeps {
             self.plant.set_payload(payload)?;
             let t0 = self.plant.time();
@@ -197,7 +198,7 @@ impl Plant for Recorder<'_> {
                 *l = l.min(*v);
             }
             self.observe(t0, &t);
-            observe(j, &Vector4::from_fn(|i, _| t[2 * i] + t[2 * i + 1]));
+            observe(j, &PairVector::from_fn(|i, _| t[2 * i] + t[2 * i + 1]));
         }
         if let Some(log) = self.log.as_mut() {
             log.roll_pitch.extend_from_slice(&rp);
@@ -244,7 +245,7 @@ pub fn simulate_elastic<R: Reference + ?Sized>(
             cable_tension: Vec::with_capacity(8 * rows),
         }),
         tension_min: options.slack_threshold,
-        open: [None; 8],
+        open: [None; CABLES],
         closed: Vec::with_capacity(64),
         max_rp: [0.0; 2],
     };
@@ -326,6 +327,7 @@ fn waypoints<R: Reference + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector4;
 
     #[test]
     fn waypoints_do_not_depend_on_the_log() {

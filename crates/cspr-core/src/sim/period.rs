@@ -1,11 +1,10 @@
 //! One control period: measure, control, advance the plant.
 
-use nalgebra::Vector4;
-
 use crate::control::{ControlLoop, ControlOutput};
 use crate::error::{Error, Result};
 use crate::integrate::State;
 use crate::model::robot::Robot;
+use crate::model::sizes::PairVector;
 use crate::plant::{Plant, RigidPlant};
 use crate::reference::Reference;
 
@@ -15,11 +14,11 @@ pub struct Tick {
     /// The controller's output at the control instant (with its reference sample).
     pub control: ControlOutput,
     /// Drum angles measured at the control instant, rad.
-    pub alpha: Vector4<f64>,
+    pub alpha: PairVector,
     /// Plant state at the end of the period.
     pub next: State,
     /// Per pair, the lowest tension observed over the substep starts, N.
-    pub min_tension: Vector4<f64>,
+    pub min_tension: PairVector,
 }
 
 /// One control period: measure the drums of state `x` at time `t`, run the
@@ -45,7 +44,7 @@ pub fn tick<R, F>(
 ) -> Result<Tick>
 where
     R: Reference + ?Sized,
-    F: FnMut(f64, &Vector4<f64>, usize),
+    F: FnMut(f64, &PairVector, usize),
 {
     crate::math::simd::dispatch! {{
     tick_plant(
@@ -79,13 +78,13 @@ pub fn tick_plant<P, R, F>(
 where
     P: Plant,
     R: Reference + ?Sized,
-    F: FnMut(f64, &Vector4<f64>, usize),
+    F: FnMut(f64, &PairVector, usize),
 {
     let (alpha, alpha_d) = plant.drums()?;
     let out = *control.update(t, &alpha, &alpha_d)?;
     let h = dt / substeps as f64;
     let segment = out.reference.segment;
-    let mut min_tension = Vector4::repeat(f64::INFINITY);
+    let mut min_tension = PairVector::repeat(f64::INFINITY);
     plant.advance(
         &out.tau,
         out.reference.payload,

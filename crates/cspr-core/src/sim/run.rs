@@ -34,10 +34,10 @@ pub fn step_count(duration: f64, dt: f64) -> Result<usize> {
 /// [`Reference::segments`], and any error of [`tick`](crate::sim::tick).
 ///
 /// ```
-/// use nalgebra::Vector4;
+/// use cspr_core::model::PoseVector;
 /// use cspr_core::{control::CascadePd, sim, ControllerConfig, RefSample, Robot, SampledReference};
 /// let robot = Robot::paper();
-/// let hold = RefSample { q: Vector4::new(0.6, 0.6, 0.6, 0.0), ..Default::default() };
+/// let hold = RefSample { q: PoseVector::new(0.6, 0.6, 0.6, 0.0), ..Default::default() };
 /// let reference = SampledReference::new(1e-3, vec![hold; 100]).unwrap();
 /// let pd = CascadePd::new(&robot, &ControllerConfig::default()).unwrap();
 /// let run = sim::simulate(&robot, &reference, &pd, &Default::default(), None).unwrap();

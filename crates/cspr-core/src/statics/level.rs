@@ -32,9 +32,9 @@
 //! winches could choose.
 //!
 //! ```
-//! use cspr_core::{nalgebra::Vector4, Payload, Robot};
+//! use cspr_core::{model::PoseVector, Payload, Robot};
 //! let robot = Robot::paper();
-//! let q = Vector4::new(0.6, 0.6, 0.6, 0.0);
+//! let q = PoseVector::new(0.6, 0.6, 0.6, 0.0);
 //! let split = robot.level_split(&q, Payload::NONE).unwrap();
 //! // The pair sums are the 4-DOF pair tensions (9.81 N / 4 per pair here).
 //! let pair_sum = split[0][0] + split[0][1];
@@ -42,12 +42,13 @@
 //! assert!(robot.level_margin(&q, Payload::NONE).unwrap() > 0.5);
 //! ```
 
-use nalgebra::{DMatrixView, Matrix3, SMatrix, SVector, Vector3, Vector4, Vector6};
+use nalgebra::{DMatrixView, Matrix3, SMatrix, SVector, Vector3, Vector6};
 
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
 use crate::limits::MIN_CABLE_LENGTH;
 use crate::model::robot::{Robot, CABLES, PAIRS};
+use crate::model::sizes::{PairVector, PoseVector};
 use crate::statics::distribution::{max_min_margin, Problem};
 
 /// Rows of a wrench (force and moment), and the degrees of freedom of the
@@ -91,7 +92,7 @@ impl Robot {
     /// Errors: a non-finite pose or one outside the frame
     /// ([`Error::OutsideFrame`]), a bad payload, a cable shorter than
     /// [`MIN_CABLE_LENGTH`] ([`Error::ZeroLengthCable`]).
-    pub fn level_statics(&self, q: &Vector4<f64>, payload: Payload) -> Result<LevelStatics> {
+    pub fn level_statics(&self, q: &PoseVector, payload: Payload) -> Result<LevelStatics> {
         self.check_pose("q", q)?;
         payload.validate()?;
         let (exits, attach) = self.cable_anchors();
@@ -137,7 +138,7 @@ impl Robot {
     /// Errors: those of [`Robot::level_statics`], and [`Error::Singular`]
     /// where `W K W^T` is singular (reciprocal condition below
     /// [`LEVEL_RCOND_MIN`]).
-    pub fn level_split(&self, q: &Vector4<f64>, payload: Payload) -> Result<LevelSplit> {
+    pub fn level_split(&self, q: &PoseVector, payload: Payload) -> Result<LevelSplit> {
         Ok(by_pair(&self.level_split_vector(q, payload)?))
     }
 
@@ -145,7 +146,7 @@ impl Robot {
     /// order pair 1 upper, pair 1 lower, pair 2 upper, ...
     pub fn level_split_vector(
         &self,
-        q: &Vector4<f64>,
+        q: &PoseVector,
         payload: Payload,
     ) -> Result<SVector<f64, CABLES>> {
         let st = self.level_statics(q, payload)?;
@@ -174,7 +175,7 @@ impl Robot {
     /// Errors: those of [`Robot::level_statics`] (a pose outside the frame
     /// or non-finite, a cable shorter than [`MIN_CABLE_LENGTH`]) and
     /// [`Error::Singular`] as for [`Robot::level_split`].
-    pub fn level_split_map(&self, q: &Vector4<f64>) -> Result<SMatrix<f64, CABLES, WRENCH>> {
+    pub fn level_split_map(&self, q: &PoseVector) -> Result<SMatrix<f64, CABLES, WRENCH>> {
         let st = self.level_statics(q, Payload::NONE)?;
         let (wk, g) = self.level_stiffness(q, &st)?;
         // S^T = G^-1 (W K): G is symmetric.
@@ -195,7 +196,7 @@ impl Robot {
     /// [`LEVEL_RCOND_MIN`]. The split and its map both solve with it.
     fn level_stiffness(
         &self,
-        q: &Vector4<f64>,
+        q: &PoseVector,
         st: &LevelStatics,
     ) -> Result<(
         SMatrix<f64, WRENCH, CABLES>,
@@ -221,7 +222,7 @@ impl Robot {
     /// gravity `g` (m/s^2), payload included: `w = (m (a + g e_z); I_z
     /// delta'' e_z)` with `m` and `I_z` from [`Robot::mass_diagonal`]. It
     /// is linear in `(qdd, g)`, so `g = 0` gives the acceleration part.
-    pub fn level_wrench(&self, payload: Payload, qdd: &Vector4<f64>, g: f64) -> Vector6<f64> {
+    pub fn level_wrench(&self, payload: Payload, qdd: &PoseVector, g: f64) -> Vector6<f64> {
         let m = self.mass_diagonal(payload);
         Vector6::new(
             m[0] * qdd.x,
@@ -235,7 +236,7 @@ impl Robot {
 
     /// The smallest entry of [`Robot::level_split`], N: `> 0` when the
     /// pose can be held level with every cable taut.
-    pub fn level_margin(&self, q: &Vector4<f64>, payload: Payload) -> Result<f64> {
+    pub fn level_margin(&self, q: &PoseVector, payload: Payload) -> Result<f64> {
         Ok(self.level_split_vector(q, payload)?.min())
     }
 
@@ -247,7 +248,7 @@ impl Robot {
     /// Errors: those of [`Robot::level_statics`], and
     /// [`Error::SolverFailed`] when the solver does not finish
     /// ([`max_min_margin`] with every cable's bounds `[0, inf)`).
-    pub fn level_capacity(&self, q: &Vector4<f64>, payload: Payload) -> Result<f64> {
+    pub fn level_capacity(&self, q: &PoseVector, payload: Payload) -> Result<f64> {
         let st = self.level_statics(q, payload)?;
         let (f_min, f_max) = ([0.0; CABLES], [f64::INFINITY; CABLES]);
         let w = DMatrixView::from_slice(st.wrench_matrix.as_slice(), WRENCH, CABLES);
@@ -266,7 +267,7 @@ impl Robot {
     /// The static 4-DOF pair tensions at `q` holding `payload`, N:
     /// `A(q)^-1 (0, 0, m g, 0)` (docs/model.md). Each equals the sum of its
     /// pair's two entries of any split with `W T + w = 0`.
-    pub fn static_pair_tensions(&self, q: &Vector4<f64>, payload: Payload) -> Result<Vector4<f64>> {
+    pub fn static_pair_tensions(&self, q: &PoseVector, payload: Payload) -> Result<PairVector> {
         crate::statics::workspace::static_tensions(self, q, payload)
     }
 }
@@ -296,7 +297,7 @@ pub fn level_yaw_range(
         ..Default::default()
     };
     bounds.validate()?;
-    let pose = |d: f64| Vector4::new(xyz[0], xyz[1], xyz[2], d);
+    let pose = |d: f64| PoseVector::new(xyz[0], xyz[1], xyz[2], d);
     robot.check_pose("xyz", &pose(search.0))?;
     let ok = |d: f64| -> Result<bool> {
         for p in payloads {
@@ -371,9 +372,9 @@ pub fn level_map(
     let n = super::workspace::grid_size(x, y, z)?;
     let pose = |k: usize| {
         let (i, rest) = (k / (y.len() * z.len()), k % (y.len() * z.len()));
-        Vector4::new(x[i], y[rest / z.len()], z[rest % z.len()], delta)
+        PoseVector::new(x[i], y[rest / z.len()], z[rest % z.len()], delta)
     };
-    let eval = |k: usize, f: fn(&Robot, &Vector4<f64>, Payload) -> Result<f64>| {
+    let eval = |k: usize, f: fn(&Robot, &PoseVector, Payload) -> Result<f64>| {
         crate::interrupt::poll(k, "level_map")?;
         f(robot, &pose(k), payload)
     };
@@ -403,6 +404,7 @@ pub fn level_map(
 mod tests {
     use super::*;
     use crate::model::elasticity::CableElasticity;
+    use nalgebra::Vector4;
     use proptest::prelude::*;
 
     /// Poses well inside the frame, any yaw of the search.

@@ -22,11 +22,10 @@
 
 use std::f64::consts::FRAC_PI_4;
 
-use nalgebra::Vector4;
-
 use crate::dynamics::Payload;
 use crate::error::{check_finite, check_non_negative, Error, Num, Result};
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, PoseVector};
 
 /// Cells of the scan that brackets the edges of a yaw range (more for a
 /// search wider than pi/2: no cell is wider than [`YAW_CELL`]). Two edges
@@ -110,15 +109,15 @@ impl StaticBounds {
 
 /// Static pair tensions (N) at pose `q` holding `payload`:
 /// `T = A(q)^-1 (0, 0, m g, 0)`.
-pub fn static_tensions(robot: &Robot, q: &Vector4<f64>, payload: Payload) -> Result<Vector4<f64>> {
-    let z = Vector4::zeros();
+pub fn static_tensions(robot: &Robot, q: &PoseVector, payload: Payload) -> Result<PairVector> {
+    let z = PoseVector::zeros();
     Ok(robot.inverse_dynamics_with_tension(q, &z, &z, payload)?.1)
 }
 
 /// The smallest margin of the static tensions to the bounds, N: `>= 0`
 /// exactly when the pose is feasible. A singular pose (every cable
 /// horizontal, a zero-length cable) holds nothing: `-inf`, infeasible.
-fn margin(robot: &Robot, q: &Vector4<f64>, b: &StaticBounds) -> Result<f64> {
+fn margin(robot: &Robot, q: &PoseVector, b: &StaticBounds) -> Result<f64> {
     let t = match static_tensions(robot, q, Payload::point(b.payload)) {
         Ok(t) => t,
         Err(
@@ -144,7 +143,7 @@ fn margin(robot: &Robot, q: &Vector4<f64>, b: &StaticBounds) -> Result<f64> {
 /// frame or non-finite.
 pub fn yaw_range(robot: &Robot, xyz: [f64; 3], bounds: &StaticBounds) -> Result<Vec<(f64, f64)>> {
     bounds.validate()?;
-    let pose = |d: f64| Vector4::new(xyz[0], xyz[1], xyz[2], d);
+    let pose = |d: f64| PoseVector::new(xyz[0], xyz[1], xyz[2], d);
     robot.check_pose("xyz", &pose(bounds.search.0))?;
     let m = |d: f64| Ok(margin(robot, &pose(d), bounds)? >= 0.0);
     feasible_intervals(bounds.search, yaw_cells(bounds), m)
@@ -315,7 +314,7 @@ pub fn workspace(
                 let r = yaw_range(robot, [xi, yj, zk], bounds)?;
                 yaw_width.push(r.iter().map(|(a, b)| b - a).sum());
                 feasible_at_zero
-                    .push(margin(robot, &Vector4::new(xi, yj, zk, 0.0), bounds)? >= 0.0);
+                    .push(margin(robot, &PoseVector::new(xi, yj, zk, 0.0), bounds)? >= 0.0);
             }
         }
     }
@@ -331,6 +330,7 @@ pub fn workspace(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector4;
 
     fn paper_1a() -> [f64; 3] {
         [0.16, 0.86, 0.25]

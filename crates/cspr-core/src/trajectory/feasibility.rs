@@ -3,14 +3,13 @@
 
 use std::fmt;
 
-use nalgebra::Vector4;
-
 use crate::dynamics::Payload;
 use crate::error::Result;
 use crate::model::robot::Robot;
 
 use super::{DurationRule, Plan, PlannerOptions, Segment};
 use crate::control::CascadePd;
+use crate::model::sizes::{PairVector, PoseVector};
 
 impl Plan {
     /// Static tensions at every waypoint and the lowest reference tension
@@ -31,8 +30,8 @@ impl Plan {
                 .fold(Payload::NONE, |m, p| if p.mass > m.mass { p } else { m });
             let (_, tension) = robot.inverse_dynamics_with_tension(
                 &q,
-                &Vector4::zeros(),
-                &Vector4::zeros(),
+                &PoseVector::zeros(),
+                &PoseVector::zeros(),
                 payload,
             )?;
             waypoints.push(WaypointReport {
@@ -105,11 +104,11 @@ pub struct WaypointReport {
     /// Waypoint name.
     pub name: String,
     /// Pose, m and rad.
-    pub q: Vector4<f64>,
+    pub q: PoseVector,
     /// Payload held there.
     pub payload: Payload,
     /// Static pair tensions, N.
-    pub tension: Vector4<f64>,
+    pub tension: PairVector,
     /// The smallest of the eight cable tensions of the drum-given split
     /// that holds the pose level ([`Robot::level_margin`]), N.
     pub level_margin: f64,

@@ -30,11 +30,12 @@
 //! are `a u + b x + c` too, computed once per grid point, and they take the
 //! place of the four pair rows.
 
-use nalgebra::{SVector, Vector4};
+use nalgebra::SVector;
 
 use crate::dynamics::Payload;
 use crate::error::{Error, Result};
 use crate::model::robot::{Robot, CABLES};
+use crate::model::sizes::{PairVector, PoseVector, DOF, PAIRS};
 
 use super::Path;
 
@@ -45,6 +46,10 @@ pub const FRICTION_PASSES: usize = 3;
 
 /// Relative slack allowed in the exact elimination, for round-off.
 const EPS: f64 = 1e-12;
+
+/// Entries of one sample of an unsmoothed time law: `s`, `s'`, `s''` and
+/// `int_0^t s` (not a size of the robot).
+const LAW_TERMS: usize = 4;
 
 /// A time law `s(t)` on a grid of `s`: `x = s'^2` at the grid points and
 /// `u = s''` constant on each interval, optionally smoothed by a moving
@@ -131,10 +136,10 @@ impl Profile {
 
     /// `(s, s', s'', int_0^t s)` of the unsmoothed law at `t` (rest outside `[0, T]`).
     #[inline]
-    fn raw(&self, t: f64) -> [f64; 4] {
+    fn raw(&self, t: f64) -> [f64; LAW_TERMS] {
         let big_t = self.base_duration();
         if t <= 0.0 {
-            return [0.0; 4];
+            return [0.0; LAW_TERMS];
         }
         if t >= big_t {
             let big_s = self.length();
@@ -174,7 +179,7 @@ impl Profile {
 pub struct OptimalBounds<'a> {
     /// Lowest pair tension at each grid point, N: `floor(i, c)` with `c`
     /// the static tensions there.
-    pub floor: &'a dyn Fn(usize, &Vector4<f64>) -> Vector4<f64>,
+    pub floor: &'a dyn Fn(usize, &PairVector) -> PairVector,
     /// Highest pair tension, N (may be infinite).
     pub tension_max: f64,
     /// Highest |drum torque|, N m (`None`: unbounded).
@@ -190,7 +195,7 @@ impl<'a> OptimalBounds<'a> {
     /// The bounds of `opts` (`tension_max`, `torque_max`) with `floor`.
     pub fn of(
         opts: &super::PlannerOptions,
-        floor: &'a dyn Fn(usize, &Vector4<f64>) -> Vector4<f64>,
+        floor: &'a dyn Fn(usize, &PairVector) -> PairVector,
     ) -> Self {
         OptimalBounds {
             floor,
@@ -214,16 +219,16 @@ impl std::fmt::Debug for OptimalBounds<'_> {
 /// The linear coefficients of the tensions and torques at one grid point.
 #[derive(Debug, Clone, Copy)]
 struct Stage {
-    q: Vector4<f64>,
+    q: PoseVector,
     /// Tension `a u + b x + c`.
-    ta: Vector4<f64>,
-    tb: Vector4<f64>,
-    tc: Vector4<f64>,
+    ta: PairVector,
+    tb: PairVector,
+    tc: PairVector,
     /// Torque `a u + b x + c + f sqrt(x)`.
-    qa: Vector4<f64>,
-    qb: Vector4<f64>,
-    qc: Vector4<f64>,
-    qf: Vector4<f64>,
+    qa: PairVector,
+    qb: PairVector,
+    qc: PairVector,
+    qf: PairVector,
     /// The eight cable tensions of the rigid level motion, `a u + b x + c`
     /// (only with [`OptimalBounds::cables`]).
     cable: Option<CableStage>,
@@ -241,18 +246,18 @@ struct CableStage {
 /// holding `payload`: `S(Q) w` with `w` affine in `(u, x)`.
 fn cable_stage(robot: &Robot, p: &super::PathPoint, payload: Payload) -> Result<CableStage> {
     let s = robot.level_split_map(&p.q)?;
-    let w = |acc: &Vector4<f64>, g: f64| robot.level_wrench(payload, acc, g);
+    let w = |acc: &PoseVector, g: f64| robot.level_wrench(payload, acc, g);
     Ok(CableStage {
         a: s * w(&p.dq, 0.0),
         b: s * w(&p.ddq, 0.0),
-        c: s * w(&Vector4::zeros(), robot.gravity()),
+        c: s * w(&PoseVector::zeros(), robot.gravity()),
     })
 }
 
 fn stage(robot: &Robot, path: &Path, s: f64, payload: Payload, cables: bool) -> Result<Stage> {
     let p = path.eval(s);
-    let z = Vector4::zeros();
-    let id = |qd: &Vector4<f64>, qdd: &Vector4<f64>| {
+    let z = PoseVector::zeros();
+    let id = |qd: &PoseVector, qdd: &PoseVector| {
         robot.inverse_dynamics_with_tension(&p.q, qd, qdd, payload)
     };
     // Tension and torque are affine in Q'' at Q' = 0; the Q'-terms of the
@@ -316,7 +321,7 @@ impl Rows {
     fn add(
         &mut self,
         st: &Stage,
-        floor: &Vector4<f64>,
+        floor: &PairVector,
         b: &OptimalBounds<'_>,
         friction_speed: f64,
         ds: f64,
@@ -332,7 +337,7 @@ impl Rows {
                 }
             }
         }
-        for i in 0..4 {
+        for i in 0..PAIRS {
             // floor <= a u + b x + c <= max.
             if b.cables.is_none() {
                 push(-st.ta[i], -st.tb[i], st.tc[i] - floor[i]);
@@ -432,7 +437,7 @@ pub fn optimal_profile(
             stage(robot, path, si, payload, bounds.cables.is_some())
         })
         .collect::<Result<Vec<_>>>()?;
-    let floors: Vec<Vector4<f64>> = stages
+    let floors: Vec<PairVector> = stages
         .iter()
         .enumerate()
         .map(|(i, st)| (bounds.floor)(i, &st.tc))
@@ -457,7 +462,7 @@ pub fn optimal_profile(
 fn reachability(
     s: &[f64],
     stages: &[Stage],
-    floors: &[Vector4<f64>],
+    floors: &[PairVector],
     bounds: &OptimalBounds<'_>,
     speed: &[f64],
 ) -> Result<Vec<f64>> {
@@ -501,7 +506,7 @@ fn reachability(
 }
 
 /// The error for a grid point where no speed keeps the bounds.
-fn infeasible(s: f64, st: &Stage, floor: &Vector4<f64>, b: &OptimalBounds<'_>) -> Error {
+fn infeasible(s: f64, st: &Stage, floor: &PairVector, b: &OptimalBounds<'_>) -> Error {
     if let (Some(c), Some(lo)) = (&st.cable, b.cables) {
         // The cable with the lowest static margin.
         let (j, margin) = (0..CABLES)
@@ -519,7 +524,7 @@ fn infeasible(s: f64, st: &Stage, floor: &Vector4<f64>, b: &OptimalBounds<'_>) -
             format!(
                 "no time law keeps the 8 cable tensions of the level motion in [{lo}, {}] N at s = {s:.6} m, pose {:?}: cable {} (pair {} {}) has static level tension {:.4} N (margin {margin:.4} N){torque}",
                 b.tension_max,
-                <[f64; 4]>::from(st.q),
+                <[f64; DOF]>::from(st.q),
                 j + 1,
                 j / 2 + 1,
                 if j % 2 == 0 { "upper" } else { "lower" },
@@ -528,15 +533,15 @@ fn infeasible(s: f64, st: &Stage, floor: &Vector4<f64>, b: &OptimalBounds<'_>) -
         );
     }
     // The pair with the lowest static margin.
-    let (pair, margin) = (0..4)
+    let (pair, margin) = (0..PAIRS)
         .map(|i| (i, (st.tc[i] - floor[i]).min(b.tension_max - st.tc[i])))
         .fold((0, f64::INFINITY), |m, x| if x.1 < m.1 { x } else { m });
     Error::invalid(
         "planner.tension_min",
-        format!("{:?}", <[f64; 4]>::from(*floor)),
+        format!("{:?}", <[f64; PAIRS]>::from(*floor)),
         format!(
             "no time law keeps the tension bounds at s = {s:.6} m, pose {:?}: pair {} has static tension {:.4} N (margin {margin:.4} N)",
-            <[f64; 4]>::from(st.q),
+            <[f64; DOF]>::from(st.q),
             pair + 1,
             st.tc[pair]
         ),

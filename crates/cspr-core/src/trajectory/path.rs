@@ -1,10 +1,11 @@
 //! The geometric path of one pick-and-place segment (see the module
 //! documentation of [`crate::trajectory`] for its shape).
 
-use nalgebra::{Vector2, Vector4};
+use nalgebra::Vector2;
 
 use crate::error::{check_all_finite, Error, Result};
 use crate::model::robot::Robot;
+use crate::model::sizes::{PoseVector, DOF};
 
 use super::time_law::quintic_step;
 use super::{PlannerOptions, SAME_POSITION};
@@ -14,11 +15,11 @@ use super::{PlannerOptions, SAME_POSITION};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathPoint {
     /// Pose `[x, y, z, delta]`, m and rad.
-    pub q: Vector4<f64>,
+    pub q: PoseVector,
     /// `dq/ds`, 1 and rad/m.
-    pub dq: Vector4<f64>,
+    pub dq: PoseVector,
     /// `d2q/ds2`, 1/m and rad/m^2.
-    pub ddq: Vector4<f64>,
+    pub ddq: PoseVector,
 }
 
 /// One piece of the planar path `(u, z)`, starting at path variable `s0`.
@@ -158,6 +159,10 @@ impl Piece {
     }
 }
 
+/// Number of corner points of a path that is not a straight vertical move:
+/// P1..P4, the ends of its two blends (not a size of the robot).
+pub const CORNERS: usize = 4;
+
 /// A corner point of the path (the ends of the blends).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Corner {
@@ -166,21 +171,21 @@ pub struct Corner {
     /// Plane coordinates `(u, z)`, m.
     pub plane: [f64; 2],
     /// Pose at the corner.
-    pub q: Vector4<f64>,
+    pub q: PoseVector,
 }
 
 /// The geometric path of one pick-and-place segment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Path {
-    pub(super) a: Vector4<f64>,
-    pub(super) b: Vector4<f64>,
+    pub(super) a: PoseVector,
+    pub(super) b: PoseVector,
     /// Horizontal unit vector from `a` towards `b` ((1, 0) for a vertical move).
     e: Vector2<f64>,
     /// Non-empty pieces in order of `s`.
     pieces: Vec<Piece>,
     pub(super) length: f64,
     /// Path variable and plane point of P1..P4; `None` for a straight move.
-    corners: Option<[(f64, Vector2<f64>); 4]>,
+    corners: Option<[(f64, Vector2<f64>); CORNERS]>,
     /// Factor applied to `b0, b1, b2` (1, or less when the move is short).
     blend_scale: f64,
 }
@@ -197,7 +202,7 @@ impl Path {
     /// - the positions of `a` and `b` coincide: [`Error::InvalidArgument`].
     ///
     /// Errors also on non-finite poses and invalid options.
-    pub fn new(a: &Vector4<f64>, b: &Vector4<f64>, opts: &PlannerOptions) -> Result<Path> {
+    pub fn new(a: &PoseVector, b: &PoseVector, opts: &PlannerOptions) -> Result<Path> {
         check_all_finite("a", a.as_slice())?;
         check_all_finite("b", b.as_slice())?;
         opts.validate()?;
@@ -207,10 +212,10 @@ impl Path {
         if dist <= SAME_POSITION && dz.abs() <= SAME_POSITION {
             return Err(Error::invalid(
                 "b",
-                format!("{:?}", <[f64; 4]>::from(*b)),
+                format!("{:?}", <[f64; DOF]>::from(*b)),
                 format!(
                     "its position coincides with a = {:?}: nothing to plan",
-                    <[f64; 4]>::from(*a)
+                    <[f64; DOF]>::from(*a)
                 ),
             ));
         }
@@ -307,12 +312,12 @@ impl Path {
     }
 
     /// Start pose `a`.
-    pub fn start(&self) -> Vector4<f64> {
+    pub fn start(&self) -> PoseVector {
         self.a
     }
 
     /// End pose `b`.
-    pub fn end(&self) -> Vector4<f64> {
+    pub fn end(&self) -> PoseVector {
         self.b
     }
 
@@ -333,7 +338,7 @@ impl Path {
     }
 
     /// The corner points P1..P4, `None` for a straight vertical move.
-    pub fn corners(&self) -> Option<[Corner; 4]> {
+    pub fn corners(&self) -> Option<[Corner; CORNERS]> {
         self.corners.map(|c| {
             c.map(|(s, p)| Corner {
                 s,
@@ -351,9 +356,9 @@ impl Path {
         let (a, e) = (&self.a, &self.e);
         let ddelta = (self.b.w - a.w) / self.length;
         PathPoint {
-            q: Vector4::new(a.x + p.x * e.x, a.y + p.x * e.y, p.y, a.w + s * ddelta),
-            dq: Vector4::new(d.x * e.x, d.x * e.y, d.y, ddelta),
-            ddq: Vector4::new(dd.x * e.x, dd.x * e.y, dd.y, 0.0),
+            q: PoseVector::new(a.x + p.x * e.x, a.y + p.x * e.y, p.y, a.w + s * ddelta),
+            dq: PoseVector::new(d.x * e.x, d.x * e.y, d.y, ddelta),
+            ddq: PoseVector::new(dd.x * e.x, dd.x * e.y, dd.y, 0.0),
         }
     }
 
@@ -433,7 +438,7 @@ mod tests {
             let p = path.eval(s).q.xyz();
             len += (p - prev).norm();
             prev = p;
-            if next_corner < 4 && s >= corners[next_corner].s {
+            if next_corner < CORNERS && s >= corners[next_corner].s {
                 assert!((len - s).abs() < 2e-6, "corner {next_corner}: {len} vs {s}");
                 next_corner += 1;
             }

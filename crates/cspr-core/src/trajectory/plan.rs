@@ -1,8 +1,7 @@
 //! Segments joined end to start into a [`Reference`].
 
-use nalgebra::Vector4;
-
 use crate::error::{check_positive, Error, Result};
+use crate::model::sizes::{PoseVector, DOF};
 use crate::reference::{RefSample, Reference};
 
 use super::Segment;
@@ -48,11 +47,11 @@ impl Plan {
             if gap > 1e-9 {
                 return Err(Error::invalid(
                     format!("segments[{k}]"),
-                    format!("{:?}", <[f64; 4]>::from(segments[k].path.a)),
+                    format!("{:?}", <[f64; DOF]>::from(segments[k].path.a)),
                     format!(
                         "starts {gap:.3e} away from where segment {} ends, {:?}",
                         k - 1,
-                        <[f64; 4]>::from(segments[k - 1].path.b)
+                        <[f64; DOF]>::from(segments[k - 1].path.b)
                     ),
                 ));
             }
@@ -108,7 +107,7 @@ impl Plan {
     }
 
     /// Waypoint poses: the start of each segment and the end of the last.
-    pub fn waypoints(&self) -> Vec<Vector4<f64>> {
+    pub fn waypoints(&self) -> Vec<PoseVector> {
         let mut w: Vec<_> = self.segments.iter().map(|s| s.path.a).collect();
         w.push(self.segments[self.segments.len() - 1].path.b);
         w

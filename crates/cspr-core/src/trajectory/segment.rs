@@ -2,12 +2,11 @@
 
 use std::sync::Arc;
 
-use nalgebra::Vector4;
-
 use crate::control::CascadePd;
 use crate::dynamics::Payload;
 use crate::error::{check_positive, Error, Result};
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, PoseVector, DOF};
 use crate::reference::RefSample;
 
 use super::optimal::{optimal_profile, OptimalBounds, Profile};
@@ -45,18 +44,18 @@ impl Segment {
     /// passes, then bisects between the last failing and the first passing `n`.
     ///
     /// ```
-    /// use nalgebra::Vector4;
+    /// use cspr_core::model::PoseVector;
     /// use cspr_core::{Robot, trajectory::{PlannerOptions, Segment}};
     /// let robot = Robot::paper();
-    /// let a = Vector4::new(0.2, 0.23, 0.3, (-7f64).to_radians());
-    /// let b = Vector4::new(0.7, 0.72, 0.42, 10f64.to_radians());
+    /// let a = PoseVector::new(0.2, 0.23, 0.3, (-7f64).to_radians());
+    /// let b = PoseVector::new(0.7, 0.72, 0.42, 10f64.to_radians());
     /// let seg = Segment::plan(&robot, &a, &b, 0.0.into(), &PlannerOptions::default()).unwrap();
     /// assert!((seg.sample(seg.duration()).q - b).amax() < 1e-12);
     /// ```
     pub fn plan(
         robot: &Robot,
-        a: &Vector4<f64>,
-        b: &Vector4<f64>,
+        a: &PoseVector,
+        b: &PoseVector,
         payload: Payload,
         opts: &PlannerOptions,
     ) -> Result<Segment> {
@@ -68,8 +67,8 @@ impl Segment {
     /// [`crate::ControllerConfig`] on `robot`). The other rules ignore it.
     pub fn plan_with(
         robot: &Robot,
-        a: &Vector4<f64>,
-        b: &Vector4<f64>,
+        a: &PoseVector,
+        b: &PoseVector,
         payload: Payload,
         opts: &PlannerOptions,
         controller: Option<&CascadePd>,
@@ -91,7 +90,7 @@ impl Segment {
         };
         match opts.rule {
             DurationRule::Optimal => {
-                let floor = |_: usize, _: &Vector4<f64>| Vector4::repeat(opts.tension_min);
+                let floor = |_: usize, _: &PairVector| PairVector::repeat(opts.tension_min);
                 let prof = optimal_profile(
                     robot,
                     &seg.path,
@@ -102,7 +101,7 @@ impl Segment {
                 return seg.with_profile(prof, opts);
             }
             DurationRule::Level => {
-                let floor = |_: usize, _: &Vector4<f64>| Vector4::repeat(opts.tension_min);
+                let floor = |_: usize, _: &PairVector| PairVector::repeat(opts.tension_min);
                 let bounds = OptimalBounds {
                     cables: Some(opts.tension_min),
                     ..OptimalBounds::of(opts, &floor)
@@ -113,8 +112,8 @@ impl Segment {
                         e.explained(|reason| {
                             format!(
                                 "rule `level` on the segment from {:?} to {:?} (payload {} kg): {reason}",
-                                <[f64; 4]>::from(*a),
-                                <[f64; 4]>::from(*b),
+                                <[f64; DOF]>::from(*a),
+                                <[f64; DOF]>::from(*b),
                                 payload.mass
                             )
                         })
@@ -163,8 +162,8 @@ impl Segment {
                         DurationRule::Tension => format!("tension: T >= {} N", opts.tension_min),
                         _ => format!("az: az >= {} m/s^2", opts.az_min),
                     },
-                    <[f64; 4]>::from(*a),
-                    <[f64; 4]>::from(*b)
+                    <[f64; DOF]>::from(*a),
+                    <[f64; DOF]>::from(*b)
                 ),
             )
         };
@@ -236,8 +235,8 @@ impl Segment {
                     "rule `{:?}` needs {:.3} s on the segment from {:?} to {:?}",
                     opts.rule,
                     profile.duration(),
-                    <[f64; 4]>::from(self.path.a),
-                    <[f64; 4]>::from(self.path.b)
+                    <[f64; DOF]>::from(self.path.a),
+                    <[f64; DOF]>::from(self.path.b)
                 ),
             ));
         }
@@ -395,8 +394,8 @@ impl Segment {
             let q = self.path.eval(self.path.length * i as f64 / n as f64).q;
             let (_, tension) = robot.inverse_dynamics_with_tension(
                 &q,
-                &Vector4::zeros(),
-                &Vector4::zeros(),
+                &PoseVector::zeros(),
+                &PoseVector::zeros(),
                 self.payload,
             )?;
             let (pair, v) = crate::dynamics::min_tension(&tension);
@@ -407,7 +406,7 @@ impl Segment {
                     format!(
                         "the static tension of pair {} is {v:.4} N at path pose {:?} (payload {} kg): no duration keeps it",
                         pair + 1,
-                        <[f64; 4]>::from(q),
+                        <[f64; DOF]>::from(q),
                         self.payload.mass
                     ),
                 ));

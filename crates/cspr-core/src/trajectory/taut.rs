@@ -23,11 +23,10 @@
 //! below there moves on to its next passing candidate, until the whole
 //! plan passes ([`verify_plan`]).
 
-use nalgebra::Vector4;
-
 use crate::control::CascadePd;
 use crate::error::{Error, Result};
 use crate::model::robot::Robot;
+use crate::model::sizes::{PairVector, DOF};
 use crate::reference::{RefSample, Reference};
 use crate::sim::{simulate, SimOptions};
 
@@ -116,7 +115,7 @@ fn candidates(robot: &Robot, seg: &Segment, opts: &PlannerOptions) -> Result<Can
     let tmin = opts.tension_min;
     let mut profiles = Vec::with_capacity(TAUT_CAPS.len());
     for cap in TAUT_CAPS {
-        let floor = move |_: usize, c: &Vector4<f64>| {
+        let floor = move |_: usize, c: &PairVector| {
             c.map(|ci| (ci - TAUT_OFFSET).min(tmin + cap).max(tmin))
         };
         profiles.push(optimal_profile(
@@ -177,8 +176,8 @@ fn search(
         opts.tension_min,
         format!(
             "rule `taut` cannot keep the closed-loop tensions above it on the segment from {:?} to {:?}: the best minimum reached is {:.4} N (floor cap {} N, window {} s)",
-            <[f64; 4]>::from(seg.path.a),
-            <[f64; 4]>::from(seg.path.b),
+            <[f64; DOF]>::from(seg.path.a),
+            <[f64; DOF]>::from(seg.path.b),
             best.0,
             best.1,
             best.2
