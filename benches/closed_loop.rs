@@ -13,7 +13,7 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 
 use cspr::batch::{simulate_batch, BatchControl, ModelError, Run, Source};
-use cspr::nalgebra::Vector4;
+use cspr::model::PoseVector;
 use cspr::sim::{self, SimOptions};
 use cspr::{CascadePd, Reference, Robot, SampledReference, Scenario};
 
@@ -62,7 +62,7 @@ fn batch(c: &mut Criterion) {
                     inertia: 0.1 * (0.5 - f),
                     friction: 0.4 * (f - 0.5),
                 },
-                q0_offset: Vector4::new(1e-3 * f, 0.0, -1e-3 * f, 0.0),
+                q0_offset: PoseVector::new(1e-3 * f, 0.0, -1e-3 * f, 0.0),
                 ..Default::default()
             }
         })

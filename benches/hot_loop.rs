@@ -21,7 +21,7 @@ use std::hint::black_box;
 use common::{reference_sample, setup};
 use cspr::batch::{simulate_batch_with, BatchControl, Run, Source};
 use cspr::control::{CascadePd, ControlLoop};
-use cspr::nalgebra::Vector4;
+use cspr::model::PairVector;
 use cspr::{
     ControllerConfig, Payload, Reference, Robot, SampledReference, Scenario, SimOptions, State,
 };
@@ -33,11 +33,11 @@ struct Inputs {
     robot: Robot,
     x: State,
     payload: Payload,
-    tau: Vector4<f64>,
+    tau: PairVector,
     pd: CascadePd,
     reference: SampledReference,
-    alpha: Vector4<f64>,
-    alpha_d: Vector4<f64>,
+    alpha: PairVector,
+    alpha_d: PairVector,
     scenario: Scenario,
 }
 

@@ -8,14 +8,14 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use cspr::nalgebra::Vector4;
+use cspr::model::PoseVector;
 use cspr::trajectory::{DurationRule, PlannerOptions, Segment};
 use cspr::{Payload, Robot};
 
 fn optimal(c: &mut Criterion) {
     let robot = Robot::paper();
-    let a = Vector4::new(0.6, 0.6, 0.6, 0.0);
-    let b = Vector4::new(0.38, 0.63, 0.25, 8f64.to_radians());
+    let a = PoseVector::new(0.6, 0.6, 0.6, 0.0);
+    let b = PoseVector::new(0.38, 0.63, 0.25, 8f64.to_radians());
     for samples in [200, 500] {
         let o = PlannerOptions {
             rule: DurationRule::Optimal,

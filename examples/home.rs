@@ -3,7 +3,7 @@
 //!
 //! Run: `cargo run --release --example home`
 
-use cspr::nalgebra::Vector4;
+use cspr::model::PairVector;
 use cspr::{Payload, Robot, State};
 
 fn main() -> Result<(), cspr::Error> {
@@ -14,7 +14,7 @@ fn main() -> Result<(), cspr::Error> {
     let hold = robot.holding_torques(&home, Payload::NONE)?;
     println!("holding torques at home = {:?} N m", hold.as_slice());
 
-    let tau = hold + Vector4::new(0.01, 0.0, 0.0, 0.0);
+    let tau = hold + PairVector::new(0.01, 0.0, 0.0, 0.0);
     println!("\nfree response, tau = holding + [0.01, 0, 0, 0] N m, RK4 h = 1e-4 s");
     println!(
         "{:>6} {:>10} {:>10} {:>10} {:>10} {:>10}",

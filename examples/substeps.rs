@@ -13,7 +13,7 @@
 use std::time::Instant;
 
 use cspr::control::CascadePd;
-use cspr::nalgebra::Vector4;
+use cspr::model::PoseVector;
 use cspr::sim::{simulate, SimOptions, SimResult};
 use cspr::{
     ControllerConfig, Damping, Feedforward, Payload, RefSample, Reference, Robot, SampledReference,
@@ -26,8 +26,8 @@ const SUBSTEPS: [usize; 5] = [1, 2, 5, 10, 20];
 
 /// A quintic rest-to-rest move from `a` to `b` in `duration` s.
 struct Move {
-    a: Vector4<f64>,
-    b: Vector4<f64>,
+    a: PoseVector,
+    b: PoseVector,
     duration: f64,
     payload: f64,
 }
@@ -36,7 +36,7 @@ impl Move {
     /// The shortest duration (on a 10 ms grid, at least 0.3 s) for which no
     /// axis exceeds its entry of `a_max` (m/s^2 and rad/s^2): a quintic's
     /// peak acceleration is 10 / sqrt(3) * D / T^2.
-    fn timed(a: Vector4<f64>, b: Vector4<f64>, a_max: Vector4<f64>, payload: f64) -> Self {
+    fn timed(a: PoseVector, b: PoseVector, a_max: PoseVector, payload: f64) -> Self {
         let t2 = (b - a).abs().component_div(&a_max).max() * 10.0 / 3f64.sqrt();
         let t = t2.sqrt().max(0.3);
         Move {
@@ -64,17 +64,17 @@ impl Move {
 }
 
 /// Peak accelerations of the moves: x, y (m/s^2), z (m/s^2), yaw (rad/s^2).
-fn limits(g: f64) -> Vector4<f64> {
-    Vector4::new(0.3 * g, 0.3 * g, 0.8 * g, 10.0)
+fn limits(g: f64) -> PoseVector {
+    PoseVector::new(0.3 * g, 0.3 * g, 0.8 * g, 10.0)
 }
 
 fn pick_and_place(g: f64) -> SampledReference {
     let deg = |d: f64| d.to_radians();
-    let home = Vector4::new(0.6, 0.6, 0.6, 0.0);
-    let p2a = Vector4::new(0.38, 0.63, 0.25, deg(8.0));
-    let p2b = Vector4::new(0.80, 0.65, 0.35, 0.0);
-    let p3a = Vector4::new(0.23, 0.43, 0.25, deg(-4.0));
-    let p3b = Vector4::new(0.80, 0.50, 0.35, 0.0);
+    let home = PoseVector::new(0.6, 0.6, 0.6, 0.0);
+    let p2a = PoseVector::new(0.38, 0.63, 0.25, deg(8.0));
+    let p2b = PoseVector::new(0.80, 0.65, 0.35, 0.0);
+    let p3a = PoseVector::new(0.23, 0.43, 0.25, deg(-4.0));
+    let p3b = PoseVector::new(0.80, 0.50, 0.35, 0.0);
     let legs = [
         (home, p2a, 0.0),
         (p2a, p2b, 0.200),
@@ -209,7 +209,7 @@ fn main() {
         },
     )
     .expect("default gains");
-    let offset = Vector4::new(2e-4, -2e-4, 2e-4, 1e-3);
+    let offset = PoseVector::new(2e-4, -2e-4, 2e-4, 1e-3);
     let start = State::at_rest(reference.sample(0.0).q + offset);
     let min_az = reference
         .samples()

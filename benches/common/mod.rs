@@ -8,13 +8,13 @@ use std::time::Duration;
 
 use criterion::Criterion;
 use cspr::fixture::Fixture;
-use cspr::nalgebra::Vector4;
+use cspr::model::PairVector;
 use cspr::{Payload, Robot, State};
 
 /// The shared fixture ([`cspr::fixture::Fixture`]): the paper robot, a
 /// state away from its symmetries, a payload and torques a little off
 /// holding.
-pub fn setup() -> (Robot, State, Payload, Vector4<f64>) {
+pub fn setup() -> (Robot, State, Payload, PairVector) {
     let f = Fixture::new();
     (f.robot, f.state, f.payload, f.tau)
 }

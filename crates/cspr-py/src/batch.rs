@@ -21,7 +21,7 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString};
 
-use crate::control::{pose, ControllerArg, Obj};
+use crate::control::{single, ControllerArg, Obj};
 use crate::convert::repr;
 use crate::errors::{invalid_input, to_py};
 use crate::progress::Progress;
@@ -234,7 +234,7 @@ impl<'r> RunParser<'r> {
         };
         let q0_offset = keys
             .get("q0_offset")
-            .map(|v| pose("q0_offset", v))
+            .map(|v| single("q0_offset", v))
             .transpose()?
             .unwrap_or_default();
         let run = Run {

@@ -7,13 +7,14 @@
 
 use cspr_core::control::{CascadePd, Gains};
 use cspr_core::error::{check_non_negative, check_positive};
-use cspr_core::nalgebra::Vector4;
+use cspr_core::model::PairVector;
+use cspr_core::nalgebra::SVector;
 use cspr_core::{ControllerConfig, Damping, Error, Feedforward, MassModel, Robot};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{repr, to_numpy, vec4, Check};
+use crate::convert::{repr, to_numpy, vector, Check};
 use crate::errors::{invalid_input, to_py};
 use crate::results::Named;
 use crate::robot::PyRobot;
@@ -91,13 +92,14 @@ pub fn str_option(field: &str, value: &Obj<'_>) -> PyResult<String> {
     })
 }
 
-/// A single (4,) argument with finite entries (a pose, a rate, a gain vector).
-pub fn pose(name: &'static str, ob: &Obj<'_>) -> PyResult<Vector4<f64>> {
-    let arg = vec4(name, ob)?;
+/// A single (L,) argument with finite entries (a pose, a rate, a gain
+/// vector, torques: `L` is their size).
+pub fn single<const L: usize>(name: &'static str, ob: &Obj<'_>) -> PyResult<SVector<f64, L>> {
+    let arg = vector::<L>(name, ob)?;
     if arg.shape().1.is_some() {
         return Err(invalid_input(
             name,
-            format!("{name} must have shape (4,), not a batch"),
+            format!("{name} must have shape ({L},), not a batch"),
         ));
     }
     Ok(arg.at(0))
@@ -105,7 +107,7 @@ pub fn pose(name: &'static str, ob: &Obj<'_>) -> PyResult<Vector4<f64>> {
 
 /// A gain argument: a float for every motor (checked by `check`), or a
 /// (4,) array.
-fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<Vector4<f64>> {
+fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<PairVector> {
     use pyo3::types::{PyFloat, PyInt};
     let scalar = ob.is_instance_of::<PyInt>()
         || ob.is_instance_of::<PyFloat>()
@@ -114,9 +116,9 @@ fn gain(name: &'static str, ob: &Obj<'_>, check: Check) -> PyResult<Vector4<f64>
             .is_ok_and(|d| d.extract::<usize>().is_ok_and(|n| n == 0));
     if scalar {
         let v = crate::convert::Real::parse(name, ob)?;
-        Ok(Vector4::repeat(check(name, v).map_err(to_py)?))
+        Ok(PairVector::repeat(check(name, v).map_err(to_py)?))
     } else {
-        pose(name, ob)
+        single(name, ob)
     }
 }
 

@@ -7,7 +7,8 @@
 //! when every argument is single, else it has the leading axis `N`.
 
 use cspr_core::error::check_finite;
-use cspr_core::nalgebra::{Matrix4, Vector3, Vector4};
+use cspr_core::model::{PoseVector, StructureMatrix, CABLES, DOF, PAIRS};
+use cspr_core::nalgebra::{SVector, Vector3};
 use cspr_core::{Error, Result};
 use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods};
 use pyo3::exceptions::{PyMemoryError, PyTypeError};
@@ -482,24 +483,29 @@ pub(crate) fn parse_at_most<'py>(
     Ok((data, rows))
 }
 
-/// A `(4,)` or `(N, 4)` argument with finite entries.
-pub fn vec4(name: &'static str, ob: &Bound<'_, PyAny>) -> PyResult<Arg<Vector4<f64>>> {
-    let (flat, rows) = parse(name, ob, 4, check_finite)?;
+/// A `(L,)` or `(N, L)` argument with finite entries: a vector of `L`
+/// entries (a pose, a pose rate, pair tensions, drum torques or angles:
+/// `L` is their size, [`DOF`] or [`PAIRS`]), one or a batch of `N`.
+pub fn vector<const L: usize>(
+    name: &'static str,
+    ob: &Bound<'_, PyAny>,
+) -> PyResult<Arg<SVector<f64, L>>> {
+    let (flat, rows) = parse(name, ob, L, check_finite)?;
     let data = flat
-        .chunks_exact(4)
-        .map(Vector4::from_column_slice)
+        .chunks_exact(L)
+        .map(SVector::<f64, L>::from_column_slice)
         .collect();
     Ok(Arg { name, data, rows })
 }
 
-/// Like [`vec4`], `None` giving `default` for every row.
-pub fn vec4_or(
+/// Like [`vector`], `None` giving `default` for every row.
+pub fn vector_or<const L: usize>(
     name: &'static str,
     ob: Option<&Bound<'_, PyAny>>,
-    default: Vector4<f64>,
-) -> PyResult<Arg<Vector4<f64>>> {
+    default: SVector<f64, L>,
+) -> PyResult<Arg<SVector<f64, L>>> {
     match ob {
-        Some(ob) if !ob.is_none() => vec4(name, ob),
+        Some(ob) if !ob.is_none() => vector(name, ob),
         _ => Ok(Arg::single(name, default)),
     }
 }
@@ -591,9 +597,9 @@ impl Item for f64 {
     }
 }
 
-impl Item for Vector4<f64> {
-    const SHAPE: &'static [usize] = &[4];
-    const LEN: usize = 4;
+impl<const L: usize> Item for SVector<f64, L> {
+    const SHAPE: &'static [usize] = &[L];
+    const LEN: usize = L;
     fn write(&self, out: &mut [f64]) {
         out.copy_from_slice(self.as_slice());
     }
@@ -602,13 +608,13 @@ impl Item for Vector4<f64> {
     }
 }
 
-impl Item for Matrix4<f64> {
-    const SHAPE: &'static [usize] = &[4, 4];
-    const LEN: usize = 16;
+impl Item for StructureMatrix {
+    const SHAPE: &'static [usize] = &[DOF, PAIRS];
+    const LEN: usize = DOF * PAIRS;
     fn write(&self, out: &mut [f64]) {
-        for i in 0..4 {
-            for j in 0..4 {
-                out[4 * i + j] = self[(i, j)];
+        for i in 0..DOF {
+            for j in 0..PAIRS {
+                out[PAIRS * i + j] = self[(i, j)];
             }
         }
     }
@@ -618,9 +624,9 @@ impl Item for Matrix4<f64> {
 }
 
 /// Four 3-vectors (one per cable pair): shape (4, 3).
-impl Item for [Vector3<f64>; 4] {
-    const SHAPE: &'static [usize] = &[4, 3];
-    const LEN: usize = 12;
+impl Item for [Vector3<f64>; PAIRS] {
+    const SHAPE: &'static [usize] = &[PAIRS, 3];
+    const LEN: usize = 3 * PAIRS;
     fn write(&self, out: &mut [f64]) {
         for (i, v) in self.iter().enumerate() {
             out[3 * i..3 * i + 3].copy_from_slice(v.as_slice());
@@ -632,9 +638,9 @@ impl Item for [Vector3<f64>; 4] {
 }
 
 /// Eight cable values by pair, `[upper, lower]`: shape (4, 2).
-impl Item for [[f64; 2]; 4] {
-    const SHAPE: &'static [usize] = &[4, 2];
-    const LEN: usize = 8;
+impl Item for [[f64; 2]; PAIRS] {
+    const SHAPE: &'static [usize] = &[PAIRS, 2];
+    const LEN: usize = CABLES;
     fn write(&self, out: &mut [f64]) {
         for (o, v) in out.iter_mut().zip(self.iter().flatten()) {
             *o = *v;
@@ -647,7 +653,7 @@ impl Item for [[f64; 2]; 4] {
 
 /// `value` if it is finite, else [`Error::Singular`] naming `what` at pose `q`
 /// (e.g. a zero cable length): a finite input must never give a NaN result.
-pub fn finite<T: Item>(what: &'static str, q: &Vector4<f64>, value: T) -> Result<T> {
+pub fn finite<T: Item>(what: &'static str, q: &PoseVector, value: T) -> Result<T> {
     if value.all_finite() {
         Ok(value)
     } else {

@@ -4,6 +4,7 @@
 
 use cspr_core::elastic::{ElasticPlant, ElasticState, STATE_LEN};
 use cspr_core::error::{check_non_negative, check_positive};
+use cspr_core::model::PAIRS;
 use cspr_core::sim::elastic::ElasticRun;
 use cspr_core::{Error, Payload, Robot};
 use numpy::ndarray::Array2;
@@ -13,7 +14,7 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::control::{pose, Obj};
+use crate::control::{single, Obj};
 use crate::errors::{invalid_input, new_error, to_py, Kind};
 use crate::results::Named;
 use crate::robot::PyRobot;
@@ -36,8 +37,8 @@ fn array1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyAny> {
     PyArray1::from_slice(py, v).into_any()
 }
 
-fn pairs<'py>(py: Python<'py>, t: &[[f64; 2]; 4]) -> Bound<'py, PyAny> {
-    Array2::from_shape_fn((4, 2), |(i, s)| t[i][s])
+fn pairs<'py>(py: Python<'py>, t: &[[f64; 2]; PAIRS]) -> Bound<'py, PyAny> {
+    Array2::from_shape_fn((PAIRS, 2), |(i, s)| t[i][s])
         .into_pyarray(py)
         .into_any()
 }
@@ -101,7 +102,7 @@ impl PyElasticPlant {
         timestep: Option<&Obj<'_>>,
         settle: bool,
     ) -> PyResult<Self> {
-        let q0 = pose("q0", q0)?;
+        let q0 = single("q0", q0)?;
         let payload = crate::convert::real_or("payload", payload, 0.0)?;
         let timestep = crate::convert::real_or("timestep", timestep, 1e-4)?;
         check_non_negative("payload", payload).map_err(to_py)?;
@@ -145,7 +146,7 @@ impl PyElasticPlant {
             Some(n) => crate::convert::Integer::parse("n", n)?,
             None => 1,
         };
-        let tau = pose("tau", tau)?;
+        let tau = single("tau", tau)?;
         if n < 1 {
             return Err(to_py(Error::InvalidArgument {
                 field: "n".into(),
@@ -287,9 +288,9 @@ impl PyElasticPlant {
 
 impl PyElasticPlant {
     /// The eight tensions by pair; `tau`, if given, must be a finite (4,).
-    fn cables(&self, tau: Option<&Obj<'_>>) -> PyResult<[[f64; 2]; 4]> {
+    fn cables(&self, tau: Option<&Obj<'_>>) -> PyResult<[[f64; 2]; PAIRS]> {
         if let Some(t) = tau.filter(|t| !t.is_none()) {
-            pose("tau", t)?;
+            single::<PAIRS>("tau", t)?;
         }
         self.lock()?.tensions().map_err(to_py)
     }
@@ -309,7 +310,7 @@ impl PyRobot {
         q: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let q = pose("q", q)?;
+        let q = single("q", q)?;
         let payload = Payload::point(crate::convert::real_or("payload", payload, 0.0)?);
         let robot = self.robot();
         let eq = crate::guard::detached(py, || robot.elastic_equilibrium(&q, payload))?
@@ -337,7 +338,7 @@ impl PyRobot {
         q: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let q = pose("q", q)?;
+        let q = single("q", q)?;
         let payload = Payload::point(crate::convert::real_or("payload", payload, 0.0)?);
         let robot = self.robot();
         let f = crate::guard::detached(py, || robot.natural_frequencies(&q, payload))?

@@ -5,7 +5,7 @@
 use cspr_core::Payload;
 use pyo3::prelude::*;
 
-use crate::convert::{evaluate, vec4};
+use crate::convert::{evaluate, vector};
 use crate::robot::{payload_arg, PyRobot};
 
 use crate::control::Obj;
@@ -25,7 +25,7 @@ impl PyRobot {
         q: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let (q, p) = (vec4("q", q)?, payload_arg(payload)?);
+        let (q, p) = (vector("q", q)?, payload_arg(payload)?);
         evaluate(py, &[q.shape(), p.shape()], |k| {
             self.robot().level_split(&q.at(k), Payload::point(p.at(k)))
         })
@@ -40,7 +40,7 @@ impl PyRobot {
         q: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let (q, p) = (vec4("q", q)?, payload_arg(payload)?);
+        let (q, p) = (vector("q", q)?, payload_arg(payload)?);
         evaluate(py, &[q.shape(), p.shape()], |k| {
             self.robot().level_margin(&q.at(k), Payload::point(p.at(k)))
         })
@@ -57,7 +57,7 @@ impl PyRobot {
         q: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let (q, p) = (vec4("q", q)?, payload_arg(payload)?);
+        let (q, p) = (vector("q", q)?, payload_arg(payload)?);
         evaluate(py, &[q.shape(), p.shape()], |k| {
             self.robot()
                 .level_capacity(&q.at(k), Payload::point(p.at(k)))

@@ -16,6 +16,7 @@
 //! (serde_json's `float_roundtrip`), so a pickled object is bit-identical
 //! to the original.
 
+use cspr_core::model::DOF;
 use cspr_core::{Error, Scenario, State, Summary};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -62,8 +63,8 @@ fn check_log_arrays(
     py: Python<'_>,
     arrays: &[Py<PyAny>; 12],
     final_time: f64,
-    q: &[f64; 4],
-    qd: &[f64; 4],
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
 ) -> PyResult<usize> {
     const NAMES: [&str; 12] = [
         "t",
@@ -155,8 +156,8 @@ type ElasticState = (Py<PyAny>, Py<PyAny>, String);
 type SimResultState = (
     Vec<Py<PyAny>>,
     f64,
-    [f64; 4],
-    [f64; 4],
+    [f64; DOF],
+    [f64; DOF],
     String,
     Option<ElasticState>,
 );
@@ -192,8 +193,8 @@ impl PySimResult {
         py: Python<'_>,
         arrays: Vec<Py<PyAny>>,
         final_time: f64,
-        q: [f64; 4],
-        qd: [f64; 4],
+        q: [f64; DOF],
+        qd: [f64; DOF],
         summary: &str,
         elastic: Option<ElasticState>,
     ) -> PyResult<Self> {

@@ -4,13 +4,14 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use cspr_core::error::{check_non_negative, check_positive};
-use cspr_core::nalgebra::Vector4;
+use cspr_core::model::{PoseVector, DOF, PAIRS};
+use cspr_core::nalgebra::SVector;
 use cspr_core::{Error, FkOptions, Payload, Robot, State};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 
 use crate::convert::{
-    common_rows, evaluate, finite, map_rows, scalar_or, to_numpy, vec4, vec4_or, Arg, Integer,
+    common_rows, evaluate, finite, map_rows, scalar_or, to_numpy, vector, vector_or, Arg, Integer,
     Item, Real, Rows,
 };
 use crate::errors::{file_error, to_py};
@@ -373,8 +374,8 @@ impl PyRobot {
             Some(m) => Integer::parse("max_iter", m)?,
             None => 50,
         };
-        let alpha = vec4("alpha", alpha)?;
-        let guess = vec4_or("guess", guess, self.inner.home())?;
+        let alpha = vector("alpha", alpha)?;
+        let guess = vector_or("guess", guess, self.inner.home())?;
         let opts = FkOptions {
             tolerance: check_positive("tol", tol).map_err(to_py)?,
             max_iterations: iterations(max_iter)?,
@@ -399,7 +400,7 @@ impl PyRobot {
         tau: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let args = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
+        let args = DynamicsArgs::<PAIRS>::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
         self.of_dynamics(
             py,
             "geometry (non-finite result) in forward_dynamics",
@@ -419,7 +420,7 @@ impl PyRobot {
         tau: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let args = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
+        let args = DynamicsArgs::<PAIRS>::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
         self.of_dynamics(
             py,
             "geometry (non-finite result) in cable_tensions",
@@ -436,7 +437,7 @@ impl PyRobot {
         q: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let (q, p) = (vec4("q", q)?, payload_arg(payload)?);
+        let (q, p) = (vector("q", q)?, payload_arg(payload)?);
         evaluate(py, &[q.shape(), p.shape()], |k| {
             let qk = q.at(k);
             self.check(Checks::Frame, &qk)?;
@@ -458,7 +459,7 @@ impl PyRobot {
         qdd: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let args = DynamicsArgs::new(["q", "qd", "qdd"], [q, qd, qdd], payload)?;
+        let args = DynamicsArgs::<DOF>::new(["q", "qd", "qdd"], [q, qd, qdd], payload)?;
         self.of_dynamics(
             py,
             "geometry (non-finite result) in inverse_dynamics",
@@ -477,7 +478,7 @@ impl PyRobot {
         qd: &Obj<'py>,
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
-        let (q, qd, p) = (vec4("q", q)?, vec4("qd", qd)?, payload_arg(payload)?);
+        let (q, qd, p) = (vector("q", q)?, vector("qd", qd)?, payload_arg(payload)?);
         evaluate(py, &[q.shape(), qd.shape(), p.shape()], |k| {
             let qk = q.at(k);
             self.check(Checks::Cables, &qk)?;
@@ -502,7 +503,7 @@ impl PyRobot {
         payload: Option<&Obj<'py>>,
     ) -> PyResult<Obj<'py>> {
         let h = Real::parse("h", h)?;
-        let s = DynamicsArgs::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
+        let s = DynamicsArgs::<PAIRS>::new(["q", "qd", "tau"], [q, qd, tau], payload)?;
         let h = check_positive("h", h).map_err(to_py)?;
         let rows = common_rows(&s.shapes())?;
         let next = map_rows(py, rows, |k| {
@@ -567,23 +568,24 @@ fn iterations(max_iter: i64) -> PyResult<usize> {
 
 /// The (q, a, b, payload) arguments of the dynamics methods: (q, qd, tau)
 /// or (q, qd, qdd).
-struct DynamicsArgs {
-    q: Arg<Vector4<f64>>,
-    a: Arg<Vector4<f64>>,
-    b: Arg<Vector4<f64>>,
+/// `B` is the size of `b`: [`PAIRS`] for `tau`, [`DOF`] for `qdd`.
+struct DynamicsArgs<const B: usize> {
+    q: Arg<PoseVector>,
+    a: Arg<PoseVector>,
+    b: Arg<SVector<f64, B>>,
     payload: Arg<f64>,
 }
 
-impl DynamicsArgs {
+impl<const B: usize> DynamicsArgs<B> {
     fn new(
         names: [&'static str; 3],
         values: [&Obj<'_>; 3],
         payload: Option<&Obj<'_>>,
     ) -> PyResult<Self> {
         Ok(DynamicsArgs {
-            q: vec4(names[0], values[0])?,
-            a: vec4(names[1], values[1])?,
-            b: vec4(names[2], values[2])?,
+            q: vector(names[0], values[0])?,
+            a: vector(names[1], values[1])?,
+            b: vector(names[2], values[2])?,
             payload: payload_arg(payload)?,
         })
     }
@@ -601,9 +603,6 @@ impl DynamicsArgs {
         Payload::point(self.payload.at(k))
     }
 }
-
-/// Vector argument of a core method.
-type V4 = Vector4<f64>;
 
 /// What a method checks of its pose `q` (every method refuses a pose
 /// outside the frame box, `InvalidInputError` naming `q`).
@@ -627,9 +626,9 @@ impl PyRobot {
         what: &'static str,
         checks: Checks,
         q: &Obj<'py>,
-        f: impl Fn(&Robot, &V4) -> T + Sync,
+        f: impl Fn(&Robot, &PoseVector) -> T + Sync,
     ) -> PyResult<Obj<'py>> {
-        let q = vec4("q", q)?;
+        let q = vector("q", q)?;
         evaluate(py, &[q.shape()], |k| {
             let qk = q.at(k);
             self.check(checks, &qk)?;
@@ -638,7 +637,7 @@ impl PyRobot {
     }
 
     /// The checks of a pose argument `q` before a method uses it.
-    fn check(&self, checks: Checks, q: &V4) -> cspr_core::Result<()> {
+    fn check(&self, checks: Checks, q: &PoseVector) -> cspr_core::Result<()> {
         self.inner.check_pose("q", q)?;
         if checks == Checks::Cables {
             self.inner.check_cable_lengths(q, &self.inner.cables(q))?;
@@ -653,9 +652,9 @@ impl PyRobot {
         what: &'static str,
         q: &Obj<'py>,
         qd: &Obj<'py>,
-        f: impl Fn(&Robot, &V4, &V4) -> T + Sync,
+        f: impl Fn(&Robot, &PoseVector, &PoseVector) -> T + Sync,
     ) -> PyResult<Obj<'py>> {
-        let (q, qd) = (vec4("q", q)?, vec4("qd", qd)?);
+        let (q, qd) = (vector("q", q)?, vector("qd", qd)?);
         evaluate(py, &[q.shape(), qd.shape()], |k| {
             let qk = q.at(k);
             self.check(Checks::Cables, &qk)?;
@@ -664,12 +663,19 @@ impl PyRobot {
     }
 
     /// `f(q, a, b, payload)` for the dynamics methods, row by row.
-    fn of_dynamics<'py>(
+    fn of_dynamics<'py, const B: usize, const R: usize>(
         &self,
         py: Python<'py>,
         what: &'static str,
-        args: &DynamicsArgs,
-        f: impl Fn(&Robot, &V4, &V4, &V4, Payload) -> cspr_core::Result<V4> + Sync,
+        args: &DynamicsArgs<B>,
+        f: impl Fn(
+                &Robot,
+                &PoseVector,
+                &PoseVector,
+                &SVector<f64, B>,
+                Payload,
+            ) -> cspr_core::Result<SVector<f64, R>>
+            + Sync,
     ) -> PyResult<Obj<'py>> {
         evaluate(py, &args.shapes(), |k| {
             let qk = args.q.at(k);

@@ -6,7 +6,7 @@ use std::cell::RefCell;
 
 use cspr_core::control::CascadePd;
 use cspr_core::error::check_non_negative;
-use cspr_core::nalgebra::Vector4;
+use cspr_core::model::{PairVector, PoseVector};
 use cspr_core::sim::{self, Plant, SimOptions};
 use cspr_core::{
     ControllerConfig, Error, Payload, RefSample, Reference, Robot, SampledReference, State,
@@ -16,8 +16,8 @@ use pyo3::exceptions::{PyImportError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-use crate::control::{choice, pose, ControllerArg, Obj};
-use crate::convert::{common_rows, repr, scalar, to_numpy, vec4};
+use crate::control::{choice, single, ControllerArg, Obj};
+use crate::convert::{common_rows, repr, scalar, to_numpy, vector};
 use crate::errors::{invalid_input, to_py};
 use crate::progress::Progress;
 use crate::robot::PyRobot;
@@ -140,18 +140,18 @@ impl<'py, 'r> ObjectPlant<'py, 'r> {
         })
     }
 
-    fn drums_py(&self) -> PyResult<(Vector4<f64>, Vector4<f64>)> {
+    fn drums_py(&self) -> PyResult<(PairVector, PairVector)> {
         let (a, ad) = self.pair("drums")?;
         Ok((
-            pose("plant.drums()[0]", &a)?,
-            pose("plant.drums()[1]", &ad)?,
+            single("plant.drums()[0]", &a)?,
+            single("plant.drums()[1]", &ad)?,
         ))
     }
 
     fn state_py(&self) -> PyResult<State> {
-        let q = pose("plant.pose()[0]", &self.pair("pose")?.0)?;
+        let q = single("plant.pose()[0]", &self.pair("pose")?.0)?;
         let qd = if self.has_rate {
-            pose("plant.pose_rate()", &self.obj.call_method0("pose_rate")?)?
+            single("plant.pose_rate()", &self.obj.call_method0("pose_rate")?)?
         } else {
             let (_, alpha_d) = self.drums_py()?;
             let b = -self.robot.drum_radius().component_mul(&alpha_d);
@@ -176,13 +176,13 @@ impl Plant for ObjectPlant<'_, '_> {
         self.keep(self.state_py())
     }
 
-    fn drums(&self) -> cspr_core::Result<(Vector4<f64>, Vector4<f64>)> {
+    fn drums(&self) -> cspr_core::Result<(PairVector, PairVector)> {
         self.keep(self.drums_py())
     }
 
-    fn advance<F: FnMut(usize, &Vector4<f64>)>(
+    fn advance<F: FnMut(usize, &PairVector)>(
         &mut self,
-        tau: &Vector4<f64>,
+        tau: &PairVector,
         payload: Payload,
         _dt: f64,
         substeps: usize,
@@ -198,7 +198,7 @@ impl Plant for ObjectPlant<'_, '_> {
                 // A fresh array per call: a method that writes into its
                 // argument cannot change the torque the other one gets.
                 let t = || PyArray1::from_slice(py, tau.as_slice());
-                let tension = pose(
+                let tension = single(
                     "plant.tensions(tau)",
                     &self.obj.call_method1("tensions", (t(),))?,
                 )?;
@@ -285,13 +285,13 @@ impl<'py> RunArgs<'py> {
         robot: &Robot,
         reference: &R,
         controller: &CascadePd,
-        q0: Option<Vector4<f64>>,
-        qd0: Option<Vector4<f64>>,
+        q0: Option<PoseVector>,
+        qd0: Option<PoseVector>,
     ) -> PyResult<PySimResult> {
         let mut options = self.options;
         let x0 = State {
             q: q0.unwrap_or_else(|| reference.sample(0.0).q),
-            qd: qd0.unwrap_or_else(Vector4::zeros),
+            qd: qd0.unwrap_or_else(PoseVector::zeros),
         };
         let mut failed: Option<PyErr> = None;
         let callback = self.progress;
@@ -529,9 +529,9 @@ pub fn track<'py>(
         plant,
     )?;
     let (q, qd, qdd) = (
-        vec4("q_ref", q_ref)?,
-        vec4("qd_ref", qd_ref)?,
-        vec4("qdd_ref", qdd_ref)?,
+        vector("q_ref", q_ref)?,
+        vector("qd_ref", qd_ref)?,
+        vector("qdd_ref", qdd_ref)?,
     );
     let p = scalar("payload", payload, check_non_negative)?;
     let n = common_rows(&[q.shape(), qd.shape(), qdd.shape(), p.shape()])?.unwrap_or(1);
@@ -552,9 +552,9 @@ pub fn track<'py>(
         });
     }
     let reference = SampledReference::new(run.options.dt, samples).map_err(to_py)?;
-    let opt_pose = |name: &'static str, ob: Option<Obj<'py>>| -> PyResult<Option<Vector4<f64>>> {
+    let opt_pose = |name: &'static str, ob: Option<Obj<'py>>| -> PyResult<Option<PoseVector>> {
         ob.filter(|o| !o.is_none())
-            .map(|o| pose(name, &o))
+            .map(|o| single(name, &o))
             .transpose()
     };
     let (q0, qd0) = (opt_pose("q0", q0)?, opt_pose("qd0", qd0)?);

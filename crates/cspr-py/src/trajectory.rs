@@ -2,14 +2,14 @@
 //! `cspr.Feasibility`: the pick-and-place planner and its reports.
 
 use cspr_core::error::check_finite;
-use cspr_core::nalgebra::Vector4;
+use cspr_core::model::PoseVector;
 use cspr_core::trajectory::{Feasibility, Plan, PlannerOptions, Segment};
 use cspr_core::{Payload, RefSample, Reference};
 use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::control::{pose, Obj, PyCascadePd};
+use crate::control::{single, Obj, PyCascadePd};
 use crate::convert::{scalar, to_numpy, Rows};
 use crate::errors::to_py;
 use crate::results::Named;
@@ -68,7 +68,7 @@ fn sample_tuple<'py>(
         );
     };
     // Streamed: each row written into the three arrays as it is evaluated.
-    let arrays = [0; 3].map(|_| crate::convert::output::<Vector4<f64>>(py, rows));
+    let arrays = [0; 3].map(|_| crate::convert::output::<PoseVector>(py, rows));
     let [q, qd, qdd] = arrays;
     let (q, qd, qdd) = (q?, qd?, qdd?);
     {
@@ -232,7 +232,7 @@ pub fn plan_pick_place(
     controller: Option<PyRef<'_, PyCascadePd>>,
     planner_options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PySegment> {
-    let (a, b) = (pose("qa", qa)?, pose("qb", qb)?);
+    let (a, b) = (single("qa", qa)?, single("qb", qb)?);
     let payload = crate::convert::real_or("payload", payload, 0.0)?;
     let o = with_planner_options(
         "plan_pick_place",

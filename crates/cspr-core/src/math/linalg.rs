@@ -39,7 +39,7 @@ pub(crate) fn mul_tr<T: Lane, const R: usize, const C: usize, const K: usize>(
         for i in 0..R {
             let mut s = a[(i, 0)] * b[(j, 0)];
             for k in 1..K {
-                s = s + a[(i, k)] * b[(j, k)];
+                s += a[(i, k)] * b[(j, k)];
             }
             m[(i, j)] = s;
         }
@@ -58,7 +58,7 @@ pub(crate) fn tr_mul<T: Lane, const R: usize, const C: usize>(
     for j in 0..C {
         let mut s = m[(0, j)] * v[0];
         for i in 1..R {
-            s = s + m[(i, j)] * v[i];
+            s += m[(i, j)] * v[i];
         }
         out[j] = s;
     }
@@ -75,7 +75,7 @@ pub(crate) fn mul<T: Lane, const R: usize, const C: usize>(
     for i in 0..R {
         let mut s = m[(i, 0)] * v[0];
         for j in 1..C {
-            s = s + m[(i, j)] * v[j];
+            s += m[(i, j)] * v[j];
         }
         out[i] = s;
     }

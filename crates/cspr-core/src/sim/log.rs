@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::period::Tick;
 use crate::integrate::State;
+use crate::model::sizes::{DOF, PAIRS};
 
 /// The per-step log of a run: one row per control step, taken at the
 /// control instant `t_k = k dt`. Vector quantities are flat, row-major, four
@@ -41,22 +42,24 @@ pub struct Log {
 }
 
 impl Log {
-    /// Bytes of one row: 38 floats and a segment index.
-    pub const ROW_BYTES: usize = 38 * 8 + std::mem::size_of::<usize>();
+    /// Bytes of one row: 38 floats (the time, three pose vectors, six
+    /// pair vectors and the payload) and a segment index.
+    pub const ROW_BYTES: usize = (2 + 3 * DOF + 6 * PAIRS) * 8 + std::mem::size_of::<usize>();
 
     pub(crate) fn with_capacity(rows: usize) -> Self {
-        let v = || Vec::with_capacity(4 * rows);
+        let pose = || Vec::with_capacity(DOF * rows);
+        let pair = || Vec::with_capacity(PAIRS * rows);
         Log {
             t: Vec::with_capacity(rows),
-            q: v(),
-            qd: v(),
-            q_ref: v(),
-            alpha: v(),
-            alpha_ref: v(),
-            tau: v(),
-            tau_ff: v(),
-            tau_fb: v(),
-            tension: v(),
+            q: pose(),
+            qd: pose(),
+            q_ref: pose(),
+            alpha: pair(),
+            alpha_ref: pair(),
+            tau: pair(),
+            tau_ff: pair(),
+            tau_fb: pair(),
+            tension: pair(),
             payload: Vec::with_capacity(rows),
             segment: Vec::with_capacity(rows),
         }
