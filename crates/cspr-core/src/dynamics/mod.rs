@@ -29,7 +29,7 @@ use crate::limits::MIN_CABLE_LENGTH;
 use crate::math::linalg::{ldlt_solve, mul, mul_tr, solve4_columns, tr_mul, IDENTITY_ROWS};
 use crate::math::Lane;
 use crate::model::robot::Robot;
-use crate::model::sizes::{PairVector, PoseVector, StructureMatrix, DOF, PAIRS};
+use crate::model::sizes::{PairVector, PoseMatrix, PoseVector, StructureMatrix, DOF, PAIRS};
 
 /// An object carried by the end-effector: a point mass at the EE centre
 /// unless `inertia_z` is given.
@@ -228,7 +228,7 @@ impl Robot {
         let bias_a = structure_dot_tr_mul_from(&c, qd);
         let bias = v(&|i| bias_a[i] * inv_r[i]);
         // M_eff = M + B J B^T = M + sum_i J_i b_i b_i^T.
-        let mut meff = mul_tr(&scale_columns(b, &j), &b);
+        let mut meff: PoseMatrix<T> = mul_tr(&scale_columns(b, &j), &b);
         let md = self.mass_diagonal_in(mass, inertia_z);
         for i in 0..DOF {
             meff[(i, i)] += md[i];

@@ -7,8 +7,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{Error, Result};
 use crate::model::robot::Robot;
-use crate::model::sizes::PairVector;
-use crate::model::sizes::CABLES;
+use crate::model::sizes::{PairVector, CABLES};
 
 /// `"upper"` or `"lower"` for cable `j`.
 pub fn side(j: usize) -> &'static str {

@@ -11,8 +11,7 @@ use crate::dynamics::Payload;
 use crate::error::{Error, Num, Nums, Result};
 use crate::model::elasticity::CableElasticity;
 use crate::model::robot::Robot;
-use crate::model::sizes::CABLES;
-use crate::model::sizes::{PairVector, PoseVector, DOF};
+use crate::model::sizes::{PairVector, PoseVector, CABLES, DOF};
 
 /// Iteration cap of the Newton solve.
 const MAX_ITERATIONS: usize = 200;

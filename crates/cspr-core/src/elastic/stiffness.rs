@@ -11,8 +11,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::plant::{Body, ElasticModel};
 use crate::error::Result;
-use crate::model::sizes::CABLES;
-use crate::model::sizes::{PairVector, PAIRS};
+use crate::model::sizes::{PairVector, CABLES, PAIRS};
 
 /// 10 x 10 tangent stiffness.
 pub type Stiffness = SMatrix<f64, 10, 10>;

@@ -26,6 +26,6 @@ pub use cable_robot::{Cable, CableRobot, CableRobotSpec, Winch};
 pub use platform::{Platform, PlatformKind, Pose};
 pub use robot::{CablePair, Drum, EndEffector, Frame, Robot, RobotParams};
 pub use sizes::{
-    InverseStructureMatrix, PairMatrix, PairVector, PoseMatrix, PoseVector, QuaternionVector,
-    StateVector, StructureMatrix, CABLES, DOF, PAIRS, QUATERNION, STATE,
+    InverseStructureMatrix, PairVector, PoseMatrix, PoseVector, QuaternionVector, StateVector,
+    StructureMatrix, CABLES, DOF, PAIRS, QUATERNION, STATE,
 };

@@ -50,8 +50,8 @@ pub type PoseVector<T = f64> = SVector<T, DOF>;
 /// what the RK4 integrates.
 pub type StateVector<T = f64> = SVector<T, STATE>;
 
-/// A matrix from pose space to pose space: a gain matrix, an effective
-/// mass, the Jacobian of a map of the pose.
+/// A matrix from pose space to pose space: the (effective) mass matrix
+/// (kg, kg m^2), the Jacobian of a map of the pose.
 pub type PoseMatrix<T = f64> = SMatrix<T, DOF, DOF>;
 
 /// A vector over the cable pairs (and so over the drums and motors):
@@ -59,10 +59,6 @@ pub type PoseMatrix<T = f64> = SMatrix<T, DOF, DOF>;
 /// (rad) and their rates, cable lengths (m), drum radii, inertias and
 /// frictions.
 pub type PairVector<T = f64> = SVector<T, PAIRS>;
-
-/// A matrix from pair space to pair space (e.g. `A^T A`, or a gain over
-/// the drums).
-pub type PairMatrix<T = f64> = SMatrix<T, PAIRS, PAIRS>;
 
 /// The structure (wrench) matrix A(q), [`DOF`] x [`PAIRS`]: column `i` is
 /// the wrench on the end-effector of a unit tension of pair `i`, so the

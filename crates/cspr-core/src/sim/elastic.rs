@@ -11,8 +11,7 @@ use crate::elastic::plant::ElasticPlant;
 use crate::error::Result;
 use crate::integrate::State;
 use crate::model::robot::Robot;
-use crate::model::sizes::CABLES;
-use crate::model::sizes::{PairVector, DOF};
+use crate::model::sizes::{PairVector, CABLES, DOF};
 use crate::reference::Reference;
 use crate::sim::{simulate_plant, Plant, SimOptions, SimResult};
 
