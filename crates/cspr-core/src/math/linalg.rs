@@ -12,7 +12,7 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::math::Lane;
 
-/// Order of the square systems [`solve4_columns`] solves: its elimination
+/// Order of the square systems `solve4_columns` solves: its elimination
 /// is unrolled by hand for four unknowns (the reduced model's pose
 /// coordinates, one per cable pair).
 pub const ORDER: usize = 4;
