@@ -15,12 +15,14 @@
 pub mod body;
 pub mod cables;
 pub mod equilibrium;
+pub mod general;
 pub mod modes;
 pub mod plant;
 pub mod stiffness;
 
 pub use crate::model::elasticity::{CableElasticity, PerCable, DEFAULT_CA, DEFAULT_EA};
 pub use equilibrium::ElasticEquilibrium;
+pub use general::{GeneralElasticModel, GeneralElasticPlant};
 pub use plant::{CableTensions, ElasticModel, ElasticPlant, ElasticState, STATE_LEN};
 
 #[cfg(test)]
