@@ -288,7 +288,7 @@ impl GeneralElasticModel {
             PlatformKind::Spatial => {
                 let q = Quaternion::new(x[3], x[4], x[5], x[6]);
                 let norm = q.norm();
-                if !((norm - 1.0).abs() <= tolerance) {
+                if norm.is_nan() || (norm - 1.0).abs() > tolerance {
                     return Err(Error::NonUnitQuaternion {
                         field: "state[3..7]".into(),
                         norm,
@@ -338,7 +338,7 @@ impl GeneralElasticModel {
         for (i, c) in self.robot.cables().iter().enumerate() {
             let r = self.radius[i];
             let rest = self.rest0[i] + r * angles[c.winch];
-            if !(rest > 0.0) {
+            if rest.is_nan() || rest <= 0.0 {
                 return Err(wound_past_exit(i, c.winch, rest));
             }
             let lever = rot * self.robot.attachments()[i];
@@ -506,7 +506,7 @@ impl GeneralElasticModel {
         let rot = pose.rotation().to_rotation_matrix().into_inner();
         for (i, c) in self.robot.cables().iter().enumerate() {
             let rest = self.rest0[i] + self.radius[i] * x[l.angles() + c.winch];
-            if !(rest > 0.0) {
+            if rest.is_nan() || rest <= 0.0 {
                 return Err(wound_past_exit(i, c.winch, rest));
             }
             let length = check_cable_length(

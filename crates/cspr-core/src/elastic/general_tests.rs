@@ -510,3 +510,33 @@ fn bad_input_is_a_typed_error() {
         .unwrap_err();
     assert_eq!(field_of(e), "derivative");
 }
+
+#[test]
+fn paper_equilibrium_matches_the_paper_plant() {
+    let robot = Robot::paper();
+    let model = GeneralElasticModel::new(&CableRobot::paper()).unwrap();
+    for (q, payload) in [(robot.home(), 0.0), (Vector4::new(0.5, 0.7, 0.4, 0.2), 0.3)] {
+        let old = robot
+            .elastic_equilibrium(&q, Payload::point(payload))
+            .unwrap();
+        let start = crate::model::Pose::level(q.x, q.y, q.z, q.w);
+        let angles = model.unstretched_angles(&start).unwrap();
+        for (a, b) in angles.iter().zip(old.alpha.iter()) {
+            assert!((a - b).abs() < 1e-12, "{angles} {}", old.alpha);
+        }
+        let eq = model
+            .equilibrium(&start, angles.as_slice(), payload)
+            .unwrap();
+        let r = eq.pose.rotation().to_rotation_matrix().into_inner();
+        let dp = (eq.pose.position() - old.position).amax();
+        let dr = (r - old.rotation).amax();
+        assert!(dp < 1e-10 && dr < 1e-9, "{dp:e} {dr:e}");
+        for (i, t) in eq.tensions.iter().enumerate() {
+            let t0 = old.tensions[i / 2][i % 2];
+            assert!((t - t0).abs() < 1e-6 * t0.max(1.0), "{i}: {t} {t0}");
+        }
+        for (a, b) in eq.torques.iter().zip(old.torques.iter()) {
+            assert!((a - b).abs() < 1e-6 * b.abs().max(1.0), "{a} {b}");
+        }
+    }
+}
