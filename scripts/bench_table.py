@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+import statistics
 import sys
 from typing import Dict, List, Optional, Tuple
 
@@ -53,6 +54,16 @@ TARGET_COLUMNS: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
     ("now, baseline", ("simd-baseline", "simd-baseline-r2")),
     ("before, baseline", ("before-baseline", "before-baseline-r2")),
     ("FMA-contraction build", ("fma-contract", "fma-contract-r2")),
+)
+
+
+#: The hot path of the reduced model before the general model of any cable
+#: robot (commit 8660fc6) and now, four alternating rounds each: the columns
+#: of the ``bench-general-model`` block (heading, the criterion baselines of
+#: its rounds).
+GENERAL_MODEL_COLUMNS: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
+    ("before (8660fc6), rounds 1-4", tuple(f"gen-before-r{r}" for r in range(1, 5))),
+    ("now, rounds 1-4", tuple(f"gen-now-r{r}" for r in range(1, 5))),
 )
 
 
@@ -105,6 +116,31 @@ def targets(root: pathlib.Path) -> Optional[str]:
     return "\n".join(lines)
 
 
+def rounds(root: pathlib.Path, prefixes: Tuple[str, ...],
+           columns: Tuple[Tuple[str, Tuple[str, ...]], ...]) -> Optional[str]:
+    """Each bench under `prefixes` with its median in every round of every
+    column, and the ratio of the last column's median round to the
+    first's; None when a round has no results here."""
+    medians: Dict[Tuple[str, str], float] = {}
+    for _, names in columns:
+        for b in names:
+            for name, med, _, _ in results(root, b):
+                if name.startswith(prefixes):
+                    medians[(name, b)] = med
+    benches = sorted({name for name, _ in medians})
+    if not benches:
+        return None
+    head = "| bench | " + " | ".join(h for h, _ in columns) + " | median / median |"
+    lines = [head, "|---" * (len(columns) + 2) + "|"]
+    for name in benches:
+        if any((name, b) not in medians for _, names in columns for b in names):
+            return None
+        cells = [" / ".join(fmt(medians[(name, b)]) for b in names) for _, names in columns]
+        mid = [statistics.median(medians[(name, b)] for b in names) for _, names in columns]
+        lines.append(f"| `{name}` | " + " | ".join(cells) + f" | {mid[-1] / mid[0]:.2f} |")
+    return "\n".join(lines)
+
+
 def options(ap) -> None:
     ap.add_argument("criterion", nargs="?", default="target/criterion", help="criterion folder")
     ap.add_argument("--baseline", default="new", help='criterion baseline (default "new")')
@@ -127,6 +163,11 @@ def build(args) -> Dict[str, str]:
             blocks[name] = table(mine)
         else:
             missing.append(", ".join(prefixes))
+    general = rounds(root, HOT, GENERAL_MODEL_COLUMNS)
+    if general is not None:
+        blocks["bench-general-model"] = general
+    else:
+        missing.append("the rounds of the general-model table")
     goal = targets(root)
     if goal is not None:
         blocks["bench-targets"] = goal
