@@ -2,7 +2,9 @@ use super::*;
 use nalgebra::{DMatrix, Vector3};
 use proptest::prelude::*;
 
-use crate::statics::test_robots::{ipanema_wrench_matrix, random_problem, RandomProblem};
+use crate::statics::test_robots::{
+    ipanema_grid, ipanema_wrench_matrix, random_problem, RandomProblem, BENCH_WRENCH,
+};
 
 /// Tolerance of the checks on an answer, relative to the tensions.
 fn tol(f: &[f64]) -> f64 {
@@ -381,23 +383,12 @@ fn active_sets_agree(p: &Problem<'_>) -> bool {
 
 #[test]
 fn the_active_set_iteration_settles_on_ipanema_and_agrees_with_clarabel() {
-    let wrench = [0.0, 0.0, -9.81 * 5.0, 0.0, 0.0, 0.0];
     let (mut settled, mut feasible) = (0, 0);
-    for ix in 0..7 {
-        for iy in 0..5 {
-            for iz in 0..5 {
-                let r = Vector3::new(
-                    -1.5 + 0.5 * ix as f64,
-                    -1.0 + 0.5 * iy as f64,
-                    0.3 + 0.35 * iz as f64,
-                );
-                let w = ipanema_wrench_matrix(r);
-                let p = Problem::new(w.as_view(), &wrench, &[1.0; 8], &[100.0; 8]).unwrap();
-                if max_min_margin(&p).unwrap() > 1e-6 {
-                    feasible += 1;
-                    settled += active_sets_agree(&p) as usize;
-                }
-            }
+    for w in ipanema_grid() {
+        let p = Problem::new(w.as_view(), &BENCH_WRENCH, &[1.0; 8], &[100.0; 8]).unwrap();
+        if max_min_margin(&p).unwrap() > 1e-6 {
+            feasible += 1;
+            settled += active_sets_agree(&p) as usize;
         }
     }
     assert!(feasible > 50, "{feasible} feasible poses");

@@ -439,7 +439,9 @@ mod tests {
 
     use super::*;
     use crate::statics::conic::{Conic, Outcome, Program};
-    use crate::statics::test_robots::{ipanema_wrench_matrix, random_problem, RandomProblem};
+    use crate::statics::test_robots::{
+        ipanema_grid, ipanema_wrench_matrix, random_problem, RandomProblem, BENCH_WRENCH,
+    };
 
     /// clarabel's optimum of the max-min LP.
     fn clarabel(p: &Problem<'_>) -> Option<f64> {
@@ -482,22 +484,11 @@ mod tests {
     fn ipanema_poses_are_certified_and_agree_with_clarabel() {
         // Poses of the statics bench's box, both feasible and not: the
         // simplex answers every one of them, so the bench times it.
-        let wrench = [0.0, 0.0, -9.81 * 5.0, 0.0, 0.0, 0.0];
         let (mut certified, mut total) = (0, 0);
-        for ix in 0..7 {
-            for iy in 0..5 {
-                for iz in 0..5 {
-                    let r = Vector3::new(
-                        -1.5 + 0.5 * ix as f64,
-                        -1.0 + 0.5 * iy as f64,
-                        0.3 + 0.35 * iz as f64,
-                    );
-                    let w = ipanema_wrench_matrix(r);
-                    let p = Problem::new(w.as_view(), &wrench, &[1.0; 8], &[100.0; 8]).unwrap();
-                    total += 1;
-                    certified += agrees(&p) as usize;
-                }
-            }
+        for w in ipanema_grid() {
+            let p = Problem::new(w.as_view(), &BENCH_WRENCH, &[1.0; 8], &[100.0; 8]).unwrap();
+            total += 1;
+            certified += agrees(&p) as usize;
         }
         assert_eq!(certified, total);
     }

@@ -17,6 +17,28 @@ pub(crate) fn ipanema_wrench_matrix(r: Vector3<f64>) -> DMatrix<f64> {
         .unwrap()
 }
 
+/// IPAnema 1's wrench matrices (R = I) at a 7 x 5 x 5 grid of the statics
+/// bench's box, x in [-1.5, 1.5], y in [-1, 1], z in [0.3, 1.7] m: poses
+/// both feasible and not under the bench's load.
+pub(crate) fn ipanema_grid() -> Vec<DMatrix<f64>> {
+    let mut grid = Vec::new();
+    for ix in 0..7 {
+        for iy in 0..5 {
+            for iz in 0..5 {
+                grid.push(ipanema_wrench_matrix(Vector3::new(
+                    -1.5 + 0.5 * ix as f64,
+                    -1.0 + 0.5 * iy as f64,
+                    0.3 + 0.35 * iz as f64,
+                )));
+            }
+        }
+    }
+    grid
+}
+
+/// The load of the statics bench: the weight of 5 kg, N.
+pub(crate) const BENCH_WRENCH: [f64; 6] = [0.0, 0.0, -9.81 * 5.0, 0.0, 0.0, 0.0];
+
 /// A random problem that owns its numbers.
 #[derive(Debug, Clone)]
 pub(crate) struct RandomProblem {
