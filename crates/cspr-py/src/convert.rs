@@ -483,6 +483,21 @@ pub(crate) fn parse_at_most<'py>(
     Ok((data, rows))
 }
 
+/// One `(n,)` argument `name` of real numbers (a list, a tuple, an array
+/// of any integer or float dtype) with finite entries, `n` known only at
+/// run time (a general robot's DOF, cables or winches); a batch is
+/// refused, and every error names `name`.
+pub fn single_dyn(name: &'static str, ob: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
+    let (v, rows) = parse(name, ob, n, check_finite)?;
+    if rows.is_some() {
+        return Err(invalid_input(
+            name,
+            format!("{name} must have shape ({n},), not a batch"),
+        ));
+    }
+    Ok(v)
+}
+
 /// A `(L,)` or `(N, L)` argument with finite entries: a vector of `L`
 /// entries (a pose, a pose rate, pair tensions, drum torques or angles:
 /// `L` is their size, [`DOF`] or [`PAIRS`]), one or a batch of `N`.

@@ -10,7 +10,6 @@
 
 use cspr_core::dynamics::inverse::Motion;
 use cspr_core::dynamics::platform::ExternalLoad;
-use cspr_core::error::check_finite;
 use cspr_core::model::Pose;
 use cspr_core::statics::distribution::{Method, TensionSolver};
 use numpy::IntoPyArray;
@@ -19,20 +18,8 @@ use pyo3::types::PyDict;
 
 use crate::cable_robot::{array, PyCableRobot};
 use crate::control::Obj;
-use crate::convert::{parse, read_array, Real};
+use crate::convert::{read_array, single_dyn as vector, Real};
 use crate::errors::{invalid_input, to_py};
-
-/// One vector argument `name` of `width` finite entries (no batch).
-fn vector(name: &'static str, ob: &Obj<'_>, width: usize) -> PyResult<Vec<f64>> {
-    let (v, rows) = parse(name, ob, width, check_finite)?;
-    if rows.is_some() {
-        return Err(invalid_input(
-            name,
-            format!("{name} must have shape ({width},), got a batch"),
-        ));
-    }
-    Ok(v)
-}
 
 /// `f_min` or `f_max`: None (the cables' own), a float for every cable,
 /// or `(m,)`.

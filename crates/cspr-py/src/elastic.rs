@@ -15,23 +15,11 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::control::{single, Obj};
+use crate::convert::single_dyn as vector;
 use crate::errors::{invalid_input, new_error, to_py, Kind};
 use crate::results::Named;
 use crate::robot::PyRobot;
 use crate::sim_result::PySimResult;
-
-/// A (n,) argument of real numbers (a list, a tuple, an array of any
-/// integer or float dtype) with finite entries; the error names `name`.
-fn vector(name: &'static str, ob: &Obj<'_>, n: usize) -> PyResult<Vec<f64>> {
-    let (v, rows) = crate::convert::parse(name, ob, n, cspr_core::error::check_finite)?;
-    if rows.is_some() {
-        return Err(invalid_input(
-            name,
-            format!("{name} must have shape ({n},), not a batch"),
-        ));
-    }
-    Ok(v)
-}
 
 fn array1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyAny> {
     PyArray1::from_slice(py, v).into_any()
