@@ -22,6 +22,7 @@ pub const PIVOT_TOL: f64 = 1e-13;
 /// assert!(cholesky_solve(&mut a, 2, &mut b));
 /// assert!((b[0] - 0.5).abs() < 1e-15 && b[1].abs() < 1e-15);
 /// ```
+#[inline(always)]
 pub fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
     debug_assert!(a.len() >= n * n && b.len() >= n);
     let scale = (0..n).map(|i| a[i + n * i]).fold(0.0_f64, f64::max);

@@ -160,6 +160,10 @@ enum Fix {
 /// The buffers of the closed-form computations.
 #[derive(Debug, Default, Clone)]
 struct Work {
+    /// `W` of the last [`Work::project`], column-major n x m: a copy, so
+    /// that the loops below read contiguous slices instead of indexing a
+    /// strided view.
+    w: Vec<f64>,
     /// `W_F W_F^T`, column-major n x n, then its Cholesky factor.
     gram: Vec<f64>,
     /// The right-hand side, then `y = (W_F W_F^T)^-1 rhs` (n).
@@ -175,51 +179,72 @@ impl Work {
     /// `W f + w = 0` closest to `r` on the free cables. `false` if
     /// `W_F W_F^T` is singular.
     fn project(&mut self, p: &Problem<'_>, mid: bool, f: &mut [f64]) -> bool {
-        let (n, m) = (p.dof(), p.cables());
-        let w = &p.wrench_matrix;
+        // The common sizes get a copy with the loop bounds known to the
+        // compiler, which unrolls them; the arithmetic, and so every bit
+        // of the answer, is the same in each.
+        match p.dof() {
+            6 => self.project_n(6, p, mid, f),
+            3 => self.project_n(3, p, mid, f),
+            2 => self.project_n(2, p, mid, f),
+            n => self.project_n(n, p, mid, f),
+        }
+    }
+
+    /// [`Work::project`] for `n = p.dof()`.
+    #[inline(always)]
+    fn project_n(&mut self, n: usize, p: &Problem<'_>, mid: bool, f: &mut [f64]) -> bool {
+        self.w.clear();
+        for j in 0..p.cables() {
+            self.w
+                .extend_from_slice(p.wrench_matrix.column(j).as_slice());
+        }
         self.gram.clear();
         self.gram.resize(n * n, 0.0);
         self.y.clear();
         self.y.extend_from_slice(p.wrench);
-        for j in 0..m {
-            let value = match self.state[j] {
+        let Work { w, gram, y, state } = self;
+        let y = &mut y[..n];
+        for (j, (col, fj)) in w.chunks_exact(n).zip(f.iter_mut()).enumerate() {
+            let value = match state[j] {
                 Fix::Free if mid => 0.5 * (p.f_min[j] + p.f_max[j]),
                 Fix::Free => 0.0,
                 Fix::Lower => p.f_min[j],
                 Fix::Upper => p.f_max[j],
             };
-            f[j] = value;
-            for i in 0..n {
-                self.y[i] += w[(i, j)] * value;
+            *fj = value;
+            for (yi, &wi) in y.iter_mut().zip(col) {
+                *yi += wi * value;
             }
-            if self.state[j] == Fix::Free {
-                for c in 0..n {
-                    let wc = w[(c, j)];
-                    for r in c..n {
-                        self.gram[r + n * c] += w[(r, j)] * wc;
+            if state[j] == Fix::Free {
+                for (c, (&wc, gc)) in col.iter().zip(gram.chunks_exact_mut(n)).enumerate() {
+                    for (g, &wr) in gc[c..].iter_mut().zip(&col[c..]) {
+                        *g += wr * wc;
                     }
                 }
             }
         }
-        if !cholesky_solve(&mut self.gram, n, &mut self.y) {
+        if !cholesky_solve(gram, n, y) {
             return false;
         }
-        for j in 0..m {
-            if self.state[j] == Fix::Free {
+        for (j, (col, fj)) in w.chunks_exact(n).zip(f.iter_mut()).enumerate() {
+            if state[j] == Fix::Free {
                 let mut s = 0.0;
-                for i in 0..n {
-                    s += w[(i, j)] * self.y[i];
+                for (&wi, &yi) in col.iter().zip(y.iter()) {
+                    s += wi * yi;
                 }
-                f[j] -= s;
+                *fj -= s;
             }
         }
         true
     }
 
     /// `W_j^T y` of the last [`Work::project`].
-    fn wty(&self, p: &Problem<'_>, j: usize) -> f64 {
-        (0..p.dof())
-            .map(|i| p.wrench_matrix[(i, j)] * self.y[i])
+    fn wty(&self, j: usize) -> f64 {
+        let n = self.y.len();
+        self.w[j * n..(j + 1) * n]
+            .iter()
+            .zip(&self.y)
+            .map(|(w, y)| w * y)
             .sum()
     }
 }
@@ -449,8 +474,8 @@ impl TensionSolver {
             Fix::Free => f[j] >= p.f_min[j] - tol && f[j] <= p.f_max[j] + tol,
             // Stationarity f + W^T y - mu_lo + mu_hi = 0 with the bound's
             // multiplier >= 0.
-            Fix::Lower => f[j] + self.work.wty(p, j) >= -tol,
-            Fix::Upper => -(f[j] + self.work.wty(p, j)) >= -tol,
+            Fix::Lower => f[j] + self.work.wty(j) >= -tol,
+            Fix::Upper => -(f[j] + self.work.wty(j)) >= -tol,
         })
     }
 
@@ -515,8 +540,8 @@ impl TensionSolver {
             for (j, fj) in f.iter().enumerate() {
                 let mu = match self.work.state[j] {
                     Fix::Free => continue,
-                    Fix::Lower => fj + self.work.wty(p, j),
-                    Fix::Upper => -(fj + self.work.wty(p, j)),
+                    Fix::Lower => fj + self.work.wty(j),
+                    Fix::Upper => -(fj + self.work.wty(j)),
                 };
                 if mu < -eps && worst.map_or(true, |(_, w)| mu < w) {
                     worst = Some((j, mu));

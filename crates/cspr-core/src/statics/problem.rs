@@ -50,14 +50,12 @@ impl<'a> Problem<'a> {
                 ),
             ));
         }
-        for ((i, j), v) in (0..cables)
-            .flat_map(|j| (0..dof).map(move |i| (i, j)))
-            .map(|(i, j)| ((i, j), wrench_matrix[(i, j)]))
-        {
-            if !v.is_finite() {
+        for j in 0..cables {
+            let column = wrench_matrix.column(j);
+            if let Some(i) = column.as_slice().iter().position(|v| !v.is_finite()) {
                 return Err(Error::NonFinite {
                     field: format!("wrench_matrix[{i}, {j}]"),
-                    value: v,
+                    value: column[i],
                 });
             }
         }
