@@ -18,28 +18,15 @@ use pyo3::types::PyDict;
 
 use crate::cable_robot::{array, PyCableRobot};
 use crate::control::Obj;
-use crate::convert::{read_array, single_dyn as vector, Real};
+use crate::convert::{single_dyn as vector, Real};
 use crate::errors::{invalid_input, to_py};
 
-/// `f_min` or `f_max`: None (the cables' own), a float for every cable,
-/// or `(m,)`.
+/// `f_min` or `f_max`: None (the cables' own), or what
+/// [`crate::statics::bound`] reads.
 fn bound(name: &'static str, ob: Option<&Obj<'_>>, cables: usize) -> PyResult<Option<Vec<f64>>> {
-    let Some(ob) = ob.filter(|o| !o.is_none()) else {
-        return Ok(None);
-    };
-    let array = read_array(name, ob)?;
-    let view = array.as_array();
-    match view.shape() {
-        [] => Ok(Some(vec![
-            view.iter().copied().next().unwrap_or(f64::NAN);
-            cables
-        ])),
-        [m] if *m == cables => Ok(Some(view.iter().copied().collect())),
-        s => Err(invalid_input(
-            name,
-            format!("{name} must be None, a float or have shape ({cables},), got {s:?}"),
-        )),
-    }
+    ob.filter(|o| !o.is_none())
+        .map(|b| crate::statics::bound(name, b, cables))
+        .transpose()
 }
 
 impl PyCableRobot {

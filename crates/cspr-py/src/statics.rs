@@ -43,7 +43,7 @@ struct Problems {
 }
 
 /// `f_min` or `f_max`: a float for every cable, or `(m,)`.
-fn bound(name: &'static str, ob: &Obj<'_>, cables: usize) -> PyResult<Vec<f64>> {
+pub(crate) fn bound(name: &'static str, ob: &Obj<'_>, cables: usize) -> PyResult<Vec<f64>> {
     let array = read_array(name, ob)?;
     let view = array.as_array();
     match view.shape() {

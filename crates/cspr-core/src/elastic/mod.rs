@@ -16,6 +16,7 @@ pub mod body;
 pub mod cables;
 pub mod equilibrium;
 pub mod general;
+pub mod general_modes;
 pub mod modes;
 pub mod plant;
 pub mod stiffness;
