@@ -62,6 +62,14 @@ def elastic_plant():
     return cspr.ElasticPlant(ROBOT, Q)
 
 
+#: A point mass on four elastic cables, its winches held.
+POINT4 = cspr.CableRobot.builtin("point4").with_cables(ea=1e4, ca=1.0)
+
+
+def general_plant():
+    return cspr.ElasticPlant(POINT4, POINT4.home, hold_winches=True)
+
+
 #: name -> (a factory of the callable, the keyword arguments of a valid call).
 #: Factories make a fresh object where the call changes its state.
 CALLS = {
@@ -83,6 +91,7 @@ CALLS = {
     "CableRobot.from_toml_str": (lambda: cspr.CableRobot.from_toml_str, {"text": CABLE.to_toml()}),
     "CableRobot.from_json_str": (lambda: cspr.CableRobot.from_json_str, {"text": CABLE.to_json()}),
     "CableRobot.from_robot": (lambda: cspr.CableRobot.from_robot, {"robot": ROBOT}),
+    "CableRobot.with_cables": (lambda: CABLE.with_cables, {"ea": 2e5, "ca": 10.0}),
     "CableRobot.to_toml": (lambda: CABLE.to_toml, {}),
     "CableRobot.to_json": (lambda: CABLE.to_json, {}),
     "CableRobot.cable_lengths": (lambda: CABLE.cable_lengths, {"pose": CABLE_POSE}),
@@ -217,6 +226,9 @@ CALLS = {
     "ElasticPlant.holding_torques": (lambda: elastic_plant().holding_torques, {}),
     "ElasticPlant.energy": (lambda: elastic_plant().energy, {}),
     "ElasticPlant.highest_frequency": (lambda: elastic_plant().highest_frequency, {}),
+    "ElasticPlant.winches": (lambda: general_plant().winches, {}),
+    "ElasticPlant.hold_winches": (lambda: general_plant().hold_winches, {"hold": True}),
+    "ElasticPlant.natural_frequencies": (lambda: general_plant().natural_frequencies, {}),
     "simd": (lambda: cspr.simd, {}),
     "distribute": (
         lambda: cspr.distribute,

@@ -224,6 +224,17 @@ impl PyCableRobot {
         CableRobot::BUILTINS.to_vec()
     }
 
+    /// This robot with every cable's axial stiffness `ea` (N, > 0) and
+    /// axial damping `ca` (N s, >= 0, default 0): the data that
+    /// `cspr.ElasticPlant` needs, for robots whose files carry none
+    /// (CASPR's).
+    #[pyo3(signature = (ea, ca = crate::convert::Real::of(0.0)),
+           text_signature = "($self, ea, ca=0.0)")]
+    fn with_cables(&self, ea: crate::convert::Real, ca: crate::convert::Real) -> PyResult<Self> {
+        let (ea, ca) = (ea.named("ea")?, ca.named("ca")?);
+        loaded(self.inner.with_cable_elasticity(ea, ca))
+    }
+
     /// The description as cspr TOML.
     fn to_toml(&self) -> String {
         self.inner.to_toml()

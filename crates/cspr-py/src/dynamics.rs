@@ -31,7 +31,7 @@ fn bound(name: &'static str, ob: Option<&Obj<'_>>, cables: usize) -> PyResult<Op
 
 impl PyCableRobot {
     /// The one pose of argument `name` (a batch is refused).
-    fn one_pose(&self, name: &'static str, ob: &Obj<'_>) -> PyResult<Pose> {
+    pub(crate) fn one_pose(&self, name: &'static str, ob: &Obj<'_>) -> PyResult<Pose> {
         let (poses, rows) = self.poses(name, ob)?;
         if rows.is_some() {
             let size = self.robot().kind().pose_size();

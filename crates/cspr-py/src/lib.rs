@@ -22,6 +22,7 @@ pub mod control;
 pub mod convert;
 pub mod dynamics;
 pub mod elastic;
+mod elastic_plant;
 pub mod errors;
 pub mod guard;
 pub mod level;

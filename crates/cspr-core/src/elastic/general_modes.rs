@@ -63,7 +63,10 @@ impl GeneralElasticModel {
         let mut accel = |dz: &[f64], out: &mut [f64]| -> Result<()> {
             let mut angles = angles.to_vec();
             if !hold_winches {
-                angles.iter_mut().zip(&dz[l.dof..]).for_each(|(a, d)| *a += d);
+                angles
+                    .iter_mut()
+                    .zip(&dz[l.dof..])
+                    .for_each(|(a, d)| *a += d);
             }
             let x = self.state_at_rest(&pose.moved(&dz[..l.dof]), &angles)?;
             self.derivative_into(
@@ -261,7 +264,9 @@ mod tests {
             }) => {
                 assert_eq!(field, "timestep");
                 assert!(stable_below > 1e-4 && stable_below < 0.5);
-                plant.check_timestep("timestep", stable_below * 0.99).unwrap();
+                plant
+                    .check_timestep("timestep", stable_below * 0.99)
+                    .unwrap();
             }
             other => panic!("{other:?}"),
         }
