@@ -18,8 +18,8 @@ tension panel keeps each bucket's lowest and highest value, so a dip
 stays visible), and slack intervals of a pair closer than
 1 / :data:`MAX_SLACK_SHAPES` of the run drawn as one.
 
-plotly is an optional dependency (``pip install cspr[viz]``); everything
-but writing the HTML works without it.
+plotly is a dependency of cspr; in an environment without it everything
+but writing the HTML still works.
 """
 
 from __future__ import annotations
@@ -535,7 +535,7 @@ def replay(
     replaced unless `overwrite` (``FileExistsError``); the file is written
     to a temporary name in the same folder, then renamed.
 
-    Needs plotly (``pip install cspr[viz]``); raises ImportError with
+    Needs plotly (a dependency of cspr); raises ImportError with
     :data:`PLOTLY_HINT` without it.
     """
     if not have_plotly():
