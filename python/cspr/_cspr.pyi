@@ -578,6 +578,16 @@ class Segment:
     def taut(self) -> Optional[Dict[str, float]]:
         """Rule taut's choice: floor_cap (N), window (s), closed_loop_min (N),
         optimal_duration (s); None for other rules."""
+    @property
+    def level(self) -> Optional[Dict[str, Any]]:
+        """Rule level's verified choice: plant ("rigid" or "elastic"),
+        stretch (slow-down factor), closed_loop_min (N, the segment alone
+        after the payload step), unverified_duration (s); None when not
+        verified."""
+    @property
+    def shaper(self) -> Optional[Dict[str, Any]]:
+        """The input shaper of the time law: kind, frequency (Hz), length (s),
+        amplitudes, times (s); None without one."""
     def path(self, s: _Times) -> PathPoint:
         """(Q, dQ/ds, d2Q/ds2) of the geometric path at s in [0, length] (m):
         (4,) each for a float, (N, 4) each for N values."""
@@ -621,6 +631,9 @@ def plan_pick_place(
     max_duration: float = 60.0,
     tension_max: Optional[float] = 20.0,
     torque_max: Optional[float] = None,
+    shaper: str = "none",
+    verify: str = "none",
+    verify_min: float = 0.05,
 ) -> Segment:
     """Plans one segment from pose qa to qb carrying payload (kg), with the
     shortest duration on the grid (s) that keeps the reference Z
@@ -664,7 +677,15 @@ class Plan:
         """The old name of sample_every(dt)."""
     @property
     def verified_min_tension(self) -> Optional[float]:
-        """Closed-loop minimum pair tension verified by rule taut, N."""
+        """Closed-loop minimum pair tension verified on the rigid plant (rule
+        taut, or rule level with verify="rigid"), N."""
+    @property
+    def verified_min_cable_tension(self) -> Optional[float]:
+        """Closed-loop minimum cable tension verified on the elastic plant
+        (rule level with verify="elastic"), N."""
+    @property
+    def verified_plant(self) -> Optional[str]:
+        """The plant the plan was verified on: "rigid", "elastic" or None."""
     def feasibility(
         self,
         robot: Robot,
@@ -856,6 +877,12 @@ class _PlannerOptions(TypedDict, total=False):
     """Highest pair tension allowed by rules `optimal` and `taut` (highest cable tension of the level motion for rule `level`), N. Default `DEFAULT_TENSION_MAX`. Rules `optimal`, `taut` and `level` need it or `torque_max`: with neither, stopping at the end of a downward move takes no time (an unbounded upward pull), and the optimum depends on the grid."""
     torque_max: Optional[float]
     """Highest drum torque magnitude `|tau_i|` allowed by rules `optimal`, `taut` and `level`, N m, with the drum inertia and friction terms included. Default none (unbounded)."""
+    shaper: Literal["none", "zv", "zvd", "ei"]
+    """Input shaper of the time law of rules `optimal` and `level` (`none`, `zv`, `zvd`, `ei`), at the lowest drum-visible natural frequency along each segment (`trajectory::shaper`). Default `none`."""
+    verify: Literal["none", "rigid", "elastic"]
+    """Closed-loop verification of rule `level` (`none`, `rigid`, `elastic`; `trajectory::verify`). Default `none`."""
+    verify_min: float
+    """Lowest closed-loop tension the verification accepts, N (a cable on the elastic plant, a pair on the rigid one; >= 0). Default 0.05."""
 # /generated:option-sets
 
 _Controller = Union[CascadePD, _ControllerOptions, None]

@@ -211,7 +211,9 @@ impl Scenario {
         let own;
         let controller = match controller {
             Some(c) => c,
-            None if self.planner.rule == DurationRule::Taut => {
+            None if self.planner.rule == DurationRule::Taut
+                || self.planner.verify != crate::trajectory::Verify::None =>
+            {
                 own = CascadePd::new(robot, &self.controller)?;
                 &own
             }
@@ -226,7 +228,11 @@ impl Scenario {
                 &m.from.q,
                 &m.to.q,
                 m.payload,
-                &self.planner,
+                // Rule level's verification runs on the joined plan below.
+                &PlannerOptions {
+                    verify: crate::trajectory::Verify::None,
+                    ..self.planner
+                },
                 Some(controller),
             );
             // Name the move in the planner's refusals (duration bound, tension).
@@ -243,6 +249,9 @@ impl Scenario {
         let plan = Plan::new(segments, Some(names))?;
         if self.planner.rule == DurationRule::Taut {
             return crate::trajectory::taut::verify_plan(robot, plan, &self.planner, controller);
+        }
+        if self.planner.verify != crate::trajectory::Verify::None {
+            return crate::trajectory::verify::verify_plan(robot, plan, &self.planner, controller);
         }
         Ok(plan)
     }

@@ -141,6 +141,45 @@ impl PySegment {
         Ok(Some(d))
     }
 
+    /// What rule level's closed-loop verification chose, as a dict: plant
+    /// ("rigid" or "elastic"), stretch (the uniform slow-down factor),
+    /// closed_loop_min (N, the segment alone after the payload step),
+    /// unverified_duration (s); None when not verified.
+    #[getter]
+    fn level<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(c) = self.inner.level_choice() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("plant", serde_name(c.plant))?;
+        d.set_item("stretch", c.stretch)?;
+        d.set_item("closed_loop_min", c.closed_loop_min)?;
+        d.set_item("unverified_duration", c.unverified_duration)?;
+        Ok(Some(d))
+    }
+
+    /// The input shaper of the time law, as a dict: kind ("zv", "zvd",
+    /// "ei"), frequency (Hz, the lowest drum-visible natural frequency
+    /// along the segment), length (s, what it adds to the duration),
+    /// amplitudes and times (s) of its impulses; None without one.
+    #[getter]
+    fn shaper<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(sh) = self.inner.profile().map(|p| *p.shaper()) else {
+            return Ok(None);
+        };
+        if sh.kind == cspr_core::trajectory::ShaperKind::None {
+            return Ok(None);
+        }
+        let d = PyDict::new(py);
+        d.set_item("kind", serde_name(sh.kind))?;
+        d.set_item("frequency", sh.frequency)?;
+        d.set_item("length", sh.length())?;
+        let (a, t): (Vec<f64>, Vec<f64>) = sh.impulses().unzip();
+        d.set_item("amplitudes", a)?;
+        d.set_item("times", t)?;
+        Ok(Some(d))
+    }
+
     /// The geometric path at path variable s (m, in [0, length]; clamped):
     /// (Q, dQ/ds, d2Q/ds2), (4,) each for a float, (N, 4) each for an array
     /// of N values. This is the path that every rule times.
@@ -346,11 +385,26 @@ impl PyPlan {
     }
 
     /// The whole plan's closed-loop minimum pair tension (N) as rule taut
-    /// verified it (rigid plant, dt = 1e-3 s, the planning controller);
-    /// None for other rules.
+    /// (or rule level with verify="rigid") verified it (rigid plant, dt =
+    /// 1e-3 s, the planning controller); None otherwise.
     #[getter]
     fn verified_min_tension(&self) -> Option<f64> {
         self.inner.verified_min_tension()
+    }
+
+    /// The whole plan's closed-loop minimum cable tension (N) on the
+    /// elastic plant, as rule level with verify="elastic" verified it (the
+    /// planning controller, dt = 1e-3 s, 10 RK4 substeps); None otherwise.
+    #[getter]
+    fn verified_min_cable_tension(&self) -> Option<f64> {
+        self.inner.verified_min_cable_tension()
+    }
+
+    /// The plant the plan was verified on in closed loop: "rigid",
+    /// "elastic", or None when not verified.
+    #[getter]
+    fn verified_plant(&self) -> Option<String> {
+        self.inner.verified_plant().map(serde_name)
     }
 
     /// The feasibility report on `robot`: static tensions at every
@@ -469,6 +523,11 @@ impl PyFeasibility {
         }
         d.set_item("rule_durations", r)?;
         d.set_item("verified_min_tension", self.inner.verified_min_tension)?;
+        d.set_item(
+            "verified_min_cable_tension",
+            self.inner.verified_min_cable_tension,
+        )?;
+        d.set_item("verified_plant", self.inner.verified_plant.map(serde_name))?;
         Ok(d)
     }
 

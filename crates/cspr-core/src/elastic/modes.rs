@@ -119,6 +119,64 @@ impl Robot {
     }
 }
 
+/// The six natural frequencies (Hz, ascending, as
+/// [`Robot::natural_frequencies`]) of the end-effector at the elastic
+/// equilibrium of `q` with `payload`, drums locked, and each mode's
+/// coupling to the drums: `|K_de phi|`, the norm of the drum forces
+/// `r_i (T_iu + T_il)` (N) that the mass-normalised mode shape `phi`
+/// (`phi^T M phi = 1`) produces, with `K_de` the drum rows of the
+/// stiffness. A mode with a small coupling is one the drums can neither
+/// see nor excite.
+pub fn mode_coupling(
+    robot: &Robot,
+    q: &PoseVector,
+    payload: Payload,
+) -> Result<(Vector6<f64>, Vector6<f64>)> {
+    let eq = robot.elastic_equilibrium(q, payload)?;
+    let model = ElasticModel::new(robot);
+    let k = stiffness(&model, &eq.position, &eq.rotation, &eq.alpha, false)?;
+    let qa: [f64; DOF] = (*q).into();
+    if !k.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "stiffness matrix",
+            q: qa,
+        });
+    }
+    let k6: SMatrix<f64, 6, 6> = k.fixed_view::<6, 6>(0, 0).into_owned();
+    let ks = (k6 + k6.transpose()) * 0.5;
+    let m = ee_mass(&model, &eq.rotation, payload);
+    let l = Cholesky::new(m)
+        .ok_or_else(|| {
+            Error::invalid("mass matrix", "not positive definite", "check the inertias")
+        })?
+        .unpack();
+    let li = l
+        .try_inverse()
+        .ok_or_else(|| Error::invalid("mass matrix", "singular", "check the inertias"))?;
+    let a = li * ks * li.transpose();
+    let eig = SymmetricEigen::try_new(
+        (a + a.transpose()) * 0.5,
+        f64::EPSILON,
+        MAX_EIGEN_ITERATIONS,
+    )
+    .ok_or(Error::NonFiniteResult {
+        what: "natural modes (the eigensolver did not converge)",
+        q: qa,
+    })?;
+    let mut order: [usize; 6] = [0, 1, 2, 3, 4, 5];
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let kde = k.fixed_view::<PAIRS, 6>(6, 0);
+    let mut f = Vector6::zeros();
+    let mut c = Vector6::zeros();
+    for (n, &i) in order.iter().enumerate() {
+        f[n] = eig.eigenvalues[i].max(0.0).sqrt() / std::f64::consts::TAU;
+        // phi = L^-T y: mass-normalised in the EE coordinates.
+        let phi = li.transpose() * eig.eigenvectors.column(i);
+        c[n] = (kde * phi).norm();
+    }
+    Ok((f, c))
+}
+
 impl ElasticPlant {
     /// The highest natural frequency (Hz) of the linearisation at the
     /// current state: end-effector and, unless the drums are held,
@@ -179,6 +237,22 @@ mod tests {
         eprintln!("home natural frequencies {f}");
         for (got, want) in f.iter().zip([17.0, 25.0, 26.0, 27.0, 50.0, 52.0]) {
             assert!((got / want - 1.0).abs() < 0.06, "{f}");
+        }
+    }
+
+    #[test]
+    fn mode_coupling_matches_the_frequencies_and_sees_every_mode_at_home() {
+        let robot = Robot::paper();
+        for (q, m) in [
+            (robot.home(), Payload::NONE),
+            (PoseVector::new(0.45, 0.7, 0.3, 0.0), Payload::point(0.15)),
+        ] {
+            let f = robot.natural_frequencies(&q, m).unwrap();
+            let (g, c) = mode_coupling(&robot, &q, m).unwrap();
+            eprintln!("frequencies {g} couplings {c}");
+            assert!((f - g).amax() < 1e-9 * f[5], "{f} {g}");
+            // Every mode of a pose held level with all cables taut moves the drums.
+            assert!(c.min() > 0.01 * c.max(), "{c}");
         }
     }
 

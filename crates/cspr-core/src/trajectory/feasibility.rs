@@ -65,6 +65,8 @@ impl Plan {
             segments,
             rule_durations: Vec::new(),
             verified_min_tension: self.verified_min,
+            verified_min_cable_tension: self.verified_cable_min,
+            verified_plant: self.verified_plant,
         })
     }
 
@@ -164,8 +166,14 @@ pub struct Feasibility {
     /// Per segment, its duration under each rule, when asked for
     /// ([`Plan::feasibility_with_rules`]); empty otherwise.
     pub rule_durations: Vec<RuleDurations>,
-    /// The plan's closed-loop minimum tension verified by rule `taut`, N.
+    /// The plan's closed-loop minimum pair tension verified on the rigid
+    /// plant (rule `taut`, or rule `level` with `verify = "rigid"`), N.
     pub verified_min_tension: Option<f64>,
+    /// The plan's closed-loop minimum cable tension verified on the
+    /// elastic plant (rule `level` with `verify = "elastic"`), N.
+    pub verified_min_cable_tension: Option<f64>,
+    /// The plant the plan was verified on, if any.
+    pub verified_plant: Option<super::Verify>,
 }
 
 /// The duration of one segment under each rule, s (`None`: the rule
@@ -314,7 +322,14 @@ impl fmt::Display for Feasibility {
         if let Some(m) = self.verified_min_tension {
             writeln!(
                 f,
-                "Verified closed-loop minimum tension (rule taut): {m:.4} N"
+                "Verified closed-loop minimum pair tension (rigid plant): {m:.4} N"
+            )?;
+        }
+        if let Some(m) = self.verified_min_cable_tension {
+            writeln!(
+                f,
+                "Verified closed-loop minimum cable tension (elastic plant of the robot, 8 cables, {} RK4 substeps per 1 ms): {m:.4} N",
+                super::verify::ELASTIC_SUBSTEPS
             )?;
         }
         let slack: Vec<&WaypointReport> = self.slack_waypoints().collect();

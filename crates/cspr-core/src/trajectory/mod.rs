@@ -38,7 +38,9 @@
 //! One file per idea: [`time_law`] (sigma(tau)), [`options`] (the planner's
 //! option schema), [`path`] (the geometric path), [`segment`] (a path on a
 //! time law with its duration), [`plan`] (segments joined into a reference)
-//! and [`feasibility`] (the report of static and reference tensions).
+//! [`feasibility`] (the report of static and reference tensions),
+//! [`shaper`] (input shapers of the time law) and [`verify`] (rule
+//! `level` verified in closed loop).
 
 pub mod feasibility;
 #[cfg(test)]
@@ -48,8 +50,10 @@ pub mod options;
 pub mod path;
 pub mod plan;
 pub mod segment;
+pub mod shaper;
 pub mod taut;
 pub mod time_law;
+pub mod verify;
 
 use nalgebra::Vector4;
 
@@ -58,11 +62,13 @@ use crate::error::Result;
 use crate::model::robot::Robot;
 
 pub use feasibility::{Feasibility, RuleDurations, SegmentReport, WaypointReport};
-pub use options::{DurationRule, PlannerOptions};
+pub use options::{DurationRule, PlannerOptions, Verify};
 pub use path::{Corner, Path, PathPoint};
 pub use plan::Plan;
 pub use segment::Segment;
+pub use shaper::{Shaper, ShaperKind};
 pub use time_law::TimeLaw;
+pub use verify::LevelChoice;
 
 /// Horizontal (and vertical) distance below which two positions count as the
 /// same, m. Below it in the horizontal, a segment is a straight (vertical)

@@ -37,6 +37,7 @@ use crate::error::{Error, Result};
 use crate::model::robot::{Robot, CABLES};
 use crate::model::sizes::{PairVector, PoseVector, DOF, PAIRS};
 
+use super::shaper::Shaper;
 use super::Path;
 
 /// Passes of the time-optimal search with drum torque bounds: the first
@@ -64,6 +65,10 @@ pub struct Profile {
     integral: Vec<f64>,
     /// Smoothing window, s (0: none).
     window: f64,
+    /// Uniform slow-down factor of the unsmoothed law (>= 1; 1: none).
+    stretch: f64,
+    /// Input shaper applied last ([`super::shaper`]).
+    shaper: Shaper,
 }
 
 impl Profile {
@@ -101,6 +106,8 @@ impl Profile {
             t,
             integral,
             window: 0.0,
+            stretch: 1.0,
+            shaper: Shaper::NONE,
         })
     }
 
@@ -114,14 +121,46 @@ impl Profile {
         }
     }
 
-    /// Duration of the unsmoothed law, s.
+    /// The same law slowed down uniformly by `factor` (>= 1, clamped):
+    /// `s_c(t) = s(t / c)`, before smoothing and shaping. Every reference
+    /// tension `T_static + T_dyn` becomes `T_static + T_dyn / c^2`, so a
+    /// bound that holds at rest and at `c = 1` holds for every `c >= 1`.
+    pub fn stretched(&self, factor: f64) -> Profile {
+        Profile {
+            stretch: factor.max(1.0),
+            ..self.clone()
+        }
+    }
+
+    /// The same law convolved with the impulses of `shaper`
+    /// ([`super::shaper`]): `s_sh(t) = sum_j A_j s(t - t_j)`, after
+    /// stretching and smoothing; it lasts `shaper.length()` s longer.
+    pub fn shaped(&self, shaper: Shaper) -> Profile {
+        Profile {
+            shaper,
+            ..self.clone()
+        }
+    }
+
+    /// The uniform slow-down factor (1: none).
+    pub fn stretch(&self) -> f64 {
+        self.stretch
+    }
+
+    /// The input shaper ([`Shaper::NONE`]: none).
+    pub fn shaper(&self) -> &Shaper {
+        &self.shaper
+    }
+
+    /// Duration of the unsmoothed, unstretched law, s.
     pub fn base_duration(&self) -> f64 {
         self.t[self.t.len() - 1]
     }
 
-    /// Duration, s (the unsmoothed one plus the window).
+    /// Duration, s: the unsmoothed one times the stretch, plus the window
+    /// and the shaper's length.
     pub fn duration(&self) -> f64 {
-        self.base_duration() + self.window
+        self.base_duration() * self.stretch + self.window + self.shaper.length()
     }
 
     /// The smoothing window, s.
@@ -157,15 +196,36 @@ impl Profile {
         ]
     }
 
+    /// [`Profile::raw`] of the law slowed down by the stretch `c`:
+    /// `(s(t/c), s'(t/c)/c, s''(t/c)/c^2, c int_0^{t/c} s)`.
+    #[inline]
+    fn slowed(&self, t: f64) -> [f64; LAW_TERMS] {
+        let c = self.stretch;
+        if c == 1.0 {
+            return self.raw(t);
+        }
+        let [s, sd, sdd, i] = self.raw(t / c);
+        [s, sd / c, sdd / (c * c), c * i]
+    }
+
     /// `(s, s', s'')` at time `t` (s), clamped to rest outside the law.
     #[inline]
     pub fn eval(&self, t: f64) -> [f64; 3] {
+        if self.shaper.kind == super::shaper::ShaperKind::None {
+            return self.smooth(t);
+        }
+        self.shaper.apply(t, |t| self.smooth(t))
+    }
+
+    /// `(s, s', s'')` of the stretched and smoothed law, before shaping.
+    #[inline]
+    fn smooth(&self, t: f64) -> [f64; 3] {
         let w = self.window;
         if w <= 0.0 {
-            let [s, sd, sdd, _] = self.raw(t);
+            let [s, sd, sdd, _] = self.slowed(t);
             return [s, sd, sdd];
         }
-        let (now, then) = (self.raw(t), self.raw(t - w));
+        let (now, then) = (self.slowed(t), self.slowed(t - w));
         [
             ((now[3] - then[3]) / w).clamp(0.0, self.length()),
             (now[0] - then[0]) / w,

@@ -6,7 +6,24 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, check_non_negative, check_positive, Error, Result};
 
+use super::shaper::ShaperKind;
 use super::TimeLaw;
+
+/// Where a plan is verified in closed loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Verify {
+    /// Not verified (rule `taut` always verifies on the rigid plant).
+    #[default]
+    None,
+    /// Rule `level`: each candidate segment, then the whole plan, in closed
+    /// loop on the rigid plant; every pair tension stays `>= verify_min`.
+    Rigid,
+    /// Rule `level`: each candidate segment, then the whole plan, in closed
+    /// loop on the elastic plant of the robot (its cables); every one of
+    /// the eight cable tensions stays `>= verify_min` (`trajectory::verify`).
+    Elastic,
+}
 
 /// How a segment's duration is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
@@ -88,11 +105,24 @@ pub struct PlannerOptions {
     /// `taut` and `level`, N m, with the drum inertia and friction terms included.
     /// Default none (unbounded).
     pub torque_max: Option<f64>,
+    /// Input shaper of the time law of rules `optimal` and `level`
+    /// (`none`, `zv`, `zvd`, `ei`), at the lowest drum-visible natural
+    /// frequency along each segment (`trajectory::shaper`). Default `none`.
+    pub shaper: ShaperKind,
+    /// Closed-loop verification of rule `level` (`none`, `rigid`,
+    /// `elastic`; `trajectory::verify`). Default `none`.
+    pub verify: Verify,
+    /// Lowest closed-loop tension the verification accepts, N (a cable on
+    /// the elastic plant, a pair on the rigid one; >= 0). Default 0.05.
+    pub verify_min: f64,
 }
 
 /// Default `tension_max` of the time-optimal rules, N (the paper gives
 /// none; about twice the highest static tension of its scenario).
 pub const DEFAULT_TENSION_MAX: f64 = 20.0;
+
+/// Default `verify_min`, N.
+pub const DEFAULT_VERIFY_MIN: f64 = 0.05;
 
 /// Smallest `grid`, s: below it the duration count `max_duration / grid`
 /// loses integer precision and the search its bound.
@@ -121,6 +151,9 @@ impl Default for PlannerOptions {
             max_duration: 60.0,
             tension_max: Some(DEFAULT_TENSION_MAX),
             torque_max: None,
+            shaper: ShaperKind::None,
+            verify: Verify::None,
+            verify_min: DEFAULT_VERIFY_MIN,
         }
     }
 }
@@ -163,6 +196,31 @@ impl PlannerOptions {
                 "planner.tension_max",
                 "None",
                 "rules `optimal`, `taut` and `level` need tension_max or torque_max: without an upper bound a downward move stops in no time",
+            ));
+        }
+        check_non_negative("planner.verify_min", self.verify_min)?;
+        if self.shaper != ShaperKind::None
+            && !matches!(self.rule, DurationRule::Optimal | DurationRule::Level)
+        {
+            return Err(Error::invalid(
+                "planner.shaper",
+                serde_json::to_string(&self.shaper).unwrap_or_default(),
+                format!(
+                    "shapes the time-optimal law of rules `optimal` and `level`, not rule `{}`",
+                    serde_json::to_string(&self.rule)
+                        .unwrap_or_default()
+                        .trim_matches('"')
+                ),
+            ));
+        }
+        if self.verify != Verify::None && self.rule != DurationRule::Level {
+            return Err(Error::invalid(
+                "planner.verify",
+                serde_json::to_string(&self.verify).unwrap_or_default(),
+                format!(
+                    "verifies rule `level`, not rule `{}` (rule `taut` always verifies on the rigid plant)",
+                    serde_json::to_string(&self.rule).unwrap_or_default().trim_matches('"')
+                ),
             ));
         }
         if check_positive("planner.grid", self.grid)? < MIN_GRID {
@@ -217,6 +275,19 @@ mod tests {
         let back: PlannerOptions =
             serde_json::from_str(&serde_json::to_string(&o).unwrap()).unwrap();
         assert_eq!(back, o);
+        let o: PlannerOptions =
+            toml::from_str("rule = \"level\"\nshaper = \"zvd\"\nverify = \"elastic\"").unwrap();
+        assert_eq!(
+            (o.shaper, o.verify, o.verify_min),
+            (ShaperKind::Zvd, Verify::Elastic, 0.05)
+        );
+        o.validate().unwrap();
+        for bad in ["shaper = \"zvdd\"", "verify = \"yes\""] {
+            let e = toml::from_str::<PlannerOptions>(bad)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("unknown variant"), "{e}");
+        }
     }
 
     #[test]
@@ -260,6 +331,28 @@ mod tests {
                     ..o
                 },
                 "planner.torque_max",
+            ),
+            (
+                PlannerOptions {
+                    verify_min: -0.1,
+                    ..o
+                },
+                "planner.verify_min",
+            ),
+            (
+                PlannerOptions {
+                    shaper: ShaperKind::Zvd,
+                    ..o
+                },
+                "planner.shaper",
+            ),
+            (
+                PlannerOptions {
+                    verify: Verify::Elastic,
+                    rule: DurationRule::Taut,
+                    ..o
+                },
+                "planner.verify",
             ),
         ] {
             let e = bad.validate().unwrap_err().to_string();

@@ -18,6 +18,11 @@ pub struct Plan {
     duration: f64,
     /// The whole plan's closed-loop minimum tension, when rule `taut` verified it.
     pub(super) verified_min: Option<f64>,
+    /// The whole plan's closed-loop minimum cable tension on the elastic
+    /// plant, when rule `level` verified it there.
+    pub(super) verified_cable_min: Option<f64>,
+    /// The plant the plan was verified on (rules `taut` and `level`).
+    pub(super) verified_plant: Option<super::Verify>,
 }
 
 impl Plan {
@@ -68,6 +73,8 @@ impl Plan {
             names,
             duration: t,
             verified_min: None,
+            verified_cable_min: None,
+            verified_plant: None,
         })
     }
 
@@ -85,10 +92,25 @@ impl Plan {
     }
 
     /// The lowest closed-loop pair tension of the whole plan (N), as rule
-    /// `taut` verified it (default simulation options, rigid plant, the
-    /// planning controller); `None` for other rules.
+    /// `taut` (or rule `level` with `verify = "rigid"`) verified it
+    /// (default simulation options, rigid plant, the planning controller);
+    /// `None` otherwise.
     pub fn verified_min_tension(&self) -> Option<f64> {
         self.verified_min
+    }
+
+    /// The lowest closed-loop cable tension of the whole plan (N) on the
+    /// elastic plant, as rule `level` with `verify = "elastic"` verified it
+    /// (the planning controller, [`super::verify`]); `None` otherwise.
+    pub fn verified_min_cable_tension(&self) -> Option<f64> {
+        self.verified_cable_min
+    }
+
+    /// The plant the plan was verified on in closed loop: `rigid` (rule
+    /// `taut`, rule `level` with `verify = "rigid"`) or `elastic`; `None`
+    /// when not verified.
+    pub fn verified_plant(&self) -> Option<super::Verify> {
+        self.verified_plant
     }
 
     /// The segments.

@@ -10,7 +10,9 @@ use crate::model::sizes::{PairVector, PoseVector, DOF};
 use crate::reference::RefSample;
 
 use super::optimal::{optimal_profile, OptimalBounds, Profile};
+use super::shaper::{path_frequency, Shaper, ShaperKind};
 use super::taut::TautChoice;
+use super::verify::LevelChoice;
 use super::{DurationRule, Path, PlannerOptions, TimeLaw};
 
 /// One planned pick-and-place segment: a path, a time law and a duration.
@@ -27,6 +29,8 @@ pub struct Segment {
     pub(super) rule: DurationRule,
     /// What rule `taut` chose and verified.
     pub(super) taut: Option<TautChoice>,
+    /// What the closed-loop verification of rule `level` chose.
+    pub(super) level: Option<LevelChoice>,
 }
 
 impl Segment {
@@ -87,6 +91,7 @@ impl Segment {
             profile: None,
             rule: opts.rule,
             taut: None,
+            level: None,
         };
         match opts.rule {
             DurationRule::Optimal => {
@@ -98,6 +103,7 @@ impl Segment {
                     opts.samples,
                     &OptimalBounds::of(opts, &floor),
                 )?;
+                let prof = seg.shape(robot, prof, opts)?;
                 return seg.with_profile(prof, opts);
             }
             DurationRule::Level => {
@@ -118,7 +124,20 @@ impl Segment {
                             )
                         })
                     })?;
-                return seg.with_profile(prof, opts);
+                let prof = seg.shape(robot, prof, opts)?;
+                let seg = seg.with_profile(prof, opts)?;
+                if opts.verify == super::Verify::None {
+                    return Ok(seg);
+                }
+                let own;
+                let c = match controller {
+                    Some(c) => c,
+                    None => {
+                        own = CascadePd::new(robot, &crate::ControllerConfig::default())?;
+                        &own
+                    }
+                };
+                return super::verify::search(robot, &seg, Payload::NONE, opts, c, 0);
             }
             DurationRule::Taut => {
                 let own;
@@ -221,6 +240,16 @@ impl Segment {
         Ok(seg)
     }
 
+    /// `profile` shaped by `opts.shaper` at the lowest drum-visible
+    /// natural frequency along this segment's path ([`super::shaper`]).
+    fn shape(&self, robot: &Robot, profile: Profile, opts: &PlannerOptions) -> Result<Profile> {
+        if opts.shaper == ShaperKind::None {
+            return Ok(profile);
+        }
+        let f = path_frequency(robot, &self.path, self.payload)?;
+        Ok(profile.shaped(Shaper::new(opts.shaper, f)?))
+    }
+
     /// This segment timed by `profile`, refused beyond `opts.max_duration`.
     pub(super) fn with_profile(
         mut self,
@@ -261,6 +290,12 @@ impl Segment {
         self.taut.as_ref()
     }
 
+    /// What the closed-loop verification of rule `level` chose: the plant,
+    /// the slow-down factor and the segment's own closed-loop minimum.
+    pub fn level_choice(&self) -> Option<&LevelChoice> {
+        self.level.as_ref()
+    }
+
     /// The geometric path at `s` (m, clamped to `[0, S]`): `(Q, dQ/ds, d2Q/ds2)`.
     pub fn path_at(&self, s: f64) -> super::PathPoint {
         self.path.eval(s)
@@ -295,6 +330,7 @@ impl Segment {
             profile: None,
             rule: DurationRule::Az,
             taut: None,
+            level: None,
         })
     }
 

@@ -233,6 +233,7 @@ pub fn verify_plan(
         best = best.max(min);
         if min > opts.tension_min {
             plan.verified_min = Some(min);
+            plan.verified_plant = Some(super::Verify::Rigid);
             return Ok(plan);
         }
         let mut segments = plan.segments.clone();
