@@ -112,3 +112,18 @@ def test_options_for_the_wrong_rule_are_refused(robot):
     assert "zvd" in str(e.value) and "az" in str(e.value)
     with pytest.raises(cspr.InvalidInputError, match="planner.verify"):
         cspr.plan_pick_place(robot, QA, QB, rule="taut", verify="elastic")
+
+
+def test_verify_rigid_reports_the_pair_minimum_of_the_rigid_run(robot, controller):
+    scenario = cspr.Scenario.from_toml_str(CENTRAL2)
+    plan = scenario.plan(
+        robot, controller, rule="level", tension_min=0.2, verify="rigid", shaper="zvd"
+    )
+    assert plan.verified_plant == "rigid"
+    assert plan.verified_min_cable_tension is None
+    assert all(s.level["plant"] == "rigid" for s in plan.segments)
+    # The verified figure is the lowest pair tension of the same run (plus
+    # 0.3 s of holding, which the plain run leaves out).
+    res = cspr.simulate(robot, plan, controller)
+    assert plan.verified_min_tension >= 0.05
+    assert res.tension.min() >= plan.verified_min_tension - 1e-12
