@@ -19,7 +19,7 @@
 //! there, robust to a frequency error); EI leaves `V` at `f` and stays
 //! below `V` over a wider band around it.
 //!
-//! **Design frequency** ([`drum_visible_frequency`]): the lowest
+//! **Design frequency** ([`Robot::drum_visible_frequency`], [`path_frequency`]): the lowest
 //! drum-visible natural frequency along the segment. A mode is
 //! drum-visible when its coupling to the drums (the norm of the drum
 //! forces `K_de phi` that its mass-normalised shape `phi` produces) is at
