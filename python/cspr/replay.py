@@ -169,14 +169,87 @@ def cable_colors(fr: Frames, tmax: float) -> list:
     """Colour of each cable in each frame (F lists of 8 hex strings): slack
     ones :data:`SLACK_COLOR`, the others on :data:`TENSION_SCALE` from 0 to
     `tmax` N."""
+    return tension_colors(fr.tension, fr.slack, tmax)
+
+
+def tension_colors(tension: np.ndarray, slack: np.ndarray, tmax: float) -> list:
+    """Colour of each cable in each frame (nested lists of hex or rgb
+    strings, the shape of `tension` (F, m), N): :data:`SLACK_COLOR` where
+    `slack` (F, m) bool, else on :data:`TENSION_SCALE` from 0 to `tmax` N."""
     from plotly.colors import sample_colorscale
 
-    u = np.clip(fr.tension / tmax, 0.0, 1.0) if tmax > 0 else np.zeros_like(fr.tension)
+    tension = np.asarray(tension, dtype=float)
+    u = np.clip(tension / tmax, 0.0, 1.0) if tmax > 0 else np.zeros_like(tension)
     # One sampling call for every value; rgb(...) strings.
     flat = sample_colorscale(TENSION_SCALE, [float(v) for v in u.ravel()])
     out = np.array(flat, dtype=object).reshape(u.shape)
-    out[fr.slack] = SLACK_COLOR
+    out[np.asarray(slack, dtype=bool)] = SLACK_COLOR
     return out.tolist()
+
+
+def cable_segment(a, b, color: str, slack: bool, text: str) -> dict:
+    """The frame data of one cable: a line from `a` to `b` (3,), m, rounded
+    to :data:`DIGITS`, of `color`, dashed :data:`SLACK_DASH` if `slack`,
+    with the hover text `text` (" (slack)" added if slack)."""
+    a, b = _round(a), _round(b)
+    return dict(
+        type="scatter3d",
+        x=[a[0], b[0]],
+        y=[a[1], b[1]],
+        z=[a[2], b[2]],
+        line=dict(color=color, width=6, dash=SLACK_DASH if slack else "solid"),
+        hovertext=text + (" (slack)" if slack else ""),
+    )
+
+
+def tension_colorbar(tmax: float, title: str, x: float = 0.56):
+    """A marker-less ``Scatter3d`` that shows the colour bar of the tension
+    scale, 0 to `tmax` N."""
+    import plotly.graph_objects as go
+
+    return go.Scatter3d(
+        x=[None], y=[None], z=[None], mode="markers", showlegend=False, hoverinfo="skip",
+        marker=dict(
+            color=[0.0, tmax], cmin=0.0, cmax=tmax, colorscale=TENSION_SCALE, size=0.1,
+            colorbar=dict(title=dict(text=title), x=x, y=0.55, len=0.6, thickness=12),
+        ),
+    )  # fmt: skip
+
+
+def animation_controls(names: Sequence[str], fps: float) -> Tuple[list, list]:
+    """``(updatemenus, sliders)`` of a figure layout: Play/Pause buttons
+    playing `fps` frames per second and a time slider with one step per
+    frame name (the frame's time, s)."""
+    period_ms = 1000.0 / fps
+    updatemenus = [
+        dict(
+            type="buttons", direction="left", x=0.02, y=0.02, xanchor="left", yanchor="bottom",
+            showactive=False,
+            buttons=[
+                dict(label="Play", method="animate",
+                     args=[None, {"frame": {"duration": period_ms, "redraw": True},
+                                  "transition": {"duration": 0}, "fromcurrent": True,
+                                  "mode": "immediate"}]),
+                dict(label="Pause", method="animate",
+                     args=[[None], {"frame": {"duration": 0, "redraw": False},
+                                    "transition": {"duration": 0}, "mode": "immediate"}]),
+            ],
+        )
+    ]  # fmt: skip
+    sliders = [
+        dict(
+            active=0, x=0.12, y=0.0, len=0.5, yanchor="bottom",
+            currentvalue=dict(prefix="t = ", suffix=" s"),
+            transition={"duration": 0},
+            steps=[
+                dict(method="animate", label=name,
+                     args=[[name], {"frame": {"duration": 0, "redraw": True},
+                                    "transition": {"duration": 0}, "mode": "immediate"}])
+                for name in names
+            ],
+        )
+    ]  # fmt: skip
+    return updatemenus, sliders
 
 
 def figure_dict(
@@ -252,20 +325,8 @@ def figure_dict(
         )  # fmt: skip
 
     def cable(j: int, c: int) -> dict:
-        a, b = _round(fr.exits[c]), _round(fr.attachments[j, c])
-        return dict(
-            type="scatter3d",
-            x=[a[0], b[0]],
-            y=[a[1], b[1]],
-            z=[a[2], b[2]],
-            line=dict(
-                color=colors[j][c],
-                width=6,
-                dash=SLACK_DASH if fr.slack[j, c] else "solid",
-            ),
-            hovertext=f"{CABLE_NAMES[c]}: {fr.tension[j, c]:.3f} N"
-            + (" (slack)" if fr.slack[j, c] else ""),
-        )
+        return cable_segment(fr.exits[c], fr.attachments[j, c], colors[j][c], bool(fr.slack[j, c]),
+                             f"{CABLE_NAMES[c]}: {fr.tension[j, c]:.3f} N")
 
     def box_mesh(j: int) -> dict:
         b = _round(fr.box[j])
@@ -294,17 +355,7 @@ def figure_dict(
         **scene,
     )  # fmt: skip
     # The colour bar of the tension scale (a marker-less trace).
-    fig.add_trace(
-        go.Scatter3d(
-            x=[None], y=[None], z=[None], mode="markers", showlegend=False, hoverinfo="skip",
-            marker=dict(
-                color=[0.0, tmax], cmin=0.0, cmax=tmax, colorscale=TENSION_SCALE, size=0.1,
-                colorbar=dict(title=dict(text="cable T [N]" if fr.per_cable else "pair T [N]"),
-                              x=0.56, y=0.55, len=0.6, thickness=12),
-            ),
-        ),
-        **scene,
-    )  # fmt: skip
+    fig.add_trace(tension_colorbar(tmax, "cable T [N]" if fr.per_cable else "pair T [N]"), **scene)
 
     panel = dict(row=1, col=2)
     if fr.per_cable:
@@ -343,7 +394,7 @@ def figure_dict(
         return [cable(j, c) for c in range(8)] + [box_mesh(j), box_lines(j), cursor(j)]
 
     names = [f"{ft:.3f}" for ft in fr.t]
-    period_ms = 1000.0 / fr.fps
+    updatemenus, sliders = animation_controls(names, fr.fps)
     caption = "cables coloured by tension; magenta dashed: slack" + (
         f"<br>{fr.note}" if fr.note else ""
     )
@@ -369,34 +420,8 @@ def figure_dict(
         xaxis=dict(title="t [s]", range=[float(t[0]), float(t[-1])]),
         yaxis=dict(title="cable tension [N]" if fr.per_cable else "pair tension [N]",
                    range=y_range),
-        updatemenus=[
-            dict(
-                type="buttons", direction="left", x=0.02, y=0.02, xanchor="left", yanchor="bottom",
-                showactive=False,
-                buttons=[
-                    dict(label="Play", method="animate",
-                         args=[None, {"frame": {"duration": period_ms, "redraw": True},
-                                      "transition": {"duration": 0}, "fromcurrent": True,
-                                      "mode": "immediate"}]),
-                    dict(label="Pause", method="animate",
-                         args=[[None], {"frame": {"duration": 0, "redraw": False},
-                                        "transition": {"duration": 0}, "mode": "immediate"}]),
-                ],
-            )
-        ],
-        sliders=[
-            dict(
-                active=0, x=0.12, y=0.0, len=0.5, yanchor="bottom",
-                currentvalue=dict(prefix="t = ", suffix=" s"),
-                transition={"duration": 0},
-                steps=[
-                    dict(method="animate", label=names[j],
-                         args=[[names[j]], {"frame": {"duration": 0, "redraw": True},
-                                            "transition": {"duration": 0}, "mode": "immediate"}])
-                    for j in range(len(fr))
-                ],
-            )
-        ],
+        updatemenus=updatemenus,
+        sliders=sliders,
     )  # fmt: skip
     out = fig.to_dict()
     out["frames"] = [
@@ -471,6 +496,12 @@ def html(robot, result, fps: float = DEFAULT_FPS, *, plan=None, summary: Optiona
         slack_threshold=slack_threshold,
         title=title,
     )
+    return page(fig)
+
+
+def page(fig: dict) -> str:
+    """The self-contained HTML page of the figure dict `fig` (plotly.js
+    embedded, :data:`JUMP_SCRIPT` for ``#t=`` links)."""
     import plotly.io as pio
 
     return pio.to_html(
@@ -517,6 +548,8 @@ def replay(
     plan=None,
     summary: Optional[Mapping] = None,
     overwrite: bool = False,
+    slack_threshold: Optional[float] = None,
+    title: Optional[str] = None,
 ) -> str:
     """Writes the 3D replay of `result` to `path`: one self-contained HTML
     file (plotly.js embedded; opens offline).
@@ -535,13 +568,34 @@ def replay(
     replaced unless `overwrite` (``FileExistsError``); the file is written
     to a temporary name in the same folder, then renamed.
 
+    With a ``cspr.CableRobot`` (any robot) the replay is
+    :func:`cspr.replay_general.replay`'s: `result` is a mapping or an
+    object (a tracking result) with ``t`` (N,) s, ``q`` (N, P) poses,
+    ``cable_tension`` (N, m) N and optionally ``q_ref`` (N, P); `plan` and
+    `summary` are not used with it (TypeError if given), and a cable is
+    slack where its tension is <= `slack_threshold` N (default 0).
+
     Needs plotly (a dependency of cspr); raises ImportError with
     :data:`PLOTLY_HINT` without it.
     """
     if not have_plotly():
         raise ImportError(PLOTLY_HINT)
+    if isinstance(robot, _cspr.CableRobot):
+        from . import replay_general
+
+        for name, value in (("plan", plan), ("summary", summary)):
+            if value is not None:
+                raise TypeError(f"{name}: not used with a cspr.CableRobot (only with a cspr.Robot)")
+        return replay_general.replay(
+            robot, result, path, fps,
+            slack_threshold=0.0 if slack_threshold is None else slack_threshold,
+            title=title, overwrite=overwrite, where="result",
+        )  # fmt: skip
+    if slack_threshold is not None or title is not None:
+        raise TypeError("slack_threshold, title: only with a cspr.CableRobot (a cspr.Robot's "
+                        "come from the summary)")
     if not isinstance(robot, _cspr.Robot):
-        raise TypeError(f"robot: expected a cspr.Robot, got {type(robot).__name__}")
+        raise TypeError(f"robot: expected a cspr.Robot or a cspr.CableRobot, got {type(robot).__name__}")
     if not isinstance(result, (_cspr.SimResult, Mapping)):
         raise TypeError(f"result: expected a cspr.SimResult or a mapping of its arrays, "
                         f"got {type(result).__name__}")
@@ -553,9 +607,18 @@ def replay(
         raise TypeError(f"overwrite: expected True or False, got {overwrite!r}")
     text = html(robot, result, fps, plan=plan, summary=summary)
     note = frame_note(result, fps)
+    write_page(text, path, overwrite)
+    return note
+
+
+def write_page(text: str, path: Dest, overwrite: bool = False) -> None:
+    """Writes `text` to `path`, a file name or an open text file. An
+    existing file is not replaced unless `overwrite` (``FileExistsError``);
+    the text goes to a temporary name in the same folder, then is renamed,
+    so that `path` is never a partial file."""
     if hasattr(path, "write"):
         path.write(text)
-        return note
+        return
     path = os.fspath(path)
     if os.path.lexists(path) and not overwrite:
         raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
@@ -568,7 +631,6 @@ def replay(
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
-    return note
 
 
 def frame_note(result, fps: float = DEFAULT_FPS) -> str:

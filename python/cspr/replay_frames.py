@@ -116,6 +116,35 @@ def box_corners(robot) -> np.ndarray:
     return box_corners_at((0, 0, 0), (robot.ee_width, robot.ee_length, robot.ee_height))
 
 
+def frame_times(t: np.ndarray, fps: float) -> Tuple[float, str, np.ndarray, np.ndarray]:
+    """The frames of a run logged at times `t` (N,), s, increasing, at
+    `fps` frames per second: ``(fps, note, times, rows)``, the frame rate
+    used and its note (see :func:`frame_rate`), the frame times (F,) =
+    ``t[0] + j / fps``, s, and the log row nearest each (F,) int."""
+    t = np.asarray(t, dtype=float)
+    fps, note = frame_rate(float(t[-1] - t[0]), fps)
+    n_frames = _frame_count(float(t[-1] - t[0]), fps)
+    ft = t[0] + np.arange(n_frames) / fps
+    k = np.clip(np.searchsorted(t, ft), 1, len(t) - 1) if len(t) > 1 else np.zeros(n_frames, int)
+    if len(t) > 1:
+        k = np.where(np.abs(t[k - 1] - ft) <= np.abs(t[k] - ft), k - 1, k)
+    return fps, note, ft, k
+
+
+def any_within_frame(t: np.ndarray, ft: np.ndarray, fps: float, flags: np.ndarray) -> np.ndarray:
+    """(F, m) bool: `flags` (N, m), one row per log time `t` (N,) s, true at
+    any log row within half a frame period (``0.5 / fps`` s) of each frame
+    time `ft` (F,) s, or, where no row is that close, at the first row after
+    (so that an interval shorter than a frame still shows)."""
+    t = np.asarray(t, dtype=float)
+    flags = np.asarray(flags, dtype=bool)
+    lo = np.searchsorted(t, ft - 0.5 / fps, side="left")
+    hi = np.searchsorted(t, ft + 0.5 / fps, side="left")
+    hi = np.maximum(hi, lo + 1)
+    csum = np.vstack([np.zeros((1, flags.shape[1]), int), np.cumsum(flags, axis=0)])
+    return (csum[np.minimum(hi, len(t))] - csum[lo]) > 0
+
+
 @dataclass
 class Frames:
     """The frames of a replay, one per 1/fps s of the run.
@@ -172,14 +201,9 @@ def frames(
     if not (math.isfinite(slack_threshold) and slack_threshold >= 0):
         raise invalid("slack_threshold", f"expected a finite number of N >= 0, got {show(slack_threshold)}")
     t = np.asarray(run["t"], dtype=float)
-    fps, note = frame_rate(float(t[-1] - t[0]), fps)
+    fps, note, ft, k = frame_times(t, fps)
+    n_frames = len(ft)
     q_all = np.asarray(run["q"], dtype=float)
-    n_frames = _frame_count(float(t[-1] - t[0]), fps)
-    ft = t[0] + np.arange(n_frames) / fps
-    # The log row nearest each frame time.
-    k = np.clip(np.searchsorted(t, ft), 1, len(t) - 1) if len(t) > 1 else np.zeros(n_frames, int)
-    if len(t) > 1:
-        k = np.where(np.abs(t[k - 1] - ft) <= np.abs(t[k] - ft), k - 1, k)
     q = q_all[k]
     rp = run.get("roll_pitch")
     rp = np.zeros((n_frames, 2)) if rp is None else np.asarray(rp, dtype=float)[k]
@@ -192,11 +216,5 @@ def frames(
         tension = np.asarray(run["cable_tension"], dtype=float).reshape(-1, 8)[k]
     else:
         tension = np.repeat(np.asarray(run["tension"], dtype=float)[k], 2, axis=1)
-    # Slack anywhere within half a frame period of the frame time.
-    slack_rows = log_slack(run, slack_threshold)
-    lo = np.searchsorted(t, ft - 0.5 / fps, side="left")
-    hi = np.searchsorted(t, ft + 0.5 / fps, side="left")
-    hi = np.maximum(hi, lo + 1)
-    csum = np.vstack([np.zeros((1, 8), int), np.cumsum(slack_rows, axis=0)])
-    slack = (csum[np.minimum(hi, len(t))] - csum[lo]) > 0
+    slack = any_within_frame(t, ft, fps, log_slack(run, slack_threshold))
     return Frames(fps, ft, k, q, rp, exits, world, box, tension, slack, per_cable, note)
