@@ -18,6 +18,10 @@ tension panel keeps each bucket's lowest and highest value, so a dip
 stays visible), and slack intervals of a pair closer than
 1 / :data:`MAX_SLACK_SHAPES` of the run drawn as one.
 
+With a ``cspr.CableRobot`` (any robot: spatial, point or planar, any
+number of cables) :func:`replay` draws the run through
+:mod:`cspr.replay_general`, with the helpers of this module.
+
 plotly is a dependency of cspr; in an environment without it everything
 but writing the HTML still works.
 """

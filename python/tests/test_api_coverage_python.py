@@ -1,5 +1,5 @@
 """The public functions written in Python (cspr.mujoco, cspr.replay,
-cspr.replay_frames, cspr.logfile, cspr.sim, cspr.outdir, cspr.dask) on hostile input, as test_api_coverage.py does for the bindings:
+cspr.replay_frames, cspr.replay_general, cspr.logfile, cspr.sim, cspr.outdir, cspr.dask) on hostile input, as test_api_coverage.py does for the bindings:
 one valid call each, then each argument replaced by each bad input class;
 finite output or a typed error with a message. Each module's entries are
 skipped with a reason when its optional dependency is missing."""
@@ -17,6 +17,7 @@ import cspr  # noqa: E402
 import cspr.logfile  # noqa: E402
 import cspr.outdir  # noqa: E402
 import cspr.replay_frames  # noqa: E402
+import cspr.replay_general  # noqa: E402
 import cspr.sim  # noqa: E402
 from conftest import SHORT  # noqa: E402
 from test_api_coverage import BAD, TYPED, hostile_call, valid_call  # noqa: E402
@@ -60,6 +61,16 @@ RUN = cspr.simulate(ROBOT, cspr.Scenario.from_toml_str(SHORT))
 RUN_ARRAYS = cspr.logfile.run_arrays(RUN)
 SUMMARY = RUN.summary()
 
+#: A short run of IPAnema 1 (any robot's replay): 11 rows over 0.2 s.
+CABLE_ROBOT = cspr.CableRobot.builtin("ipanema1")
+_T = np.linspace(0.0, 0.2, 11)
+_Q = np.tile(CABLE_ROBOT.home, (len(_T), 1))
+_Q[:, 0] += 0.05 * _T
+GENERAL_RUN = {
+    "t": _T, "q": _Q, "q_ref": _Q,
+    "cable_tension": np.linspace(0.0, 50.0, 8)[None, :] + 10.0 * _T[:, None],
+}  # fmt: skip
+
 #: name -> (a factory of the callable, the keyword arguments of a valid call).
 CALLS = {
     "mujoco.MujocoPlant": (lambda: mujoco().MujocoPlant,
@@ -80,6 +91,13 @@ CALLS = {
                           "tolerance": 1e-12, "iterations": 100}),
     "replay": (lambda: replay(), {"robot": ROBOT, "result": RUN, "path": "replay.html",
                                   "fps": 5.0, "overwrite": True}),
+    "replay (CableRobot)": (lambda: replay(),
+                            {"robot": CABLE_ROBOT, "result": GENERAL_RUN,
+                             "path": "replay_general.html", "fps": 5.0, "overwrite": True,
+                             "slack_threshold": 0.0}),
+    "replay_general.frames": (lambda: cspr.replay_general.frames,
+                              {"robot": CABLE_ROBOT, "run": GENERAL_RUN, "fps": 10.0,
+                               "slack_threshold": 0.0}),
     "dask.default_chunk_size": (lambda: chunk_size(), {"runs": 100, "worker_threads": 2}),
     "replay_frames.frames": (lambda: cspr.replay_frames.frames,
                              {"robot": ROBOT, "run": RUN_ARRAYS, "fps": 10.0,
