@@ -516,7 +516,9 @@ def figure_dict(
             zaxis=dict(title="z [m]", range=[float(lo3[2]), float(hi3[2])]),
             aspectmode="manual",
             aspectratio=dict(x=float(ratio[0]), y=float(ratio[1]), z=float(ratio[2])),
-            camera=dict(eye=dict(x=1.6, y=-1.5, z=0.9)),
+            # A planar robot seen from -y, facing its x-z plane.
+            camera=dict(eye=dict(x=0.0, y=-2.2, z=0.2) if robot.kind == "planar"
+                        else dict(x=1.6, y=-1.5, z=0.9)),
         ),
         xaxis=dict(title="t [s]", range=[float(t[0]), float(t[-1])]),
         yaxis=dict(title="cable tension [N]", range=y_range),

@@ -234,6 +234,22 @@ def test_platform_hull_edges_with_and_without_scipy():
     assert np.all(np.sum(direction > 1e-12, axis=1) == 1)  # each along one axis
 
 
+@needs_plotly
+def test_figure_platform_without_scipy_joins_every_two_attachments(monkeypatch):
+    robot = cspr.CableRobot.builtin("ipanema1")
+    run, rot, pos = circle_run(robot, n=21)
+    monkeypatch.setattr(rg, "have_scipy", lambda: False)
+    fig = rg.figure_dict(robot, run, 10)
+    fr = rg.frames(robot, run, 10)
+    vertices, edges = rg.platform_edges(robot, use_scipy=False)
+    for j, frame in enumerate(fig["frames"]):
+        tr = frame["data"][robot.cable_count]
+        assert list(tr["x"]).count(None) == len(edges) == 6
+        world = pos[fr.index[j]] + vertices @ rot[fr.index[j]].T
+        expect = np.array([world[i] for a, b in edges for i in (a, b)])
+        np.testing.assert_allclose(xyz(tr), expect, atol=5e-6)
+
+
 def test_tension_scale_falls_back_to_the_runs_largest():
     robot = cspr.CableRobot.builtin("point4")
     assert rg.tension_scale_max(robot, np.ones((3, 4))) == 100.0  # its f_max
