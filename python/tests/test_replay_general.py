@@ -362,3 +362,21 @@ def test_bad_results_through_cspr_replay_name_result(case, tmp_path):
     with pytest.raises(ValueError, match=r"result\['cable_tension'\]"):
         cspr.replay(robot, dict(run, cable_tension=run["cable_tension"].T), str(tmp_path / "a.html"))
     assert not os.listdir(tmp_path)
+
+
+def test_long_run_is_shown_at_a_lower_frame_rate():
+    from cspr.replay_frames import MAX_FRAMES
+
+    robot = cspr.CableRobot.builtin("point4")
+    t = np.array([0.0, 100.0, 200.0])
+    run = {"t": t, "q": np.tile(robot.home, (3, 1)), "cable_tension": np.full((3, 4), 5.0)}
+    fr = rg.frames(robot, run, 30)
+    assert len(fr) == MAX_FRAMES and "frames per second instead of 30" in fr.note
+
+
+@needs_plotly
+def test_a_result_without_reference_has_no_reference_path(case):
+    robot, run, _, _ = case
+    obj = types.SimpleNamespace(**dict(run, q_ref=None))
+    names = [tr.get("name") for tr in rg.figure_dict(robot, obj, 5)["data"]]
+    assert "reference path" not in names and "travelled path" in names
