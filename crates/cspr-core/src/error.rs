@@ -377,6 +377,24 @@ pub enum Error {
         /// the wrench).
         margin: f64,
     },
+    /// A pose of a reference or of a controller's command where no cable
+    /// tensions within their bounds supply the wrench it needs: the pose
+    /// lies outside the wrench-feasible workspace.
+    #[error(
+        "{what}: no feasible tension distribution at pose {}: max-min margin {margin:.6e} N \
+         (feasible when >= 0)",
+        Nums(.pose)
+    )]
+    WrenchInfeasible {
+        /// Where, e.g. `"reference sample 12"`.
+        what: String,
+        /// The pose, in the layout of the platform
+        /// ([`crate::model::Pose::to_vec`]).
+        pose: Vec<f64>,
+        /// The max-min margin there, N (< 0; `-inf` when even `f <= f_max`
+        /// cannot supply the wrench).
+        margin: f64,
+    },
     /// The wrench matrix does not have full row rank at this pose: the
     /// cables cannot balance every wrench, and `W W^T` is singular.
     #[error(

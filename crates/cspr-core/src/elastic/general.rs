@@ -146,6 +146,38 @@ impl CableRobot {
     }
 }
 
+impl CableRobot {
+    /// This robot with every winch given drum radius `radius` (m, > 0),
+    /// rotational inertia at the drum `inertia` (kg m^2, >= 0; the elastic
+    /// plant's free winches need it > 0) and viscous friction at the drum
+    /// `friction` (N m s/rad, >= 0). The home lengths do not change: a
+    /// winch angle is measured from the home pose.
+    ///
+    /// Errors: a value that is not finite ([`Error::NonFinite`]), a radius
+    /// that is not positive ([`Error::NonPositive`]), a negative inertia or
+    /// friction ([`Error::Negative`]), each naming `radius`, `inertia` or
+    /// `friction` and the value.
+    ///
+    /// ```
+    /// use cspr_core::model::CableRobot;
+    /// let r = CableRobot::builtin("point4").unwrap().with_winches(0.0675, 0.27, 0.0).unwrap();
+    /// assert_eq!(r.winches()[2].radius, 0.0675);
+    /// assert!(CableRobot::builtin("point4").unwrap().with_winches(0.0, 0.27, 0.0).is_err());
+    /// ```
+    pub fn with_winches(&self, radius: f64, inertia: f64, friction: f64) -> Result<CableRobot> {
+        check_positive("radius", radius)?;
+        check_non_negative("inertia", inertia)?;
+        check_non_negative("friction", friction)?;
+        let mut spec = self.spec().clone();
+        for w in &mut spec.winches {
+            w.radius = radius;
+            w.inertia = inertia;
+            w.friction = friction;
+        }
+        CableRobot::new(spec)
+    }
+}
+
 /// `ea` if it is finite, > 0 and at most [`MAX_CABLE_EA`]; errors name
 /// `field`.
 fn check_ea(field: &str, ea: f64) -> Result<f64> {

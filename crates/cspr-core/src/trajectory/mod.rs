@@ -47,6 +47,7 @@ pub mod optimal;
 pub mod options;
 pub mod path;
 pub mod plan;
+pub mod pose_move;
 pub mod segment;
 pub mod taut;
 pub mod time_law;
@@ -61,6 +62,7 @@ pub use feasibility::{Feasibility, RuleDurations, SegmentReport, WaypointReport}
 pub use options::{DurationRule, PlannerOptions};
 pub use path::{Corner, Path, PathPoint};
 pub use plan::Plan;
+pub use pose_move::{pose_move, MoveLaw, PoseMove};
 pub use segment::Segment;
 pub use time_law::TimeLaw;
 
