@@ -7,6 +7,22 @@
 //! - [`CascadePd`]: one evaluation, feedforward and feedback parts apart.
 //! - [`ControlLoop`]: the controller at its control period with zero-order
 //!   hold on a [`Reference`].
+//!
+//! For any [`CableRobot`](crate::model::CableRobot) (docs/robots.md):
+//! [`computed_torque`] (task-space PD, feedforward and tension
+//! distribution), [`winch_pd`] (joint-space PD with the statics
+//! feedforward), both ending in the winch law of [`general`], and
+//! [`measure`] (what they read: the pose, or only the winches).
+
+pub mod computed_torque;
+pub mod general;
+pub mod measure;
+pub mod winch_pd;
+
+pub use computed_torque::{ComputedTorque, ComputedTorqueOptions, TaskGains};
+pub use general::{Target, TorqueController, WinchGains};
+pub use measure::Measure;
+pub use winch_pd::{WinchPd, WinchPdOptions};
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};

@@ -34,6 +34,7 @@ pub mod log;
 pub mod options;
 pub mod period;
 pub mod run;
+pub mod track;
 
 pub use crate::plant::{Plant, RigidPlant};
 pub use log::{Log, SegmentSummary, SimResult, SlackInterval, SlackStop, Summary};
@@ -42,6 +43,7 @@ pub(crate) use period::check_plant_state;
 pub use period::{tick, tick_plant, Tick};
 pub(crate) use run::{initial_state, RunState};
 pub use run::{simulate, simulate_plant, step_count};
+pub use track::{track, TrackOptions, TrackResult, TrackSlack, TrackSummary};
 
 /// Small analytic references for tests.
 #[cfg(test)]
