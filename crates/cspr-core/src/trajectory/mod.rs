@@ -49,6 +49,7 @@ pub mod optimal;
 pub mod options;
 pub mod path;
 pub mod plan;
+pub mod pose_move;
 pub mod segment;
 pub mod shaper;
 pub mod taut;
@@ -65,6 +66,7 @@ pub use feasibility::{Feasibility, RuleDurations, SegmentReport, WaypointReport}
 pub use options::{DurationRule, PlannerOptions, Verify};
 pub use path::{Corner, Path, PathPoint};
 pub use plan::Plan;
+pub use pose_move::{pose_move, MoveLaw, PoseMove};
 pub use segment::Segment;
 pub use shaper::{Shaper, ShaperKind};
 pub use time_law::TimeLaw;
