@@ -34,3 +34,4 @@ from .replay import replay  # noqa: E402  (the 3D replay; needs the viz extra)
 __all__ += ["replay"]
 
 from . import paper  # noqa: E402,F401  (the paper's constants, cspr.paper)
+from . import general  # noqa: E402,F401  (cspr.general.TrackResult, of cspr.track with a CableRobot)

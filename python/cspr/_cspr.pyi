@@ -20,6 +20,8 @@ from typing import (
 import numpy as np
 import numpy.typing as npt
 
+from .general import TrackResult
+
 __version__: str
 __all__ = [
     "CascadePD",
@@ -63,6 +65,9 @@ __all__ = [
     "TENSION_METHODS",
     "wrench_feasible",
     "workspace_hull",
+    "ComputedTorque",
+    "WinchPD",
+    "move",
 ]
 
 # (4,) for one value or (N, 4) for a batch; payload: a float or (N,).
@@ -324,6 +329,9 @@ class CableRobot:
     def with_cables(self, ea: float, ca: float = 0.0) -> CableRobot:
         """This robot with every cable's axial stiffness ea (N, > 0) and
         damping ca (N s, >= 0): what ElasticPlant needs."""
+    def with_winches(self, radius: float, inertia: float, friction: float = 0.0) -> CableRobot:
+        """This robot with every winch's radius (m), inertia (kg m^2) and
+        viscous friction (N m s/rad)."""
     def to_toml(self) -> str:
         """The description as cspr TOML."""
     def to_json(self) -> str:
@@ -974,7 +982,7 @@ def simulate(
     "simulation.<name>" (see option_schema())."""
 
 def track(
-    robot: Robot,
+    robot: Union[Robot, CableRobot],
     q_ref: _Array,
     qd_ref: _Array,
     qdd_ref: _Array,
@@ -990,13 +998,88 @@ def track(
     progress: _Progress = None,
     plant: Optional[_Plant] = "cspr",
     segment: Optional[npt.ArrayLike] = None,
-) -> SimResult:
+    settle: Optional[bool] = None,
+    pretension: Optional[bool] = None,
+) -> Union[SimResult, TrackResult]:
     """Closed-loop tracking of a reference sampled at dt: q_ref, qd_ref,
     qdd_ref (N, 4), payload (kg, float or (N,)), segment (N,) ints. The
     plant starts at q0 (default: the first reference pose) and qd0
     (default: at rest); a plant object starts in its own state. controller
     as in simulate() (None: the default controller options). tension_min:
-    the former name of slack_threshold (DeprecationWarning)."""
+    the former name of slack_threshold (DeprecationWarning).
+
+    With a CableRobot: its elastic plant (plant "elastic"), controller a
+    ComputedTorque (default) or a WinchPD, q_ref (N, P), qd_ref and qdd_ref
+    (N, n) (cspr.move makes them), payload a float, substeps default 10,
+    settle (default True: at rest at the elastic equilibrium near the
+    first reference pose), pretension (default False: the winches at the
+    angles that stretch the cables to the closed-form tensions there);
+    returns a cspr.general.TrackResult. A reference sample without a
+    feasible tension distribution is refused before the run
+    (InfeasibleError with margin and pose)."""
+
+@final
+class ComputedTorque:
+    """Computed-torque control with tension distribution for a CableRobot
+    (docs/control_general.md): task-space PD (kp 1/s^2, kd 1/s, a float or
+    (n,)), feedforward M q''* + C + G, the tension distribution of method,
+    winch torques r sum f - J alpha''* - nu alpha'* with a PD on the winch
+    angles (winch_kp N m/rad, winch_kd N m s/rad). measure: "pose" or
+    "winches" (the pose estimated by forward kinematics)."""
+    def __new__(
+        cls,
+        robot: CableRobot,
+        kp: Optional[_Payload] = None,
+        kd: Optional[_Payload] = None,
+        method: str = "min_norm",
+        measure: Literal["pose", "winches"] = "pose",
+        stretch_compensation: bool = True,
+        winch_kp: Optional[_Payload] = None,
+        winch_kd: Optional[_Payload] = None,
+    ) -> ComputedTorque: ...
+    @property
+    def gains(self) -> tuple[_F64, _F64]: ...
+    @property
+    def winch_gains(self) -> tuple[_F64, _F64]: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def measure(self) -> str: ...
+    def torques(
+        self, state: _Array, pose: _Array, twist: _Array, accel: _Array, payload: float = 0.0
+    ) -> _F64:
+        """The winch torques (k,) of one step (a fresh controller)."""
+
+@final
+class WinchPD:
+    """Joint-space PD on the winch angles of a CableRobot with the statics
+    feedforward (kp N m/rad, kd N m s/rad, a float or (k,))."""
+    def __new__(
+        cls,
+        robot: CableRobot,
+        kp: Optional[_Payload] = None,
+        kd: Optional[_Payload] = None,
+        method: str = "min_norm",
+    ) -> WinchPD: ...
+    @property
+    def gains(self) -> tuple[_F64, _F64]: ...
+    @property
+    def method(self) -> str: ...
+    def torques(
+        self, state: _Array, pose: _Array, twist: _Array, accel: _Array, payload: float = 0.0
+    ) -> _F64:
+        """The winch torques (k,) of one step (a fresh controller)."""
+
+def move(
+    robot: CableRobot,
+    pose_a: _Array,
+    pose_b: _Array,
+    duration: float,
+    law: Literal["quintic", "cubic", "linear"] = "quintic",
+    dt: float = 0.001,
+) -> Dict[str, _F64]:
+    """Pose-to-pose move of a CableRobot's platform (straight line, slerp)
+    on law, sampled every dt: t (N,), q (N, P), qd (N, n), qdd (N, n)."""
 
 def simulate_batch(
     robot: Robot,

@@ -70,6 +70,14 @@ def general_plant():
     return cspr.ElasticPlant(POINT4, POINT4.home, hold_winches=True)
 
 
+#: The same robot with free winches, and a short move of it.
+POINT4_FREE = POINT4.with_winches(radius=0.02, inertia=1e-3, friction=0.0)
+MOVE = {"robot": POINT4_FREE, "pose_a": POINT4.home, "pose_b": POINT4.home + [0.01, 0.0, 0.01],
+        "duration": 0.05, "law": "quintic", "dt": 1e-3}
+STEP = {"state": general_plant().state(), "pose": POINT4.home, "twist": np.zeros(3),
+        "accel": np.zeros(3), "payload": 0.1}
+
+
 #: name -> (a factory of the callable, the keyword arguments of a valid call).
 #: Factories make a fresh object where the call changes its state.
 CALLS = {
@@ -92,6 +100,21 @@ CALLS = {
     "CableRobot.from_json_str": (lambda: cspr.CableRobot.from_json_str, {"text": CABLE.to_json()}),
     "CableRobot.from_robot": (lambda: cspr.CableRobot.from_robot, {"robot": ROBOT}),
     "CableRobot.with_cables": (lambda: CABLE.with_cables, {"ea": 2e5, "ca": 10.0}),
+    "CableRobot.with_winches": (
+        lambda: CABLE.with_winches, {"radius": 0.05, "inertia": 0.05, "friction": 0.01}
+    ),
+    "move": (lambda: cspr.move, MOVE),
+    "ComputedTorque": (
+        lambda: cspr.ComputedTorque,
+        {"robot": POINT4_FREE, "kp": 100.0, "kd": 20.0, "method": "min_norm", "measure": "pose",
+         "stretch_compensation": True, "winch_kp": 1.0, "winch_kd": 0.1},
+    ),
+    "ComputedTorque.torques": (lambda: cspr.ComputedTorque(POINT4_FREE).torques, STEP),
+    "WinchPD": (
+        lambda: cspr.WinchPD,
+        {"robot": POINT4_FREE, "kp": 1.0, "kd": 0.1, "method": "min_norm"},
+    ),
+    "WinchPD.torques": (lambda: cspr.WinchPD(POINT4_FREE).torques, STEP),
     "CableRobot.to_toml": (lambda: CABLE.to_toml, {}),
     "CableRobot.to_json": (lambda: CABLE.to_json, {}),
     "CableRobot.cable_lengths": (lambda: CABLE.cable_lengths, {"pose": CABLE_POSE}),

@@ -235,6 +235,26 @@ impl PyCableRobot {
         loaded(self.inner.with_cable_elasticity(ea, ca))
     }
 
+    /// This robot with every winch's drum radius `radius` (m, > 0),
+    /// inertia `inertia` (kg m^2 at the drum axis, >= 0) and viscous
+    /// friction `friction` (N m s/rad, >= 0, default 0): the data of free
+    /// winches on `cspr.ElasticPlant`, for robots whose files carry none.
+    #[pyo3(signature = (radius, inertia, friction = crate::convert::Real::of(0.0)),
+           text_signature = "($self, radius, inertia, friction=0.0)")]
+    fn with_winches(
+        &self,
+        radius: crate::convert::Real,
+        inertia: crate::convert::Real,
+        friction: crate::convert::Real,
+    ) -> PyResult<Self> {
+        let (r, j, nu) = (
+            radius.named("radius")?,
+            inertia.named("inertia")?,
+            friction.named("friction")?,
+        );
+        loaded(self.inner.with_winches(r, j, nu))
+    }
+
     /// The description as cspr TOML.
     fn to_toml(&self) -> String {
         self.inner.to_toml()

@@ -17,7 +17,8 @@
 //! The message of every exception is the Rust error's message. Where the
 //! error names a field or argument, the exception has it as `field`; an error
 //! in row `k` of a batch has `row = k`. An `InfeasibleError` also has
-//! `margin` (N, < 0) and `method`.
+//! `margin` (N, < 0) and `method`, and for a reference refused before a
+//! run (`cspr.track` of a CableRobot) `pose` (`method` None).
 
 use cspr_core::Error;
 use pyo3::prelude::*;
@@ -171,7 +172,7 @@ impl Kind {
             Error::NoConvergence { .. }
             | Error::PoseNoConvergence { .. }
             | Error::SolverFailed { .. } => Kind::Convergence,
-            Error::Infeasible { .. } => Kind::Infeasible,
+            Error::Infeasible { .. } | Error::WrenchInfeasible { .. } => Kind::Infeasible,
             Error::Io { .. } => Kind::File,
             _ => Kind::Cspr,
         }
@@ -259,19 +260,22 @@ pub fn at_row(e: Error, row: Option<usize>) -> PyErr {
         None => e.to_string(),
     };
     let err = new_error(Kind::of(&e), message, field_of(&e), row);
-    if let Error::Infeasible { method, margin } = e {
-        return Python::attach(|py| {
-            let exc = err.value(py);
-            match exc
-                .setattr("margin", margin)
-                .and_then(|()| exc.setattr("method", method))
-            {
-                Ok(()) => err.clone_ref(py),
-                Err(e) => e,
-            }
-        });
-    }
-    err
+    let (method, margin, pose) = match e {
+        Error::Infeasible { method, margin } => (Some(method), margin, None),
+        Error::WrenchInfeasible { margin, pose, .. } => (None, margin, Some(pose)),
+        _ => return err,
+    };
+    Python::attach(|py| {
+        let exc = err.value(py);
+        match exc
+            .setattr("margin", margin)
+            .and_then(|()| exc.setattr("method", method))
+            .and_then(|()| exc.setattr("pose", pose))
+        {
+            Ok(()) => err.clone_ref(py),
+            Err(e) => e,
+        }
+    })
 }
 
 /// A bad argument found by the bindings themselves (a wrong shape or type).

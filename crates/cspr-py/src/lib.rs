@@ -24,6 +24,7 @@ pub mod dynamics;
 pub mod elastic;
 mod elastic_plant;
 pub mod errors;
+mod general_control;
 pub mod guard;
 pub mod level;
 pub mod pairs;
@@ -75,6 +76,7 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
     elastic::register(m)?;
+    general_control::register(m)?;
     statics::register(m)?;
     Ok(())
 }

@@ -471,16 +471,26 @@ pub fn simulate<'py>(
 /// The plant starts at `q0` (default: the first reference pose) with rate
 /// `qd0` (default: at rest). `tension_min` is the former name of
 /// `slack_threshold` (it warns). Other options as in simulate().
+///
+/// With a `CableRobot` (any robot) the run is on its elastic plant
+/// (`plant="elastic"`, the default there), `controller` a
+/// `cspr.ComputedTorque` (default) or a `cspr.WinchPD`, the reference
+/// (N, P), (N, n), (N, n) (`cspr.move` makes one), `substeps` default 10,
+/// `settle` (default True: start at rest at the elastic equilibrium near
+/// the first reference pose) and `pretension` (default False); it returns
+/// a `cspr.general.TrackResult`. The options of the paper's robot only
+/// (q0, qd0, on_slack, slack_threshold, tension_min, progress, segment)
+/// are refused there.
 #[pyfunction]
 #[pyo3(signature = (
     robot, q_ref, qd_ref, qdd_ref, payload, controller = None, dt = None, substeps = None,
     q0 = None, qd0 = None, on_slack = None, slack_threshold = None, tension_min = None,
-    progress = None, plant = None, segment = None
-), text_signature = "(robot, q_ref, qd_ref, qdd_ref, payload, controller=None, dt=0.001, substeps=1, q0=None, qd0=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', segment=None)")]
+    progress = None, plant = None, segment = None, settle = None, pretension = None
+), text_signature = "(robot, q_ref, qd_ref, qdd_ref, payload, controller=None, dt=0.001, substeps=1, q0=None, qd0=None, on_slack='flag', slack_threshold=0.0, tension_min=None, progress=None, plant='cspr', segment=None, settle=None, pretension=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn track<'py>(
     py: Python<'py>,
-    robot: PyRef<'_, PyRobot>,
+    robot: &Obj<'py>,
     q_ref: &Obj<'py>,
     qd_ref: &Obj<'py>,
     qdd_ref: &Obj<'py>,
@@ -496,7 +506,51 @@ pub fn track<'py>(
     progress: Option<Obj<'py>>,
     plant: Option<Obj<'py>>,
     segment: Option<Obj<'py>>,
-) -> PyResult<PySimResult> {
+    settle: Option<Obj<'py>>,
+    pretension: Option<Obj<'py>>,
+) -> PyResult<Obj<'py>> {
+    let given = |o: &Option<Obj<'py>>| o.as_ref().is_some_and(|o| !o.is_none());
+    if let Ok(general) = robot.cast::<crate::cable_robot::PyCableRobot>() {
+        let paper_only = [
+            ("q0", &q0),
+            ("qd0", &qd0),
+            ("on_slack", &on_slack),
+            ("slack_threshold", &slack_threshold),
+            ("tension_min", &tension_min),
+            ("progress", &progress),
+            ("segment", &segment),
+        ];
+        if let Some((name, _)) = paper_only.iter().find(|(_, o)| given(o)) {
+            return Err(invalid_input(
+                name,
+                format!("track({name}=...) is an option of the paper's robot (a cspr.Robot), not of a CableRobot"),
+            ));
+        }
+        return crate::general_control::track(
+            py,
+            general.get(),
+            [q_ref, qd_ref, qdd_ref],
+            payload,
+            crate::general_control::GeneralTrack {
+                controller: controller.as_ref(),
+                dt: dt.as_ref(),
+                substeps: substeps.as_ref(),
+                plant: plant.as_ref(),
+                settle: settle.as_ref(),
+                pretension: pretension.as_ref(),
+            },
+        );
+    }
+    if let Some((name, _)) = [("settle", &settle), ("pretension", &pretension)]
+        .iter()
+        .find(|(_, o)| given(o))
+    {
+        return Err(invalid_input(
+            name,
+            format!("track({name}=...) is an option of a CableRobot's run"),
+        ));
+    }
+    let robot: PyRef<'_, PyRobot> = robot.extract()?;
     let segment = segment.filter(|s| !s.is_none());
     let tension_min = tension_min.filter(|t| !t.is_none());
     let threshold = match (slack_threshold.filter(|t| !t.is_none()), tension_min) {
@@ -561,5 +615,8 @@ pub fn track<'py>(
     let robot = robot.robot();
     let c = ControllerArg::parse("track", controller.as_ref(), &ControllerConfig::default())?
         .build(py, robot)?;
-    run.run(py, robot, &reference, &c, q0, qd0)
+    Ok(run
+        .run(py, robot, &reference, &c, q0, qd0)?
+        .into_pyobject(py)?
+        .into_any())
 }

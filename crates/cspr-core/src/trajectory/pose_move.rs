@@ -189,6 +189,13 @@ pub fn pose_move(
         write_twist(kind, &v, &w, &mut out.qd, k);
         write_twist(kind, &a, &alpha, &mut out.qdd, k);
     }
+    if out.qd.iter().chain(out.qdd.iter()).any(|v| !v.is_finite()) {
+        return Err(Error::invalid(
+            "duration",
+            Num(duration),
+            "is too short for this move: its velocity or acceleration overflows f64",
+        ));
+    }
     Ok(out)
 }
 
