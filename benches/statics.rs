@@ -3,7 +3,8 @@
 //! hull (WireX's published case).
 //!
 //! ```text
-//! cargo bench --bench statics
+//! cargo bench --bench statics                         # wall clock
+//! CSPR_BENCH_CLOCK=cpu cargo bench --bench statics     # the thread's CPU clock (not the hull)
 //! ```
 //!
 //! The poses are drawn uniformly in x in [-1.5, 1.5], y in [-1, 1], z in
@@ -23,6 +24,8 @@ use cspr::nalgebra::{DMatrix, UnitQuaternion, Vector3};
 use cspr::statics::distribution::{Method, Problem, TensionSolver};
 use cspr::statics::feasible::feasibility;
 use cspr::statics::hull::{workspace_hull_with, HullOptions};
+
+mod common;
 
 /// Poses of the bench.
 const POSES: usize = 10_000;
@@ -66,7 +69,7 @@ fn bench(c: &mut Criterion) {
         let mut solver = TensionSolver::new(method);
         solver.set_warm_start(false);
         g.bench_function(method.name(), |b| {
-            b.iter(|| {
+            common::run(b, &mut || {
                 let mut feasible = 0;
                 for w in &ws {
                     let p = Problem::new(w.as_view(), &wrench, &f_min, &f_max).unwrap();
@@ -78,7 +81,7 @@ fn bench(c: &mut Criterion) {
     }
     let mut solver = TensionSolver::new(Method::MaxMin);
     g.bench_function("max_min_margin", |b| {
-        b.iter(|| {
+        common::run(b, &mut || {
             let mut sum = 0.0;
             for w in &ws {
                 let p = Problem::new(w.as_view(), &wrench, &f_min, &f_max).unwrap();
@@ -110,7 +113,7 @@ fn bench(c: &mut Criterion) {
             "min_norm_path_cold"
         };
         g.bench_function(name, |b| {
-            b.iter(|| {
+            common::run(b, &mut || {
                 let mut feasible = 0;
                 for w in &path {
                     let p = Problem::new(w.as_view(), &wrench, &f_min, &f_max).unwrap();

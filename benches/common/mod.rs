@@ -64,22 +64,26 @@ pub fn process_cpu_time() -> Duration {
 /// Benches `f` under `name`, by wall clock or, with `CSPR_BENCH_CLOCK=cpu`,
 /// by the thread's CPU clock.
 pub fn bench<R>(c: &mut Criterion, name: &str, mut f: impl FnMut() -> R) {
+    c.bench_function(name, |b| run(b, &mut f));
+}
+
+/// Times `f` in `b` by wall clock or, with `CSPR_BENCH_CLOCK=cpu`, by the
+/// thread's CPU clock (for benches inside a group).
+pub fn run<R>(b: &mut criterion::Bencher<'_>, f: &mut impl FnMut() -> R) {
     let cpu_clock =
         cfg!(target_os = "linux") && std::env::var("CSPR_BENCH_CLOCK").is_ok_and(|v| v == "cpu");
-    c.bench_function(name, |b| {
-        if cpu_clock {
-            #[cfg(target_os = "linux")]
-            b.iter_custom(|iters| {
-                let start = thread_cpu_time();
-                for _ in 0..iters {
-                    black_box(f());
-                }
-                thread_cpu_time() - start
-            });
-        } else {
-            b.iter(&mut f);
-        }
-    });
+    if cpu_clock {
+        #[cfg(target_os = "linux")]
+        b.iter_custom(|iters| {
+            let start = thread_cpu_time();
+            for _ in 0..iters {
+                black_box(f());
+            }
+            thread_cpu_time() - start
+        });
+    } else {
+        b.iter(f);
+    }
 }
 
 /// Benches the rigid closed-loop tick (`cspr::sim::tick`: the default

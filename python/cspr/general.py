@@ -94,7 +94,7 @@ class TrackResult:
         line per slack interval."""
         s = self.summary()
         lines = [
-            f"{s['robot']}: {s['steps']} steps, {s['duration']:.3f} s, payload {s['payload']} kg",
+            f"{s['robot'] or 'cable robot'}: {s['steps']} steps, {s['duration']:.3f} s, payload {s['payload']} kg",
             f"max position error {1e3 * s['max_position_error']:.4f} mm, "
             f"max orientation error {np.degrees(s['max_orientation_error']):.4f} deg",
             f"tension {s['min_tension']:.3f} N (cable {s['min_tension_cable']}) to "
