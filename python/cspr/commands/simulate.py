@@ -16,6 +16,7 @@ import cspr
 
 from .. import logfile
 from ..outdir import MANIFEST, OutputDir
+from . import elastic as _elastic
 from . import progress as _progress
 from .common import (
     CliError,
@@ -70,7 +71,9 @@ SIMULATION = (
         choices=("cspr", "mujoco", "elastic"),
         default="cspr",
         help="plant model: cspr (rigid cables, the default), mujoco, or elastic (6-DOF, "
-        "elastic tension-only cables; adds the roll/pitch, cable-tension and spectrum figures)",
+        "elastic tension-only cables; prints the slack intervals of each cable, the largest "
+        "tilt and the lowest natural frequency met, and adds the roll/pitch, cable-tension "
+        "and spectrum figures)",
     ),
 )
 
@@ -204,6 +207,8 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
             progress.done()
     summary = result.summary()
     say(report(result, waypoint_names(plan)))
+    if result.roll_pitch is not None:
+        say(_elastic.report(robot, result))
 
     run_log = logfile.run_arrays(result, plan, args.dt)
     written = write_outputs(out, args, robot, run_log, summary, plan, say)
