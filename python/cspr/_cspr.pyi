@@ -717,7 +717,10 @@ class Feasibility:
         values), feasible, level_margin (N, the weakest of the 8 cables held
         level), level (no cable slack at rest); segments: index, from, to, duration (s), payload,
         min_tension (N), min_pair (0-based), min_time (s), min_az (m/s^2),
-        min_az_time (s)."""
+        min_az_time (s), level_margin (N, the lowest over the reference
+        poses at the check times, held level at rest with the segment's
+        payload), level_margin_q and level_margin_time (s) where it occurs,
+        level (every pose along the segment can be held level)."""
 
 @final
 class Scenario:

@@ -478,7 +478,11 @@ impl PyFeasibility {
     /// The report as a dict: feasible, waypoints (index, name, q, payload,
     /// tension, feasible, level_margin (N, the weakest of the 8 cables held
     /// level), level (level_margin > 0: no cable slack at rest)) and segments (index, from, to, duration, payload,
-    /// min_tension, min_pair (0-based), min_time, min_az, min_az_time).
+    /// min_tension, min_pair (0-based), min_time, min_az, min_az_time,
+    /// level_margin (N, the lowest over the reference poses at the check
+    /// times, held level at rest with the segment's payload),
+    /// level_margin_q and level_margin_time (s, plan time) where it occurs,
+    /// level (level_margin > 0: every pose along it can be held level)).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         d.set_item("feasible", self.inner.feasible())?;
@@ -509,6 +513,10 @@ impl PyFeasibility {
             e.set_item("min_time", r.min_time)?;
             e.set_item("min_az", r.min_az)?;
             e.set_item("min_az_time", r.min_az_time)?;
+            e.set_item("level_margin", r.level_margin)?;
+            e.set_item("level_margin_q", r.level_margin_q.as_slice().to_vec())?;
+            e.set_item("level_margin_time", r.level_margin_time)?;
+            e.set_item("level", r.level())?;
             s.append(e)?;
         }
         d.set_item("segments", s)?;

@@ -12,8 +12,11 @@ use crate::control::CascadePd;
 use crate::model::sizes::{PairVector, PoseVector};
 
 impl Plan {
-    /// Static tensions at every waypoint and the lowest reference tension
-    /// of every segment (inverse dynamics at the segment's check times).
+    /// Static tensions at every waypoint, the lowest reference tension of
+    /// every segment (inverse dynamics at the segment's check times) and
+    /// the lowest level margin of the poses the segment passes through
+    /// (the drum-given level split at rest, with the segment's payload, at
+    /// the reference pose of each check time).
     ///
     /// The payload at a waypoint is the one held there at rest: the heavier
     /// of the payloads of the segments that arrive and leave (an object is
@@ -47,6 +50,7 @@ impl Plan {
         for (k, s) in self.segments.iter().enumerate() {
             let (t, pair, min_tension) = s.min_tension(robot)?;
             let (t_az, min_az) = s.min_az();
+            let (t_level, q_level, level_margin) = s.min_level_margin(robot)?;
             segments.push(SegmentReport {
                 index: k,
                 from: self.names[k].clone(),
@@ -58,6 +62,9 @@ impl Plan {
                 min_time: self.starts[k] + t,
                 min_az,
                 min_az_time: self.starts[k] + t_az,
+                level_margin,
+                level_margin_q: q_level,
+                level_margin_time: self.starts[k] + t_level,
             });
         }
         Ok(Feasibility {
@@ -153,6 +160,23 @@ pub struct SegmentReport {
     pub min_az: f64,
     /// Plan time where it occurs, s.
     pub min_az_time: f64,
+    /// The lowest [`Robot::level_margin`] (the weakest of the eight cables
+    /// of the drum-given split holding the pose level at rest, with the
+    /// segment's payload) over the reference poses at the check times, N.
+    /// `<= 0`: the segment passes through a pose that cannot be held level.
+    pub level_margin: f64,
+    /// The reference pose where it occurs, m and rad.
+    pub level_margin_q: PoseVector,
+    /// Plan time where it occurs, s.
+    pub level_margin_time: f64,
+}
+
+impl SegmentReport {
+    /// `true` when every pose along the segment can be held level with all
+    /// eight cables taut (`level_margin > 0`).
+    pub fn level(&self) -> bool {
+        self.level_margin > 0.0
+    }
 }
 
 /// Feasibility of a plan: static tensions at the waypoints and the lowest
@@ -206,6 +230,12 @@ impl Feasibility {
     /// The waypoints where a cable goes slack at rest (level margin <= 0).
     pub fn slack_waypoints(&self) -> impl Iterator<Item = &WaypointReport> {
         self.waypoints.iter().filter(|w| !w.level())
+    }
+
+    /// The segments that pass through a pose that cannot be held level
+    /// (level margin <= 0 at a check time).
+    pub fn unlevel_segments(&self) -> impl Iterator<Item = &SegmentReport> {
+        self.segments.iter().filter(|s| !s.level())
     }
 }
 
@@ -348,6 +378,31 @@ impl fmt::Display for Feasibility {
                 )?;
             }
         }
+        let unlevel: Vec<&SegmentReport> = self.unlevel_segments().collect();
+        if !unlevel.is_empty() {
+            writeln!(
+                f,
+                "WARNING: {} of {} segments pass through poses that cannot be held level (a cable of the drum-given split at rest is slack); the end-effector tilts there:",
+                unlevel.len(),
+                self.segments.len()
+            )?;
+            for s in unlevel {
+                let q = &s.level_margin_q;
+                writeln!(
+                    f,
+                    "  segment {} ({} -> {}): at t = {:.3} s, pose ({:.3}, {:.3}, {:.3}) m, {:.2} deg, weakest cable {:.3} N",
+                    s.index,
+                    s.from,
+                    s.to,
+                    s.level_margin_time,
+                    q.x,
+                    q.y,
+                    q.z,
+                    q.w.to_degrees(),
+                    s.level_margin
+                )?;
+            }
+        }
         if self.feasible() {
             write!(f, "Feasible: every pair tension is positive.")
         } else {
@@ -439,5 +494,79 @@ mod tests {
             text.contains("INFEASIBLE") && text.contains("waypoint 1 (w1) tensions ["),
             "{text}"
         );
+    }
+
+    /// The report's level margin of each segment is the lowest over its
+    /// reference poses (checked against a finer sweep of the plan itself),
+    /// and a segment through a pose that cannot be held level is warned
+    /// about with its pose and margin; a level plan is not.
+    #[test]
+    fn segments_through_poses_that_cannot_be_held_level_are_warned_about() {
+        let robot = Robot::paper();
+        let (a, b) = fig5();
+        let centre = v(0.6, 0.6, 0.6, 0.0);
+        let o = opts();
+        let segs = vec![
+            Segment::plan(&robot, &centre, &a, Payload::NONE, &o).unwrap(),
+            Segment::plan(&robot, &a, &b, Payload::point(0.2), &o).unwrap(),
+            Segment::plan(&robot, &b, &centre, Payload::NONE, &o).unwrap(),
+        ];
+        let plan = Plan::new(segs, None).unwrap();
+        let rep = plan.feasibility(&robot).unwrap();
+        for (k, s) in rep.segments.iter().enumerate() {
+            let seg = &plan.segments()[k];
+            let start = plan.starts[k];
+            // The pose named is the plan's at that time, with that margin.
+            let q = plan.sample(s.level_margin_time).q;
+            assert!((q - s.level_margin_q).amax() < 1e-12, "{s:?}");
+            let m = robot.level_margin(&q, seg.payload()).unwrap();
+            assert!((m - s.level_margin).abs() < 1e-12, "{s:?}");
+            // No pose of a sweep four times finer is much lower.
+            let n = 4000;
+            let swept = (0..=n)
+                .map(|i| {
+                    let t = start + seg.duration() * i as f64 / n as f64;
+                    robot
+                        .level_margin(&plan.sample(t).q, seg.payload())
+                        .unwrap()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(swept <= s.level_margin + 1e-12, "{s:?}");
+            assert!(s.level_margin - swept < 1e-3, "{s:?}: swept {swept}");
+        }
+        // The move between the corners of Figure 5 cannot be held level
+        // along the way, and the report names it.
+        let unlevel: Vec<usize> = rep.unlevel_segments().map(|s| s.index).collect();
+        assert!(unlevel.contains(&1), "{rep}");
+        let text = rep.to_string();
+        assert!(text.contains("cannot be held level"), "{text}");
+        for s in rep.unlevel_segments() {
+            let line = format!(
+                "segment {} ({} -> {}): at t = {:.3} s, pose ({:.3}, {:.3}, {:.3}) m",
+                s.index,
+                s.from,
+                s.to,
+                s.level_margin_time,
+                s.level_margin_q.x,
+                s.level_margin_q.y,
+                s.level_margin_q.z
+            );
+            assert!(text.contains(&line), "{line}\n{text}");
+            assert!(text.contains(&format!("weakest cable {:.3} N", s.level_margin)));
+        }
+        // Small moves near the centre hold level all along: no warning.
+        let c2 = v(0.55, 0.65, 0.5, 0.0);
+        let plan = Plan::new(
+            vec![
+                Segment::plan(&robot, &centre, &c2, Payload::NONE, &o).unwrap(),
+                Segment::plan(&robot, &c2, &centre, Payload::point(0.1), &o).unwrap(),
+            ],
+            None,
+        )
+        .unwrap();
+        let rep = plan.feasibility(&robot).unwrap();
+        assert_eq!(rep.unlevel_segments().count(), 0, "{rep}");
+        assert!(rep.segments.iter().all(|s| s.level_margin > 0.2), "{rep}");
+        assert!(!rep.to_string().contains("cannot be held level"));
     }
 }

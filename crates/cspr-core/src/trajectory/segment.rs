@@ -422,6 +422,20 @@ impl Segment {
         Ok(best)
     }
 
+    /// Lowest [`Robot::level_margin`] of the reference poses at the check
+    /// times, held at rest with the segment's payload: `(t, q, margin)`.
+    pub fn min_level_margin(&self, robot: &Robot) -> Result<(f64, PoseVector, f64)> {
+        let mut best = (0.0, self.path.a, f64::INFINITY);
+        for t in self.check_times() {
+            let q = self.sample(t).q;
+            let m = robot.level_margin(&q, self.payload)?;
+            if m < best.2 {
+                best = (t, q, m);
+            }
+        }
+        Ok(best)
+    }
+
     /// Errors when the static tension somewhere on the path (the limit of a
     /// slow motion) is below `tension_min`: then no duration keeps it.
     fn check_static_tension(&self, robot: &Robot, tension_min: f64) -> Result<()> {
