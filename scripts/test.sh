@@ -75,5 +75,6 @@ fi
 "$PY" scripts/robustness_table.py --check
 scripts/fuzz.sh
 "$PY" scripts/planning_page.py --check
+"$PY" scripts/level_tracking.py --check
 "$PY" scripts/elastic_page.py --check
 "$PY" scripts/test_timings.py --check
