@@ -160,10 +160,6 @@ enum Fix {
 /// The buffers of the closed-form computations.
 #[derive(Debug, Default, Clone)]
 struct Work {
-    /// `W` of the last [`Work::project`], column-major n x m: a copy, so
-    /// that the loops below read contiguous slices instead of indexing a
-    /// strided view.
-    w: Vec<f64>,
     /// `W_F W_F^T`, column-major n x n, then its Cholesky factor.
     gram: Vec<f64>,
     /// The right-hand side, then `y = (W_F W_F^T)^-1 rhs` (n).
@@ -193,18 +189,18 @@ impl Work {
     /// [`Work::project`] for `n = p.dof()`.
     #[inline(always)]
     fn project_n(&mut self, n: usize, p: &Problem<'_>, mid: bool, f: &mut [f64]) -> bool {
-        self.w.clear();
-        for j in 0..p.cables() {
-            self.w
-                .extend_from_slice(p.wrench_matrix.column(j).as_slice());
-        }
         self.gram.clear();
         self.gram.resize(n * n, 0.0);
         self.y.clear();
         self.y.extend_from_slice(p.wrench);
-        let Work { w, gram, y, state } = self;
+        let Work { gram, y, state } = self;
         let y = &mut y[..n];
-        for (j, (col, fj)) in w.chunks_exact(n).zip(f.iter_mut()).enumerate() {
+        // Each column of W is contiguous (the view's row stride is 1): the
+        // loops read it as a slice instead of indexing the view.
+        let w = &p.wrench_matrix;
+        for (j, fj) in f.iter_mut().enumerate() {
+            let column = w.column(j);
+            let col = &column.as_slice()[..n];
             let value = match state[j] {
                 Fix::Free if mid => 0.5 * (p.f_min[j] + p.f_max[j]),
                 Fix::Free => 0.0,
@@ -226,7 +222,9 @@ impl Work {
         if !cholesky_solve(gram, n, y) {
             return false;
         }
-        for (j, (col, fj)) in w.chunks_exact(n).zip(f.iter_mut()).enumerate() {
+        for (j, fj) in f.iter_mut().enumerate() {
+            let column = w.column(j);
+            let col = &column.as_slice()[..n];
             if state[j] == Fix::Free {
                 let mut s = 0.0;
                 for (&wi, &yi) in col.iter().zip(y.iter()) {
@@ -239,9 +237,10 @@ impl Work {
     }
 
     /// `W_j^T y` of the last [`Work::project`].
-    fn wty(&self, j: usize) -> f64 {
-        let n = self.y.len();
-        self.w[j * n..(j + 1) * n]
+    fn wty(&self, p: &Problem<'_>, j: usize) -> f64 {
+        p.wrench_matrix
+            .column(j)
+            .as_slice()
             .iter()
             .zip(&self.y)
             .map(|(w, y)| w * y)
@@ -474,8 +473,8 @@ impl TensionSolver {
             Fix::Free => f[j] >= p.f_min[j] - tol && f[j] <= p.f_max[j] + tol,
             // Stationarity f + W^T y - mu_lo + mu_hi = 0 with the bound's
             // multiplier >= 0.
-            Fix::Lower => f[j] + self.work.wty(j) >= -tol,
-            Fix::Upper => -(f[j] + self.work.wty(j)) >= -tol,
+            Fix::Lower => f[j] + self.work.wty(p, j) >= -tol,
+            Fix::Upper => -(f[j] + self.work.wty(p, j)) >= -tol,
         })
     }
 
@@ -540,8 +539,8 @@ impl TensionSolver {
             for (j, fj) in f.iter().enumerate() {
                 let mu = match self.work.state[j] {
                     Fix::Free => continue,
-                    Fix::Lower => fj + self.work.wty(j),
-                    Fix::Upper => -(fj + self.work.wty(j)),
+                    Fix::Lower => fj + self.work.wty(p, j),
+                    Fix::Upper => -(fj + self.work.wty(p, j)),
                 };
                 if mu < -eps && worst.map_or(true, |(_, w)| mu < w) {
                     worst = Some((j, mu));
