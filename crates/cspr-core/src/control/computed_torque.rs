@@ -20,6 +20,8 @@
 use crate::control::general::{per_entry, Core, Target, TorqueController, WinchGains};
 use crate::control::general::{DEFAULT_WINCH_DAMPING, DEFAULT_WINCH_FREQUENCY};
 use crate::control::measure::{Measure, WinchEstimator};
+use crate::dynamics::inverse::Motion;
+use crate::dynamics::platform::ExternalLoad;
 use crate::error::{check_non_negative, check_positive, Result};
 use crate::model::platform::SPATIAL_DOF;
 use crate::model::{CableRobot, PlatformKind, Pose};
@@ -248,16 +250,19 @@ impl TorqueController for ComputedTorque {
                 + self.gains.kd[i] * (target.twist[i] - twist[i])
                 + self.gains.kp[i] * e[i];
         }
-        let r = &self.core.robot;
-        let payload = self.core.payload;
         let mut wrench = [0.0; SPATIAL_DOF];
-        r.mass_times_into(&pose, payload, &accel[..n], &mut wrench[..n])?;
-        let (mut c, mut g) = ([0.0; SPATIAL_DOF], [0.0; SPATIAL_DOF]);
-        r.velocity_terms_into(&pose, &twist[..n], payload, &mut c[..n])?;
-        r.gravity_terms_into(&pose, payload, &mut g[..n])?;
-        for i in 0..n {
-            wrench[i] += c[i] + g[i];
-        }
+        let motion = Motion {
+            pose,
+            twist: &twist[..n],
+            accel: &accel[..n],
+        };
+        let load = ExternalLoad {
+            wrench: None,
+            payload: self.core.payload,
+        };
+        self.core
+            .robot
+            .required_wrench_into(&motion, &load, &mut wrench[..n])?;
         self.core
             .distribute(&pose, &wrench[..n], "the computed-torque command")?;
         self.core.winch_law(&reference, target, state, tau)

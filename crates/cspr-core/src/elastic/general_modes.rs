@@ -14,8 +14,8 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::general::{GeneralElasticModel, GeneralElasticPlant};
-use super::modes::RK4_LIMIT;
-use crate::error::{check_positive, Error, Result};
+use super::modes::check_stable_step;
+use crate::error::{check_positive, Result};
 use crate::model::cable_robot::CableRobot;
 use crate::model::platform::Pose;
 
@@ -148,23 +148,12 @@ impl GeneralElasticPlant {
     /// Checks that an RK4 step `h` (s) is stable at the current
     /// configuration: `h ω_max <= 2 sqrt(2)` with the highest natural
     /// frequency, winches as the plant has them. The error
-    /// ([`Error::TimestepTooLarge`], naming `field`) says the limit and a
+    /// ([`Error::TimestepTooLarge`](crate::Error::TimestepTooLarge), naming `field`) says the limit and a
     /// step with a margin of two. Errors also for `h` not finite or <= 0.
     pub fn check_timestep(&self, field: &str, h: f64) -> Result<()> {
         check_positive(field, h)?;
         let f = self.natural_frequencies(self.hold_winches())?;
-        let highest = f.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-        let limit = RK4_LIMIT / (std::f64::consts::TAU * highest);
-        if h > limit {
-            return Err(Error::TimestepTooLarge {
-                field: field.to_string(),
-                timestep: h,
-                highest_frequency: highest,
-                stable_below: limit,
-                suggested: 0.5 * limit,
-            });
-        }
-        Ok(())
+        check_stable_step(field, h, f.iter().fold(0.0_f64, |a, v| a.max(v.abs())))
     }
 }
 
@@ -172,6 +161,7 @@ impl GeneralElasticPlant {
 mod tests {
     use super::*;
     use crate::elastic::ElasticPlant;
+    use crate::error::Error;
     use crate::{Payload, Robot};
 
     /// The paper's robot through the general plant has the frequencies of

@@ -208,19 +208,26 @@ impl ElasticPlant {
     /// and a step with a margin of two. Errors also for `h` not finite or <= 0.
     pub fn check_timestep(&self, field: &str, h: f64, hold_drums: bool) -> Result<()> {
         crate::error::check_positive(field, h)?;
-        let f = self.highest_frequency(hold_drums)?;
-        let limit = RK4_LIMIT / (std::f64::consts::TAU * f);
-        if h > limit {
-            return Err(Error::TimestepTooLarge {
-                field: field.to_string(),
-                timestep: h,
-                highest_frequency: f,
-                stable_below: limit,
-                suggested: 0.5 * limit,
-            });
-        }
-        Ok(())
+        check_stable_step(field, h, self.highest_frequency(hold_drums)?)
     }
+}
+
+/// `Ok` when an RK4 step `h` (s) is stable for the highest natural
+/// frequency `f` (Hz), `h 2 pi f <= 2 sqrt(2)`; else
+/// [`Error::TimestepTooLarge`] naming `field`, with the limit and a step
+/// with a margin of two.
+pub fn check_stable_step(field: &str, h: f64, f: f64) -> Result<()> {
+    let limit = RK4_LIMIT / (std::f64::consts::TAU * f);
+    if h > limit {
+        return Err(Error::TimestepTooLarge {
+            field: field.to_string(),
+            timestep: h,
+            highest_frequency: f,
+            stable_below: limit,
+            suggested: 0.5 * limit,
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -186,7 +186,7 @@ pub fn check_reference(
 
 /// Runs `controller` on the elastic plant of `robot` carrying `payload`
 /// (kg) along the reference `q`, `qd`, `qdd` (N x P, N x n, N x n,
-/// sampled every `options.dt`; [`crate::trajectory::pose_move`] makes
+/// sampled every `options.dt`; [`crate::trajectory::pose_move()`] makes
 /// one). The controller is told the payload and reset first.
 ///
 /// Errors: a reference that is refused before the run
