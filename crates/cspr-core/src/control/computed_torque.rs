@@ -21,7 +21,6 @@ use crate::control::general::{per_entry, Core, Target, TorqueController, WinchGa
 use crate::control::general::{DEFAULT_WINCH_DAMPING, DEFAULT_WINCH_FREQUENCY};
 use crate::control::measure::{Measure, WinchEstimator};
 use crate::dynamics::inverse::Motion;
-use crate::dynamics::platform::ExternalLoad;
 use crate::error::{check_non_negative, check_positive, Result};
 use crate::model::platform::SPATIAL_DOF;
 use crate::model::{CableRobot, PlatformKind, Pose};
@@ -250,21 +249,13 @@ impl TorqueController for ComputedTorque {
                 + self.gains.kd[i] * (target.twist[i] - twist[i])
                 + self.gains.kp[i] * e[i];
         }
-        let mut wrench = [0.0; SPATIAL_DOF];
         let motion = Motion {
             pose,
             twist: &twist[..n],
             accel: &accel[..n],
         };
-        let load = ExternalLoad {
-            wrench: None,
-            payload: self.core.payload,
-        };
         self.core
-            .robot
-            .required_wrench_into(&motion, &load, &mut wrench[..n])?;
-        self.core
-            .distribute(&pose, &wrench[..n], "the computed-torque command")?;
+            .distribute(&motion, "the computed-torque command")?;
         self.core.winch_law(&reference, target, state, tau)
     }
 

@@ -20,6 +20,8 @@
 
 use nalgebra::DMatrix;
 
+use crate::dynamics::inverse::Motion;
+use crate::dynamics::platform::ExternalLoad;
 use crate::error::{
     check_all_finite, check_len, check_non_negative, check_positive, Error, Result,
 };
@@ -229,12 +231,21 @@ impl Core {
         Pose::from_slice_named("target.pose", r.kind(), target.pose)
     }
 
-    /// The forces of the tension distribution that supply `wrench` (n
-    /// entries: the wrench the cables must apply) at `pose` into
-    /// `self.forces`; an infeasible one is [`Error::WrenchInfeasible`]
-    /// naming `what`, the pose and the max-min margin.
-    pub(crate) fn distribute(&mut self, pose: &Pose, wrench: &[f64], what: &str) -> Result<()> {
+    /// The forces of the tension distribution that supply the wrench
+    /// `M ẍ + C + G` of `motion` carrying the payload
+    /// ([`CableRobot::required_wrench_into`]) into `self.forces`; an
+    /// infeasible one is [`Error::WrenchInfeasible`] naming `what`, the
+    /// pose and the max-min margin.
+    pub(crate) fn distribute(&mut self, motion: &Motion<'_>, what: &str) -> Result<()> {
         let n = self.robot.dof();
+        let load = ExternalLoad {
+            wrench: None,
+            payload: self.payload,
+        };
+        let mut wrench = [0.0; SPATIAL_DOF];
+        self.robot
+            .required_wrench_into(motion, &load, &mut wrench[..n])?;
+        let pose = &motion.pose;
         self.robot.wrench_matrix_into(pose, &mut self.w)?;
         let mut held = [0.0; SPATIAL_DOF];
         for i in 0..n {

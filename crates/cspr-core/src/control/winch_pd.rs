@@ -16,9 +16,7 @@
 use crate::control::general::{Core, Target, TorqueController, WinchGains};
 use crate::control::general::{DEFAULT_WINCH_DAMPING, DEFAULT_WINCH_FREQUENCY};
 use crate::dynamics::inverse::Motion;
-use crate::dynamics::platform::ExternalLoad;
 use crate::error::{check_non_negative, Result};
-use crate::model::platform::SPATIAL_DOF;
 use crate::model::CableRobot;
 use crate::statics::distribution::Method;
 
@@ -99,22 +97,13 @@ impl TorqueController for WinchPd {
 
     fn torques_into(&mut self, state: &[f64], target: &Target<'_>, tau: &mut [f64]) -> Result<()> {
         let reference = self.core.check(state, target, tau)?;
-        let n = self.core.robot.dof();
-        let mut wrench = [0.0; SPATIAL_DOF];
         let motion = Motion {
             pose: reference,
             twist: target.twist,
             accel: target.accel,
         };
-        let load = ExternalLoad {
-            wrench: None,
-            payload: self.core.payload,
-        };
         self.core
-            .robot
-            .required_wrench_into(&motion, &load, &mut wrench[..n])?;
-        self.core
-            .distribute(&reference, &wrench[..n], "the reference of the winch PD")?;
+            .distribute(&motion, "the reference of the winch PD")?;
         self.core.winch_law(&reference, target, state, tau)
     }
 
