@@ -3,9 +3,11 @@
 # into a local virtualenv (.venv) so nothing outside the checkout changes.
 #
 #     scripts/test.sh          # every unit, property and integration test
-#     scripts/test.sh --full   # also the long studies: every docs check
-#                              # (generated blocks up to date), the 10 000-run
-#                              # Monte Carlo and a minute of fuzzing
+#     scripts/test.sh --full   # also the lints (clippy, rustdoc), the build
+#                              # of the benches and examples, and the long
+#                              # studies: every docs check (generated blocks
+#                              # up to date), the 10 000-run Monte Carlo and
+#                              # a minute of fuzzing
 set -euo pipefail
 cd "$(dirname "$0")/.."
 full=0
@@ -43,17 +45,18 @@ if ! command -v chromium >/dev/null 2>&1; then
 fi
 
 cargo fmt --all --check
-cargo clippy --workspace --all-targets --quiet -- -D warnings
+# Each cargo command selects the whole workspace (the extension's crate has
+# no Rust tests), so that it reuses the crates the extension's build
+# compiled: the features of every common crate are the same (Cargo.toml,
+# profile.ci).
 if cargo nextest --version >/dev/null 2>&1; then
-  cargo nextest run --workspace --exclude cspr-py --no-fail-fast --cargo-profile ci
+  cargo nextest run --workspace --lib --bins --tests --no-fail-fast --cargo-profile ci
 else
   echo "scripts/test.sh: cargo-nextest is not installed; running cargo test instead" \
     "(cargo install cargo-nextest --locked for nextest)" >&2
-  cargo test --workspace --exclude cspr-py --no-fail-fast --quiet --lib --bins --tests --profile ci
+  cargo test --workspace --no-fail-fast --quiet --lib --bins --tests --profile ci
 fi
-cargo test --workspace --exclude cspr-py --doc --quiet --profile ci
-cargo bench --no-run --quiet --profile ci
-RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+cargo test --workspace --doc --quiet --profile ci
 
 "$PY" -m pytest python/tests -q
 # The stub matches the compiled module (names, signatures, defaults).
@@ -62,6 +65,11 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 if [ "$full" = 0 ]; then
   exit 0
 fi
+# Lints, and the targets no test runs: the benches and the examples build.
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+cargo bench --workspace --no-run --quiet --profile ci
+cargo build --workspace --examples --quiet --profile ci
 # Every docs script, in --check mode: the generated blocks of its page are up to date.
 "$PY" scripts/paper_table.py --check
 "$PY" scripts/bench_table.py --check

@@ -32,22 +32,27 @@ RECORD = os.path.join(docblocks.ROOT, "docs", "data", "test_timings.tsv")
 LINE = re.compile(r"^\++ \[(\d+) s\] (.*)$")
 
 #: The stages, each the commands whose text starts with one of its
-#: prefixes (first match wins); the rest is "other".
+#: prefixes (first match wins); the rest is "other". The steps after the
+#: script's test of ``--full`` (``FULL_MARK``) are the stages of ``--full``,
+#: named with its prefix.
 STAGES: List[Tuple[str, Tuple[str, ...]]] = [
     ("install: venv, PyPI, the extension's build", ("python3 -m venv", ".venv/bin/python -m pip",
                                                      "MATURIN_PEP517_ARGS", "PY=")),
     ("Chromium (apt)", ("command -v chromium", "apt-get", "DEBIAN_FRONTEND")),
-    ("cargo fmt and clippy", ("cargo fmt", "cargo clippy")),
+    ("cargo fmt", ("cargo fmt",)),
+    ("lints: clippy and rustdoc", ("cargo clippy", "RUSTDOCFLAGS", "cargo doc")),
     ("Rust tests: build and run (nextest)", ("cargo nextest",)),
     ("doctests", ("cargo test",)),
-    ("benches built", ("cargo bench",)),
-    ("cargo doc", ("RUSTDOCFLAGS", "cargo doc")),
+    ("benches and examples built", ("cargo bench", "cargo build")),
     ("Python tests (pytest)", (".venv/bin/python -m pytest",)),
     ("stub check (stubtest)", (".venv/bin/python -m mypy.stubtest",)),
-    ("--full: 10 000-run Monte Carlo", (".venv/bin/python examples/monte_carlo.py",)),
-    ("--full: fuzzing (build and a run per target)", ("scripts/fuzz.sh",)),
-    ("--full: docs checks", (".venv/bin/python scripts/",)),
+    ("10 000-run Monte Carlo", (".venv/bin/python examples/monte_carlo.py",)),
+    ("fuzzing (build and a run per target)", ("scripts/fuzz.sh",)),
+    ("docs checks", (".venv/bin/python scripts/",)),
 ]
+
+#: The echoed test after which the script goes on only with ``--full``.
+FULL_MARK = "'[' 1 = 0 ']'"
 
 
 def parse_log(path: str) -> List[Tuple[int, str]]:
@@ -81,20 +86,22 @@ def write_record(note: str, total: int, steps: List[Tuple[int, str]]) -> None:
             f.write(f"{start}\t{cmd}\n")
 
 
-def stage_of(cmd: str) -> str:
+def stage_of(cmd: str, full: bool) -> str:
     for name, prefixes in STAGES:
         if cmd.startswith(prefixes):
-            return name
+            return f"--full: {name}" if full else name
     return "other"
 
 
 def stage_times(total: int, steps: List[Tuple[int, str]]) -> Dict[str, int]:
-    """Seconds per stage, in the order of STAGES."""
-    times = {name: 0 for name, _ in STAGES}
-    times["other"] = 0
+    """Seconds per stage, in the order the run met them."""
+    times: Dict[str, int] = {}
     ends = [s for s, _ in steps[1:]] + [total]
+    full = False
     for (start, cmd), end in zip(steps, ends):
-        times[stage_of(cmd)] += end - start
+        full = full or cmd == FULL_MARK
+        name = stage_of(cmd, full)
+        times[name] = times.get(name, 0) + end - start
     return times
 
 

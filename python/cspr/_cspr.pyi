@@ -53,6 +53,7 @@ __all__ = [
     "Gains",
     "State",
     "_paper_constants",
+    "_csv_rows",
     "workspace",
     "ElasticPlant",
     "ElasticEquilibrium",
@@ -1138,6 +1139,10 @@ def option_schema() -> Dict[str, Dict[str, Dict[str, Any]]]:
     """The option sets and their fields, from the core's schema: group ->
     field -> {"type": "float" | "int" | "bool" | "str", "choices": list or
     None, "nullable", "default", "doc"} (and "minimum" for integers)."""
+
+def _csv_rows(rows: _F64) -> str:
+    """The CSV lines of the 2-D float array `rows`, each number as repr()
+    writes it (logfile.write_csv writes log.csv with it)."""
 
 def _paper_constants() -> Dict[str, Union[float, List[float]]]:
     """The paper's constants (cspr.paper reads them): FIG6_Q0, FIG6_TAU0,

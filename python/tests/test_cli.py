@@ -9,6 +9,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import cspr
 from cspr import cli, logfile, outdir, plots
@@ -102,6 +104,25 @@ def test_csv_columns_and_rows_match_result(paper_run):
     plan = cspr.Scenario.paper().plan(cspr.Robot.paper())
     qdd = np.asarray(plan.sample(1e-3)["qdd"])[: len(result.t), 2]
     np.testing.assert_array_equal(data[: len(qdd), col["zdd_ref [m/s^2]"]], qdd)
+
+
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=1, max_size=12))
+def test_csv_numbers_are_written_as_repr_writes_them(values):
+    """The Rust formatter of log.csv writes every float as Python's repr()
+    (the shortest text that reads back to the same bits)."""
+    a = np.array(values, dtype=float)
+    rows = cspr._cspr._csv_rows(np.ascontiguousarray(np.vstack([a, a[::-1]])))
+    expect = ",".join(map(repr, a.tolist())) + "\n" + ",".join(map(repr, a[::-1].tolist())) + "\n"
+    assert rows == expect
+
+
+def test_csv_numbers_at_the_edges_of_the_notations():
+    edges = [0.0, -0.0, 1e-4, 9.999e-5, 1e-5, 1e15, 9.999999999999998e15, 1e16, 5e-324,
+             2.2250738585072014e-308, 1.7976931348623157e308, 0.1 + 0.2, 123456789.125]
+    a = np.array(edges + [-x for x in edges])
+    assert cspr._cspr._csv_rows(a.reshape(1, -1)) == ",".join(map(repr, a.tolist())) + "\n"
+    with pytest.raises(cspr.InvalidInputError, match="rows"):
+        cspr._cspr._csv_rows(np.zeros((4, 3))[:, ::2])
 
 
 def test_npz_matches_csv(paper_run):
@@ -527,7 +548,7 @@ def _sigint_run(tmp_path, wait_for):
 
     out = tmp_path / "out"
     child = subprocess.Popen(
-        [sys.executable, "-m", "cspr.cli", "simulate", "--out", str(out), "--format", "both"],
+        [sys.executable, "-m", "cspr.cli", "simulate", "--out", str(out), "--format", "both", "--quiet"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -563,7 +584,8 @@ def test_ctrl_c_exits_130_and_leaves_a_consistent_folder(tmp_path, when):
     assert code == 130, err
     assert "interrupted" in err and "Traceback" not in err
     outdir.OutputDir(str(out))  # accepted as it is, without --force
-    assert cli.main(["simulate", "--out", str(out), "--quiet"]) == 0
+    # The next run accepts the folder (what it writes there does not matter).
+    assert cli.main(["simulate", "--out", str(out), *FAST]) == 0
     assert no_partial_files(out)
 
 

@@ -289,21 +289,6 @@ def offline(argv):
     return cmd
 
 
-def headless(url, *args, timeout=240):
-    argv = [
-        chromium(),
-        "--headless",
-        "--no-sandbox",
-        "--enable-unsafe-swiftshader",
-        "--hide-scrollbars",
-        "--window-size=1400,800",
-        "--virtual-time-budget=10000",
-        *args,
-        url,
-    ]
-    return subprocess.run(offline(argv), capture_output=True, text=True, timeout=timeout)
-
-
 @pytest.fixture(scope="module")
 def paper_html(paper, tmp_path_factory):
     robot, scenario, result, _, _ = paper
@@ -312,23 +297,39 @@ def paper_html(paper, tmp_path_factory):
     return path
 
 
+@pytest.fixture(scope="module")
+def page(paper_html):
+    """The paper replay open in one headless Chromium with the network off
+    (loaded once: the tests read its DOM and move it to other times with
+    ``#t=`` links, as a user's link does)."""
+    import browser
+
+    argv = [chromium(), "--headless", "--no-sandbox", "--enable-unsafe-swiftshader",
+            "--hide-scrollbars", "--window-size=1400,800"]
+    p = browser.Page(offline(argv))
+    try:
+        p.open(paper_html.as_uri())
+        yield p
+    finally:
+        p.close()
+
+
 @needs_plotly
 @needs_chromium
-def test_chromium_renders_plotly_offline(paper_html):
-    done = headless(paper_html.as_uri(), "--dump-dom")
-    dom = done.stdout
-    assert done.returncode == 0, done.stderr[-2000:]
+def test_chromium_renders_plotly_offline(page):
+    dom = page.dom()
     assert 'class="main-svg"' in dom  # plotly's SVG layers
     assert "gl-container" in dom and "<canvas" in dom  # the WebGL canvas of the 3D scene
     assert "slider-container" in dom and "updatemenu-container" in dom
 
 
-def _shot(path, tmp_path, name, t):
+def _shot(page, tmp_path, name, t):
     import matplotlib.image
 
     png = tmp_path / f"{name}.png"
-    done = headless(f"{path.as_uri()}#t={t}", f"--screenshot={png}")
-    assert done.returncode == 0 and png.exists(), done.stderr[-2000:]
+    page.run(f"window.location.hash = '#t={t}'")
+    page.settle(5000)
+    page.screenshot(str(png))
     img = np.asarray(matplotlib.image.imread(str(png)))[..., :3]
     return np.round(img * 255).astype(int)
 
@@ -343,7 +344,7 @@ def _near(img, hex_or_rgb, tol=40):
 
 @needs_plotly
 @needs_chromium
-def test_chromium_screenshot_shows_cables_and_slack(paper, paper_html, tmp_path):
+def test_chromium_screenshot_shows_cables_and_slack(paper, page, tmp_path):
     robot, _, _, run, summary = paper
     fr = frames(robot, run, 30)
     colors = cable_colors(fr, float(run["tension"].max()))
@@ -352,7 +353,7 @@ def test_chromium_screenshot_shows_cables_and_slack(paper, paper_html, tmp_path)
     j_slack = int(np.argmin(np.abs(fr.t - t_slack)))
     j_taut = int(np.nonzero(~fr.slack.any(axis=1))[0][0])
     for name, j in (("taut", j_taut), ("slack", j_slack)):
-        img = _shot(paper_html, tmp_path, name, f"{fr.t[j]:.3f}")
+        img = _shot(page, tmp_path, name, f"{fr.t[j]:.3f}")
         view = img[:, : int(0.6 * img.shape[1])]  # the 3D view
         # Not blank: a good share of the pixels are drawn.
         assert (img.min(axis=-1) < 230).mean() > 0.05
@@ -369,7 +370,7 @@ def test_chromium_screenshot_shows_cables_and_slack(paper, paper_html, tmp_path)
 
 @needs_plotly
 @needs_chromium
-def test_chromium_shows_slack_shorter_than_a_frame(paper, paper_html, tmp_path):
+def test_chromium_shows_slack_shorter_than_a_frame(paper, page, tmp_path):
     """The two shortest slack intervals of the paper scenario (20 and 24 ms,
     less than a frame period) show as slack cables in the browser at the
     frame nearest their middle. test_paper_slack_intervals_show_at_their_times
@@ -381,6 +382,6 @@ def test_chromium_shows_slack_shorter_than_a_frame(paper, paper_html, tmp_path):
         assert iv["end"] - iv["start"] < 1 / 30
         j = int(np.argmin(np.abs(fr.t - 0.5 * (iv["start"] + iv["end"]))))
         assert fr.slack[j, 2 * iv["pair"]] and fr.slack[j, 2 * iv["pair"] + 1]
-        img = _shot(paper_html, tmp_path, f"short{k}", f"{fr.t[j]:.3f}")
+        img = _shot(page, tmp_path, f"short{k}", f"{fr.t[j]:.3f}")
         view = img[:, : int(0.6 * img.shape[1])]
         assert _near(view, SLACK_COLOR, tol=60) > 30, iv  # (0 at a taut time, above)

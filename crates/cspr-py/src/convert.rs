@@ -463,22 +463,38 @@ pub(crate) fn parse_at_most<'py>(
         }
     };
     let mut data = try_vec(name, view.len())?;
-    let py = ob.py();
-    for (i, &v) in view.iter().enumerate() {
-        // A long copy answers Ctrl-C too (the GIL is held here).
-        if i % SIGNAL_CHECK_EVERY == 0 {
-            py.check_signals()?;
+    let copy = |values: &mut dyn Iterator<Item = f64>, data: &mut Vec<f64>| {
+        let py = ob.py();
+        for (i, v) in values.enumerate() {
+            // A long copy answers Ctrl-C too (the GIL is held here).
+            if i % SIGNAL_CHECK_EVERY == 0 {
+                py.check_signals()?;
+            }
+            if let Err(e) = check(name, v) {
+                let field = match (rows, width) {
+                    (None, 0) => name.to_string(),
+                    (Some(_), 0) => format!("{name}[{i}]"),
+                    (None, w) => format!("{name}[{}]", i % w),
+                    (Some(_), w) => format!("{name}[{}, {}]", i / w, i % w),
+                };
+                return Err(to_py(check(&field, v).err().unwrap_or(e)));
+            }
+            data.push(v);
         }
-        if let Err(e) = check(name, v) {
-            let field = match (rows, width) {
-                (None, 0) => name.to_string(),
-                (Some(_), 0) => format!("{name}[{i}]"),
-                (None, w) => format!("{name}[{}]", i % w),
-                (Some(_), w) => format!("{name}[{}, {}]", i / w, i % w),
-            };
-            return Err(to_py(check(&field, v).err().unwrap_or(e)));
-        }
-        data.push(v);
+        Ok(())
+    };
+    // The same order (row-major) on every path; a contiguous array is read
+    // as a slice and a strided one (a broadcast, a transpose) with its fixed
+    // number of dimensions, both many times faster than a dynamic-dimension
+    // iterator.
+    if let Some(slice) = view.as_slice() {
+        copy(&mut slice.iter().copied(), &mut data)?;
+    } else if let Ok(v) = view.view().into_dimensionality::<numpy::ndarray::Ix1>() {
+        copy(&mut v.iter().copied(), &mut data)?;
+    } else if let Ok(v) = view.view().into_dimensionality::<numpy::ndarray::Ix2>() {
+        copy(&mut v.iter().copied(), &mut data)?;
+    } else {
+        copy(&mut view.iter().copied(), &mut data)?;
     }
     Ok((data, rows))
 }

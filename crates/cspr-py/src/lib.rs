@@ -20,6 +20,7 @@ pub mod batch;
 pub mod cable_robot;
 pub mod control;
 pub mod convert;
+pub mod csv;
 pub mod dynamics;
 pub mod elastic;
 pub mod elastic_plant;
@@ -73,6 +74,7 @@ fn _cspr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(schema::option_schema, m)?)?;
     results::register(m)?;
     m.add_function(wrap_pyfunction!(paper::_paper_constants, m)?)?;
+    m.add_function(wrap_pyfunction!(csv::_csv_rows, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::workspace, m)?)?;
     m.add_function(wrap_pyfunction!(simd::simd, m)?)?;
     elastic::register(m)?;

@@ -193,8 +193,9 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
 
     options = planner_options(args)
     plan = scenario.plan(robot, controller=ctl, **options)
-    say(feasibility_report(plan, robot, scenario, ctl, options))
-    say("")
+    if not args.quiet:  # the rule table plans every segment again: only when printed
+        say(feasibility_report(plan, robot, scenario, ctl, options))
+        say("")
     progress = _progress.Progress(stderr, "simulating") if not args.quiet else None
     try:
         result = cspr.simulate(

@@ -29,6 +29,7 @@
 //! and summary).
 
 mod book;
+pub mod csv;
 pub mod elastic;
 pub mod log;
 pub mod options;
