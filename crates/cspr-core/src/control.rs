@@ -14,6 +14,7 @@
 //! feedforward), both ending in the winch law of [`general`], and
 //! [`measure`] (what they read: the pose, or only the winches).
 
+pub(crate) mod cascade_lanes;
 pub mod computed_torque;
 pub mod general;
 pub mod measure;
@@ -27,11 +28,9 @@ pub use winch_pd::{WinchPd, WinchPdOptions};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::InverseDynamics;
 use crate::error::{
     check_all_finite, check_finite, check_non_negative, check_positive, Error, Result,
 };
-use crate::kinematics::Cables;
 use crate::model::robot::Robot;
 use crate::model::sizes::{PairVector, PAIRS};
 use crate::reference::{RefSample, Reference};
@@ -374,33 +373,17 @@ impl CascadePd {
     /// Errors when A(Q*) is singular.
     #[inline]
     pub fn feedforward(&self, r: &RefSample) -> Result<PairVector> {
-        Ok(self.reference_terms(&self.model.cables(&r.q), r)?.tau)
-    }
-
-    /// Feedforward torque (in `tau`), and the tension and drum rates of the
-    /// controller's inverse dynamics at `r`, from the cable geometry `c`
-    /// of Q*.
-    #[inline(always)]
-    fn reference_terms(&self, c: &Cables, r: &RefSample) -> Result<InverseDynamics> {
-        let payload = match self.mass {
-            MassModel::Known => r.payload,
-            MassModel::Nominal => crate::Payload::NONE,
-        };
-        // tau_id = r T - J alpha*'' - nu alpha*' with T = A^-1 (M_hat Q*'' - w_g_hat).
-        let mut id = self
-            .model
-            .inverse_dynamics_from(c, &r.q, &r.qd, &r.qdd, payload)?;
-        if self.feedforward == Feedforward::Paper {
-            id.tau = self.model.drum_radius().component_mul(&id.tension);
-        }
-        Ok(id)
+        let z = PairVector::zeros();
+        Ok(self.compute_scalar(r, &z, &z)?.tau_ff)
     }
 
     /// The torques for reference sample `r` and measured drum angles
     /// `alpha` (rad) and rates `alpha_d` (rad/s). Does not allocate.
     ///
     /// The cable geometry of Q* is computed once and shared by the
-    /// feedforward, alpha* = IK(Q*) and alpha*'.
+    /// feedforward, alpha* = IK(Q*) and alpha*'. The step is the code that
+    /// the batch driver runs on four controllers at once, one per SIMD
+    /// lane, here on one.
     ///
     /// Errors when A(Q*) is singular.
     #[inline]
@@ -411,25 +394,7 @@ impl CascadePd {
         alpha_d: &PairVector,
     ) -> Result<ControlOutput> {
         crate::math::simd::dispatch! {{
-        let c = self.model.cables(&r.q);
-        let id = self.reference_terms(&c, r)?;
-        let tau_ff = id.tau;
-        let alpha_ref = self.model.motor_angles_from(&c);
-        let g = &self.gains;
-        let p = -g.kp.component_mul(&(alpha_ref - alpha));
-        let d = match self.damping {
-            Damping::Measured => g.kd.component_mul(alpha_d),
-            // alpha*' = -A(Q*)^T Q*' / r, as in [`Robot::motor_rates`].
-            Damping::Error => -g.kd.component_mul(&(id.alpha_d - alpha_d)),
-        };
-        let tau_fb = p + d;
-        Ok(ControlOutput {
-            tau: tau_ff + tau_fb,
-            tau_ff,
-            tau_fb,
-            alpha_ref,
-            reference: *r,
-        })
+            self.compute_scalar(r, alpha, alpha_d)
         }}
     }
 }
@@ -513,6 +478,24 @@ impl<'a, R: Reference + ?Sized> ControlLoop<'a, R> {
         alpha: &PairVector,
         alpha_d: &PairVector,
     ) -> Result<&ControlOutput> {
+        if let Some((r, next)) = self.due(t, alpha, alpha_d)? {
+            let out = self.controller.compute(&r, alpha, alpha_d)?;
+            self.hold(next, out);
+        }
+        Ok(&self.held)
+    }
+
+    /// The first half of [`ControlLoop::update`]: the checks, and when `t`
+    /// begins a new control instant, the reference sample there and the
+    /// next instant's index (for [`ControlLoop::hold`]); `None` when the
+    /// held output stands.
+    #[inline]
+    pub(crate) fn due(
+        &self,
+        t: f64,
+        alpha: &PairVector,
+        alpha_d: &PairVector,
+    ) -> Result<Option<(RefSample, u64)>> {
         check_non_negative("t", t)?;
         // Control instant index of t. The tolerance, a millionth of a period,
         // lets t = k * period computed in floating point land on instant k
@@ -521,11 +504,18 @@ impl<'a, R: Reference + ?Sized> ControlLoop<'a, R> {
         if k >= self.next_tick as f64 {
             check_all_finite("alpha", alpha.as_slice())?;
             check_all_finite("alpha_d", alpha_d.as_slice())?;
-            let r = self.reference.sample(t);
-            self.held = self.controller.compute(&r, alpha, alpha_d)?;
-            self.next_tick = k as u64 + 1;
+            return Ok(Some((self.reference.sample(t), k as u64 + 1)));
         }
-        Ok(&self.held)
+        Ok(None)
+    }
+
+    /// The second half of [`ControlLoop::update`]: holds `out`, the
+    /// controller's output at the instant [`ControlLoop::due`] reported,
+    /// until instant `next`.
+    #[inline]
+    pub(crate) fn hold(&mut self, next: u64, out: ControlOutput) {
+        self.held = out;
+        self.next_tick = next;
     }
 }
 

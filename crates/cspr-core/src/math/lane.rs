@@ -49,6 +49,11 @@ pub trait Lane:
     fn splat(v: f64) -> Self;
     /// Square root, lane-wise.
     fn sqrt(self) -> Self;
+    /// Magnitude, lane-wise (`f64::abs`: the sign bit cleared).
+    fn abs(self) -> Self;
+    /// The larger of `self` and `o`, lane-wise, as `f64::max` (a NaN
+    /// operand gives the other).
+    fn max(self, o: Self) -> Self;
     /// `self > o`, lane-wise (false for NaN).
     fn gt(self, o: Self) -> Self::Mask;
     /// `self < o`, lane-wise (false for NaN).
@@ -76,6 +81,14 @@ impl Lane for f64 {
     #[inline(always)]
     fn sqrt(self) -> Self {
         f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        f64::max(self, o)
     }
     #[inline(always)]
     fn gt(self, o: Self) -> bool {
@@ -140,6 +153,12 @@ impl Mask4 {
     #[inline(always)]
     pub fn get(self, i: usize) -> bool {
         self.0[i] != 0
+    }
+
+    /// Sets lane `i` to `b`.
+    #[inline(always)]
+    pub fn set(&mut self, i: usize, b: bool) {
+        self.0[i] = bits_of(b);
     }
 }
 
@@ -261,6 +280,14 @@ impl Lane for F64x4 {
         F64x4(self.0.map(f64::sqrt))
     }
     #[inline(always)]
+    fn abs(self) -> Self {
+        F64x4(self.0.map(f64::abs))
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        self.map2(o, f64::max)
+    }
+    #[inline(always)]
     fn gt(self, o: Self) -> Mask4 {
         Mask4(std::array::from_fn(|i| bits_of(self.0[i] > o.0[i])))
     }
@@ -310,6 +337,9 @@ mod tests {
                 ((a / b).lane(i), x / y),
                 ((-a).lane(i), -x),
                 (a.sqrt().lane(i), x.sqrt()),
+                (a.abs().lane(i), x.abs()),
+                (Lane::max(a, b).lane(i), x.max(y)),
+                (Lane::max(b, a).lane(i), y.max(x)),
                 (
                     F64x4::select(a.gt(b), a, b).lane(i),
                     if x > y { x } else { y },
@@ -319,6 +349,9 @@ mod tests {
             }
             assert_eq!(a.lt(b).get(i), x < y);
             assert_eq!(Mask4::from_bools([x < y; 4]).get(i), x < y);
+            let mut m = Mask4::default();
+            m.set(i, true);
+            assert!(m.get(i) && (0..4).all(|k| k == i || !m.get(k)));
         }
         assert!(!F64x4::any(Mask4::default()));
         assert!(F64x4::any(a.gt(b) | a.lt(b)));
