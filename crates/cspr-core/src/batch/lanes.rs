@@ -20,12 +20,14 @@ use nalgebra::SVector;
 use num_traits::{One, Zero};
 
 use super::run::{Outcome, Prepared, RunReference};
+use crate::control::cascade_lanes::{step_lanes, Cascade, StepInput};
 use crate::control::ControlOutput;
 use crate::error::{Error, Result};
 use crate::integrate::{Rk4, State};
 use crate::math::{F64x4, Lane, Mask4};
 use crate::model::robot::Robot;
 use crate::model::sizes::{PairVector, PoseVector, StateVector};
+use crate::reference::RefSample;
 use crate::sim::{check_plant_state, initial_state, RunState, SimResult, Tick};
 
 /// Chunks of a batch per thread, for balance.
@@ -56,6 +58,24 @@ struct Begun {
     alpha: PairVector,
 }
 
+/// The control step of `run` begun at `t` with controller output `out`
+/// and measured drum angles `alpha`.
+#[inline(always)]
+fn begin(
+    run: &RunState<'_, RunReference<'_>>,
+    t: f64,
+    out: ControlOutput,
+    alpha: PairVector,
+) -> Begun {
+    Begun {
+        t,
+        dt: run.book.dt(),
+        substeps: run.book.substeps(),
+        out,
+        alpha,
+    }
+}
+
 /// Runs the `n` runs `prepare(i)` four at a time and returns their
 /// outcomes in order, each passed through `settle`. A run not started when
 /// `cancelled()` turns true is `None`. `log_share` is each run's log limit.
@@ -73,6 +93,11 @@ pub(crate) fn simulate_lanes<'a>(
     let mut lanes: [Option<InLane<'_, 'a>>; F64x4::LANES] = [None, None, None, None];
     let mut next = 0;
     let mut state = StateVector::<F64x4>::zeros();
+    // The controllers of the lanes, and which of them share the plant's
+    // geometry (those step in the lanes; see `control::cascade_lanes`).
+    let mut params = Cascade::<F64x4>::default();
+    let mut shared = [false; F64x4::LANES];
+    let mut inputs = StepInput::<F64x4>::default();
     loop {
         // 1. Each lane begins the next control step of its run, or takes
         //    the next run of the chunk when its run is over.
@@ -94,6 +119,9 @@ pub(crate) fn simulate_lanes<'a>(
                             for (s, v) in state.iter_mut().zip(x.iter()) {
                                 s.set_lane(l, *v);
                             }
+                            let controller = run.control.controller();
+                            params.set_lane(l, &Cascade::of(controller));
+                            shared[l] = Cascade::matches(controller.model(), robot);
                             *slot = Some(InLane { index: i, run });
                         }
                         Err(e) => {
@@ -119,23 +147,46 @@ pub(crate) fn simulate_lanes<'a>(
             }
         }
         // The drums of the four lanes at once (as `RigidPlant::drums`),
-        // then each lane's controller.
+        // then the controllers: each lane's checks and reference sample,
+        // and the controller step of the four lanes at once.
         let (alpha, alpha_d) = lane_drums(robot, &state);
         let mut begun: [Option<Begun>; F64x4::LANES] = [None; F64x4::LANES];
+        let mut due: [Option<(RefSample, u64)>; F64x4::LANES] = [None; F64x4::LANES];
         for (l, slot) in lanes.iter_mut().enumerate() {
             let (Some(t), Some(lane)) = (starts[l], slot.as_mut()) else {
                 continue;
             };
             let (a, ad) = (lane_of(&alpha, l), lane_of(&alpha_d, l));
-            match lane.run.control.update(t, &a, &ad) {
-                Ok(out) => {
-                    begun[l] = Some(Begun {
-                        t,
-                        dt: lane.run.book.dt(),
-                        substeps: lane.run.book.substeps(),
-                        out: *out,
-                        alpha: a,
-                    })
+            match lane.run.control.due(t, &a, &ad) {
+                Ok(Some((r, next))) => {
+                    if shared[l] {
+                        inputs.set_lane(l, &StepInput::of(&r, &a, &ad));
+                    }
+                    due[l] = Some((r, next));
+                }
+                Ok(None) => begun[l] = Some(begin(&lane.run, t, *lane.run.control.held(), a)),
+                Err(e) => out[slot.take().expect("matched Some").index] = settle(Err(e)),
+            }
+        }
+        let stepped = (0..F64x4::LANES)
+            .any(|l| shared[l] && due[l].is_some())
+            .then(|| step_lanes(robot, &params, &inputs));
+        for (l, slot) in lanes.iter_mut().enumerate() {
+            let (Some((r, next)), Some(lane)) = (due[l], slot.as_mut()) else {
+                continue;
+            };
+            let (a, ad) = (lane_of(&alpha, l), lane_of(&alpha_d, l));
+            // A lane whose step failed, or whose controller has a geometry
+            // of its own, takes the scalar step: the same step at `f64`,
+            // which gives the failed lane's error.
+            let computed = match &stepped {
+                Some(s) if shared[l] && !s.failed.get(l) => Ok(s.lane(l, &r)),
+                _ => lane.run.control.controller().compute(&r, &a, &ad),
+            };
+            match computed {
+                Ok(o) => {
+                    lane.run.control.hold(next, o);
+                    begun[l] = Some(begin(&lane.run, starts[l].expect("due"), o, a));
                 }
                 Err(e) => out[slot.take().expect("matched Some").index] = settle(Err(e)),
             }

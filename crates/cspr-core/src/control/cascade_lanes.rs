@@ -347,8 +347,7 @@ fn column_dot<T: Lane>(a: &StructureMatrix<T>, j: usize, v: &PoseVector<T>) -> T
 #[inline(always)]
 fn rcond<T: Lane>(a: &StructureMatrix<T>, inv: &StructureMatrix<T>, solvable: T::Mask) -> T {
     let norm1 = |m: &StructureMatrix<T>| {
-        let col =
-            |j: usize| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs() + m[(3, j)].abs();
+        let col = |j: usize| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs() + m[(3, j)].abs();
         col(0).max(col(1)).max(col(2).max(col(3)))
     };
     let r = T::one() / (norm1(a) * norm1(inv));
@@ -464,5 +463,195 @@ impl CascadePd {
             alpha_ref: out.alpha_ref,
             reference: *r,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::control::Gains;
+    use crate::dynamics::Payload;
+
+    /// A controller of the paper robot with the model scaled by `scale`
+    /// (end-effector mass, drum inertia, drum friction), gains `kp`, `kd`
+    /// and the modes chosen by the bits of `modes`.
+    fn controller(scale: [f64; 3], kp: [f64; 4], kd: [f64; 4], modes: u8) -> CascadePd {
+        let mut p = Robot::paper().params().clone();
+        p.end_effector.mass *= scale[0];
+        for d in p.drums.iter_mut() {
+            d.inertia *= scale[1];
+            d.friction *= scale[2];
+        }
+        let gains = Gains {
+            kp: PairVector::from(kp),
+            kd: PairVector::from(kd),
+        };
+        let pick = |bit: u8| modes & (1 << bit) != 0;
+        CascadePd::with_gains(
+            &Robot::new(p).unwrap(),
+            gains,
+            if pick(0) {
+                Feedforward::Full
+            } else {
+                Feedforward::Paper
+            },
+            if pick(1) {
+                Damping::Error
+            } else {
+                Damping::Measured
+            },
+            if pick(2) {
+                MassModel::Nominal
+            } else {
+                MassModel::Known
+            },
+        )
+        .unwrap()
+    }
+
+    /// One lane's draw: the controller and the inputs.
+    fn lane() -> impl Strategy<Value = (CascadePd, RefSample, PairVector, PairVector)> {
+        let scale = proptest::array::uniform3(0.8..1.2f64);
+        let gains = (
+            proptest::array::uniform4(10.0..100.0f64),
+            proptest::array::uniform4(0.0..0.5f64),
+        );
+        let pose = (0.2..1.0f64, 0.2..1.0f64, 0.1..0.9f64, -0.6..0.6f64);
+        let rates = proptest::array::uniform4(-2.0..2.0f64);
+        let accels = proptest::array::uniform4(-20.0..20.0f64);
+        let payload = (0.0..0.4f64, 0.0..1e-3f64);
+        let measured = (
+            proptest::array::uniform4(-5.0..5.0f64),
+            proptest::array::uniform4(-50.0..50.0f64),
+        );
+        (
+            (scale, gains, 0u8..8),
+            (pose, rates, accels, payload),
+            measured,
+        )
+            .prop_map(
+                |((scale, (kp, kd), modes), ((x, y, z, w), qd, qdd, (m, iz)), (a, ad))| {
+                    let r = RefSample {
+                        q: PoseVector::new(x, y, z, w),
+                        qd: PoseVector::from(qd),
+                        qdd: PoseVector::from(qdd),
+                        payload: Payload {
+                            mass: m,
+                            inertia_z: iz,
+                        },
+                        segment: 0,
+                    };
+                    (
+                        controller(scale, kp, kd, modes),
+                        r,
+                        PairVector::from(a),
+                        PairVector::from(ad),
+                    )
+                },
+            )
+    }
+
+    /// Poses where the step fails: every cable horizontal (A(Q*)
+    /// ill-conditioned), and pair 0's attachment on its exit (a cable of
+    /// zero length).
+    const FAILING: [[f64; 4]; 2] = [[0.6, 0.6, 1.1, 0.0], [0.05, 0.1, 1.1, 0.0]];
+
+    fn bits(v: &PairVector) -> [u64; 4] {
+        v.map(f64::to_bits).into()
+    }
+
+    proptest! {
+        #[test]
+        fn lanes_equal_the_scalar_controller_bit_for_bit(
+            draws in proptest::array::uniform4(lane()),
+            failing in proptest::option::of((0usize..4, 0usize..2)),
+        ) {
+            let mut draws = draws;
+            if let Some((l, k)) = failing {
+                draws[l].1.q = PoseVector::from(FAILING[k]);
+            }
+            let robot = Robot::paper();
+            let mut params = Cascade::<F64x4>::default();
+            let mut inputs = StepInput::<F64x4>::default();
+            for (l, (c, r, a, ad)) in draws.iter().enumerate() {
+                prop_assert!(Cascade::matches(c.model(), &robot));
+                params.set_lane(l, &Cascade::of(c));
+                inputs.set_lane(l, &StepInput::of(r, a, ad));
+            }
+            // At the level in use, and inlined here (baseline).
+            let dispatched = step_lanes(&robot, &params, &inputs);
+            let inlined = step(&robot, &params, &inputs).0;
+            for out in [dispatched, inlined] {
+                for (l, (c, r, a, ad)) in draws.iter().enumerate() {
+                    match c.compute(r, a, ad) {
+                        Ok(s) => {
+                            prop_assert!(!out.failed.get(l), "lane {l} failed");
+                            let o = out.lane(l, r);
+                            for (x, y) in [
+                                (o.tau, s.tau),
+                                (o.tau_ff, s.tau_ff),
+                                (o.tau_fb, s.tau_fb),
+                                (o.alpha_ref, s.alpha_ref),
+                            ] {
+                                prop_assert_eq!(bits(&x), bits(&y), "lane {}", l);
+                            }
+                            prop_assert_eq!(o.reference, s.reference);
+                        }
+                        Err(e) => {
+                            prop_assert!(out.failed.get(l), "lane {l}: {e}");
+                            prop_assert_eq!(failing.map(|f| f.0), Some(l));
+                            let expected = if failing.unwrap().1 == 0 {
+                                matches!(e, Error::IllConditioned { ref q, rcond, .. }
+                                    if *q == FAILING[0] && rcond.to_bits() == out.rcond.lane(l).to_bits())
+                            } else {
+                                matches!(e, Error::ZeroLengthCable { pair: 0, .. })
+                            };
+                            prop_assert!(expected, "lane {l}: {e:?}");
+                        }
+                    }
+                }
+                if let Some((l, _)) = failing {
+                    prop_assert!(out.failed.get(l));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_scalar_step_is_the_inverse_dynamics_of_the_model() {
+        // The feedforward `full` is Robot::inverse_dynamics of the
+        // controller's model, bit for bit (the formulas written once in
+        // `Robot::inverse_dynamics_from` and here).
+        let c = controller([1.1, 0.9, 1.2], [50.0; 4], [0.2; 4], 1);
+        let r = RefSample {
+            q: PoseVector::new(0.4, 0.7, 0.45, 0.2),
+            qd: PoseVector::new(0.3, -0.2, 0.5, 0.7),
+            qdd: PoseVector::new(1.0, -3.0, 2.0, 5.0),
+            payload: Payload::point(0.2),
+            segment: 0,
+        };
+        let id = c
+            .model()
+            .inverse_dynamics(&r.q, &r.qd, &r.qdd, r.payload)
+            .unwrap();
+        assert_eq!(bits(&c.feedforward(&r).unwrap()), bits(&id));
+        let e = c
+            .model()
+            .holding_torques(&PoseVector::from(FAILING[0]), Payload::NONE);
+        let mut singular = r;
+        singular.q = PoseVector::from(FAILING[0]);
+        assert_eq!(c.feedforward(&singular).unwrap_err(), e.unwrap_err());
+    }
+
+    #[test]
+    fn another_geometry_does_not_share_the_lanes() {
+        let mut p = Robot::paper().params().clone();
+        p.drums[2].radius *= 1.01;
+        let other = Robot::new(p).unwrap();
+        let paper = Robot::paper();
+        assert!(Cascade::matches(&paper, &paper));
+        assert!(!Cascade::matches(&other, &paper));
     }
 }
