@@ -2,17 +2,22 @@
 //! [`F64x4`], each lane refilled with the next run when its run ends.
 //!
 //! Per control step, each lane's run does its scalar part on its own: the
-//! interrupt poll, the drum measurement, the controller
-//! ([`crate::control::ControlLoop::update`]) and, after the plant step, its
-//! figures, slack record and log (`sim::Book`), exactly as
-//! [`crate::sim::simulate`] does. The plant step, the RK4 substeps of the
-//! rigid dynamics, runs on the four lanes at once
-//! (`Robot::rk4_in` at [`F64x4`]), each lane with its own state,
-//! torques, payload, step size and number of substeps. A lane whose run
-//! fails, stops on slack or ends leaves; the others are not disturbed,
-//! since every lane operation reads only its own lane. Each run's outcome
-//! is therefore the one [`crate::sim::simulate`] gives it, bit for bit,
-//! whatever runs share its lanes.
+//! interrupt poll, the control loop's checks and reference sample
+//! (`ControlLoop::due`) and, after the plant step, its figures, slack
+//! record and log (`sim::Book`), exactly as [`crate::sim::simulate`] does.
+//! The drum measurement, the controller step
+//! ([`crate::control::CascadePd::compute`], at [`F64x4`]: each lane with
+//! its own controller, model and reference sample) and the plant step,
+//! the RK4 substeps of the rigid dynamics (`Robot::rk4_in` at [`F64x4`]),
+//! run on the four lanes at once, each lane with its own state, torques,
+//! payload, step size and number of substeps. A lane whose controller
+//! step fails, or whose controller has a geometry other than the plant's,
+//! takes the scalar step (the same code at `f64`), which gives the failed
+//! lane's error. A lane whose run fails, stops on slack or ends leaves;
+//! the others are not disturbed, since every lane operation reads only
+//! its own lane. Each run's outcome is therefore the one
+//! [`crate::sim::simulate`] gives it, bit for bit, whatever runs share its
+//! lanes.
 
 use std::cell::OnceCell;
 

@@ -598,6 +598,23 @@ mod tests {
                                 prop_assert_eq!(bits(&x), bits(&y), "lane {}", l);
                             }
                             prop_assert_eq!(o.reference, s.reference);
+                            // And the scalar step is the formulas of
+                            // `Robot::inverse_dynamics_from` and eq (6), bit
+                            // for bit.
+                            let model = c.model();
+                            let payload = match c.mass_model() {
+                                MassModel::Known => r.payload,
+                                MassModel::Nominal => Payload::NONE,
+                            };
+                            let (tau, tension) = model
+                                .inverse_dynamics_with_tension(&r.q, &r.qd, &r.qdd, payload)
+                                .unwrap();
+                            let ff = match c.feedforward_mode() {
+                                Feedforward::Full => tau,
+                                Feedforward::Paper => model.drum_radius().component_mul(&tension),
+                            };
+                            prop_assert_eq!(bits(&s.tau_ff), bits(&ff));
+                            prop_assert_eq!(bits(&s.alpha_ref), bits(&model.motor_angles(&r.q)));
                         }
                         Err(e) => {
                             prop_assert!(out.failed.get(l), "lane {l}: {e}");
