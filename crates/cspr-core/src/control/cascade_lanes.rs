@@ -18,7 +18,7 @@
 //! drum inertia and friction, gravity, gains and modes) is per lane.
 
 use crate::error::{Error, Result};
-use crate::kinematics::{structure_dot_tr_mul_from, structure_from, Cables};
+use crate::kinematics::{each_pair, structure_dot_tr_mul_from, structure_from, Cables};
 use crate::limits::{MIN_CABLE_LENGTH, MIN_RCOND};
 use crate::math::{F64x4, Lane, Mask4};
 use crate::model::robot::Robot;
@@ -279,12 +279,22 @@ pub(crate) fn step<T: Lane>(
     let m = p.mass + payload_mass;
     let md = PoseVector::new(m, m, m, p.inertia_z + payload_inertia_z);
     let wg = PoseVector::new(zero, zero, -(p.mass + payload_mass) * p.gravity, zero);
-    let rhs: [[T; COLUMNS]; DOF] = std::array::from_fn(|i| {
-        let e = |j: usize| if i == j { T::one() } else { zero };
-        [md[i] * x.qdd[i] - wg[i], e(0), e(1), e(2), e(3)]
-    });
+    let (one, w) = (T::one(), |i: usize| md[i] * x.qdd[i] - wg[i]);
+    let rhs: [[T; COLUMNS]; DOF] = [
+        [w(0), one, zero, zero, zero],
+        [w(1), zero, one, zero, zero],
+        [w(2), zero, zero, one, zero],
+        [w(3), zero, zero, zero, one],
+    ];
     let (solved, solvable) = solve4_columns(&a, &rhs);
-    let inverse = StructureMatrix::from_fn(|i, j| solved[i][1 + j]);
+    let inverse = StructureMatrix::from(each_pair(|j| {
+        [
+            solved[0][1 + j],
+            solved[1][1 + j],
+            solved[2][1 + j],
+            solved[3][1 + j],
+        ]
+    }));
     let rcond = rcond(&a, &inverse, solvable);
     let ill = rcond.lt(T::splat(MIN_RCOND));
     let tension = v(&|i| solved[i][0]);
@@ -318,16 +328,46 @@ pub(crate) fn step<T: Lane>(
 }
 
 /// The step of four controllers, one per lane, compiled for the
-/// instruction-set level in use ([`crate::math::simd`]).
-#[inline(never)]
+/// instruction-set level in use ([`crate::math::simd`]): each copy is a
+/// function of its own with the whole step inlined in it, as the lane
+/// plant step (`batch::lanes::lane_step`).
+#[inline]
 pub(crate) fn step_lanes(
     geometry: &Robot,
     p: &Cascade<F64x4>,
     x: &StepInput<F64x4>,
 ) -> StepOutput<F64x4> {
-    crate::math::simd::dispatch! {{
-        step(geometry, p, x).0
-    }}
+    #[cfg(target_arch = "x86_64")]
+    if crate::math::simd::use_v3() {
+        // SAFETY: `use_v3` is true only when the CPU supports x86-64-v3.
+        return unsafe { step_lanes_v3(geometry, p, x) };
+    }
+    step_lanes_baseline(geometry, p, x)
+}
+
+#[inline(never)]
+fn step_lanes_baseline(
+    geometry: &Robot,
+    p: &Cascade<F64x4>,
+    x: &StepInput<F64x4>,
+) -> StepOutput<F64x4> {
+    step(geometry, p, x).0
+}
+
+/// # Safety
+///
+/// The CPU must support x86-64-v3.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(
+    enable = "avx,avx2,fma,bmi1,bmi2,f16c,lzcnt,movbe,popcnt,sse3,ssse3,sse4.1,sse4.2"
+)]
+#[inline(never)]
+unsafe fn step_lanes_v3(
+    geometry: &Robot,
+    p: &Cascade<F64x4>,
+    x: &StepInput<F64x4>,
+) -> StepOutput<F64x4> {
+    step(geometry, p, x).0
 }
 
 /// Entry `j` of `A^T v`, summed as nalgebra's `tr_mul` sums it (the dot
@@ -346,13 +386,24 @@ fn column_dot<T: Lane>(a: &StructureMatrix<T>, j: usize, v: &PoseVector<T>) -> T
 /// not finite or `a` is singular. As `crate::kinematics::rcond`.
 #[inline(always)]
 fn rcond<T: Lane>(a: &StructureMatrix<T>, inv: &StructureMatrix<T>, solvable: T::Mask) -> T {
-    let norm1 = |m: &StructureMatrix<T>| {
-        let col = |j: usize| m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs() + m[(3, j)].abs();
-        col(0).max(col(1)).max(col(2).max(col(3)))
-    };
     let r = T::one() / (norm1(a) * norm1(inv));
     let finite = r.lt(T::splat(f64::INFINITY)) & r.gt(T::splat(f64::NEG_INFINITY));
     T::select(solvable & finite, r, T::zero())
+}
+
+/// The 1-norm of `m`, the largest column sum of magnitudes, as
+/// `crate::kinematics::rcond` takes it.
+#[inline(always)]
+fn norm1<T: Lane>(m: &StructureMatrix<T>) -> T {
+    let (c0, c1) = (column_sum(m, 0), column_sum(m, 1));
+    let (c2, c3) = (column_sum(m, 2), column_sum(m, 3));
+    c0.max(c1).max(c2.max(c3))
+}
+
+/// `|m_0j| + |m_1j| + |m_2j| + |m_3j|`.
+#[inline(always)]
+fn column_sum<T: Lane>(m: &StructureMatrix<T>, j: usize) -> T {
+    m[(0, j)].abs() + m[(1, j)].abs() + m[(2, j)].abs() + m[(3, j)].abs()
 }
 
 /// Solves `a X = B` for the columns of `B` (given by rows) by Gaussian
@@ -364,8 +415,8 @@ fn solve4_columns<T: Lane>(
     a: &StructureMatrix<T>,
     b: &[[T; COLUMNS]; DOF],
 ) -> ([[T; COLUMNS]; DOF], T::Mask) {
-    let mut m: [[T; DOF]; DOF] =
-        std::array::from_fn(|i| [a[(i, 0)], a[(i, 1)], a[(i, 2)], a[(i, 3)]]);
+    let row = |i: usize| [a[(i, 0)], a[(i, 1)], a[(i, 2)], a[(i, 3)]];
+    let mut m: [[T; DOF]; DOF] = [row(0), row(1), row(2), row(3)];
     let mut r = *b;
     let mut inv_pivot = [T::zero(); DOF];
     let ok = eliminate::<T, 0>(&mut m, &mut r, &mut inv_pivot)
@@ -411,10 +462,11 @@ fn eliminate<T: Lane, const J: usize>(
         }
         chosen[i] = better;
     }
+    // The columns before J are not read again: only J.. are swapped.
     let (mj, rj) = (m[J], r[J]);
     for i in J + 1..DOF {
         let s = chosen[i];
-        for k in 0..DOF {
+        for k in J..DOF {
             let (top, row) = (m[J][k], m[i][k]);
             m[J][k] = T::select(s, row, top);
             m[i][k] = T::select(s, mj[k], row);
