@@ -409,6 +409,24 @@ pub enum Error {
         /// Columns of the wrench matrix (cables).
         cols: usize,
     },
+    /// The rigid-cable plant ([`crate::dynamics::rigid_cables`]) takes only
+    /// a robot with as many cables as degrees of freedom, each on its own
+    /// winch (m = n = k): only then do the winch torques determine the
+    /// motion and the cable forces.
+    #[error(
+        "rigid cables need as many cables as degrees of freedom, each on its own winch: \
+         this robot has {dof} DOF and {cables} cables on {winches_used} of its {winches} winches"
+    )]
+    RigidCablesNotSquare {
+        /// Degrees of freedom n of the platform.
+        dof: usize,
+        /// Cables m.
+        cables: usize,
+        /// Winches k.
+        winches: usize,
+        /// Winches that carry at least one cable.
+        winches_used: usize,
+    },
     /// The interior-point solver of a tension distribution stopped without
     /// an answer or a certificate of infeasibility.
     #[error("the solver of {method} stopped without an answer: {status}")]

@@ -19,6 +19,7 @@
 
 pub mod inverse;
 pub mod platform;
+pub mod rigid_cables;
 pub mod winch;
 
 use serde::{Deserialize, Serialize};

@@ -540,3 +540,180 @@ fn paper_equilibrium_matches_the_paper_plant() {
         }
     }
 }
+
+/// CoGiRo from CASPR's files with its published winch data (drum radius
+/// 0.0675 m, 0.27 kg m^2 at the drum), steel cables (EA = 8.2e5 N) of
+/// damping `ca` (N s) and no winch friction.
+fn cogiro(ca: f64) -> CableRobot {
+    CableRobot::from_caspr_str(
+        include_str!("../../data/caspr/CoGiRo_bodies.xml"),
+        include_str!("../../data/caspr/CoGiRo_cables.xml"),
+        None,
+    )
+    .unwrap()
+    .with_cable_elasticity(8.2e5, ca)
+    .unwrap()
+    .with_winches(0.0675, 0.27, 0.0)
+    .unwrap()
+}
+
+/// The energy account of a free-winch run ([`free_winch_balance`]), J.
+#[derive(Debug, Clone, Copy)]
+struct Balance {
+    /// Largest |E + τ·(α − α0) + Q_s + Q_d − E0| over the run: what the
+    /// account misses.
+    missing: f64,
+    /// Largest |Q_s|: the energy the tension law moves out of E as the
+    /// winches turn, `∫ Σ ½ k_i e_i² s_i'/s_i dt`.
+    moved: f64,
+    /// Q_d at the end: the work of the dampers, `∫ Σ D_i e_i' dt`.
+    dissipated: f64,
+    /// Largest rise of E + τ·(α − α0) + Q_s from one sample to the next
+    /// (it must not rise: it falls by the dampers' work).
+    rise: f64,
+    /// Largest |E − E0|: how much energy the run moves around.
+    swing: f64,
+}
+
+/// The powers of the cables at state `x` of `model`: `(Σ ½ k_i e_i²
+/// s_i'/s_i, Σ D_i e_i')` over the taut cables, W, with `D_i = T_i − k_i
+/// e_i` the damper's part of the tension (module docs of `general`).
+fn cable_powers(model: &GeneralElasticModel, x: &[f64]) -> (f64, f64) {
+    let robot = model.robot();
+    let l = model.layout();
+    let pose = model.pose(x).unwrap();
+    let lengths = robot.cable_lengths(&pose).unwrap();
+    let rates = robot
+        .cable_length_rates(&pose, &x[l.twist()..l.angles()])
+        .unwrap();
+    let t = model.tensions(x).unwrap();
+    let (mut moved, mut damper) = (0.0, 0.0);
+    for (i, c) in robot.cables().iter().enumerate() {
+        let r = robot.winches()[c.winch].radius;
+        let s = model.rest_lengths_at_zero()[i] + r * x[l.angles() + c.winch];
+        let sd = r * x[l.rates() + c.winch];
+        let e = lengths[i] - s;
+        if e > 0.0 {
+            let k = model.ea()[i] / s;
+            moved += 0.5 * k * e * e * sd / s;
+            damper += (t[i] - k * e) * (rates[i] - sd);
+        }
+    }
+    (moved, damper)
+}
+
+/// CoGiRo with free winches on the constant torques that hold its elastic
+/// equilibrium at (0, 0, 2), set moving (platform twist and winch rates),
+/// for `seconds` at step `h`, no friction. With constant torques the
+/// motors' work is `−τ · (α − α0)`. The cables' powers are integrated by
+/// Boole's rule over groups of four steps (sixth order), so that what the
+/// account misses is RK4's error alone.
+fn free_winch_balance(ca: f64, h: f64, seconds: f64) -> Balance {
+    let robot = cogiro(ca);
+    let model = GeneralElasticModel::new(&robot).unwrap();
+    let l = model.layout();
+    let start = robot.home();
+    let angles = model.unstretched_angles(&start).unwrap();
+    let eq = model.equilibrium(&start, angles.as_slice(), 0.0).unwrap();
+    let mut x = model.state_at_rest(&eq.pose, angles.as_slice()).unwrap();
+    let twist = [0.01, -0.008, 0.006, 0.004, -0.006, 0.01];
+    x.as_mut_slice()[l.twist()..l.angles()].copy_from_slice(&twist);
+    for w in 0..l.winches {
+        x[l.rates() + w] = 0.1 * [1.0, -0.5, 0.7, -1.0, 0.3, -0.8, 0.6, -0.2][w];
+    }
+    let tau = eq.torques.clone();
+    let mut plant = GeneralElasticPlant::from_state(model, x.as_slice(), 0.0).unwrap();
+    let e0 = plant.energy().unwrap();
+    let account = |p: &GeneralElasticPlant| {
+        let work: f64 = (0..l.winches)
+            .map(|w| -tau[w] * (p.state()[l.angles() + w] - x[l.angles() + w]))
+            .sum();
+        p.energy().unwrap() - work
+    };
+    let groups = (seconds / (4.0 * h)).round() as usize;
+    let mut b = Balance {
+        missing: 0.0,
+        moved: 0.0,
+        dissipated: 0.0,
+        rise: 0.0,
+        swing: 0.0,
+    };
+    let (mut q_moved, mut q_damper) = (0.0, 0.0);
+    let mut p = [(0.0, 0.0); 5];
+    p[0] = cable_powers(plant.model(), plant.state().as_slice());
+    let mut last = account(&plant);
+    for _ in 0..groups {
+        for s in 1..5 {
+            plant.step(tau.as_slice(), h).unwrap();
+            assert!(
+                plant.step_tensions().iter().all(|&t| t > 0.0),
+                "taut throughout"
+            );
+            p[s] = cable_powers(plant.model(), plant.state().as_slice());
+        }
+        let boole = |f: &dyn Fn(&(f64, f64)) -> f64| {
+            2.0 * h / 45.0
+                * (7.0 * f(&p[0])
+                    + 32.0 * f(&p[1])
+                    + 12.0 * f(&p[2])
+                    + 32.0 * f(&p[3])
+                    + 7.0 * f(&p[4]))
+        };
+        q_moved += boole(&|v| v.0);
+        q_damper += boole(&|v| v.1);
+        p[0] = p[4];
+        let kept = account(&plant) + q_moved;
+        b.missing = b.missing.max((kept + q_damper - e0).abs());
+        b.rise = b.rise.max(kept - last);
+        last = kept;
+        b.moved = b.moved.max(q_moved.abs());
+        b.swing = b.swing.max((plant.energy().unwrap() - e0).abs());
+    }
+    b.dissipated = q_damper;
+    b
+}
+
+#[test]
+fn free_winches_on_constant_torques_keep_the_energy_account_to_rk4_order() {
+    // The highest natural frequency is 16.2 Hz (ω h = 0.1 at h = 1e-3).
+    let coarse = free_winch_balance(0.0, 1e-3, 1.0);
+    let fine = free_winch_balance(0.0, 5e-4, 1.0);
+    let ratio = coarse.missing / fine.missing;
+    eprintln!(
+        "CoGiRo, free winches, CA = 0, 1 s: {coarse:?} at h = 1e-3, {fine:?} at 5e-4; ratio {ratio}"
+    );
+    // No damper: D = T − k e is the rounding of k e computed two ways.
+    assert!(fine.dissipated.abs() < 1e-12, "{fine:?}");
+    // RK4 is fourth order (ratio 16); on a near-harmonic oscillation its
+    // energy error is one order better (32).
+    assert!((12.0..40.0).contains(&ratio), "ratio {ratio}");
+    assert!(fine.missing < 1e-9 * fine.swing, "{fine:?}");
+    // The law's term is no rounding: without it the account would miss by
+    // far more than the integration error.
+    assert!(fine.moved > 1e3 * fine.missing, "{fine:?}");
+}
+
+#[test]
+fn with_damping_the_energy_falls_by_the_work_of_the_dampers() {
+    // CA = 5000 N s (c = CA / s, about 550 N s/m on CoGiRo's 9 m cables):
+    // the winch-cable modes decay within the run, and the error is RK4's
+    // fourth order. With light damping (CA = 500 N s) the fourth-order
+    // term, which the damping brings, and the fifth-order term of the
+    // undamped oscillation are of one size and partly cancel, so that the
+    // ratio wanders (3 to 200 between successive halvings).
+    let coarse = free_winch_balance(5000.0, 1e-3, 1.0);
+    let fine = free_winch_balance(5000.0, 5e-4, 1.0);
+    let ratio = coarse.missing / fine.missing;
+    eprintln!(
+        "CoGiRo, free winches, CA = 5000 N s, 1 s: {coarse:?} at h = 1e-3, {fine:?} at 5e-4; \
+         ratio {ratio}"
+    );
+    assert!(fine.dissipated > 0.0);
+    // E + τ·(α − α0) + Q_s never rises from one group of steps to the next.
+    assert!(
+        coarse.rise <= 0.0 && fine.rise <= 0.0,
+        "{coarse:?} {fine:?}"
+    );
+    assert!(fine.missing < 1e-7 * fine.dissipated, "{fine:?}");
+    assert!((12.0..20.0).contains(&ratio), "ratio {ratio}");
+}
