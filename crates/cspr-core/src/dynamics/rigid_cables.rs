@@ -442,7 +442,8 @@ impl RigidCableModel {
             rows: n,
             cols: n,
         };
-        if !(sv.min() > MIN_RCOND * sv.max()) {
+        let rcond = sv.min() / sv.max();
+        if rcond.is_nan() || rcond < MIN_RCOND {
             return Err(rank_deficient);
         }
         let forces = w.lu().solve(&(-g)).ok_or(rank_deficient)?;

@@ -573,6 +573,15 @@ fn the_elastic_plant_converges_to_the_rigid_plant_like_one_over_ea() {
         .collect();
     eprintln!("gap to the rigid plant at 0.5 s (m, rad) for EA {eas:?} N: {gaps:?}");
     eprintln!("ratios between successive EA: {ratios:?}");
+    // The gap is c / EA plus terms of higher order in 1 / EA: the stretch
+    // f L / EA moves the geometry by O(1 / EA), which changes the forces
+    // by a further O(f / EA) relative (the strain, 2.2e-4 at EA = 1e5 N
+    // and 22 N). Both plants start at rest in the same equilibrium and
+    // the torques leave it smoothly (1 − cos), so the cables' fast axial
+    // modes are hardly excited and add no oscillating term of their own.
+    // The ratios measured depart from 2 by at most 1.4e-3; the band,
+    // ±0.02, is ten times that, and far from the ratios of other laws
+    // (1.41 for 1 / √EA, 4 for 1 / EA²).
     for (&(p, r), &ea) in ratios.iter().zip(&eas) {
         assert!((p - 2.0).abs() < 0.02, "EA {ea}: position ratio {p}");
         assert!((r - 2.0).abs() < 0.02, "EA {ea}: orientation ratio {r}");

@@ -643,13 +643,13 @@ fn free_winch_balance(ca: f64, h: f64, seconds: f64) -> Balance {
     p[0] = cable_powers(plant.model(), plant.state().as_slice());
     let mut last = account(&plant);
     for _ in 0..groups {
-        for s in 1..5 {
+        for sample in p.iter_mut().skip(1) {
             plant.step(tau.as_slice(), h).unwrap();
             assert!(
                 plant.step_tensions().iter().all(|&t| t > 0.0),
                 "taut throughout"
             );
-            p[s] = cable_powers(plant.model(), plant.state().as_slice());
+            *sample = cable_powers(plant.model(), plant.state().as_slice());
         }
         let boole = |f: &dyn Fn(&(f64, f64)) -> f64| {
             2.0 * h / 45.0
