@@ -24,13 +24,36 @@ esac
 PS4='+ [${SECONDS} s] '
 set -x
 
+# The Rust tests' build starts first, in the background: it compiles
+# while pip downloads the Python packages (the network's time, not the
+# CPU's). The extension's build (pip, below) waits for its lock and then
+# reuses every crate the two builds share: each cargo command selects the
+# whole workspace, so the features of every common crate are the same
+# (Cargo.toml, profile.ci), and `--tests` leaves out the extension's crate,
+# which has no Rust test target (its build by cargo, without maturin's
+# settings of pyo3, would be one more).
+if cargo nextest --version >/dev/null 2>&1; then
+  rust_tests=(cargo nextest run --workspace --bins --tests --no-fail-fast --cargo-profile ci)
+else
+  echo "scripts/test.sh: cargo-nextest is not installed; running cargo test instead" \
+    "(cargo install cargo-nextest --locked for nextest)" >&2
+  rust_tests=(cargo test --workspace --no-fail-fast --quiet --bins --tests --profile ci)
+fi
+rust_build_log=$(mktemp)
+"${rust_tests[@]}" --no-run >"$rust_build_log" 2>&1 &
+rust_build=$!
+
 python3 -m venv .venv
 PY=.venv/bin/python
 "$PY" -m pip install --quiet --upgrade pip
 # One build profile (`ci` in Cargo.toml) for the extension and the Rust
 # tests, so that every crate is compiled once.
-MATURIN_PEP517_ARGS="--profile ci" "$PY" -m pip install --quiet ".[test,mujoco,viz,dask]"
-"$PY" -m pip install --quiet mypy
+MATURIN_PEP517_ARGS="--profile ci" "$PY" -m pip install --quiet ".[test,mujoco,viz,dask]" mypy
+rust_built=0
+wait "$rust_build" || rust_built=$?
+cat "$rust_build_log"
+rm -f "$rust_build_log"
+[ "$rust_built" = 0 ]
 
 # Chromium, for the browser tests of the 3D replay (python/tests/test_replay.py),
 # from Debian's packages; without it those tests skip and say why.
@@ -45,20 +68,12 @@ if ! command -v chromium >/dev/null 2>&1; then
 fi
 
 cargo fmt --all --check
-# Each cargo command selects the whole workspace (the extension's crate has
-# no Rust tests), so that it reuses the crates the extension's build
-# compiled: the features of every common crate are the same (Cargo.toml,
-# profile.ci).
-if cargo nextest --version >/dev/null 2>&1; then
-  cargo nextest run --workspace --lib --bins --tests --no-fail-fast --cargo-profile ci
-else
-  echo "scripts/test.sh: cargo-nextest is not installed; running cargo test instead" \
-    "(cargo install cargo-nextest --locked for nextest)" >&2
-  cargo test --workspace --no-fail-fast --quiet --lib --bins --tests --profile ci
-fi
+"${rust_tests[@]}"
 cargo test --workspace --doc --quiet --profile ci
 
-"$PY" -m pytest python/tests -q
+# In parallel, one worker per core (pytest-xdist, from the test extra):
+# most tests wait on one core for Python, a child process or a browser.
+"$PY" -m pytest python/tests -q -n auto
 # The stub matches the compiled module (names, signatures, defaults).
 "$PY" -m mypy.stubtest cspr._cspr
 

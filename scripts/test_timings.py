@@ -38,6 +38,7 @@ LINE = re.compile(r"^\++ \[(\d+) s\] (.*)$")
 STAGES: List[Tuple[str, Tuple[str, ...]]] = [
     ("install: venv, PyPI, the extension's build", ("python3 -m venv", ".venv/bin/python -m pip",
                                                      "MATURIN_PEP517_ARGS", "PY=")),
+    ("Rust tests' build, beyond the install (it starts first, in the background)", ("wait ",)),
     ("Chromium (apt)", ("command -v chromium", "apt-get", "DEBIAN_FRONTEND")),
     ("cargo fmt", ("cargo fmt",)),
     ("lints: clippy and rustdoc", ("cargo clippy", "RUSTDOCFLAGS", "cargo doc")),

@@ -6,6 +6,7 @@ subprocess under a memory cap."""
 import pathlib
 
 import datetime
+import re
 import importlib.util
 import json
 import math
@@ -259,7 +260,14 @@ BAD_NUMBERS = [
 ]
 
 
-@pytest.mark.parametrize("bad", BAD_NUMBERS, ids=repr)
+def case_id(value) -> str:
+    """A test id that is the same in every process (an object's repr holds
+    its address), so that parallel workers collect the same tests."""
+    text = repr(value)
+    return re.sub(r" at 0x[0-9a-f]+", "", text)
+
+
+@pytest.mark.parametrize("bad", BAD_NUMBERS, ids=case_id)
 def test_payload_takes_only_numbers(robot, bad):
     with pytest.raises(TypeError, match="payload"):
         robot.holding_torques([0.6, 0.6, 0.6, 0.0], bad)
@@ -272,7 +280,7 @@ POSE_BAD = [
 ]
 
 
-@pytest.mark.parametrize("bad", POSE_BAD, ids=repr)
+@pytest.mark.parametrize("bad", POSE_BAD, ids=case_id)
 def test_poses_take_only_numbers(robot, bad):
     with pytest.raises(TypeError, match="^q must be a real number"):
         robot.motor_angles(bad)
