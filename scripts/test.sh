@@ -33,11 +33,11 @@ set -x
 # which has no Rust test target (its build by cargo, without maturin's
 # settings of pyo3, would be one more).
 if cargo nextest --version >/dev/null 2>&1; then
-  rust_tests=(cargo nextest run --workspace --bins --tests --no-fail-fast --cargo-profile ci)
+  rust_tests=(cargo nextest run --workspace --bins --tests --cargo-profile ci)
 else
   echo "scripts/test.sh: cargo-nextest is not installed; running cargo test instead" \
     "(cargo install cargo-nextest --locked for nextest)" >&2
-  rust_tests=(cargo test --workspace --no-fail-fast --quiet --bins --tests --profile ci)
+  rust_tests=(cargo test --workspace --quiet --bins --tests --profile ci)
 fi
 rust_build_log=$(mktemp)
 "${rust_tests[@]}" --no-run >"$rust_build_log" 2>&1 &
@@ -68,7 +68,7 @@ if ! command -v chromium >/dev/null 2>&1; then
 fi
 
 cargo fmt --all --check
-"${rust_tests[@]}"
+"${rust_tests[@]}" --no-fail-fast
 cargo test --workspace --doc --quiet --profile ci
 
 # In parallel, one worker per core (pytest-xdist, from the test extra):
