@@ -36,13 +36,13 @@ LINE = re.compile(r"^\++ \[(\d+) s\] (.*)$")
 #: script's test of ``--full`` (``FULL_MARK``) are the stages of ``--full``,
 #: named with its prefix.
 STAGES: List[Tuple[str, Tuple[str, ...]]] = [
-    ("install: venv, PyPI, the extension's build", ("python3 -m venv", ".venv/bin/python -m pip",
-                                                     "MATURIN_PEP517_ARGS", "PY=")),
+    ("install: venv, PyPI, the extension's build (the Rust tests' build beside it)",
+     ("python3 -m venv", ".venv/bin/python -m pip", "MATURIN_PEP517_ARGS", "PY=")),
     ("Rust tests' build, beyond the install (it starts first, in the background)", ("wait ",)),
     ("Chromium (apt)", ("command -v chromium", "apt-get", "DEBIAN_FRONTEND")),
     ("cargo fmt", ("cargo fmt",)),
     ("lints: clippy and rustdoc", ("cargo clippy", "RUSTDOCFLAGS", "cargo doc")),
-    ("Rust tests: build and run (nextest)", ("cargo nextest",)),
+    ("Rust tests (nextest; their build before it, in the background)", ("cargo nextest",)),
     ("doctests", ("cargo test",)),
     ("benches and examples built", ("cargo bench", "cargo build")),
     ("Python tests (pytest)", (".venv/bin/python -m pytest",)),
@@ -95,7 +95,8 @@ def stage_of(cmd: str, full: bool) -> str:
 
 
 def stage_times(total: int, steps: List[Tuple[int, str]]) -> Dict[str, int]:
-    """Seconds per stage, in the order the run met them."""
+    """Seconds per stage: the stages of ``scripts/test.sh`` in the order of
+    STAGES, then those of ``--full``, then "other"."""
     times: Dict[str, int] = {}
     ends = [s for s, _ in steps[1:]] + [total]
     full = False
@@ -103,7 +104,9 @@ def stage_times(total: int, steps: List[Tuple[int, str]]) -> Dict[str, int]:
         full = full or cmd == FULL_MARK
         name = stage_of(cmd, full)
         times[name] = times.get(name, 0) + end - start
-    return times
+    order = [name for name, _ in STAGES]
+    order = order + [f"--full: {name}" for name in order] + ["other"]
+    return {name: times[name] for name in order if name in times}
 
 
 def fast_seconds(times: Dict[str, int]) -> int:

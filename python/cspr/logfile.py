@@ -142,7 +142,7 @@ def csv_matrix(run: Mapping[str, np.ndarray]) -> np.ndarray:
 def write_csv(f: IO[str], run: Mapping[str, np.ndarray]) -> None:
     """Writes the log as CSV to the text file `f`."""
     f.write(",".join(csv_header(run)) + "\n")
-    # Each number as repr() writes it, formatted in Rust (20x faster).
+    # Each number as repr() writes it, formatted in Rust (a few times faster than repr()).
     f.write(_cspr._csv_rows(np.ascontiguousarray(csv_matrix(run), dtype=np.float64)))
 
 

@@ -18,6 +18,12 @@ const FIXED_EXPONENTS: std::ops::Range<i32> = -4..16;
 
 /// Appends `x` to `out` as Python's `repr(x)` writes it.
 pub fn push_repr(out: &mut String, x: f64) {
+    push_repr_in(out, &mut String::with_capacity(32), x);
+}
+
+/// [`push_repr`] with `scratch` for Rust's own text of `x` (reused by
+/// [`csv_rows`], so that a number costs no allocation).
+fn push_repr_in(out: &mut String, scratch: &mut String, x: f64) {
     if x.is_nan() {
         out.push_str("nan");
         return;
@@ -28,16 +34,28 @@ pub fn push_repr(out: &mut String, x: f64) {
     }
     // Rust's `{:e}` gives the shortest round-trip digits, like Python's
     // `repr`: `-1.25e-7`, `3e0`.
-    let mut buf = String::with_capacity(32);
+    scratch.clear();
     // Writing into a String cannot fail.
-    let _ = write!(buf, "{x:e}");
-    let (mantissa, exponent) = buf.split_once('e').unwrap_or((&buf, "0"));
-    let exponent: i32 = exponent.parse().unwrap_or(0);
-    let (negative, mantissa) = match mantissa.strip_prefix('-') {
-        Some(m) => (true, m),
-        None => (false, mantissa),
-    };
-    let digits: String = mantissa.chars().filter(|c| *c != '.').collect();
+    let _ = write!(scratch, "{x:e}");
+    let text = scratch.as_bytes();
+    let negative = text.first() == Some(&b'-');
+    // The digits without the point (at most 17 for an f64), then the
+    // decimal exponent of the first one.
+    let mut digits = [b'0'; 24];
+    let mut n = 0;
+    let mut i = usize::from(negative);
+    while i < text.len() && text[i] != b'e' {
+        if text[i] != b'.' && n < digits.len() {
+            digits[n] = text[i];
+            n += 1;
+        }
+        i += 1;
+    }
+    let exponent: i32 = scratch
+        .get(i + 1..)
+        .and_then(|e| e.parse().ok())
+        .unwrap_or(0);
+    let digits = std::str::from_utf8(&digits[..n.max(1)]).unwrap_or("0");
     if negative {
         out.push('-');
     }
@@ -47,11 +65,11 @@ pub fn push_repr(out: &mut String, x: f64) {
             for _ in 0..(-exponent - 1) {
                 out.push('0');
             }
-            out.push_str(&digits);
+            out.push_str(digits);
         } else {
             let whole = exponent as usize + 1;
             if digits.len() <= whole {
-                out.push_str(&digits);
+                out.push_str(digits);
                 for _ in digits.len()..whole {
                     out.push('0');
                 }
@@ -83,12 +101,13 @@ pub fn push_repr(out: &mut String, x: f64) {
 /// `\n`.
 pub fn csv_rows(data: &[f64], cols: usize) -> String {
     let mut out = String::with_capacity(data.len() * 20);
+    let mut scratch = String::with_capacity(32);
     for row in data.chunks(cols.max(1)) {
         for (k, &x) in row.iter().enumerate() {
             if k > 0 {
                 out.push(',');
             }
-            push_repr(&mut out, x);
+            push_repr_in(&mut out, &mut scratch, x);
         }
         out.push('\n');
     }
