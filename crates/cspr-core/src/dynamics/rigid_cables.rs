@@ -45,7 +45,7 @@
 //! the motors and the friction, `E' = −τ · α' − Σ ν_w α_w'²` (the cable
 //! forces do no net work: `ẋ · W f = −Σ f_i L_i' = −Σ f_i r_w α_w'`).
 
-use nalgebra::{DMatrix, DVector, Matrix6, Quaternion, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix6, Quaternion, Vector6};
 
 use crate::elastic::general::{StateLayout, STAGE_QUATERNION_TOLERANCE};
 use crate::error::{check_all_finite, check_len, check_non_negative, check_positive, Error};
@@ -203,34 +203,14 @@ impl RigidCableModel {
         self.state(pose, &[0.0; SPATIAL_DOF][..self.layout.dof])
     }
 
-    /// The pose of state `x`, its quaternion normalised when it is within
-    /// `tolerance` of unit norm.
+    /// The pose of state `x` ([`StateLayout::pose_of`]).
     fn pose_of(&self, x: &[f64], tolerance: f64) -> Result<Pose> {
-        Ok(match self.robot.kind() {
-            PlatformKind::Spatial => {
-                let q = Quaternion::new(x[3], x[4], x[5], x[6]);
-                let norm = q.norm();
-                if norm.is_nan() || (norm - 1.0).abs() > tolerance {
-                    return Err(Error::NonUnitQuaternion {
-                        field: "state[3..7]".into(),
-                        norm,
-                        tolerance,
-                    });
-                }
-                Pose::spatial(
-                    Vector3::new(x[0], x[1], x[2]),
-                    UnitQuaternion::new_normalize(q),
-                )
-            }
-            PlatformKind::Point => Pose::point(Vector3::new(x[0], x[1], x[2])),
-            PlatformKind::Planar => Pose::planar(x[0], x[1]),
-        })
+        StateLayout::pose_of(self.robot.kind(), x, tolerance)
     }
 
     /// Checks the size and the entries of a state; errors name `state`.
     fn check_state(&self, x: &[f64]) -> Result<()> {
-        check_len("state", x.len(), self.layout.len())?;
-        check_all_finite("state", x)
+        self.layout.check(x)
     }
 
     /// The pose of state `x` (its quaternion normalised).

@@ -67,6 +67,37 @@ pub struct StateLayout {
 }
 
 impl StateLayout {
+    /// Checks the size and the entries of a state `x`; errors name `state`.
+    pub(crate) fn check(&self, x: &[f64]) -> Result<()> {
+        check_len("state", x.len(), self.len())?;
+        check_all_finite("state", x)
+    }
+
+    /// The pose of state `x` of a platform of `kind` (its quaternion
+    /// normalised). Errors: a quaternion further than `tolerance` from unit
+    /// norm ([`Error::NonUnitQuaternion`] naming `state[3..7]`).
+    pub(crate) fn pose_of(kind: PlatformKind, x: &[f64], tolerance: f64) -> Result<Pose> {
+        Ok(match kind {
+            PlatformKind::Spatial => {
+                let q = Quaternion::new(x[3], x[4], x[5], x[6]);
+                let norm = q.norm();
+                if norm.is_nan() || (norm - 1.0).abs() > tolerance {
+                    return Err(Error::NonUnitQuaternion {
+                        field: "state[3..7]".into(),
+                        norm,
+                        tolerance,
+                    });
+                }
+                Pose::spatial(
+                    Vector3::new(x[0], x[1], x[2]),
+                    UnitQuaternion::new_normalize(q),
+                )
+            }
+            PlatformKind::Point => Pose::point(Vector3::new(x[0], x[1], x[2])),
+            PlatformKind::Planar => Pose::planar(x[0], x[1]),
+        })
+    }
+
     /// Entries of the state, `P + n + 2 k`.
     pub fn len(&self) -> usize {
         self.pose + self.dof + 2 * self.winches
@@ -312,35 +343,14 @@ impl GeneralElasticModel {
         Ok(sum)
     }
 
-    /// The pose of state `x` (its quaternion normalised). Errors: a
-    /// quaternion further than `tolerance` from unit norm
-    /// ([`Error::NonUnitQuaternion`] naming `state[3..7]`).
+    /// The pose of state `x` ([`StateLayout::pose_of`]).
     fn pose_of(&self, x: &[f64], tolerance: f64) -> Result<Pose> {
-        Ok(match self.robot.kind() {
-            PlatformKind::Spatial => {
-                let q = Quaternion::new(x[3], x[4], x[5], x[6]);
-                let norm = q.norm();
-                if norm.is_nan() || (norm - 1.0).abs() > tolerance {
-                    return Err(Error::NonUnitQuaternion {
-                        field: "state[3..7]".into(),
-                        norm,
-                        tolerance,
-                    });
-                }
-                Pose::spatial(
-                    Vector3::new(x[0], x[1], x[2]),
-                    UnitQuaternion::new_normalize(q),
-                )
-            }
-            PlatformKind::Point => Pose::point(Vector3::new(x[0], x[1], x[2])),
-            PlatformKind::Planar => Pose::planar(x[0], x[1]),
-        })
+        StateLayout::pose_of(self.robot.kind(), x, tolerance)
     }
 
     /// Checks the size and the entries of a state; errors name `state`.
     fn check_state(&self, x: &[f64]) -> Result<()> {
-        check_len("state", x.len(), self.layout.len())?;
-        check_all_finite("state", x)
+        self.layout.check(x)
     }
 
     /// The pose of state `x` (its quaternion normalised).
